@@ -271,6 +271,7 @@ def _add_mjcf(sub: Any) -> None:
     )
     p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
     p.add_argument("--robot-only", action="store_true", help="write the robot alone")
+    _add_fidelity(p)
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
 
@@ -279,12 +280,14 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj import mjcf
     from mkalpha_mj.arenas import build_arena
     from mkalpha_mj.layout import parse_layout
+    from mkalpha_mj.planar import PlanarConfig
 
     layout = parse_layout(args.layout)
+    planar = PlanarConfig() if args.fidelity == "planar" else None
     if args.robot_only:
-        spec = mjcf.robot_spec(layout)
+        spec = mjcf.robot_spec(layout, planar=planar)
     else:
-        spec = mjcf.scene_spec(layout, build_arena(args.arena, args.seed))
+        spec = mjcf.scene_spec(layout, build_arena(args.arena, args.seed), planar=planar)
     xml = spec.to_xml()
     out = _out_path(args.out)
     from mkalpha_mj.evolve.steady_state import atomic_write_text
@@ -297,6 +300,16 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
     p.add_argument("--arena-seed", type=int, default=0, help="arena seed (the maze; default 0)")
+    _add_fidelity(p)
+
+
+def _add_fidelity(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--fidelity",
+        choices=["wheeled", "planar"],
+        default="wheeled",
+        help="physics model: wheeled (the reference) or planar (about 3x faster; default wheeled)",
+    )
 
 
 @_register
@@ -307,7 +320,7 @@ def _add_evaluate(sub: Any) -> None:
     _add_scene_options(p)
     p.add_argument("--runs", type=int, default=10, help="episodes (default 10)")
     p.add_argument("--steps", type=int, default=600, help="decisions per episode (default 600)")
-    p.add_argument("--backend", default="process", help="serial, process or ray (default process)")
+    p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -329,6 +342,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         backend=args.backend,
         workers=args.workers,
         address=args.address,
+        fidelity=args.fidelity,
     )
     if args.json:
         print(json.dumps(report, sort_keys=True))
@@ -336,7 +350,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         mean = report["mean"]
         print(
             f"{report['controller']['kind']} controller {args.controller} in {args.arena} "
-            f"(arena seed {args.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}"
+            f"(arena seed {args.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
+            f"{args.fidelity} fidelity"
         )
         for key in (
             "fitness",
@@ -394,12 +409,13 @@ def _add_evolve(sub: Any) -> None:
     p.add_argument("--evaluations", type=int, default=None, help="override the budget's evaluations")
     p.add_argument("--checkpoint-every", type=int, default=None, help="evaluations between checkpoints")
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
-    p.add_argument("--backend", default="process", help="serial, process or ray (default process)")
+    p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
     p.add_argument(
         "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
     )
+    _add_fidelity(p)
     p.add_argument(
         "--record",
         default=None,
@@ -421,6 +437,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         layout=args.layout,
         evaluations=args.evaluations,
         checkpoint_every=args.checkpoint_every,
+        fidelity=args.fidelity,
     )
     if args.no_relational:
         config = replace(config, gp=replace(config.gp, relational=False))
@@ -543,6 +560,7 @@ def _add_record(sub: Any) -> None:
     p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
     p.add_argument("--arena-seed", type=int, default=0, help="arena seed (the maze; default 0)")
     p.add_argument("--steps", type=int, default=600, help="decisions (default 600)")
+    _add_fidelity(p)
     p.add_argument("--out", "-o", required=True, metavar="FILE.rrd", help="output .rrd file")
     p.add_argument(
         "--screenshot",
@@ -569,6 +587,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
         arena_seed=args.arena_seed,
         seed=args.seed,
         steps=args.steps,
+        fidelity=args.fidelity,
     )
     recording.write_episode(tr, out)
     m = tr.metrics

@@ -132,14 +132,17 @@ class TaskConfig:
         )
 
 
-def substeps(task: TaskConfig, robot: RobotConfig) -> int:
-    """MuJoCo steps per decision; the decision period must be a whole number of timesteps."""
-    ratio = task.decision_period_s / robot.timestep_s
+def substeps(task: TaskConfig, robot: RobotConfig, timestep_s: float | None = None) -> int:
+    """MuJoCo steps per decision; the decision period must be a whole number of timesteps.
+
+    ``timestep_s`` overrides the robot's (the planar fidelity has its own).
+    """
+    dt = robot.timestep_s if timestep_s is None else timestep_s
+    ratio = task.decision_period_s / dt
     n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-6:
         raise ValueError(
-            f"decision_period_s={task.decision_period_s} is not a whole number of "
-            f"timesteps of {robot.timestep_s} s"
+            f"decision_period_s={task.decision_period_s} is not a whole number of timesteps of {dt} s"
         )
     return int(n)
 

@@ -10,7 +10,10 @@ consulting the exact :class:`~mkalpha_mj.fitness_cache.FitnessCache` first:
   nothing is lost or counted twice (workers that die every time, doing
   nothing, are an error after :data:`MAX_FRUITLESS_RESTARTS` tries);
 * ``ray`` (the ``[ray]`` extra): joins a cluster with ``address``, else starts a
-  local Ray on 127.0.0.1; task retries cover lost workers.
+  local Ray on 127.0.0.1; task retries cover lost workers;
+* ``batch``: in this process, every episode of a call as one simulation of a
+  ``mujoco.batch.Batch`` stepped in ``workers`` C threads
+  (:mod:`mkalpha_mj.batch_engine`).
 
 Every episode's seed comes from the caller (purpose, epoch, run), never from
 the worker, so every backend and worker count gives the same bytes.
@@ -35,7 +38,7 @@ from mkalpha_mj.simulator import EpisodeResult, Scene, Simulator
 
 __all__ = ["BACKENDS", "Evaluator", "Timing", "run_chunk"]
 
-BACKENDS = ("serial", "process", "ray")
+BACKENDS = ("serial", "process", "ray", "batch")
 MAX_FRUITLESS_RESTARTS = 3
 """A pool that breaks this many times in a row with no chunk done is an error, not bad luck."""
 
@@ -86,9 +89,9 @@ class Evaluator:
 
     Args:
         scene: The scene every episode runs in.
-        backend: ``serial``, ``process`` or ``ray``.
-        workers: Worker processes (``process``) or parallel tasks (``ray``);
-            default: all cores.
+        backend: ``serial``, ``process``, ``ray`` or ``batch``.
+        workers: Worker processes (``process``), parallel tasks (``ray``) or MuJoCo
+            threads (``batch``); default: all cores.
         cache: A shared :class:`FitnessCache`, or ``None`` for a fresh one;
             ``False`` disables caching.
         chunk: Most episodes per task sent to a worker; a batch is cut finer when it
@@ -125,6 +128,7 @@ class Evaluator:
         self.timing = Timing(backend=backend, workers=self.workers)
         self._pool: ProcessPoolExecutor | None = None
         self._ray_fn: Any = None
+        self._batch: Any = None  # the batch backend's BatchRunner
         self.kill_hook: Any = None  # tests: called with the pool after submission
         self.last_cached: list[int] = []  # per table of the last call: episodes from the cache
 
@@ -176,6 +180,14 @@ class Evaluator:
         if self.backend == "serial":
             results, _, rss = run_chunk(self.scene, jobs)
             self.timing.peak_rss_mb_per_worker = max(self.timing.peak_rss_mb_per_worker, rss)
+            return results
+        if self.backend == "batch":
+            if self._batch is None:
+                from mkalpha_mj.batch_engine import BatchRunner
+
+                self._batch = BatchRunner(_simulator(self.scene), nthread=self.workers)
+            results = self._batch.run(jobs)
+            self.timing.peak_rss_mb_per_worker = max(self.timing.peak_rss_mb_per_worker, _peak_rss_mb())
             return results
         size = max(1, min(self.chunk, len(jobs) // (8 * self.workers)))
         chunks = [jobs[i : i + size] for i in range(0, len(jobs), size)]

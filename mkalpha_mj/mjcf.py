@@ -45,6 +45,7 @@ import numpy as np
 
 from mkalpha_mj.arenas import Arena, EpisodePlacement, ObstacleSpec, Prism, place_episode
 from mkalpha_mj.layout import SensorLayout
+from mkalpha_mj.planar import PLANAR_JOINTS, PlanarConfig, add_planar_robot, tune_planar_servos
 
 __all__ = [
     "RobotConfig",
@@ -161,6 +162,10 @@ class SceneIndex:
         obstacle_names: Names of the placed obstacles, in ``Arena.obstacles`` order.
         obstacle_mocap: Mocap index of each obstacle, or -1 for loose ones.
         obstacle_qpos_adr: ``qpos`` address of each loose obstacle, or -1.
+        planar_actuators: The planar fidelity's x, y and yaw servos (empty for the
+            wheeled robot, whose ``qpos_adr`` is then its free joint's; a planar
+            robot's ``qpos_adr`` is that of x, followed by y and yaw, and its
+            ``wheel_*`` entries are -1).
     """
 
     sensor_names: tuple[str, ...]
@@ -176,6 +181,12 @@ class SceneIndex:
     obstacle_names: tuple[str, ...]
     obstacle_mocap: tuple[int, ...]
     obstacle_qpos_adr: tuple[int, ...]
+    planar_actuators: tuple[int, ...] = ()
+
+    @property
+    def planar(self) -> bool:
+        """Whether the robot is the planar fidelity's."""
+        return bool(self.planar_actuators)
 
 
 def sensor_name(k: int) -> str:
@@ -237,16 +248,26 @@ def _add_robot_defaults(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     ir.site.group = 4
 
 
-def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> None:
-    """Add the robot body, its actuators and its sensors to ``spec``."""
+def _add_robot(
+    spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig, planar: PlanarConfig | None = None
+) -> None:
+    """Add the robot body, its actuators and its sensors to ``spec``.
+
+    With ``planar`` the chassis is the planar fidelity's (:mod:`mkalpha_mj.planar`):
+    no wheels or casters, slide x / slide y / hinge yaw servos; everything else
+    (shell, bumper, sensors, camera) is the same.
+    """
     _add_robot_defaults(spec, cfg)
     r = cfg.radius_m
     body_z = cfg.ground_clearance_m + cfg.height_m / 2
     grey = spec.add_material(name="mkalpha_shell", rgba=[0.75, 0.75, 0.78, 1.0])
     del grey
     spec.add_material(name="mkalpha_wheel", rgba=[0.1, 0.1, 0.1, 1.0])
-    root = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0.0, 0.0, 0.0], childclass="mkalpha")
-    root.add_freejoint(name=ROOT_JOINT)
+    if planar is not None:
+        root = add_planar_robot(spec, layout, cfg, planar)
+    else:
+        root = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0.0, 0.0, 0.0], childclass="mkalpha")
+        root.add_freejoint(name=ROOT_JOINT)
     root.add_geom(
         name="shell",
         default=spec.find_default("visual"),
@@ -273,9 +294,52 @@ def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> N
         pos=[r - 0.012, 0.0, body_z + cfg.height_m / 2 + 0.002],
         rgba=[0.9, 0.2, 0.2, 1.0],
     )
-    root.add_geom(
+    bumper = root.add_geom(
         name=BUMPER, default=spec.find_default("bumper"), size=[r, 0.0, 0.0], pos=[0.0, 0.0, body_z]
     )
+    if planar is not None and planar.contact_timeconst_s > 0:
+        bumper.solref = [planar.contact_timeconst_s, 1.0]
+        bumper.solmix = 1e6  # the bumper's solref rules its contacts
+    if planar is None:
+        _add_wheels(spec, root, cfg)
+    else:
+        _add_planar_wheel_discs(spec, root, cfg)
+    for k, angle in enumerate(layout.angles_rad):
+        root.add_site(
+            name=f"{sensor_name(k)}_site",
+            default=spec.find_default("ir_sensor"),
+            pos=[r * math.cos(angle), r * math.sin(angle), cfg.sensor_height_m],
+            quat=_outward_quat(angle),
+        )
+    root.add_camera(
+        name="follow",
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=[-0.35, 0.0, 0.35],
+        xyaxes=[0.0, -1.0, 0.0, 0.7, 0.0, 0.7],
+    )
+    for k in range(layout.n_sensors):
+        sen = spec.add_sensor(
+            name=sensor_name(k),
+            type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{sensor_name(k)}_site",
+        )
+        sen.cutoff = cfg.sensor_cutoff_m
+        sen.intprm[0] = 1  # plain distance reading (the MjSpec trap of notes/mujoco.md)
+    contact = spec.add_sensor(
+        name=CONTACT_SENSOR,
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_GEOM,
+        objname=BUMPER,
+    )
+    contact.intprm[0] = 1 | 8  # data = found | dist
+    contact.intprm[1] = 1  # reduce = mindist
+    contact.intprm[2] = 1  # num = 1
+
+
+def _add_wheels(spec: mujoco.MjSpec, root: mujoco.MjsBody, cfg: RobotConfig) -> None:
+    """The wheeled chassis' casters, wheels and wheel motors."""
+    r = cfg.radius_m
     caster_r = cfg.ground_clearance_m
     for name, x in (("caster_front", 0.8 * r), ("caster_back", -0.8 * r)):
         root.add_geom(
@@ -301,19 +365,6 @@ def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> N
             quat=[math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0],
             material="mkalpha_wheel",
         )
-    for k, angle in enumerate(layout.angles_rad):
-        root.add_site(
-            name=f"{sensor_name(k)}_site",
-            default=spec.find_default("ir_sensor"),
-            pos=[r * math.cos(angle), r * math.sin(angle), cfg.sensor_height_m],
-            quat=_outward_quat(angle),
-        )
-    root.add_camera(
-        name="follow",
-        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-        pos=[-0.35, 0.0, 0.35],
-        xyaxes=[0.0, -1.0, 0.0, 0.7, 0.0, 0.7],
-    )
     for name in WHEELS:
         act = spec.add_actuator(
             name=f"{name}_motor", target=f"{name}_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT
@@ -327,25 +378,20 @@ def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> N
         # damping (the clamp's derivative is ignored), which made turns chatter. The tyres'
         # grip bounds what reaches the floor.
         act.forcelimited = 0
-    for k in range(layout.n_sensors):
-        sen = spec.add_sensor(
-            name=sensor_name(k),
-            type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"{sensor_name(k)}_site",
-        )
-        sen.cutoff = cfg.sensor_cutoff_m
-        sen.intprm[0] = 1  # plain distance reading (the MjSpec trap of notes/mujoco.md)
-    contact = spec.add_sensor(
-        name=CONTACT_SENSOR,
-        type=mujoco.mjtSensor.mjSENS_CONTACT,
-        objtype=mujoco.mjtObj.mjOBJ_GEOM,
-        objname=BUMPER,
-    )
-    contact.intprm[0] = 1 | 8  # data = found | dist
-    contact.intprm[1] = 1  # reduce = mindist
-    contact.intprm[2] = 1  # num = 1
 
+
+def _add_planar_wheel_discs(spec: mujoco.MjSpec, root: mujoco.MjsBody, cfg: RobotConfig) -> None:
+    """The wheels of the planar chassis: for looks only (no joint, mass or contact)."""
+    for name, side in ((WHEELS[0], 1.0), (WHEELS[1], -1.0)):
+        root.add_geom(
+            name=f"{name}_disc",
+            default=spec.find_default("visual"),
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[cfg.wheel_radius_m, 0.004, 0.0],
+            pos=[0.0, side * cfg.wheel_track_m / 2, cfg.wheel_radius_m],
+            quat=[math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0],
+            material="mkalpha_wheel",
+        )
 
 def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     spec.option.timestep = cfg.timestep_s
@@ -353,13 +399,20 @@ def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     spec.compiler.degree = False
 
 
-def robot_spec(layout: SensorLayout, config: RobotConfig | None = None) -> mujoco.MjSpec:
-    """The robot alone, menagerie style (``models/mkalpha/robot.xml``)."""
+def robot_spec(
+    layout: SensorLayout, config: RobotConfig | None = None, planar: PlanarConfig | None = None
+) -> mujoco.MjSpec:
+    """The robot alone, menagerie style (``models/mkalpha/robot.xml``; with ``planar``,
+    ``robot_planar.xml``)."""
     cfg = config or RobotConfig()
     spec = mujoco.MjSpec()
-    spec.modelname = "mkalpha"
+    spec.modelname = "mkalpha" if planar is None else "mkalpha_planar"
     _set_options(spec, cfg)
-    _add_robot(spec, layout, cfg)
+    if planar is not None:
+        spec.option.timestep = planar.timestep_s
+    _add_robot(spec, layout, cfg, planar)
+    if planar is not None:
+        tune_planar_servos(spec, planar)
     return spec
 
 
@@ -497,6 +550,7 @@ def scene_spec(
     arena: Arena,
     config: RobotConfig | None = None,
     placement: EpisodePlacement | None = None,
+    planar: PlanarConfig | None = None,
 ) -> mujoco.MjSpec:
     """Robot plus arena as one standalone scene, with a ``home`` keyframe.
 
@@ -506,14 +560,19 @@ def scene_spec(
         config: Robot settings.
         placement: Obstacle and robot placement for the keyframe; by default the
             first placement drawn from the arena seed.
+        planar: The planar fidelity's settings, or ``None`` for the wheeled robot.
     """
     cfg = config or RobotConfig()
     spec = mujoco.MjSpec()
-    spec.modelname = f"mkalpha_{arena.name}"
+    spec.modelname = f"mkalpha_{arena.name}" if planar is None else f"mkalpha_{arena.name}_planar"
     _set_options(spec, cfg)
+    if planar is not None:
+        spec.option.timestep = planar.timestep_s
     _add_scene_dressing(spec, arena)
-    _add_robot(spec, layout, cfg)
+    _add_robot(spec, layout, cfg, planar)
     _add_arena(spec, arena)
+    if planar is not None:
+        tune_planar_servos(spec, planar)
     where = placement or place_episode(arena, np.random.default_rng(arena.seed))
     model = spec.compile()
     index = index_model(model, layout, arena)
@@ -529,10 +588,10 @@ def scene_spec(
 
 
 def build_model(
-    layout: SensorLayout, arena: Arena, config: RobotConfig | None = None
+    layout: SensorLayout, arena: Arena, config: RobotConfig | None = None, planar: PlanarConfig | None = None
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the scene and index its parts."""
-    model = scene_spec(layout, arena, config).compile()
+    """Compile the scene (wheeled, or planar with ``planar``) and index its parts."""
+    model = scene_spec(layout, arena, config, planar=planar).compile()
     return model, index_model(model, layout, arena)
 
 
@@ -549,7 +608,8 @@ def index_model(model: mujoco.MjModel, layout: SensorLayout, arena: Arena) -> Sc
     sensors = [obj_id(mujoco.mjtObj.mjOBJ_SENSOR, n) for n in names]
     sites = [obj_id(mujoco.mjtObj.mjOBJ_SITE, f"{n}_site") for n in names]
     contact = obj_id(mujoco.mjtObj.mjOBJ_SENSOR, CONTACT_SENSOR)
-    root = obj_id(mujoco.mjtObj.mjOBJ_JOINT, ROOT_JOINT)
+    planar = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, ROOT_JOINT) < 0
+    root = obj_id(mujoco.mjtObj.mjOBJ_JOINT, PLANAR_JOINTS[0] if planar else ROOT_JOINT)
     mocap, qadr = [], []
     for obs in arena.obstacles:
         body = obj_id(mujoco.mjtObj.mjOBJ_BODY, obs.name)
@@ -567,16 +627,23 @@ def index_model(model: mujoco.MjModel, layout: SensorLayout, arena: Arena) -> Sc
         bumper_geom=obj_id(mujoco.mjtObj.mjOBJ_GEOM, BUMPER),
         qpos_adr=int(model.jnt_qposadr[root]),
         qvel_adr=int(model.jnt_dofadr[root]),
-        wheel_actuators=(
+        wheel_actuators=(-1, -1)
+        if planar
+        else (
             obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{WHEELS[0]}_motor"),
             obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{WHEELS[1]}_motor"),
         ),
-        wheel_qpos_adr=tuple(  # type: ignore[arg-type]
+        wheel_qpos_adr=(-1, -1)
+        if planar
+        else tuple(  # type: ignore[arg-type]
             int(model.jnt_qposadr[obj_id(mujoco.mjtObj.mjOBJ_JOINT, f"{w}_joint")]) for w in WHEELS
         ),
         obstacle_names=tuple(o.name for o in arena.obstacles),
         obstacle_mocap=tuple(mocap),
         obstacle_qpos_adr=tuple(qadr),
+        planar_actuators=tuple(obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{j}_servo") for j in PLANAR_JOINTS)
+        if planar
+        else (),
     )
 
 
@@ -613,8 +680,11 @@ def apply_placement(
     contacts; without settling, its first step would slip)."""
     mujoco.mj_resetData(model, data)
     a = index.qpos_adr
-    data.qpos[a : a + 3] = [placement.robot_xy[0], placement.robot_xy[1], 0.0]
-    data.qpos[a + 3 : a + 7] = _quat_z(placement.robot_yaw)
+    if index.planar:
+        data.qpos[a : a + 3] = [placement.robot_xy[0], placement.robot_xy[1], placement.robot_yaw]
+    else:
+        data.qpos[a : a + 3] = [placement.robot_xy[0], placement.robot_xy[1], 0.0]
+        data.qpos[a + 3 : a + 7] = _quat_z(placement.robot_yaw)
     for i, obs in enumerate(arena.obstacles):
         x, y = placement.obstacle_xy[i]
         quat = _quat_z(float(placement.obstacle_yaw[i]))
@@ -629,8 +699,14 @@ def apply_placement(
     mujoco.mj_forward(model, data)
     steps = round(settle_s / model.opt.timestep)
     if steps > 0:
+        if index.planar:  # hold the pose; a filtered servo's state starts at its target too
+            for i, act in enumerate(index.planar_actuators):
+                data.ctrl[act] = data.qpos[a + i]
+                if model.actuator_actadr[act] >= 0:
+                    data.act[model.actuator_actadr[act]] = data.qpos[a + i]
         for act, adr in zip(index.wheel_actuators, index.wheel_qpos_adr, strict=True):
-            data.ctrl[act] = data.qpos[adr]
+            if act >= 0:
+                data.ctrl[act] = data.qpos[adr]
         mujoco.mj_step(model, data, steps)
         data.time = 0.0  # the episode starts once the robot rests
         mujoco.mj_forward(model, data)

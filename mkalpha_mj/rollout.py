@@ -74,6 +74,7 @@ def evaluate(
     epoch: int = 0,
     address: str | None = None,
     evaluator: Evaluator | None = None,
+    fidelity: str = "wheeled",
 ) -> pd.DataFrame:
     """Metrics of controllers: one row per (controller, run), plus each controller's fitness.
 
@@ -95,7 +96,13 @@ def evaluate(
     if task_cfg.decisions != steps:
         task_cfg = TaskConfig(**{**asdict(task_cfg), "decisions": steps})
     scene = Scene(
-        lay.spec, arena, arena_seed, task_cfg, robot or RobotConfig(), arena_config or ArenaConfig()
+        lay.spec,
+        arena,
+        arena_seed,
+        task_cfg,
+        robot or RobotConfig(),
+        arena_config or ArenaConfig(),
+        fidelity=fidelity,
     )
     tables = [_as_table(c, lay.n_sensors) for c in controllers]
     seeds = episode_seeds(seed, purpose, epoch, runs)
@@ -131,6 +138,7 @@ def evaluate_report(
     backend: str = "process",
     workers: int | None = None,
     address: str | None = None,
+    fidelity: str = "wheeled",
 ) -> dict[str, Any]:
     """What ``mkalpha evaluate --json`` prints: everything but ``timing`` is backend-independent."""
     frame = evaluate(
@@ -144,6 +152,7 @@ def evaluate_report(
         workers=workers,
         arena_seed=arena_seed,
         address=address,
+        fidelity=fidelity,
     )
     rows = frame.drop(columns=["controller", "controller_fitness"]).to_dict(orient="records")
     mean = mean_metrics(frame).iloc[0].to_dict()
@@ -160,6 +169,7 @@ def evaluate_report(
             "runs": runs,
             "steps": steps,
             "seed": seed,
+            "fidelity": fidelity,
         },
         "runs": [{k: (v.item() if hasattr(v, "item") else v) for k, v in r.items()} for r in rows],
         "mean": {k: float(v) for k, v in mean.items()},

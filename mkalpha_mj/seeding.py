@@ -19,6 +19,7 @@ PURPOSES = {
     "record": 4,  # recorded episodes
     "online": 5,  # the on-line evolution's single long life
     "bench": 6,  # benchmark episodes
+    "fidelity": 7,  # the planar-against-wheeled validation (studies/fidelity.py)
 }
 
 

@@ -19,6 +19,7 @@ never averaged in silently.
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -41,6 +42,7 @@ from mkalpha_mj.episode import (
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import RobotConfig, apply_placement, build_model, step_decision
+from mkalpha_mj.planar import FIDELITIES, PlanarConfig
 
 __all__ = ["METRIC_COLUMNS", "EpisodeResult", "Scene", "Simulator"]
 
@@ -76,27 +78,45 @@ class Scene:
     task: TaskConfig = field(default_factory=TaskConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     arena_config: ArenaConfig = field(default_factory=ArenaConfig)
+    fidelity: str = "wheeled"
+    planar: PlanarConfig = field(default_factory=PlanarConfig)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if self.arena not in ("maze", "box", "complex"):
             raise ValueError(f"unknown arena {self.arena!r}; choose one of maze, box, complex")
-        substeps(self.task, self.robot)
+        if self.fidelity not in FIDELITIES:
+            raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
+        substeps(self.task, self.robot, self.timestep_s)
+
+    @property
+    def planar_config(self) -> PlanarConfig | None:
+        """The planar settings when the fidelity is ``planar``, else ``None``."""
+        return self.planar if self.fidelity == "planar" else None
+
+    @property
+    def timestep_s(self) -> float:
+        """The MuJoCo timestep of this fidelity."""
+        return self.planar.timestep_s if self.fidelity == "planar" else self.robot.timestep_s
 
     @property
     def key(self) -> str:
-        """A digest of the whole scene: the cache and the workers key on it."""
-        blob = repr(
-            (
-                self.layout,
-                self.arena,
-                self.arena_seed,
-                sorted(asdict(self.task).items()),
-                sorted(asdict(self.robot).items()),
-                sorted(asdict(self.arena_config).items()),
-            )
+        """A digest of the whole scene: the cache and the workers key on it.
+
+        A wheeled scene's key is what it was before fidelities existed (committed
+        provenance records it); a planar scene's adds the planar settings.
+        """
+        parts: tuple[Any, ...] = (
+            self.layout,
+            self.arena,
+            self.arena_seed,
+            sorted(asdict(self.task).items()),
+            sorted(asdict(self.robot).items()),
+            sorted(asdict(self.arena_config).items()),
         )
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        if self.fidelity != "wheeled":
+            parts = (*parts, self.fidelity, sorted(asdict(self.planar).items()))
+        return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
     @property
     def sensor_layout(self) -> SensorLayout:
@@ -116,6 +136,8 @@ class Scene:
             "task": asdict(self.task),
             "robot": asdict(self.robot),
             "arena_config": asdict(self.arena_config),
+            "fidelity": self.fidelity,
+            **({"planar": asdict(self.planar)} if self.fidelity == "planar" else {}),
         }
 
 
@@ -147,9 +169,9 @@ class Simulator:
         self.scene = scene
         self.layout = scene.sensor_layout
         self.arena = scene.build_arena()
-        self.model, self.index = build_model(self.layout, self.arena, scene.robot)
+        self.model, self.index = build_model(self.layout, self.arena, scene.robot, scene.planar_config)
         self.data = mujoco.MjData(self.model)
-        self.n_sub = substeps(scene.task, scene.robot)
+        self.n_sub = substeps(scene.task, scene.robot, scene.timestep_s)
         self._draws: dict[int, EpisodeDraws] = {}
         self._draw_cache = draw_cache
 
@@ -179,6 +201,11 @@ class Simulator:
         mujoco.mj_forward(m, d)  # dm-control's reset_context ends with mj_forward
         lut = [int(c) for c in table]
         step, per_deg = wheel_increments(task, robot)
+        planar = self.scene.planar_config
+        if planar is not None:  # the planar chassis: x, y, yaw servos (mkalpha_mj.planar)
+            step = planar.step_scale * task.step_m
+            per_deg = planar.turn_scale * math.pi / 180.0
+            ax, ay, ath = index.planar_actuators
         lo, hi = task.min_range_m, robot.sensor_cutoff_m
         radr = index.range_adr
         cadr = index.contact_adr
@@ -211,7 +238,7 @@ class Simulator:
         sd = d.sensordata.tolist()
         q = d.qpos.tolist()
         if poses is not None:
-            poses[0] = (q[qa], q[qa + 1], q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6])
+            poses[0] = _pose(q, qa, planar is not None)
         true = 0
         for k, a in enumerate(radr):
             if lo <= sd[a] < hi:
@@ -229,15 +256,28 @@ class Simulator:
             if percepts is not None and commands is not None:
                 percepts[t] = p
                 commands[t] = command
-            if command == 0:
-                left = right = step
-            elif command == 3:
-                left = right = -step
+            if planar is not None:
+                x, y, yaw = q[qa], q[qa + 1], q[qa + 2]
+                if command == 0 or command == 3:
+                    s = step if command == 0 else -step
+                    ctrl[ax] = x + s * math.cos(yaw)
+                    ctrl[ay] = y + s * math.sin(yaw)
+                    ctrl[ath] = yaw
+                else:
+                    w = turn[t] * per_deg
+                    ctrl[ax] = x
+                    ctrl[ay] = y
+                    ctrl[ath] = yaw - w if command == 1 else yaw + w
             else:
-                w = turn[t] * per_deg
-                left, right = (w, -w) if command == 1 else (-w, w)
-            ctrl[al] = q[wl] + left
-            ctrl[ar] = q[wr] + right
+                if command == 0:
+                    left = right = step
+                elif command == 3:
+                    left = right = -step
+                else:
+                    w = turn[t] * per_deg
+                    left, right = (w, -w) if command == 1 else (-w, w)
+                ctrl[al] = q[wl] + left
+                ctrl[ar] = q[wr] + right
             if movers:
                 for j, row in enumerate(mocap_rows):
                     mocap_pos[row, :2] = mover_xy[t, j]
@@ -248,7 +288,7 @@ class Simulator:
             q = d.qpos.tolist()
             cells.add(cell_of(q[qa], q[qa + 1], cell_m))
             if poses is not None:
-                poses[t + 1] = (q[qa], q[qa + 1], q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6])
+                poses[t + 1] = _pose(q, qa, planar is not None)
             true = 0
             for k, a in enumerate(radr):
                 if lo <= sd[a] < hi:
@@ -279,6 +319,14 @@ class Simulator:
         mtr = self.run(table, seed)
         fields = {k: getattr(mtr, k) for k in ("seed", *METRIC_COLUMNS)}
         return EpisodeResult(**fields, consulted=mtr.consulted)
+
+
+def _pose(q: list[float], a: int, planar: bool) -> tuple[float, ...]:
+    """(x, y, qw, qx, qy, qz) of the robot from ``qpos`` (free joint, or planar x, y, yaw)."""
+    if planar:
+        half = q[a + 2] / 2
+        return (q[a], q[a + 1], math.cos(half), 0.0, 0.0, math.sin(half))
+    return (q[a], q[a + 1], q[a + 3], q[a + 4], q[a + 5], q[a + 6])
 
 
 def _blew_up(d: mujoco.MjData) -> bool:

@@ -30,6 +30,7 @@ replays any episode.
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -64,6 +65,7 @@ from mkalpha_mj.mjcf import (
     scene_spec,
     step_decision,
 )
+from mkalpha_mj.planar import FIDELITIES, PlanarConfig
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["SUITE", "Explore", "Physics", "get_model", "load"]
@@ -97,12 +99,17 @@ class Physics(engine.Physics):
         """(x, y, yaw) of the robot's centre."""
         a = self.index.qpos_adr
         q = self.data.qpos
+        if self.index.planar:
+            return float(q[a]), float(q[a + 1]), float(q[a + 2])
         return float(q[a]), float(q[a + 1]), yaw_of(q[a + 3 : a + 7])
 
     def raw_pose(self) -> tuple[float, float, float, float, float, float]:
-        """(x, y, qw, qx, qy, qz) of the robot, as stored in ``qpos``."""
+        """(x, y, qw, qx, qy, qz) of the robot (the planar fidelity's yaw as a quaternion)."""
         a = self.index.qpos_adr
         q = self.data.qpos
+        if self.index.planar:
+            half = float(q[a + 2]) / 2
+            return float(q[a]), float(q[a + 1]), math.cos(half), 0.0, 0.0, math.sin(half)
         return (
             float(q[a]),
             float(q[a + 1]),
@@ -132,6 +139,7 @@ class Explore(base.Task):
         task: TaskConfig | None = None,
         robot: RobotConfig | None = None,
         seed: int = 0,
+        planar: PlanarConfig | None = None,
     ) -> None:
         super().__init__(random=0)  # base.Task's RandomState is never used
         self.layout = layout
@@ -139,7 +147,11 @@ class Explore(base.Task):
         self.config = task or TaskConfig()
         self.robot = robot or RobotConfig()
         self.seed = int(seed)
+        self.planar = planar
         self._step, self._per_deg = wheel_increments(self.config, self.robot)
+        if planar is not None:  # the planar chassis' increments (mkalpha_mj.planar)
+            self._step = planar.step_scale * self.config.step_m
+            self._per_deg = planar.turn_scale * math.pi / 180.0
         self._next_episode = 0
         self._draws: EpisodeDraws | None = None
         self._percept = 0  # before the first reset (dm-control reads a spec from an observation)
@@ -204,10 +216,15 @@ class Explore(base.Task):
         if override >= 0:
             command = override
         self._commands.append(command)
-        left, right = command_increments(command, float(self._draws.turn_deg[t]), self._step, self._per_deg)
         data, index = physics.data, physics.index
-        data.ctrl[index.wheel_actuators[0]] = data.qpos[index.wheel_qpos_adr[0]] + left
-        data.ctrl[index.wheel_actuators[1]] = data.qpos[index.wheel_qpos_adr[1]] + right
+        if index.planar:
+            _drive_planar(physics, command, float(self._draws.turn_deg[t]), self._step, self._per_deg)
+        else:
+            left, right = command_increments(
+                command, float(self._draws.turn_deg[t]), self._step, self._per_deg
+            )
+            data.ctrl[index.wheel_actuators[0]] = data.qpos[index.wheel_qpos_adr[0]] + left
+            data.ctrl[index.wheel_actuators[1]] = data.qpos[index.wheel_qpos_adr[1]] + right
         _move_obstacles(physics, self._draws, t)
 
     def after_step(self, physics: Physics) -> None:
@@ -273,6 +290,24 @@ def _command(action: Any) -> int:
     return command
 
 
+def _drive_planar(physics: Physics, command: int, turn_deg: float, step: float, per_deg: float) -> None:
+    """Set the planar chassis' x, y and yaw targets for one command (as the fast engine does)."""
+    data, index = physics.data, physics.index
+    a = index.qpos_adr
+    ax, ay, ath = index.planar_actuators
+    x, y, yaw = float(data.qpos[a]), float(data.qpos[a + 1]), float(data.qpos[a + 2])
+    if command == 0 or command == 3:
+        s = step if command == 0 else -step
+        data.ctrl[ax] = x + s * math.cos(yaw)
+        data.ctrl[ay] = y + s * math.sin(yaw)
+        data.ctrl[ath] = yaw
+    else:
+        w = turn_deg * per_deg
+        data.ctrl[ax] = x
+        data.ctrl[ay] = y
+        data.ctrl[ath] = yaw - w if command == 1 else yaw + w
+
+
 def _move_obstacles(physics: Physics, draws: EpisodeDraws, t: int) -> None:
     """Put the moving obstacles where they are during decision ``t`` (mocap bodies)."""
     if draws.movers:
@@ -281,9 +316,11 @@ def _move_obstacles(physics: Physics, draws: EpisodeDraws, t: int) -> None:
             physics.data.mocap_pos[mocap[i], :2] = draws.mover_xy[t, j]
 
 
-def make_physics(layout: SensorLayout, arena: Arena, robot: RobotConfig | None = None) -> Physics:
-    """Compile the scene and wrap it as a :class:`Physics` that knows its index."""
-    model, index = build_model(layout, arena, robot)
+def make_physics(
+    layout: SensorLayout, arena: Arena, robot: RobotConfig | None = None, planar: PlanarConfig | None = None
+) -> Physics:
+    """Compile the scene (planar with ``planar``) and wrap it as a :class:`Physics` that knows its index."""
+    model, index = build_model(layout, arena, robot, planar)
     physics = Physics.from_model(wrapper.MjModel(model))
     physics.index = index
     return physics
@@ -299,15 +336,24 @@ def explore(
     robot_config: RobotConfig | None = None,
     arena_config: ArenaConfig | None = None,
     environment_kwargs: dict[str, Any] | None = None,
+    fidelity: str = "wheeled",
+    planar_config: PlanarConfig | None = None,
 ) -> control.Environment:
-    """The explore task in one arena (the paper's training maze by default)."""
+    """The explore task in one arena (the paper's training maze by default).
+
+    ``fidelity`` is ``wheeled`` (the reference) or ``planar`` (:mod:`mkalpha_mj.planar`,
+    with ``planar_config`` or its defaults).
+    """
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
     lay = parse_layout(layout)
     scene = arena if isinstance(arena, Arena) else build_arena(arena, arena_seed, arena_config)
     task_cfg = task_config or TaskConfig()
     robot_cfg = robot_config or RobotConfig()
-    physics = make_physics(lay, scene, robot_cfg)
-    task = Explore(lay, scene, task_cfg, robot_cfg, seed=seed)
-    n = substeps(task_cfg, robot_cfg)
+    planar = (planar_config or PlanarConfig()) if fidelity == "planar" else None
+    physics = make_physics(lay, scene, robot_cfg, planar)
+    task = Explore(lay, scene, task_cfg, robot_cfg, seed=seed, planar=planar)
+    n = substeps(task_cfg, robot_cfg, None if planar is None else planar.timestep_s)
     time_limit = (task_cfg.decisions - 0.5) * task_cfg.decision_period_s
     return control.Environment(
         physics,

@@ -157,8 +157,13 @@ def trace_episode(env: control.Environment, table: Sequence[int]) -> EpisodeTrac
     def sample() -> None:
         rows["time"].append(np.array(physics.data.time))
         a = physics.index.qpos_adr
-        rows["pos"].append(physics.data.qpos[a : a + 3].copy())
-        rows["quat"].append(physics.data.qpos[a + 3 : a + 7].copy())
+        if physics.index.planar:  # x, y, yaw joints: the chassis frame's pose
+            x, y, qw, qx, qy, qz = physics.raw_pose()
+            rows["pos"].append(np.array([x, y, 0.0]))
+            rows["quat"].append(np.array([qw, qx, qy, qz]))
+        else:
+            rows["pos"].append(physics.data.qpos[a : a + 3].copy())
+            rows["quat"].append(physics.data.qpos[a + 3 : a + 7].copy())
         rows["ranges"].append(physics.ranges())
         sites = list(physics.index.site_ids)
         rows["origin"].append(physics.data.site_xpos[sites].copy())
@@ -233,6 +238,7 @@ def record_episode(
     steps: int = 600,
     task_config: TaskConfig | None = None,
     robot_config: RobotConfig | None = None,
+    fidelity: str = "wheeled",
 ) -> EpisodeTrace:
     """Trace the recorded episode of a controller: episode seed ``episode_seed(seed, "record", 0)``.
 
@@ -245,6 +251,7 @@ def record_episode(
         steps: Decisions in the episode (the paper's 600 by default).
         task_config: Task settings (defaults: the paper's); ``steps`` replaces its ``decisions``.
         robot_config: Robot settings.
+        fidelity: ``wheeled`` or ``planar``.
 
     Raises:
         ValueError: On a bad table, layout, arena, seed or step count.
@@ -260,6 +267,7 @@ def record_episode(
         arena_seed=arena_seed,
         task_config=cfg,
         robot_config=robot_config,
+        fidelity=fidelity,
     )
     return trace_episode(env, table)
 

@@ -23,13 +23,15 @@ WANDER = (0, 1, 2, 1, 2, 1, 2, 1, 1, 1, 2, 1, 2, 1, 2, 1)
 SHORT = TaskConfig(decisions=80)
 
 
+@pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
 @pytest.mark.parametrize("arena", ["maze", "box", "complex"])
-def test_fast_path_equals_the_dm_control_task(arena: str) -> None:
-    """Same seed and controller through env.step and through the engine: identical metrics,
-    trajectory, commands, percepts and collision steps (noise on, moving obstacles on)."""
+def test_fast_path_equals_the_dm_control_task(arena: str, fidelity: str) -> None:
+    """Same seed and controller through env.step and through the engine, in each fidelity:
+    identical metrics, trajectory, commands, percepts and collision steps (noise on, moving
+    obstacles on)."""
     config = TaskConfig(decisions=150)
-    env = tasks.load("explore", arena=arena, seed=9, task_config=config)
-    sim = Simulator(Scene(arena=arena, task=config))
+    env = tasks.load("explore", arena=arena, seed=9, task_config=config, fidelity=fidelity)
+    sim = Simulator(Scene(arena=arena, task=config, fidelity=fidelity))
     for episode in range(2):
         slow = tasks.run_table(env, WANDER)
         fast = sim.run(WANDER, episode_seed(9, "task", episode), full=True)

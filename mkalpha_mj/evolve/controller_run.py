@@ -48,6 +48,7 @@ from mkalpha_mj.evolve.steady_state import (
 )
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
 from mkalpha_mj.seeding import episode_seeds
 
@@ -84,6 +85,9 @@ class EvolutionConfig:
         task: Episode settings (noise, primitives, fitness weights).
         robot: Robot and physics settings.
         arena_config: Arena settings.
+        fidelity: The physics model of the fitness episodes, ``wheeled`` (the
+            reference, the default) or ``planar`` (:mod:`mkalpha_mj.planar`).
+        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
     """
 
     kind: str = "gp"
@@ -102,6 +106,8 @@ class EvolutionConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     arena_config: ArenaConfig = field(default_factory=ArenaConfig)
+    fidelity: str = "wheeled"
+    planar: PlanarConfig = field(default_factory=PlanarConfig)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -139,7 +145,16 @@ class EvolutionConfig:
 
     def scene(self) -> Scene:
         """The scene every fitness episode runs in."""
-        return Scene(self.layout, self.arena, self.arena_seed, self.task, self.robot, self.arena_config)
+        return Scene(
+            self.layout,
+            self.arena,
+            self.arena_seed,
+            self.task,
+            self.robot,
+            self.arena_config,
+            fidelity=self.fidelity,
+            planar=self.planar,
+        )
 
     def loop(self) -> SteadyStateConfig:
         """The steady-state loop's settings."""
@@ -169,6 +184,8 @@ def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
         values["task"] = TaskConfig(**values["task"])
         values["robot"] = RobotConfig(**values["robot"])
         values["arena_config"] = ArenaConfig(**values["arena_config"])
+        if "planar" in values:
+            values["planar"] = PlanarConfig(**values["planar"])
         return EvolutionConfig(**values)
     except (KeyError, TypeError) as exc:
         raise ValueError(f"config.json is not an evolution config ({exc})") from None
