@@ -19,6 +19,21 @@ Budgets: ``smoke`` (3 generation equivalents of tiny episodes, seconds: tests),
 ``quick`` (20 generation equivalents of full episodes, minutes: ``make demo``
 and the studies) and ``paper`` (1000 generation equivalents = 50,000
 evaluations of 10 x 600 decisions, the paper's GP budget).
+
+Two labelled choices of issue 13, each ``paper`` by default (the committed
+results were made with it, and its ``config.json`` is unchanged):
+
+* ``protocol``: ``paper`` (10 fixed training episodes) or ``resampled`` (fresh
+  episodes every generation equivalent, the reported best chosen on a fixed
+  validation set; :mod:`mkalpha_mj.evolve.controller_problems`). A
+  ``resampled`` run's ``best_controller.json`` is the validation champion, its
+  provenance gives ``validation_fitness`` and ``training_fitness``, and
+  ``history.csv`` gains ``count_rescored`` and ``validation_fitness``;
+* ``search``: ``paper`` (Table 3 as it stands) or ``strong``, ours: a
+  population of 100, reseeding after 200 evaluations without a new best
+  (which fires within ``quick``'s 1000; the paper's ``reseed_after`` is the
+  whole quick budget), and no two members with the same table
+  (``unique_tables``: a child repeating a member's table is bred again).
 """
 
 from __future__ import annotations
@@ -27,7 +42,7 @@ import csv
 import json
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -37,7 +52,7 @@ from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem
+from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
 from mkalpha_mj.evolve.steady_state import (
     CheckpointError,
     Progress,
@@ -51,7 +66,15 @@ from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
 from mkalpha_mj.seeding import episode_seeds
 
-__all__ = ["BUDGETS", "EvolutionConfig", "EvolutionResult", "load_config", "run_evolution"]
+__all__ = [
+    "BUDGETS",
+    "PROTOCOLS",
+    "SEARCHES",
+    "EvolutionConfig",
+    "EvolutionResult",
+    "load_config",
+    "run_evolution",
+]
 
 KINDS = ("gp", "nn")
 GENERATION = 50  # evaluations per generation equivalent (the population of Table 3)
@@ -60,6 +83,20 @@ BUDGETS: dict[str, dict[str, int]] = {
     "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
     "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
 }
+PROTOCOLS = ("paper", "resampled")
+SEARCHES = ("paper", "strong")
+STRONG_POPULATION = 100
+STRONG_RESEED_AFTER = 200
+"""The ``strong`` search: population 100 and reseeding after 200 evaluations (4 GE) without a new best."""
+_ADDED_DEFAULTS: dict[str, Any] = {
+    "protocol": "paper",
+    "validation_runs": 10,
+    "validate_top": 5,
+    "search": "paper",
+    "unique_tables": False,
+}
+"""Fields added after results were committed: left out of ``config.json`` at these values,
+so an earlier run's file still matches its config (and its checkpoint's fingerprint)."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +116,12 @@ class EvolutionConfig:
             never the worker count, so results do not depend on the machine).
         reseed_after: Evaluations without a new best before random reseeding (§4).
         checkpoint_every: Evaluations between checkpoints.
+        protocol: Training protocol: ``paper`` (fixed episodes) or ``resampled``.
+        validation_runs: Validation episodes (``resampled``).
+        validate_top: Members scored on validation at each GE boundary (``resampled``).
+        search: Which search settings the config came from: ``paper`` (Table 3) or
+            ``strong`` (ours; :meth:`preset` sets population, reseeding and ``unique_tables``).
+        unique_tables: Refuse a child whose table equals a member's (``strong``).
         gp: GP settings (Table 3).
         nn: Neural-network settings (Table 3, §5).
         task: Episode settings (noise, primitives, fitness weights).
@@ -97,6 +140,11 @@ class EvolutionConfig:
     batch_size: int = 10
     reseed_after: int = 1000
     checkpoint_every: int = 250
+    protocol: str = "paper"
+    validation_runs: int = 10
+    validate_top: int = 5
+    search: str = "paper"
+    unique_tables: bool = False
     gp: gp.GPConfig = field(default_factory=gp.GPConfig)
     nn: neural.NNConfig = field(default_factory=neural.NNConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -111,6 +159,15 @@ class EvolutionConfig:
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if self.runs < 1 or self.steps < 1:
             raise ValueError(f"runs and steps must be positive, got {self.runs} and {self.steps}")
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(f"unknown protocol {self.protocol!r}; choose {' or '.join(PROTOCOLS)}")
+        if self.search not in SEARCHES:
+            raise ValueError(f"unknown search {self.search!r}; choose {' or '.join(SEARCHES)}")
+        if self.validation_runs < 1 or self.validate_top < 1:
+            raise ValueError(
+                f"validation_runs and validate_top must be positive, got {self.validation_runs} "
+                f"and {self.validate_top}"
+            )
         if self.evaluations < self.population:
             raise ValueError(
                 f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
@@ -129,11 +186,20 @@ class EvolutionConfig:
         return self.gp.tournament_size if self.kind == "gp" else self.nn.tournament_size
 
     @classmethod
-    def preset(cls, kind: str, budget: str, **overrides: Any) -> EvolutionConfig:
-        """A budget preset with any field overridden."""
+    def preset(cls, kind: str, budget: str, search: str = "paper", **overrides: Any) -> EvolutionConfig:
+        """A budget preset, with the ``search`` settings (``paper`` or ``strong``), any field overridden."""
         if budget not in BUDGETS:
             raise ValueError(f"unknown budget {budget!r}; choose smoke, quick or paper")
-        values: dict[str, Any] = {"kind": kind, "budget": budget, **BUDGETS[budget]}
+        if search not in SEARCHES:
+            raise ValueError(f"unknown search {search!r}; choose {' or '.join(SEARCHES)}")
+        values: dict[str, Any] = {"kind": kind, "budget": budget, "search": search, **BUDGETS[budget]}
+        if search == "strong":
+            values.update(
+                reseed_after=STRONG_RESEED_AFTER,
+                unique_tables=True,
+                gp=gp.GPConfig(population_size=STRONG_POPULATION),
+                nn=neural.NNConfig(population=STRONG_POPULATION, tournament_size=STRONG_POPULATION // 10),
+            )
         values.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**values)
 
@@ -151,12 +217,22 @@ class EvolutionConfig:
             reseed_after=self.reseed_after,
             log_every=GENERATION,
             checkpoint_every=self.checkpoint_every,
+            unique_phenotypes=self.unique_tables,
         )
 
+    def resampling(self, seed: int) -> Resampling | None:
+        """The ``resampled`` protocol's settings for a run of ``seed`` (``None`` for ``paper``)."""
+        if self.protocol != "resampled":
+            return None
+        return Resampling(int(seed), self.runs, GENERATION, self.validation_runs, self.validate_top)
+
     def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
+        """The whole config as JSON-ready data (later fields left out at their defaults)."""
         data = asdict(self)
         data["gp"] = self.gp.to_dict()
+        for name, default in _ADDED_DEFAULTS.items():
+            if data[name] == default:
+                del data[name]
         return data
 
 
@@ -216,11 +292,16 @@ HISTORY_COLUMNS = (
 )
 
 
-def write_history(rows: list[dict[str, Any]], path: Path) -> None:
-    """``history.csv``: one row per generation equivalent, fixed columns."""
-    lines = [",".join(HISTORY_COLUMNS)]
+RESAMPLED_COLUMNS = ("count_rescored", "count_validated", "validation_fitness")
+"""Columns a ``resampled`` run's ``history.csv`` adds: re-scores, validations, the champion's fitness."""
+
+
+def write_history(rows: list[dict[str, Any]], path: Path, extra: Sequence[str] = ()) -> None:
+    """``history.csv``: one row per generation equivalent, fixed columns (and ``extra`` ones)."""
+    columns = (*HISTORY_COLUMNS, *extra)
+    lines = [",".join(columns)]
     for row in rows:
-        lines.append(",".join(_csv_value(row.get(c, "")) for c in HISTORY_COLUMNS))
+        lines.append(",".join(_csv_value(row.get(c, "")) for c in columns))
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
@@ -228,6 +309,16 @@ def _csv_value(value: Any) -> str:
     if isinstance(value, float):
         return repr(value) if math.isfinite(value) else str(value)
     return str(value)
+
+
+def _merge_validation(history: list[dict[str, Any]], log: Sequence[dict[str, Any]]) -> None:
+    """Put the champion's validation fitness (and validations done) on the history row of each GE."""
+    by_evaluations = {int(r["evaluations"]): r for r in log}
+    for row in history:
+        entry = by_evaluations.get(int(row["evaluations"]))
+        if entry is not None:
+            row["validation_fitness"] = entry["validation_fitness"]
+            row["count_validated"] = entry["count_validated"]
 
 
 def read_history(path: str | os.PathLike[str]) -> list[dict[str, str]]:
@@ -321,14 +412,15 @@ def run_evolution(
     scene = config.scene()
     layout = scene.sensor_layout
     seeds = episode_seeds(seed, "fitness", 0, config.runs)
+    resampling = config.resampling(seed)
     start = time.perf_counter()
     cache = FitnessCache()
     with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
         problem: GPProblem | NNProblem
         if config.kind == "gp":
-            problem = GPProblem(config.gp, ev, seeds, layout.n_sensors)
+            problem = GPProblem(config.gp, ev, seeds, layout.n_sensors, resampling)
         else:
-            problem = NNProblem(config.nn, ev, seeds, layout.n_sensors)
+            problem = NNProblem(config.nn, ev, seeds, layout.n_sensors, resampling)
         if not resume:
             problem.start_journal(out / "checkpoint")
 
@@ -357,32 +449,48 @@ def run_evolution(
             progress_fn=report,
             history_fn=on_row,
         )
+        best, best_fitness = result.best, result.best_fitness
+        extra_columns: tuple[str, ...] = ()
+        if resampling is not None:  # the reported best: the validation champion, the last GE validated too
+            problem.validate(result.population, result.fitness, result.evaluations)
+            _merge_validation(result.history, problem.validation_log)
+            best, best_fitness = problem.champion, problem.champion_validation
+            extra_columns = RESAMPLED_COLUMNS
         simulated = ev.timing.episodes_simulated
         cache.close()
-    write_history(result.history, out / "history.csv")
+    write_history(result.history, out / "history.csv", extra_columns)
     provenance = {
         "seed": int(seed),
         "budget": config.budget,
         "version": __version__,
         "kind": config.kind,
         "evaluations": result.evaluations,
-        "fitness": result.best_fitness,
+        "fitness": best_fitness,
         "arena": config.arena,
         "arena_seed": config.arena_seed,
         "runs": config.runs,
         "steps": config.steps,
         "scene": scene.key,
     }
+    if resampling is not None:
+        provenance.update(
+            protocol=config.protocol,
+            validation_fitness=problem.champion_validation,
+            training_fitness=problem.champion_training,
+            validation_runs=config.validation_runs,
+        )
+    if config.search != "paper":
+        provenance["search"] = config.search
     if config.kind == "gp":
-        controller = Controller.from_tree(result.best, layout, provenance)
+        controller = Controller.from_tree(best, layout, provenance)
     else:
-        controller = Controller.from_weights(result.best, layout, config.nn.hidden, provenance)
+        controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
     save_controller(controller, out / "best_controller.json")
     if record is not None:
         _record(record, config, int(seed), result.history, controller)
     return EvolutionResult(
         controller=controller,
-        fitness=result.best_fitness,
+        fitness=best_fitness,
         history=result.history,
         out_dir=out,
         evaluations=result.evaluations,

@@ -29,6 +29,19 @@ Details the paper leaves open, and what this loop does:
   individuals. Reseeded individuals count against the budget.
 * **Budget.** Evaluations are counted, including the initial population and
   reseeds; the run stops at exactly ``evaluations``.
+* **Unique phenotypes** (off in the paper's configuration; issue 13): with
+  ``unique_phenotypes`` the problem's ``phenotype(individual)`` (a controller's
+  table) must differ from every member's: a bred child that repeats one is
+  bred again (new tournaments), up to ``UNIQUE_TRIES`` times; one still a
+  repeat is evaluated (it counts) but refused entry. Random individuals
+  (initial population, reseeds) are redrawn up to ``UNIQUE_TRIES`` times and
+  then accepted, so the population stays full.
+* **Re-scoring** (a problem hook, for training episodes that change every
+  generation equivalent, issue 13): a problem with a ``rescore(population,
+  fitness, evaluations)`` method is asked at every ``log_every`` boundary; when
+  it answers evaluations (not ``None``) they replace the stored fitnesses, and
+  the best becomes the population's best on them. Re-scores do not count
+  against the budget (the problem logs them with ``count_`` extras).
 
 Randomness comes from one root seed split with :class:`numpy.random.SeedSequence`
 into independent streams (initialisation and reseeding, breeding, tournament
@@ -70,6 +83,8 @@ CHECKPOINT_FILE = "checkpoint.json"
 WORST_FITNESS = -math.inf
 SELECT_BLOCK = 4096
 """Tournament contestants drawn per numpy call (a constant: results depend on it)."""
+UNIQUE_TRIES = 20
+"""Re-breeds (or redraws) of an individual whose phenotype repeats a member's (``unique_phenotypes``)."""
 
 
 class CheckpointError(ValueError):
@@ -90,6 +105,8 @@ class SteadyStateConfig:
         log_every: Evaluations per history row (50 = one generation equivalent).
         checkpoint_every: Evaluations between checkpoints; ``None`` disables them.
         n_parents: Parents drawn per child (each by its own tournament).
+        unique_phenotypes: Refuse individuals whose ``problem.phenotype`` repeats a
+            member's (see the module docstring); off in the paper's configuration.
     """
 
     population_size: int
@@ -101,6 +118,7 @@ class SteadyStateConfig:
     log_every: int = 50
     checkpoint_every: int | None = None
     n_parents: int = 2
+    unique_phenotypes: bool = False
 
     def __post_init__(self) -> None:
         if self.population_size < 2:
@@ -331,6 +349,7 @@ def run(
     else:
         state = _initial_state(problem, config, seed)
         _emit_rows(state, config, history_fn, flush=False)
+        _maybe_rescore(problem, config, state)
         _maybe_checkpoint(state, config, ckpt_path, digest, problem, force=False, last=0)
 
     last_ckpt = state.evaluations
@@ -347,6 +366,7 @@ def run(
         finished = state.evaluations >= config.evaluations
         if finished or state.evaluations // config.log_every > len(state.history):
             _emit_rows(state, config, history_fn, flush=finished)
+            _maybe_rescore(problem, config, state)
         if progress_fn is not None:
             finite = state.fitness[np.isfinite(state.fitness)]
             progress_fn(
@@ -390,7 +410,9 @@ def _streams(
 
 def _initial_state(problem: Problem[G], config: SteadyStateConfig, seed: int) -> _State[G]:
     init_rng, breed_rng, select_rng = _streams(seed)
-    population = [problem.random_individual(init_rng, i) for i in range(config.population_size)]
+    population: list[G] = []
+    for i in range(config.population_size):
+        population.append(_new_random(problem, config, init_rng, i, population))
     results = problem.evaluate(population, 0)
     fitness = np.array([_clean_fitness(r.fitness) for r in results], dtype=float)
     extras = [dict(r.extras) for r in results]
@@ -425,33 +447,44 @@ def _breed_batch(problem: Problem[G], config: SteadyStateConfig, state: _State[G
     take = state.contestants.take
     breed = problem.breed
     rng = state.breed_rng
+    seen = _phenotypes(problem, population) if config.unique_phenotypes else None
     for _ in range(k):
-        drawn = take(n_drawn)
-        parents: list[G] = []
-        pf: list[float] = []
-        for start in range(0, n_drawn, size):
-            # one tournament: the fittest contestant wins, a tie goes to the one drawn first
-            best = drawn[start]
-            best_fit = fitness[best]
-            for c in drawn[start + 1 : start + size]:
-                f = fitness[c]
-                if f > best_fit:
-                    best, best_fit = c, f
-            parents.append(population[best])
-            pf.append(float(best_fit))
-        children.append(breed(parents, pf, fitness, rng))
+        for _try in range(UNIQUE_TRIES + 1 if seen is not None else 1):
+            drawn = take(n_drawn)
+            parents: list[G] = []
+            pf: list[float] = []
+            for start in range(0, n_drawn, size):
+                # one tournament: the fittest contestant wins, a tie goes to the one drawn first
+                best = drawn[start]
+                best_fit = fitness[best]
+                for c in drawn[start + 1 : start + size]:
+                    f = fitness[c]
+                    if f > best_fit:
+                        best, best_fit = c, f
+                parents.append(population[best])
+                pf.append(float(best_fit))
+            child = breed(parents, pf, fitness, rng)
+            if seen is None or _phenotype(problem, child) not in seen:
+                break
+        if seen is not None:
+            seen.add(_phenotype(problem, child))
+        children.append(child)
     results = problem.evaluate(children, state.evaluations)
     for child, res in zip(children, results, strict=True):
-        _insert(state, child, res)
+        _insert(state, child, res, problem if config.unique_phenotypes else None)
 
 
-def _insert(state: _State[G], child: G, res: Evaluation) -> None:
+def _insert(state: _State[G], child: G, res: Evaluation, unique: Problem[G] | None = None) -> None:
+    """Count the child and let it replace the worst (``unique``: refuse a repeated phenotype)."""
     fit = _clean_fitness(res.fitness)
     extras = dict(res.extras) if res.extras else {}
     state.evaluations += 1
     state.since_improvement += 1
     if extras:
         _count(state, extras)
+    if unique is not None and _phenotype(unique, child) in _phenotypes(unique, state.population):
+        state.row_counts["count_refused_repeats"] = state.row_counts.get("count_refused_repeats", 0) + 1
+        return
     worst = int(state.fitness.argmin())
     if fit >= state.fitness[worst]:
         state.population[worst] = child
@@ -466,7 +499,10 @@ def _reseed(problem: Problem[G], config: SteadyStateConfig, state: _State[G], ro
     n = max(1, min(room, round(config.reseed_fraction * config.population_size)))
     order = np.argsort(state.fitness, kind="stable")  # worst first
     slots = [int(i) for i in order[:n]]
-    newcomers = [problem.random_individual(state.init_rng, i) for i in slots]
+    keep = [g for i, g in enumerate(state.population) if i not in set(slots)]
+    newcomers: list[G] = []
+    for i in slots:
+        newcomers.append(_new_random(problem, config, state.init_rng, i, keep + newcomers))
     results = problem.evaluate(newcomers, state.evaluations)
     for slot, ind, res in zip(slots, newcomers, results, strict=True):
         fit = _clean_fitness(res.fitness)
@@ -480,6 +516,46 @@ def _reseed(problem: Problem[G], config: SteadyStateConfig, state: _State[G], ro
             state.best, state.best_fitness, state.best_extras = ind, fit, extras
     state.since_improvement = 0
     state.reseeds += 1
+
+
+def _phenotype(problem: Problem[G], individual: G) -> Any:
+    return problem.phenotype(individual)  # type: ignore[attr-defined]
+
+
+def _phenotypes(problem: Problem[G], population: Sequence[G]) -> set[Any]:
+    return {_phenotype(problem, g) for g in population}
+
+
+def _new_random(
+    problem: Problem[G], config: SteadyStateConfig, rng: np.random.Generator, index: int, others: Sequence[G]
+) -> G:
+    """A random individual; with ``unique_phenotypes`` redrawn while it repeats one of ``others``."""
+    ind = problem.random_individual(rng, index)
+    if config.unique_phenotypes:
+        seen = _phenotypes(problem, others)
+        for _ in range(UNIQUE_TRIES):
+            if _phenotype(problem, ind) not in seen:
+                break
+            ind = problem.random_individual(rng, index)
+    return ind
+
+
+def _maybe_rescore(problem: Problem[G], config: SteadyStateConfig, state: _State[G]) -> None:
+    """At a ``log_every`` boundary, let a problem with ``rescore`` re-score the population."""
+    rescore = getattr(problem, "rescore", None)
+    if rescore is None or state.evaluations % config.log_every or state.evaluations >= config.evaluations:
+        return
+    results = rescore(list(state.population), state.fitness.copy(), state.evaluations)
+    if results is None:
+        return
+    for i, res in enumerate(results):
+        state.fitness[i] = _clean_fitness(res.fitness)
+        state.extras[i] = dict(res.extras)
+        _count(state, state.extras[i])
+    best_i = int(np.argmax(state.fitness))
+    state.best = state.population[best_i]
+    state.best_fitness = float(state.fitness[best_i])
+    state.best_extras = dict(state.extras[best_i])
 
 
 def _count(state: _State[G], extras: Mapping[str, Any]) -> None:
@@ -525,6 +601,8 @@ def _fingerprint_digest(config: SteadyStateConfig, seed: int, fingerprint: Mappi
     loop = asdict(config)
     # checkpoint_every does not change results, so a run may resume with another value
     loop.pop("checkpoint_every", None)
+    if not loop.get("unique_phenotypes"):  # a setting added later: absent = off, old digests hold
+        loop.pop("unique_phenotypes", None)
     material = {"loop": loop, "seed": int(seed), "problem": fingerprint or {}}
     blob = json.dumps(material, sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()
