@@ -377,7 +377,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 @_register
 def _add_evolve(sub: Any) -> None:
     p = sub.add_parser("evolve", help="evolve a GP or neural controller (paper §4, §5)")
-    p.add_argument("kind", choices=["gp", "nn"], help="gp (equation trees) or nn (hybrid network)")
+    p.add_argument(
+        "kind",
+        choices=["gp", "nn", "climb"],
+        help="gp (equation trees), nn (hybrid network) or climb (hill climbing over tables, issue 13)",
+    )
     _common(p)
     p.add_argument("--out", "-o", default=None, help="run directory (default logs/evolve_<kind>)")
     p.add_argument(
@@ -401,6 +405,29 @@ def _add_evolve(sub: Any) -> None:
         "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
     )
     p.add_argument(
+        "--protocol",
+        choices=["paper", "resampled"],
+        default="paper",
+        help="training episodes: paper (10 fixed) or resampled (fresh every GE, best chosen on validation)",
+    )
+    p.add_argument(
+        "--search",
+        choices=["paper", "strong"],
+        default="paper",
+        help="paper (Table 3) or strong (ours: population 100, reseeding after 200, unique tables)",
+    )
+    p.add_argument(
+        "--start",
+        action="append",
+        default=[],
+        metavar="CONTROLLER.json",
+        help="climb: also climb from this controller's table (repeatable)",
+    )
+    p.add_argument("--no-hand", action="store_true", help="climb: do not start from the hand-written rule")
+    p.add_argument(
+        "--no-random-starts", action="store_true", help="climb: stop once the given starts are climbed"
+    )
+    p.add_argument(
         "--record",
         default=None,
         metavar="FILE.rrd",
@@ -414,13 +441,17 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
 
     from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
 
+    if args.kind == "climb":
+        return _cmd_climb(args)
     out = _out_path(args.resume or args.out or f"logs/evolve_{args.kind}")
     config = EvolutionConfig.preset(
         args.kind,
         args.budget,
+        search=args.search,
         layout=args.layout,
         evaluations=args.evaluations,
         checkpoint_every=args.checkpoint_every,
+        protocol=args.protocol,
     )
     if args.no_relational:
         config = replace(config, gp=replace(config.gp, relational=False))
@@ -444,6 +475,41 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     if result.controller.expr:
         print(f"expr: {result.controller.expr}")
     print(f"table: {''.join(map(str, result.controller.table))}")
+    print(out / "best_controller.json")
+    return 0
+
+
+def _cmd_climb(args: argparse.Namespace) -> int:
+    from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
+
+    if args.resume is not None:
+        raise CliError("a climb has no checkpoint to resume; run it again into a new --out")
+    out = _out_path(args.out or "logs/evolve_climb")
+    config = ClimbConfig.preset(
+        args.budget,
+        layout=args.layout,
+        evaluations=args.evaluations,
+        random_starts=not args.no_random_starts,
+    )
+    result = run_climb(
+        config,
+        args.seed,
+        out,
+        start_files=args.start,
+        hand=not args.no_hand,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        progress=_progress(not args.quiet),
+    )
+    if not args.quiet and sys.stderr.isatty():
+        sys.stderr.write("\n")
+    optimum = "a local optimum" if result.local_optimum else "not verified as a local optimum"
+    print(
+        f"best fitness {result.fitness:.3f} after {result.evaluations} evaluations "
+        f"({len(result.climbs)} climbs; {optimum})"
+    )
+    print(f"table: {''.join(map(str, result.table))}")
     print(out / "best_controller.json")
     return 0
 

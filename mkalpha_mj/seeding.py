@@ -21,7 +21,6 @@ PURPOSES = {
     "bench": 6,  # benchmark episodes
     "resampled": 7,  # training episodes of the `resampled` protocol, one set per generation equivalent
     "validation": 8,  # the held-out validation episodes of the `resampled` protocol
-    "climb": 9,  # random starting tables of the hill climber
 }
 
 

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
+from mkalpha_mj.controllers.table import reactive_table
 from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
 from mkalpha_mj.layout import SensorLayout, parse_layout
 
@@ -239,18 +240,8 @@ def reference_tables(
     n = 1 << lay.n_sensors
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
     randoms = [tuple(int(c) for c in rng.integers(0, 4, size=n)) for _ in range(random_tables)]
-    reactive = []
-    for p in range(n):
-        front = [a for k, a in enumerate(lay.angles_deg) if p >> k & 1 and math.cos(math.radians(a)) > 1e-9]
-        left = sum(1 for a in front if math.sin(math.radians(a)) > 1e-9)
-        right = sum(1 for a in front if math.sin(math.radians(a)) < -1e-9)
-        if not front:
-            reactive.append(0)  # nothing ahead: forward
-        elif left > right:
-            reactive.append(1)  # more on the left: turn right
-        else:
-            reactive.append(2)  # more on the right, only straight ahead, or balanced: turn left
-    return {"always_forward": [(0,) * n], "random_table": randoms, "hand_reactive": [tuple(reactive)]}
+    reactive = reactive_table(lay.angles_deg)
+    return {"always_forward": [(0,) * n], "random_table": randoms, "hand_reactive": [reactive]}
 
 
 def open_settings(config: EvolutionConfig) -> list[str]:

@@ -9,10 +9,11 @@ cache keys on, and what the robot stores.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["N_COMMANDS", "table_text", "validate_table"]
+__all__ = ["N_COMMANDS", "reactive_table", "table_text", "validate_table"]
 
 N_COMMANDS = 4
 
@@ -42,3 +43,24 @@ def validate_table(table: Sequence[Any] | Any, n_sensors: int) -> tuple[int, ...
 def table_text(table: Sequence[int]) -> str:
     """The table as one line of digits, percept 0 first (``mkalpha gp table``'s form)."""
     return "".join(str(int(c)) for c in table)
+
+
+def reactive_table(angles_deg: Sequence[float]) -> tuple[int, ...]:
+    """The hand-written reactive rule for sensors at ``angles_deg`` (bit k = sensor k).
+
+    Forward unless a front-half sensor (cos(angle) > 0) is triggered; then turn
+    away from the side with more triggered front sensors (left side: angles in
+    (0, 180) deg), turning left when they balance or only straight ahead fires.
+    """
+    out = []
+    for p in range(1 << len(angles_deg)):
+        front = [a for k, a in enumerate(angles_deg) if p >> k & 1 and math.cos(math.radians(a)) > 1e-9]
+        left = sum(1 for a in front if math.sin(math.radians(a)) > 1e-9)
+        right = sum(1 for a in front if math.sin(math.radians(a)) < -1e-9)
+        if not front:
+            out.append(0)  # nothing ahead: forward
+        elif left > right:
+            out.append(1)  # more on the left: turn right
+        else:
+            out.append(2)  # more on the right, only straight ahead, or balanced: turn left
+    return tuple(out)
