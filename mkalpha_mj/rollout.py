@@ -45,6 +45,7 @@ __all__ = [
     "evaluate_report",
     "mean_metrics",
     "run_chunk",
+    "score_unseen",
 ]
 
 
@@ -167,3 +168,37 @@ def evaluate_report(
         "failed_episodes": int(frame["failed"].sum()),
         "timing": frame.attrs["timing"],
     }
+
+
+def score_unseen(
+    controller: Controller | Sequence[int],
+    scene: Scene,
+    n_episodes: int,
+    seed: int,
+    backend: str = "serial",
+    workers: int | None = None,
+) -> pd.DataFrame:
+    """A controller on ``n_episodes`` test episodes of ``scene`` it never trained on (issue 13).
+
+    The episodes are ``episode_seed(seed, "evaluate", 0, r)``, those of the GP
+    studies' ``unseen.csv``: no training (``fitness``, ``resampled``) or
+    validation episode is among them. This is :func:`evaluate` on the scene's
+    own settings (task, robot, arena), one row per episode.
+    """
+    with Evaluator(scene, backend=backend, workers=workers) as ev:
+        return evaluate(
+            [controller],
+            scene.layout,
+            scene.arena,
+            n_episodes,
+            scene.task.decisions,
+            seed,
+            backend,
+            arena_seed=scene.arena_seed,
+            task=scene.task,
+            robot=scene.robot,
+            arena_config=scene.arena_config,
+            purpose="evaluate",
+            epoch=0,
+            evaluator=ev,
+        )

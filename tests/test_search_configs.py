@@ -217,3 +217,21 @@ def test_unknown_protocol_or_search_is_named() -> None:
         EvolutionConfig.preset("gp", "smoke", protocol="fresh")
     with pytest.raises(ValueError, match="search 'best'"):
         EvolutionConfig.preset("gp", "smoke", search="best")
+
+
+def test_score_unseen_uses_test_episodes_of_the_scene() -> None:
+    """score_unseen scores a controller on episode_seed(seed, "evaluate", 0, r) in the given
+    scene (its task's decisions included), none of them a training or validation episode, and
+    gives the same rows as rollout.evaluate on those settings."""
+    from mkalpha_mj.rollout import evaluate, score_unseen
+
+    config = EvolutionConfig.preset("gp", "smoke", steps=20)
+    scene = config.scene()
+    frame = score_unseen((0,) * 16, scene, 4, 9)
+    assert list(frame["seed"]) == list(episode_seeds(9, "evaluate", 0, 4))
+    assert (frame["decisions"] == 20).all()
+    res = EvolutionConfig.preset("gp", "smoke", protocol="resampled").resampling(9)
+    assert res is not None
+    assert not set(frame["seed"]) & (set(res.validation_seeds()) | set(episode_seeds(9, "fitness", 0, 10)))
+    again = evaluate([(0,) * 16], scene.layout, "maze", 4, 20, 9, "serial", task=scene.task)
+    assert frame.equals(again)
