@@ -235,3 +235,24 @@ def test_score_unseen_uses_test_episodes_of_the_scene() -> None:
     assert not set(frame["seed"]) & (set(res.validation_seeds()) | set(episode_seeds(9, "fitness", 0, 10)))
     again = evaluate([(0,) * 16], scene.layout, "maze", 4, 20, 9, "serial", task=scene.task)
     assert frame.equals(again)
+
+
+def test_cli_protocol_and_search_reach_the_run(tmp_path: Path) -> None:
+    """`mkalpha evolve gp --protocol resampled --search strong` runs with both: config.json names
+    them, the population is 100, and the best's provenance carries its validation fitness."""
+    from mkalpha_mj.cli import main
+
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit):  # argparse refuses an unknown protocol before anything runs
+        main(["-q", "evolve", "gp", "--protocol", "fresh", "--out", str(out)])
+    assert not out.exists()
+    args = ["-q", "evolve", "gp", "--budget", "smoke", "--backend", "serial", "--out", str(out)]
+    assert main([*args, "--protocol", "resampled", "--search", "strong", "--evaluations", "100"]) == 0
+    saved = json.loads((out / "config.json").read_text())["config"]
+    assert (saved["protocol"], saved["search"], saved["gp"]["population_size"]) == (
+        "resampled",
+        "strong",
+        100,
+    )
+    prov = load_controller(out / "best_controller.json").provenance
+    assert prov["protocol"] == "resampled" and prov["fitness"] == prov["validation_fitness"]
