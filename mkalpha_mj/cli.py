@@ -482,14 +482,13 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
 def _cmd_climb(args: argparse.Namespace) -> int:
     from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
 
-    if args.resume is not None:
-        raise CliError("a climb has no checkpoint to resume; run it again into a new --out")
-    out = _out_path(args.out or "logs/evolve_climb")
+    out = _out_path(args.resume or args.out or "logs/evolve_climb")
     config = ClimbConfig.preset(
         args.budget,
         layout=args.layout,
         evaluations=args.evaluations,
         random_starts=not args.no_random_starts,
+        checkpoint_every=args.checkpoint_every,
     )
     result = run_climb(
         config,
@@ -497,6 +496,7 @@ def _cmd_climb(args: argparse.Namespace) -> int:
         out,
         start_files=args.start,
         hand=not args.no_hand,
+        resume=args.resume is not None,
         backend=args.backend,
         workers=args.workers,
         address=args.address,

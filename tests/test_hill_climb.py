@@ -106,7 +106,8 @@ def test_same_seed_same_result_and_backends_agree() -> None:
 
 def test_cli_climb_writes_its_files(tmp_path: Path) -> None:
     """`mkalpha evolve climb` climbs from the hand rule and a committed GP best (in that order)
-    and writes config.json, history.csv, climbs.csv and a table controller file."""
+    and writes config.json, history.csv, climbs.csv and a table controller file; --resume of a
+    finished climb rewrites the same files, and a new climb into its directory is refused."""
     out = tmp_path / "climb"
     args = [
         "-q",
@@ -129,6 +130,10 @@ def test_cli_climb_writes_its_files(tmp_path: Path) -> None:
     assert json.loads((out / "config.json").read_text())["seed"] == 5
     history = list(csv.DictReader((out / "history.csv").open()))
     assert float(history[-1]["best_fitness"]) == best.provenance["fitness"]
+    files = {n: (out / n).read_bytes() for n in ("history.csv", "climbs.csv", "best_controller.json")}
+    assert main(["-q", "evolve", "climb", "--resume", str(out), "--backend", "serial"]) == 0  # already done
+    assert files == {n: (out / n).read_bytes() for n in files}
+    assert main([*args, "--out", str(out)]) == 2  # a new climb never overwrites one
 
 
 def test_cli_climb_refuses_a_start_of_another_layout(
@@ -146,3 +151,38 @@ def _with(table: Sequence[int], entry: int, command: int) -> tuple[int, ...]:
     out = list(table)
     out[entry] = command
     return tuple(out)
+
+
+def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
+    """A climb killed after its first checkpoint past 40 evaluations (mid-climb) and resumed
+    returns the same best, history, climbs and cache counts as one that ran through; a
+    checkpoint made under another budget is refused."""
+    from mkalpha_mj.evolve.steady_state import CheckpointError
+    from mkalpha_mj.rollout import FitnessCache
+
+    def climb(ev: Evaluator, **kw: object):  # type: ignore[no-untyped-def]
+        return hill_climb(ev, SEEDS, [("hand", HAND)], 150, 6, batch_size=4, checkpoint_every=20, **kw)  # type: ignore[arg-type]
+
+    with Evaluator(SCENE, backend="serial", cache=FitnessCache()) as ev:
+        full = climb(ev, checkpoint_dir=tmp_path / "full")
+
+    class KilledError(Exception):
+        pass
+
+    class Dying(Evaluator):
+        def fitness(self, tables, seeds):  # type: ignore[no-untyped-def]
+            if self.timing.episodes_simulated + self.timing.episodes_cached >= 47 * len(seeds):
+                raise KilledError
+            return super().fitness(tables, seeds)
+
+    with Dying(SCENE, backend="serial", cache=FitnessCache()) as ev, pytest.raises(KilledError):
+        climb(ev, checkpoint_dir=tmp_path / "cut")
+    saved = json.loads((tmp_path / "cut" / "checkpoint.json").read_text())
+    assert 40 <= saved["state"]["used"] < 47 and saved["state"]["climb"] is not None
+    with Evaluator(SCENE, backend="serial", cache=FitnessCache()) as ev:
+        resumed = climb(ev, checkpoint_dir=tmp_path / "cut", resume=True)
+    assert resumed == full
+    with Evaluator(SCENE, backend="serial") as ev, pytest.raises(CheckpointError, match="another climb"):
+        hill_climb(
+            ev, SEEDS, [("hand", HAND)], 151, 6, batch_size=4, checkpoint_dir=tmp_path / "cut", resume=True
+        )

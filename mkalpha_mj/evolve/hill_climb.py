@@ -29,13 +29,18 @@ GP or NN best of that run is from a table the landscape holds.
 The result is the best table, its training fitness, the history (evaluations ->
 best), every climb (start, end, evaluations, local optimum or not), and whether
 the best table's climb reached a local optimum (no one-entry change improves).
+The search checkpoints between batches (generator states, the scan under way and
+the fitness cache's journal length), and a resumed climb ends exactly as an
+uninterrupted one.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
+import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -51,7 +56,16 @@ from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import Evaluator, Scene
 
-__all__ = ["Climb", "ClimbConfig", "ClimbResult", "hill_climb", "neighbours", "run_climb"]
+__all__ = [
+    "Climb",
+    "ClimbConfig",
+    "ClimbResult",
+    "hill_climb",
+    "load_climb",
+    "neighbours",
+    "run_climb",
+    "start_tables",
+]
 
 CLIMB_BUDGETS: dict[str, dict[str, int]] = {
     "smoke": {"evaluations": 150, "runs": 2, "steps": 60},
@@ -60,6 +74,7 @@ CLIMB_BUDGETS: dict[str, dict[str, int]] = {
 }
 """The evolution budgets (:data:`mkalpha_mj.evolve.controller_run.BUDGETS`), so a climb and a GP
 run of the same budget spend the same evaluations on the same episodes."""
+CLIMB_CHECKPOINT_FORMAT = "mkalpha-climb-checkpoint/1"
 
 
 @dataclass(frozen=True)
@@ -76,6 +91,7 @@ class ClimbConfig:
         arena_seed: Which maze.
         batch_size: Neighbours scored per batch (see the module docstring).
         random_starts: Restart from random tables once the given starts are climbed.
+        checkpoint_every: Evaluations between checkpoints (results do not depend on it).
         task: Episode settings.
         robot: Robot and physics settings.
         arena_config: Arena settings.
@@ -90,6 +106,7 @@ class ClimbConfig:
     arena_seed: int = 0
     batch_size: int = 10
     random_starts: bool = True
+    checkpoint_every: int = 250
     task: TaskConfig = field(default_factory=TaskConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     arena_config: ArenaConfig = field(default_factory=ArenaConfig)
@@ -98,10 +115,10 @@ class ClimbConfig:
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose smoke, quick or paper")
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
-        if self.evaluations < 1 or self.runs < 1 or self.steps < 1 or self.batch_size < 1:
+        if min(self.evaluations, self.runs, self.steps, self.batch_size, self.checkpoint_every) < 1:
             raise ValueError(
-                "evaluations, runs, steps and batch_size must be positive, got "
-                f"{self.evaluations}, {self.runs}, {self.steps}, {self.batch_size}"
+                "evaluations, runs, steps, batch_size and checkpoint_every must be positive, got "
+                f"{self.evaluations}, {self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}"
             )
         if self.task.decisions != self.steps:
             object.__setattr__(self, "task", TaskConfig(**{**asdict(self.task), "decisions": self.steps}))
@@ -179,30 +196,208 @@ def neighbours(table: Sequence[int]) -> list[tuple[int, int]]:
     return [(i, c) for i in range(len(table)) for c in range(N_COMMANDS) if c != table[i]]
 
 
-class _Scorer:
-    """Scores tables on the training episodes, counting every table against the budget."""
+class _Climber:
+    """The search as a state machine of batches, so that it can be checkpointed between any two.
 
-    def __init__(self, evaluator: Evaluator, seeds: Sequence[int], budget: int) -> None:
+    ``step`` does one thing: score the next start, or score one batch of the
+    current scan. Everything it needs lives in plain attributes (JSON-ready through
+    :meth:`to_json`), generator states included.
+    """
+
+    def __init__(
+        self,
+        evaluator: Evaluator,
+        seeds: Sequence[int],
+        starts: Sequence[tuple[str, tuple[int, ...]]],
+        budget: int,
+        seed: int,
+        batch_size: int,
+        random_starts: bool,
+    ) -> None:
         self.evaluator = evaluator
         self.seeds = tuple(seeds)
+        self.starts = list(starts)
         self.budget = budget
-        self.used = 0
-        self.cached = 0
-        self.simulated = 0
+        self.batch_size = batch_size
+        self.random_starts = random_starts
+        self.n_entries = 1 << evaluator.scene.sensor_layout.n_sensors
+        order_ss, start_ss = np.random.SeedSequence(int(seed)).spawn(2)
+        self.order_rng = np.random.default_rng(order_ss)
+        self.start_rng = np.random.default_rng(start_ss)
+        self.used = self.cached = self.simulated = 0
+        self.next_start = self.n_random = 0
+        self.best_table: tuple[int, ...] | None = None
+        self.best_fitness = -math.inf
+        self.best_optimum = False
+        self.history: list[dict[str, Any]] = []
+        self.climbs: list[Climb] = []
+        self.climb: dict[str, Any] | None = None  # the climb under way
+        self.exhausted = False  # no start left (random_starts off)
 
     @property
-    def left(self) -> int:
-        return self.budget - self.used
+    def done(self) -> bool:
+        return self.used >= self.budget or self.exhausted
 
-    def __call__(self, tables: Sequence[tuple[int, ...]]) -> list[float]:
-        if len(tables) > self.left:
-            raise RuntimeError("hill climb: a batch would exceed the budget")  # a bug, not bad input
+    def _score(self, tables: Sequence[tuple[int, ...]]) -> list[float]:
         before = self.evaluator.timing.episodes_simulated
         scored = self.evaluator.fitness(tables, self.seeds)
         self.used += len(tables)
         self.cached += sum(self.evaluator.last_cached)
         self.simulated += self.evaluator.timing.episodes_simulated - before
         return [fit for fit, _ in scored]
+
+    def _note(self, table: tuple[int, ...], fit: float) -> bool:
+        if fit > self.best_fitness:
+            self.best_table, self.best_fitness = table, fit
+            self.history.append({"evaluations": self.used, "best_fitness": fit})
+            return True
+        return False
+
+    def step(self) -> None:
+        """Score the next start, or the next batch of the current scan."""
+        if self.climb is None:
+            self._begin()
+            return
+        c = self.climb
+        if c["order"] is None:  # a new scan of the current table's neighbours
+            c["options"] = [m for m in neighbours(c["current"]) if m != c["back"]]
+            c["order"] = [int(j) for j in self.order_rng.permutation(len(c["options"]))]
+            c["pos"] = 0
+        pos = c["pos"]
+        chunk = [
+            c["options"][j] for j in c["order"][pos : pos + min(self.batch_size, self.budget - self.used)]
+        ]
+        current = c["current"]
+        tables = [_changed(current, i, cmd) for i, cmd in chunk]
+        for (i, _cmd), table, fit in zip(chunk, tables, self._score(tables), strict=True):
+            if fit > c["current_fitness"]:  # first improvement in scan order
+                c.update(back=(i, current[i]), current=table, current_fitness=fit, moves=c["moves"] + 1)
+                c["best_here"] = self._note(table, fit) or c["best_here"]
+                c["order"] = None
+                return
+        c["pos"] = pos + len(chunk)
+        if c["pos"] >= len(c["order"]):
+            self._finish(optimum=True)
+
+    def _begin(self) -> None:
+        if self.next_start < len(self.starts):
+            label, start = self.starts[self.next_start]
+            self.next_start += 1
+        elif self.random_starts:
+            label = f"random_{self.n_random}"
+            start = tuple(int(x) for x in self.start_rng.integers(0, N_COMMANDS, size=self.n_entries))
+            self.n_random += 1
+        else:
+            self.exhausted = True
+            return
+        used_before = self.used
+        (fit,) = self._score([start])
+        self.climb = {
+            "label": label,
+            "start": start,
+            "start_fitness": fit,
+            "current": start,
+            "current_fitness": fit,
+            "moves": 0,
+            "back": None,  # the change that leads straight back to the previous table
+            "used_before": used_before,
+            "best_here": self._note(start, fit),
+            "options": None,
+            "order": None,
+            "pos": 0,
+        }
+
+    def _finish(self, optimum: bool) -> None:
+        c = self.climb
+        assert c is not None
+        if c["best_here"]:  # this climb found the best so far: it ends on it
+            self.best_optimum = optimum
+        elif c["current"] == self.best_table and optimum:  # reached again, and verified this time
+            self.best_optimum = True
+        self.climbs.append(
+            Climb(
+                c["label"],
+                c["start"],
+                c["start_fitness"],
+                c["current"],
+                c["current_fitness"],
+                c["moves"],
+                self.used - c["used_before"],
+                optimum,
+            )
+        )
+        self.climb = None
+
+    def result(self) -> ClimbResult:
+        """The outcome; a climb cut off by the budget is closed, not verified."""
+        if self.climb is not None:
+            self._finish(optimum=False)
+        assert self.best_table is not None
+        return ClimbResult(
+            table=self.best_table,
+            fitness=float(self.best_fitness),
+            local_optimum=self.best_optimum,
+            history=[dict(r) for r in self.history],
+            climbs=list(self.climbs),
+            evaluations=self.used,
+            episodes_cached=self.cached,
+            episodes_simulated=self.simulated,
+        )
+
+    # ------------------------------------------------------------------ checkpoints
+    def to_json(self) -> dict[str, Any]:
+        """The whole state, JSON-ready."""
+        climb = None
+        if self.climb is not None:
+            climb = {**self.climb, "start": list(self.climb["start"]), "current": list(self.climb["current"])}
+        return {
+            "used": self.used,
+            "cached": self.cached,
+            "simulated": self.simulated,
+            "next_start": self.next_start,
+            "n_random": self.n_random,
+            "best_table": None if self.best_table is None else list(self.best_table),
+            "best_fitness": repr(self.best_fitness),
+            "best_optimum": self.best_optimum,
+            "history": self.history,
+            "climbs": [asdict(c) for c in self.climbs],
+            "climb": climb,
+            "exhausted": self.exhausted,
+            "order_rng": self.order_rng.bit_generator.state,
+            "start_rng": self.start_rng.bit_generator.state,
+        }
+
+    def restore(self, data: dict[str, Any]) -> None:
+        """Continue from :meth:`to_json`'s answer."""
+
+        def tab(x: Sequence[int]) -> tuple[int, ...]:
+            return tuple(int(v) for v in x)
+
+        self.used, self.cached, self.simulated = (
+            int(data["used"]),
+            int(data["cached"]),
+            int(data["simulated"]),
+        )
+        self.next_start, self.n_random = int(data["next_start"]), int(data["n_random"])
+        self.best_table = None if data["best_table"] is None else tab(data["best_table"])
+        self.best_fitness = float(data["best_fitness"])
+        self.best_optimum = bool(data["best_optimum"])
+        self.history = [dict(r) for r in data["history"]]
+        self.climbs = [
+            Climb(**{**c, "start_table": tab(c["start_table"]), "table": tab(c["table"])})
+            for c in data["climbs"]
+        ]
+        climb = data["climb"]
+        if climb is not None:
+            climb = dict(climb)
+            climb["start"], climb["current"] = tab(climb["start"]), tab(climb["current"])
+            climb["back"] = None if climb["back"] is None else tuple(climb["back"])
+            if climb["options"] is not None:
+                climb["options"] = [tuple(m) for m in climb["options"]]
+        self.climb = climb
+        self.exhausted = bool(data["exhausted"])
+        self.order_rng.bit_generator.state = data["order_rng"]
+        self.start_rng.bit_generator.state = data["start_rng"]
 
 
 def hill_climb(
@@ -215,6 +410,10 @@ def hill_climb(
     batch_size: int = 10,
     random_starts: bool = True,
     progress_fn: Callable[[int, float], None] | None = None,
+    checkpoint_dir: str | os.PathLike[str] | None = None,
+    checkpoint_every: int | None = None,
+    resume: bool = False,
+    fingerprint: dict[str, Any] | None = None,
 ) -> ClimbResult:
     """First-improvement hill climbing over one-entry table changes, with restarts.
 
@@ -227,13 +426,23 @@ def hill_climb(
         batch_size: Neighbours scored per batch.
         random_starts: Restart from uniform random tables once ``starts`` are done.
         progress_fn: Called with (evaluations so far, best fitness) after every batch.
+        checkpoint_dir: Where ``checkpoint.json`` goes (atomically, every
+            ``checkpoint_every`` evaluations, at a batch boundary, and at the end).
+        checkpoint_every: Evaluations between checkpoints (``None``: only at the end).
+        resume: Continue from the checkpoint in ``checkpoint_dir``; the result is
+            that of an uninterrupted run.
+        fingerprint: JSON-ready description of the run's settings; a checkpoint made
+            under another one (or another seed, budget or starts) is refused.
 
     Returns:
         The best table and how it was found (see :class:`ClimbResult`).
 
     Raises:
         ValueError: On a bad table, budget or batch size.
+        CheckpointError: On resuming from a missing, corrupt or foreign checkpoint.
     """
+    from mkalpha_mj.evolve.steady_state import CheckpointError, atomic_write_text
+
     if evaluations < 1 or batch_size < 1:
         raise ValueError(f"evaluations and batch_size must be positive, got {evaluations} and {batch_size}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -242,80 +451,57 @@ def hill_climb(
     queue = [(str(label), validate_table(t, n_sensors)) for label, t in starts]
     if not queue and not random_starts:
         raise ValueError("hill climb needs a start: give starts or allow random_starts")
-    order_ss, start_ss = np.random.SeedSequence(int(seed)).spawn(2)
-    order_rng, start_rng = np.random.default_rng(order_ss), np.random.default_rng(start_ss)
-    score = _Scorer(evaluator, seeds, evaluations)
-    best_table: tuple[int, ...] | None = None
-    best_fitness = -np.inf
-    best_optimum = False
-    history: list[dict[str, Any]] = []
-    climbs: list[Climb] = []
-    n_random = 0
+    climber = _Climber(evaluator, seeds, queue, evaluations, int(seed), batch_size, random_starts)
+    material = {
+        "format": CLIMB_CHECKPOINT_FORMAT,
+        "seed": int(seed),
+        "seeds": list(climber.seeds),
+        "starts": [[label, list(t)] for label, t in queue],
+        "evaluations": evaluations,
+        "batch_size": batch_size,
+        "random_starts": random_starts,
+        "scene": evaluator.scene.key,
+        "run": fingerprint or {},
+    }
+    digest = hashlib.sha256(json.dumps(material, sort_keys=True, default=str).encode()).hexdigest()
+    ckpt = Path(checkpoint_dir) / "checkpoint.json" if checkpoint_dir is not None else None
+    cache = evaluator.cache
 
-    def note(table: tuple[int, ...], fit: float) -> bool:
-        nonlocal best_table, best_fitness
-        if fit > best_fitness:
-            best_table, best_fitness = table, fit
-            history.append({"evaluations": score.used, "best_fitness": fit})
-            return True
-        return False
+    def save() -> None:
+        if ckpt is None:
+            return
+        lines = cache.journal_lines() if cache is not None else 0
+        payload = {"format": CLIMB_CHECKPOINT_FORMAT, "fingerprint": digest, "cache_lines": lines}
+        atomic_write_text(ckpt, json.dumps({**payload, "state": climber.to_json()}))
 
-    while score.left > 0:
-        if queue:
-            label, start = queue.pop(0)
-        elif random_starts:
-            label = f"random_{n_random}"
-            start = tuple(int(c) for c in start_rng.integers(0, N_COMMANDS, size=1 << n_sensors))
-            n_random += 1
-        else:
-            break
-        used_before = score.used
-        (start_fit,) = score([start])
-        best_here = note(start, start_fit)
-        current, current_fit, moves = start, start_fit, 0
-        back: tuple[int, int] | None = None  # the change that leads back to the previous table
-        optimum = False
-        while score.left > 0:
-            options = [m for m in neighbours(current) if m != back]
-            order = order_rng.permutation(len(options))
-            moved = False
-            pos = 0
-            while pos < len(order) and score.left > 0:
-                chunk = [options[int(j)] for j in order[pos : pos + min(batch_size, score.left)]]
-                tables = [_changed(current, i, c) for i, c in chunk]
-                fits = score(tables)
-                for (i, _c), table, fit in zip(chunk, tables, fits, strict=True):
-                    if fit > current_fit:
-                        back = (i, current[i])
-                        current, current_fit, moves, moved = table, fit, moves + 1, True
-                        best_here = note(table, fit) or best_here
-                        break
-                if progress_fn is not None:
-                    progress_fn(score.used, float(best_fitness))
-                if moved:
-                    break
-                pos += len(chunk)
-            if not moved:
-                optimum = pos >= len(order)
-                break
-        if best_here:  # this climb found the best so far: it ends on it
-            best_optimum = optimum
-        elif current == best_table and optimum:  # reached again, and verified this time
-            best_optimum = True
-        climbs.append(
-            Climb(label, start, start_fit, current, current_fit, moves, score.used - used_before, optimum)
-        )
-    assert best_table is not None
-    return ClimbResult(
-        table=best_table,
-        fitness=float(best_fitness),
-        local_optimum=best_optimum,
-        history=history,
-        climbs=climbs,
-        evaluations=score.used,
-        episodes_cached=score.cached,
-        episodes_simulated=score.simulated,
-    )
+    if resume:
+        if ckpt is None or not ckpt.is_file():
+            raise CheckpointError(f"no climb checkpoint to resume at {ckpt}")
+        try:
+            payload = json.loads(ckpt.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise CheckpointError(f"checkpoint {ckpt} is corrupt ({exc.__class__.__name__})") from None
+        if not isinstance(payload, dict) or payload.get("fingerprint") != digest:
+            raise CheckpointError(f"checkpoint {ckpt} was made by another climb; start a new --out directory")
+        try:
+            climber.restore(payload["state"])
+            if cache is not None:
+                cache.attach_journal(ckpt.parent / "cache.jsonl", keep_lines=int(payload["cache_lines"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"checkpoint {ckpt} is corrupt: {exc}") from None
+    elif ckpt is not None and cache is not None:
+        cache.attach_journal(ckpt.parent / "cache.jsonl", keep_lines=0)
+    last = climber.used
+    while not climber.done:
+        climber.step()
+        if progress_fn is not None and climber.best_table is not None:
+            progress_fn(climber.used, float(climber.best_fitness))
+        if checkpoint_every is not None and climber.used // checkpoint_every > last // checkpoint_every:
+            save()
+            last = climber.used
+    result = climber.result()
+    save()
+    return result
 
 
 def _changed(table: tuple[int, ...], entry: int, command: int) -> tuple[int, ...]:
@@ -335,6 +521,60 @@ CLIMB_COLUMNS = (
 )
 
 
+def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[tuple[str, tuple[int, ...]]]]:
+    """The config, seed and starts of an existing climb directory (for ``--resume``)."""
+    from mkalpha_mj.evolve.steady_state import CheckpointError
+
+    path = Path(out_dir) / "config.json"
+    if not path.is_file():
+        raise CheckpointError(f"no climb to resume in {out_dir} (config.json is missing)")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        values = dict(data["config"])
+        values["task"] = TaskConfig(**values["task"])
+        values["robot"] = RobotConfig(**values["robot"])
+        values["arena_config"] = ArenaConfig(**values["arena_config"])
+        starts = [(str(label), tuple(int(c) for c in table)) for label, table in data["starts"]]
+        return ClimbConfig(**values), int(data["seed"]), starts
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path} is corrupt or not a climb's: {exc}") from None
+
+
+def start_tables(
+    layout: str, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
+) -> list[tuple[str, tuple[int, ...]]]:
+    """The starts of a climb: the hand-written rule, then each controller file in order.
+
+    A directory stands for every ``best_controller.json`` under it (sorted by path)
+    made for ``layout``; a file made for another layout is an error.
+    """
+    from mkalpha_mj.controllers.files import load_controller
+    from mkalpha_mj.controllers.table import reactive_table
+
+    lay = parse_layout(layout)
+    starts: list[tuple[str, tuple[int, ...]]] = []
+    if hand:
+        starts.append(("hand_reactive", reactive_table(lay.angles_deg)))
+    for f in start_files:
+        path = Path(f)
+        if path.is_dir():
+            files = sorted(path.rglob("best_controller.json"))
+            mine = [
+                (str(c), ctl.table)
+                for c, ctl in ((c, load_controller(c)) for c in files)
+                if ctl.layout.spec == lay.spec
+            ]
+            if not mine:
+                raise ValueError(f"no best_controller.json for layout {lay.spec} under {path}")
+            starts.extend(mine)
+            continue
+        controller = load_controller(path)
+        if controller.layout.spec != lay.spec:
+            raise ValueError(f"{path} is for layout {controller.layout.spec}, the climb's is {lay.spec}")
+        starts.append((str(path), controller.table))
+    return starts
+
+
 def run_climb(
     config: ClimbConfig,
     seed: int,
@@ -342,6 +582,7 @@ def run_climb(
     *,
     start_files: Sequence[str | os.PathLike[str]] = (),
     hand: bool = True,
+    resume: bool = False,
     backend: str = "process",
     workers: int | None = None,
     address: str | None = None,
@@ -349,59 +590,62 @@ def run_climb(
 ) -> ClimbResult:
     """``mkalpha evolve climb``: climb from the hand rule, controller files and random tables.
 
-    Writes ``config.json`` (config, seed, starts), ``history.csv`` (evaluations,
-    best_fitness at every new best), ``climbs.csv`` (one row per climb) and
-    ``best_controller.json`` (kind ``table``; provenance with ``fitness``,
-    ``local_optimum`` and ``evaluations``). There is no checkpoint: a climb is
-    re-run, not resumed, and a directory holding one is refused.
+    Writes ``config.json`` (config, seed, the start tables), ``history.csv``
+    (evaluations, best_fitness at every new best), ``climbs.csv`` (one row per
+    climb), ``best_controller.json`` (kind ``table``; provenance with
+    ``fitness``, ``local_optimum`` and ``evaluations``) and
+    ``checkpoint/checkpoint.json`` every ``config.checkpoint_every`` evaluations;
+    ``resume=True`` continues it and ends exactly as an uninterrupted climb.
 
     Args:
-        config: The run's settings.
+        config: The run's settings (ignored on resume: the saved one is used).
         seed: Root seed: training episodes ``episode_seeds(seed, "fitness", 0, runs)``
             (those of a GP run of the same seed), scan orders and random starts.
         out_dir: Run directory.
-        start_files: Controller files (GP/NN bests...) of the same layout to climb from.
+        start_files: Controller files or directories (see :func:`start_tables`).
         hand: Climb from the hand-written reactive rule first.
+        resume: Continue the checkpoint in ``out_dir`` (config, seed and starts from its
+            ``config.json``).
         backend: Evaluation backend; results do not depend on it.
         workers: Worker count for the backend.
         address: Ray cluster address (``ray`` backend).
         progress: Called with a one-line status after each batch.
     """
     from mkalpha_mj import __version__
-    from mkalpha_mj.controllers.files import Controller, load_controller, save_controller
-    from mkalpha_mj.controllers.table import reactive_table, table_text
-    from mkalpha_mj.evolve.steady_state import atomic_write_text
+    from mkalpha_mj.controllers.files import Controller, save_controller
+    from mkalpha_mj.controllers.table import table_text
+    from mkalpha_mj.evolve.steady_state import CheckpointError, atomic_write_text
     from mkalpha_mj.rollout import FitnessCache
     from mkalpha_mj.seeding import episode_seeds
 
     out = Path(out_dir)
-    if (out / "config.json").exists():
-        raise ValueError(f"{out} already holds a run; choose another --out")
+    if resume:
+        config, seed, starts = load_climb(out)
+    else:
+        if (out / "config.json").exists():
+            raise CheckpointError(
+                f"{out} already holds a run; use --resume to continue it or choose another --out"
+            )
+        starts = start_tables(config.layout, start_files, hand)
+        out.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "config": config.to_json(),
+            "seed": int(seed),
+            "starts": [[label, list(table)] for label, table in starts],
+            "version": __version__,
+        }
+        atomic_write_text(out / "config.json", json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
     scene = config.scene()
     layout = scene.sensor_layout
-    starts: list[tuple[str, Sequence[int]]] = []
-    if hand:
-        starts.append(("hand_reactive", reactive_table(layout.angles_deg)))
-    for f in start_files:
-        controller = load_controller(f)
-        if controller.layout.spec != layout.spec:
-            raise ValueError(f"{f} is for layout {controller.layout.spec}, the climb's is {layout.spec}")
-        starts.append((str(f), controller.table))
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {
-        "config": config.to_json(),
-        "seed": int(seed),
-        "starts": [label for label, _ in starts],
-        "version": __version__,
-    }
-    atomic_write_text(out / "config.json", json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
 
     def report(done: int, best: float) -> None:
         if progress is not None:
             progress(f"evolve climb: {done}/{config.evaluations} evaluations, best {best:.2f}")
 
     seeds = episode_seeds(seed, "fitness", 0, config.runs)
-    with Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address) as ev:
+    run_settings = {k: v for k, v in config.to_json().items() if k != "checkpoint_every"}
+    cache = FitnessCache()
+    with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
         result = hill_climb(
             ev,
             seeds,
@@ -411,7 +655,12 @@ def run_climb(
             batch_size=config.batch_size,
             random_starts=config.random_starts,
             progress_fn=report,
+            checkpoint_dir=out / "checkpoint",
+            checkpoint_every=config.checkpoint_every,
+            resume=resume,
+            fingerprint=run_settings,
         )
+        cache.close()
     lines = ["evaluations,best_fitness"] + [
         f"{r['evaluations']},{r['best_fitness']!r}" for r in result.history
     ]
