@@ -186,3 +186,18 @@ def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
         hill_climb(
             ev, SEEDS, [("hand", HAND)], 151, 6, batch_size=4, checkpoint_dir=tmp_path / "cut", resume=True
         )
+
+
+def test_a_directory_of_bests_gives_every_best_of_the_layout() -> None:
+    """--start DIR climbs from every best_controller.json under DIR made for the climb's layout,
+    sorted by path, after the hand rule; a directory with none for the layout is an error."""
+    from mkalpha_mj.evolve.hill_climb import start_tables
+
+    runs = COMMITTED.parents[2]  # .../runs/quick: three layouts, five seeds each
+    starts = start_tables("101000010000010", [runs])
+    assert starts[0] == ("hand_reactive", HAND)
+    labels = [label for label, _ in starts[1:]]
+    assert labels == sorted(labels) and len(labels) == 5 and all("/paper_ga/" in x for x in labels)
+    assert (str(COMMITTED), load_controller(COMMITTED).table) in starts
+    with pytest.raises(ValueError, match=r"no best_controller\.json for layout"):
+        start_tables("100000000000001", [runs], hand=False)
