@@ -33,7 +33,8 @@ results were made with it, and its ``config.json`` is unchanged):
   population of 100, reseeding after 200 evaluations without a new best
   (which fires within ``quick``'s 1000; the paper's ``reseed_after`` is the
   whole quick budget), and no two members with the same table
-  (``unique_tables``: a child repeating a member's table is bred again).
+  (``unique_tables``: a child repeating a member's table is bred again;
+  ``history.csv`` gains ``count_refused_repeats``, those refused after 20 tries).
 """
 
 from __future__ import annotations
@@ -456,6 +457,8 @@ def run_evolution(
             _merge_validation(result.history, problem.validation_log)
             best, best_fitness = problem.champion, problem.champion_validation
             extra_columns = RESAMPLED_COLUMNS
+        if config.unique_tables:  # children still repeating a member's table after UNIQUE_TRIES re-breeds
+            extra_columns += ("count_refused_repeats",)
         simulated = ev.timing.episodes_simulated
         cache.close()
     write_history(result.history, out / "history.csv", extra_columns)
