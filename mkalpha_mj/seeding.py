@@ -19,7 +19,9 @@ PURPOSES = {
     "record": 4,  # recorded episodes
     "online": 5,  # the on-line evolution's single long life
     "bench": 6,  # benchmark episodes
-    "fidelity": 7,  # the planar-against-wheeled validation (studies/fidelity.py)
+    "resampled": 7,  # training episodes of the `resampled` protocol, one set per generation equivalent
+    "validation": 8,  # the held-out validation episodes of the `resampled` protocol
+    "fidelity": 9,  # the planar-against-wheeled validation (studies/fidelity.py)
 }
 
 
