@@ -270,7 +270,11 @@ def _add_mjcf(sub: Any) -> None:
         help="genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
     )
     p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--robot-only", action="store_true", help="write the robot alone")
+    p.add_argument(
+        "--robot-only",
+        action="store_true",
+        help="write the robot alone, without a free joint, to attach to other models (as robot.xml)",
+    )
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
 

@@ -237,8 +237,9 @@ def _add_robot_defaults(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     ir.site.group = 4
 
 
-def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> None:
-    """Add the robot body, its actuators and its sensors to ``spec``."""
+def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig, free: bool = True) -> None:
+    """Add the robot body (with its free joint ``root`` when ``free``), its actuators and
+    its sensors to ``spec``."""
     _add_robot_defaults(spec, cfg)
     r = cfg.radius_m
     body_z = cfg.ground_clearance_m + cfg.height_m / 2
@@ -246,7 +247,11 @@ def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> N
     del grey
     spec.add_material(name="mkalpha_wheel", rgba=[0.1, 0.1, 0.1, 1.0])
     root = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0.0, 0.0, 0.0], childclass="mkalpha")
-    root.add_freejoint(name=ROOT_JOINT)
+    if free:
+        # The free joint takes the robot's own class: left to the default, MjSpec writes
+        # class="main" explicitly, which dm_control.mjcf cannot resolve once it namespaces
+        # the robot's classes on attach ("unknown default class name 'mkalpha/main'").
+        root.add_joint(name=ROOT_JOINT, type=mujoco.mjtJoint.mjJNT_FREE, default=spec.find_default("mkalpha"))
     root.add_geom(
         name="shell",
         default=spec.find_default("visual"),
@@ -353,13 +358,22 @@ def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     spec.compiler.degree = False
 
 
-def robot_spec(layout: SensorLayout, config: RobotConfig | None = None) -> mujoco.MjSpec:
-    """The robot alone, menagerie style (``models/mkalpha/robot.xml``)."""
+def robot_spec(
+    layout: SensorLayout, config: RobotConfig | None = None, free_joint: bool = False
+) -> mujoco.MjSpec:
+    """The robot alone, to compose into other scenes (``models/mkalpha/robot.xml``).
+
+    By default the robot has no free joint: the model it is attached to gives it one,
+    as dm_control does (``frame = arena.attach(robot); frame.add("freejoint")``), and as
+    ``MjSpec`` does (``body = frame.attach_body(...); body.add_freejoint()``): a free joint
+    inside the robot would sit below dm_control's attachment body, which MuJoCo refuses.
+    ``free_joint=True`` adds the robot's own (``root``), for loading the file alone.
+    """
     cfg = config or RobotConfig()
     spec = mujoco.MjSpec()
     spec.modelname = "mkalpha"
     _set_options(spec, cfg)
-    _add_robot(spec, layout, cfg)
+    _add_robot(spec, layout, cfg, free=free_joint)
     return spec
 
 
@@ -497,8 +511,16 @@ def scene_spec(
     arena: Arena,
     config: RobotConfig | None = None,
     placement: EpisodePlacement | None = None,
+    bodies_at_home: bool = True,
 ) -> mujoco.MjSpec:
     """Robot plus arena as one standalone scene, with a ``home`` keyframe.
+
+    With ``bodies_at_home`` the bodies themselves sit at the placement too, so ``qpos0`` is
+    the home pose (before its half-second settle) and loading the file alone shows a
+    sensible scene. :func:`build_model` compiles without it: MuJoCo computes a few solver
+    constants (``dof_invweight0``, ``body_invweight0``) at ``qpos0``, and moving it changes
+    them in the 12th digit, enough to change episodes bit for bit; with the bodies at the
+    origin every result stays what it was.
 
     Args:
         layout: Sensor layout of the robot.
@@ -515,6 +537,8 @@ def scene_spec(
     _add_robot(spec, layout, cfg)
     _add_arena(spec, arena)
     where = placement or place_episode(arena, np.random.default_rng(arena.seed))
+    if bodies_at_home:
+        _place_bodies(spec, arena, where)
     model = spec.compile()
     index = index_model(model, layout, arena)
     data = mujoco.MjData(model)
@@ -528,11 +552,27 @@ def scene_spec(
     return spec
 
 
+def _place_bodies(spec: mujoco.MjSpec, arena: Arena, placement: EpisodePlacement) -> None:
+    """Write ``placement`` (before settling) into the bodies' own positions, so that the
+    model's ``qpos0`` and mocap reset are the home pose: a viewer or ``mj_forward`` on the
+    bare model shows the robot and the obstacles where the ``home`` keyframe has them, not
+    all at the origin. Episodes do not depend on it: :func:`apply_placement` resets the
+    data and then sets every placed coordinate."""
+    robot = spec.body(ROBOT_BODY)
+    robot.pos = [float(placement.robot_xy[0]), float(placement.robot_xy[1]), 0.0]
+    robot.quat = _quat_z(float(placement.robot_yaw))
+    for i, obs in enumerate(arena.obstacles):
+        body = spec.body(obs.name)
+        x, y = placement.obstacle_xy[i]
+        body.pos = [float(x), float(y), obs.height / 2]
+        body.quat = _quat_z(float(placement.obstacle_yaw[i]))
+
+
 def build_model(
     layout: SensorLayout, arena: Arena, config: RobotConfig | None = None
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the scene and index its parts."""
-    model = scene_spec(layout, arena, config).compile()
+    """Compile the scene and index its parts (bodies at the origin: see :func:`scene_spec`)."""
+    model = scene_spec(layout, arena, config, bodies_at_home=False).compile()
     return model, index_model(model, layout, arena)
 
 

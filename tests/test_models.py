@@ -128,13 +128,113 @@ def test_models_directory_has_no_drift() -> None:
 
 
 @pytest.mark.parametrize("arena", ARENA_NAMES)
-def test_menagerie_scenes_load_with_their_includes(arena: str) -> None:
-    """models/mkalpha/scene_<arena>.xml includes robot.xml and the arena, and steps cleanly."""
+def test_menagerie_scenes_load_alone_and_step_cleanly(arena: str) -> None:
+    """models/mkalpha/scene_<arena>.xml loads by itself, has its cameras and keyframe, and steps cleanly."""
     model = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "mkalpha" / f"scene_{arena}.xml"))
     for name in ("top", "follow"):
         assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) >= 0
     assert model.nkey == 1
     data = _step_random(model, 1.0, seed=3)
+    assert all(w.number == 0 for w in data.warning)
+
+
+def _touching(model: mujoco.MjModel, data: mujoco.MjData) -> set[tuple[str, str]]:
+    return {
+        tuple(sorted((model.geom(c.geom1).name, model.geom(c.geom2).name)))  # type: ignore[misc]
+        for c in data.contact[: data.ncon]
+    }
+
+
+@pytest.mark.parametrize("arena", ARENA_NAMES)
+def test_scene_qpos0_is_the_home_pose(arena: str) -> None:
+    """The bare scene file (no keyframe loaded) puts the robot and the obstacles at the home
+    placement: mj_forward finds only floor contacts (none of the bumper, a wall or an
+    obstacle), qpos0 matches the home keyframe up to its settle, and 80 steps leave the
+    robot where it was (on main, everything sat at the origin and the robot was pushed out)."""
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "mkalpha" / f"scene_{arena}.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    for c in data.contact[: data.ncon]:
+        assert floor in (c.geom1, c.geom2), _touching(model, data)
+    key = model.key("home")
+    np.testing.assert_allclose(model.qpos0[:2], key.qpos[:2], atol=1e-9)  # the settle only sinks it
+    np.testing.assert_allclose(model.qpos0[2], 0.0, atol=1e-12)
+    assert abs(key.qpos[2]) < 1e-3
+    if model.nmocap:
+        np.testing.assert_allclose(data.mocap_pos.ravel(), key.mpos, atol=1e-9)
+        np.testing.assert_allclose(data.mocap_quat.ravel(), key.mquat, atol=1e-9)
+    start = data.qpos[:2].copy()
+    mujoco.mj_step(model, data, 80)
+    assert np.linalg.norm(data.qpos[:2] - start) < 1e-3
+    assert all(w.number == 0 for w in data.warning)
+
+
+def test_simulation_model_keeps_bodies_at_the_origin_and_the_file_agrees() -> None:
+    """build_model (every episode's model) compiles with the bodies at the origin, so its
+    solver constants and hence all results are those of main; the written scene (bodies at
+    home) gives the same maze state to 1e-6 after placing another pose (it differs only
+    in constants MuJoCo computes at qpos0, in the 12th digit; loose objects amplify that)."""
+    from mkalpha_mj.arenas import place_episode
+
+    layout = SensorLayout.from_genome(PAPER_GENOME)
+    arena = build_arena("maze", 0)  # fixed and moving obstacles
+    sim, index = mjcf.build_model(layout, arena)
+    assert np.all(sim.qpos0[:2] == 0.0) and np.all(sim.body_pos[index.chassis_body] == 0.0)
+    written = mujoco.MjModel.from_xml_string(mjcf.scene_spec(layout, arena).to_xml())
+    assert np.linalg.norm(written.qpos0[:2]) > 0.1
+    placement = place_episode(arena, np.random.default_rng(12))
+    states = []
+    for model in (sim, written):
+        data = mujoco.MjData(model)
+        mjcf.apply_placement(model, data, mjcf.index_model(model, layout, arena), arena, placement)
+        mujoco.mj_step(model, data, 40)
+        states.append(np.concatenate([data.qpos, data.qvel, data.mocap_pos.ravel(), data.sensordata]))
+    np.testing.assert_allclose(states[0], states[1], atol=1e-6)
+
+
+def test_robot_xml_attaches_with_dm_control_mjcf() -> None:
+    """dm_control.mjcf composes models/mkalpha/robot.xml into another model: attach, give the
+    attachment frame a free joint, compile with mjcf.Physics, and the robot rests on the floor
+    with its namespaced sensors (on main: "unknown default class name 'mkalpha/main'")."""
+    from dm_control import mjcf as dm_mjcf
+
+    arena = dm_mjcf.RootElement(model="arena")
+    arena.option.timestep = 0.025
+    arena.option.integrator = "implicitfast"
+    arena.worldbody.add("geom", name="floor", type="plane", size=[1, 1, 0.1], contype=1, conaffinity=1)
+    robot = dm_mjcf.from_path(str(ROOT / "models" / "mkalpha" / "robot.xml"))
+    frame = arena.worldbody.attach(robot)
+    frame.pos = [0.3, -0.2, 0.0]
+    frame.add("freejoint")
+    physics = dm_mjcf.Physics.from_mjcf_model(arena)
+    physics.step(40)
+    assert physics.model.nsensor == 5
+    assert physics.named.data.sensordata["mkalpha/ir0"].shape == (1,)
+    xy = physics.named.data.xpos["mkalpha/mkalpha"][:2]
+    np.testing.assert_allclose(xy, [0.3, -0.2], atol=1e-3)
+    assert abs(physics.named.data.xpos["mkalpha/mkalpha"][2]) < 1e-3
+
+
+def test_robot_xml_attaches_with_mjspec() -> None:
+    """MuJoCo's own MjSpec.attach composes robot.xml into a frame of another spec; with a free
+    joint added, the robot drives forward under its motors."""
+    parent = mujoco.MjSpec()
+    parent.option.timestep = 0.025
+    parent.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    parent.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
+    child = mujoco.MjSpec.from_file(str(ROOT / "models" / "mkalpha" / "robot.xml"))
+    frame = parent.worldbody.add_frame(pos=[0.1, 0.2, 0.0])
+    body = frame.attach_body(child.body(mjcf.ROBOT_BODY), "r1/", "")
+    body.add_freejoint(name="r1/root")
+    model = parent.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "r1/ir0") >= 0
+    for name in ("r1/left_wheel_motor", "r1/right_wheel_motor"):
+        data.actuator(name).ctrl = 2.0  # rad of wheel: about 3 cm forward
+    mujoco.mj_step(model, data, 40)
+    assert data.qpos[0] > 0.1 + 0.02 and abs(data.qpos[1] - 0.2) < 0.01
     assert all(w.number == 0 for w in data.warning)
 
 

@@ -31,7 +31,6 @@
 
   <worldbody>
     <body name="mkalpha" childclass="mkalpha">
-      <joint name="root" class="main" type="free"/>
       <geom name="shell" class="visual" size="0.05 0.05" pos="0 0 0.055" type="cylinder" mass="0.12" material="mkalpha_shell"/>
       <geom name="battery" class="visual" size="0.03 0.025 0.012" pos="0 0 0.019" type="box" rgba="0.2 0.2 0.25 1" mass="0.18"/>
       <geom name="nose" class="visual" size="0.01 0.004 0.002" pos="0.038 0 0.107" type="box" rgba="0.9 0.2 0.2 1"/>
