@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -121,6 +122,24 @@ def _gp_stream_hit_rate(scene: Scene, evaluations: int, seed: int, workers: int)
         return cache.hit_rate, cache.lookups
 
 
+def ga_figures(quick: bool, say: Callable[[str], None]) -> dict[str, float | None]:
+    """``ga_evals_per_s`` and ``ga_vs_deap``; without DEAP (only in the ``test`` extra) a
+    one-line note on stderr and ``ga_vs_deap`` None."""
+    from mkalpha_mj.evolve import sensors_ga
+
+    try:
+        import deap  # noqa: F401
+    except ImportError:
+        with_deap = False
+        print("mkalpha bench: deap is not installed (pip install deap): ga_vs_deap skipped", file=sys.stderr)
+    else:
+        with_deap = True
+        say("bench: sensor GA against DEAP")
+    return sensors_ga.benchmark(
+        evaluations=5000 if quick else 20000, rounds=2 if quick else 5, with_deap=with_deap
+    )
+
+
 def run(
     seed: int = 0,
     quick: bool = False,
@@ -139,7 +158,7 @@ def run(
 
     from mkalpha_mj import tasks
 
-    env = tasks.load("explore", layout=scene.layout, arena=scene.arena, seed=seed)
+    env = tasks.explore(layout=scene.layout, arena=scene.arena, seed=seed)
     raw, raw_decision, closed, dmc = [], [], [], []
     for r in range(rounds):
         say(f"bench: physics round {r + 1}/{rounds}")
@@ -180,10 +199,7 @@ def run(
     stream_scene = scene if not quick else Scene(task=scene.task.__class__(decisions=60))
     hit_rate, lookups = _gp_stream_hit_rate(stream_scene, 150 if quick else 1000, seed, n_workers)
     effective = en / max(1e-9, 1.0 - hit_rate)
-    from mkalpha_mj.evolve import sensors_ga
-
-    say("bench: sensor GA against DEAP")
-    ga = sensors_ga.benchmark(evaluations=5000 if quick else 20000, rounds=2 if quick else 5)
+    ga = ga_figures(quick, say)
     return {
         "raw_steps_per_s": raw_med,
         "closed_loop_steps_per_s": closed_med,

@@ -6,14 +6,23 @@ that returns the model, a :class:`Physics` with small named read accessors, the
 by :func:`load`::
 
     from mkalpha_mj import tasks
-    env = tasks.load("explore", layout="101000010000010", arena="maze", seed=0)
+    env = tasks.load("mkalpha", "explore", task_kwargs={"random": 0})
     timestep = env.reset()
     while not timestep.last():
         timestep = env.step(0)          # a command 0..3
 
+``SUITE`` holds one task per arena, each with a noiseless twin: ``explore`` (the
+paper's training maze), ``explore_box``, ``explore_complex``, and
+``explore_noiseless``, ``explore_box_noiseless``, ``explore_complex_noiseless``.
+:func:`load` takes dm_control.suite.load's arguments; ``task_kwargs`` go to
+:func:`explore`, the factory the library itself calls (``layout``, ``arena_seed``,
+``task_config``, ...).
+
 **Observation**: ``percepts``, the noisy digital percept of each sensor (0/1,
-layout order), and ``ranges``, the raw rangefinder readings in metres
-(negative or the cutoff when nothing is seen). **Action**: one command 0..3
+layout order; bounded 0..1), and ``ranges``, the rangefinder readings in metres
+(bounded 0..cutoff; **the cutoff, 0.1 m, when nothing is in range**: MuJoCo
+reports -cutoff or +cutoff there, depending on whether a surface lies beyond
+it). **Action**: one command, ``DiscreteArray(4)``: 0..3
 (0 forward, 1 turn right, 2 turn left, 3 backward), executed as a motion
 primitive over one decision period (:mod:`mkalpha_mj.episode`). **Reward**:
 newly covered area cells times ``area_weight`` minus ``collision_penalty`` per
@@ -22,9 +31,12 @@ pose in the free area with random heading; obstacles re-placed; all drawn
 from the episode seed. **Termination**: none; an episode lasts ``decisions``
 steps (600).
 
-Episode ``k`` of a task made with ``seed`` uses the episode seed
-``episode_seed(seed, "task", k)`` (:mod:`mkalpha_mj.seeding`); :meth:`Explore.seek`
-replays any episode.
+**Seeds** (``random``, as in the suite, or ``seed``). With an integer, episode
+``k`` uses the episode seed ``episode_seed(seed, "task", k)``
+(:mod:`mkalpha_mj.seeding`) and :meth:`Explore.seek` replays any episode. With a
+``numpy.random.RandomState``, each reset draws its episode seed from it, and so
+does any reset after a wrapper replaced the task's ``random`` state (as
+shimmy's ``reset(seed=...)`` does): reseeding that state reproduces the episode.
 """
 
 from __future__ import annotations
@@ -66,8 +78,9 @@ from mkalpha_mj.mjcf import (
 )
 from mkalpha_mj.seeding import episode_seed
 
-__all__ = ["SUITE", "Explore", "Physics", "get_model", "load"]
+__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "get_model", "load"]
 
+DOMAIN = "mkalpha"
 SUITE = containers.TaggedTasks()
 
 
@@ -131,14 +144,22 @@ class Explore(base.Task):
         arena: Arena,
         task: TaskConfig | None = None,
         robot: RobotConfig | None = None,
-        seed: int = 0,
+        seed: int | np.random.RandomState = 0,
     ) -> None:
-        super().__init__(random=0)  # base.Task's RandomState is never used
+        if isinstance(seed, np.random.RandomState):
+            super().__init__(random=seed)
+            self.seed: int | None = None
+            self._own_random: np.random.RandomState | None = None
+        else:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+                raise ValueError(f"seed (random) must be an integer or a numpy RandomState, got {seed!r}")
+            super().__init__(random=np.random.RandomState(0))
+            self.seed = int(seed)
+            self._own_random = self.random  # replaced by a wrapper's reseed: draw from that
         self.layout = layout
         self.arena = arena
         self.config = task or TaskConfig()
         self.robot = robot or RobotConfig()
-        self.seed = int(seed)
         self._step, self._per_deg = wheel_increments(self.config, self.robot)
         self._next_episode = 0
         self._draws: EpisodeDraws | None = None
@@ -147,16 +168,29 @@ class Explore(base.Task):
 
     # ----------------------------------------------------------- episode control
     def seek(self, episode: int) -> None:
-        """Make the next reset start episode ``episode`` of this task's seed."""
+        """Make the next reset start episode ``episode`` of this task's integer seed."""
         if episode < 0:
             raise ValueError(f"episode index must be >= 0, got {episode}")
+        if self._draws_from_random():
+            raise ValueError("seek needs a task made with an integer seed; reseed its RandomState instead")
         self._next_episode = int(episode)
+
+    def _draws_from_random(self) -> bool:
+        return self.seed is None or self.random is not self._own_random
+
+    def episode_seed(self) -> int:
+        """The seed of the next episode: from the integer seed's sequence, or drawn from
+        the task's ``random`` state (see the module docstring). Advances to the next one."""
+        self.episode = self._next_episode
+        self._next_episode += 1
+        if self._draws_from_random():
+            return int(self.random.randint(0, 2**63 - 1, dtype=np.int64))
+        assert self.seed is not None
+        return episode_seed(self.seed, "task", self.episode)
 
     def initialize_episode(self, physics: Physics) -> None:
         """Place robot and obstacles from the next episode seed; reset the metrics."""
-        self.episode = self._next_episode
-        self._next_episode += 1
-        seed = episode_seed(self.seed, "task", self.episode)
+        seed = self.episode_seed()
         self._draws = draw_episode(self.arena, self.layout.n_sensors, self.config, seed)
         apply_placement(physics.model.ptr, physics.data.ptr, physics.index, self.arena, self._draws.placement)
         self._t = 0
@@ -184,9 +218,17 @@ class Explore(base.Task):
         return self._percept
 
     # ----------------------------------------------------------------- the step
-    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+    def action_spec(self, physics: Physics) -> specs.DiscreteArray:
         """One command, 0..3."""
-        return specs.BoundedArray(shape=(), dtype=np.int64, minimum=0, maximum=3, name="command")
+        return specs.DiscreteArray(num_values=4, dtype=np.int64, name="command")
+
+    def observation_spec(self, physics: Physics) -> collections.OrderedDict[str, specs.BoundedArray]:
+        """``percepts`` in 0..1 and ``ranges`` in 0..cutoff, one entry per sensor."""
+        n = self.layout.n_sensors
+        return collections.OrderedDict(
+            percepts=specs.BoundedArray((n,), np.float64, 0.0, 1.0, name="percepts"),
+            ranges=specs.BoundedArray((n,), np.float64, 0.0, self.robot.sensor_cutoff_m, name="ranges"),
+        )
 
     def before_step(self, action: Any, physics: Physics) -> None:
         """Execute the command as the paper's motion primitive; move the obstacles."""
@@ -230,9 +272,13 @@ class Explore(base.Task):
             self._percept = self._noisy_percept(physics)
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict[str, np.ndarray]:
-        """``percepts`` (noisy bits, layout order) and ``ranges`` (metres)."""
+        """``percepts`` (noisy bits, layout order) and ``ranges`` (metres; the cutoff when
+        nothing is in range)."""
         bits = np.array([(self._percept >> k) & 1 for k in range(self.layout.n_sensors)], dtype=float)
-        return collections.OrderedDict(percepts=bits, ranges=physics.ranges())
+        cutoff = self.robot.sensor_cutoff_m
+        raw = physics.ranges()
+        ranges = np.where((raw < 0) | (raw > cutoff), cutoff, raw)
+        return collections.OrderedDict(percepts=bits, ranges=ranges)
 
     def get_reward(self, physics: Physics) -> float:
         """New area minus the collision penalty of this decision."""
@@ -289,7 +335,6 @@ def make_physics(layout: SensorLayout, arena: Arena, robot: RobotConfig | None =
     return physics
 
 
-@SUITE.add("benchmarking")
 def explore(
     layout: str | SensorLayout = "101000010000010",
     arena: str | Arena = "maze",
@@ -299,14 +344,19 @@ def explore(
     robot_config: RobotConfig | None = None,
     arena_config: ArenaConfig | None = None,
     environment_kwargs: dict[str, Any] | None = None,
+    random: int | np.random.RandomState | None = None,
 ) -> control.Environment:
-    """The explore task in one arena (the paper's training maze by default)."""
+    """The explore task in one arena (the paper's training maze by default).
+
+    ``random`` (the suite's name), when given, replaces ``seed``: an integer is the
+    same as ``seed``, a ``RandomState`` draws each episode's seed from itself.
+    """
     lay = parse_layout(layout)
     scene = arena if isinstance(arena, Arena) else build_arena(arena, arena_seed, arena_config)
     task_cfg = task_config or TaskConfig()
     robot_cfg = robot_config or RobotConfig()
     physics = make_physics(lay, scene, robot_cfg)
-    task = Explore(lay, scene, task_cfg, robot_cfg, seed=seed)
+    task = Explore(lay, scene, task_cfg, robot_cfg, seed=seed if random is None else random)
     n = substeps(task_cfg, robot_cfg)
     time_limit = (task_cfg.decisions - 0.5) * task_cfg.decision_period_s
     return control.Environment(
@@ -319,11 +369,59 @@ def explore(
     )
 
 
-def load(name: str, **kwargs: Any) -> control.Environment:
-    """A task of this domain by name (``explore``)."""
-    if name not in SUITE:
-        raise ValueError(f"unknown task {name!r}; choose one of {', '.join(SUITE)}")
-    return SUITE[name](**kwargs)
+def _suite_task(arena: str, noisy: bool) -> Any:
+    def factory(
+        random: int | np.random.RandomState | None = None,
+        environment_kwargs: dict[str, Any] | None = None,
+        **task_kwargs: Any,
+    ) -> control.Environment:
+        cfg = task_kwargs.pop("task_config", None) or TaskConfig()
+        return explore(
+            arena=task_kwargs.pop("arena", arena),
+            task_config=cfg if noisy else cfg.noiseless(),
+            environment_kwargs=environment_kwargs,
+            random=random,
+            **task_kwargs,
+        )
+
+    name = "explore" + ("" if arena == "maze" else f"_{arena}") + ("" if noisy else "_noiseless")
+    factory.__name__ = factory.__qualname__ = name
+    factory.__doc__ = (
+        f"The explore task in the {arena} arena"
+        + (" with the paper's noise." if noisy else " without noise (percepts and commands exact).")
+    )
+    return factory
+
+
+for _arena in ("maze", "box", "complex"):
+    for _noisy in (True, False):
+        SUITE.add("benchmarking" if _noisy else "noiseless")(_suite_task(_arena, _noisy))
+
+
+def load(
+    domain_name: str,
+    task_name: str,
+    task_kwargs: dict[str, Any] | None = None,
+    environment_kwargs: dict[str, Any] | None = None,
+    visualize_reward: bool = False,
+) -> control.Environment:
+    """A task of the ``mkalpha`` domain by name, as ``dm_control.suite.load`` takes it.
+
+    Args:
+        domain_name: ``"mkalpha"``.
+        task_name: A name in ``SUITE`` (``explore``, ``explore_box``, ...).
+        task_kwargs: Keyword arguments of :func:`explore` (``random`` the seed, ``layout``,
+            ``arena_seed``, ``task_config``, ...).
+        environment_kwargs: Keyword arguments of ``control.Environment``.
+        visualize_reward: Stored on the task, as the suite does (no geom changes colour).
+    """
+    if domain_name != DOMAIN:
+        raise ValueError(f"unknown domain {domain_name!r}; this one is {DOMAIN!r}")
+    if task_name not in SUITE:
+        raise ValueError(f"unknown task {task_name!r}; choose one of {', '.join(SUITE)}")
+    env: control.Environment = SUITE[task_name](environment_kwargs=environment_kwargs, **(task_kwargs or {}))
+    env.task.visualize_reward = visualize_reward
+    return env
 
 
 def run_table(env: control.Environment, table: Sequence[int]) -> EpisodeMetrics:

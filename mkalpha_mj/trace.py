@@ -252,8 +252,7 @@ def record_episode(
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be a positive integer, got {steps!r}")
     cfg = replace(task_config or TaskConfig(), decisions=steps)
-    env = tasks.load(
-        "explore",
+    env = tasks.explore(
         layout=layout,
         arena=arena,
         seed=episode_seed(seed, "record", 0),

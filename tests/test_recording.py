@@ -100,8 +100,7 @@ def test_trace_is_the_episode_the_task_runs() -> None:
     """Tracing does not perturb the episode: the same env seed under the same table gives
     the same trajectory and collisions through tasks.run_table as through the trace."""
     tr = trace.record_episode(FORWARD, LAYOUT, "box", seed=0, steps=200)
-    env = tasks.load(
-        "explore",
+    env = tasks.explore(
         layout=LAYOUT,
         arena="box",
         seed=episode_seed(0, "record", 0),

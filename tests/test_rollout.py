@@ -28,7 +28,7 @@ def test_fast_path_equals_the_dm_control_task(arena: str) -> None:
     """Same seed and controller through env.step and through the engine: identical metrics,
     trajectory, commands, percepts and collision steps (noise on, moving obstacles on)."""
     config = TaskConfig(decisions=150)
-    env = tasks.load("explore", arena=arena, seed=9, task_config=config)
+    env = tasks.explore(arena=arena, seed=9, task_config=config)
     sim = Simulator(Scene(arena=arena, task=config))
     for episode in range(2):
         slow = tasks.run_table(env, WANDER)

@@ -33,7 +33,7 @@ def _open_arena() -> Arena:
 @pytest.mark.parametrize("arena", ["maze", "box", "complex"])
 def test_observations_match_their_spec_and_are_finite(arena: str) -> None:
     """Every observation of an episode has the spec's shape and dtype and is finite."""
-    env = tasks.load("explore", arena=arena, seed=1, task_config=SHORT)
+    env = tasks.explore(arena=arena, seed=1, task_config=SHORT)
     spec = env.observation_spec()
     ts = env.reset()
     rng = np.random.default_rng(0)
@@ -50,7 +50,7 @@ def test_observations_match_their_spec_and_are_finite(arena: str) -> None:
 
 
 def _rollout(seed: int, actions: list[int]) -> tuple[np.ndarray, list[float]]:
-    env = tasks.load("explore", seed=seed, task_config=SHORT)
+    env = tasks.explore(seed=seed, task_config=SHORT)
     ts = env.reset()
     rewards = []
     for a in actions:
@@ -72,7 +72,7 @@ def test_same_seed_and_actions_give_the_same_trajectory() -> None:
 
 def test_reset_restores_the_start() -> None:
     """Replaying an episode (seek) restores its start exactly: pose, obstacles, observation."""
-    env = tasks.load("explore", seed=2, task_config=SHORT)
+    env = tasks.explore(seed=2, task_config=SHORT)
     first = env.reset()
     qpos0, mocap0 = env.physics.data.qpos.copy(), env.physics.data.mocap_pos.copy()
     for _ in range(10):
@@ -88,7 +88,7 @@ def test_reset_restores_the_start() -> None:
 
 def test_an_episode_lasts_its_decisions_and_returns_its_fitness() -> None:
     """600 decisions by default (here 40); the summed reward equals the episode's fitness."""
-    env = tasks.load("explore", seed=0, task_config=SHORT)
+    env = tasks.explore(seed=0, task_config=SHORT)
     ts = env.reset()
     total, steps = 0.0, 0
     while not ts.last():
@@ -101,7 +101,7 @@ def test_an_episode_lasts_its_decisions_and_returns_its_fitness() -> None:
 
 
 def _env_at_rest(config: TaskConfig) -> tuple[object, tasks.Explore]:
-    env = tasks.load("explore", arena=_open_arena(), seed=0, task_config=config.noiseless())
+    env = tasks.explore(arena=_open_arena(), seed=0, task_config=config.noiseless())
     env.reset()
     return env, env.task
 
@@ -146,7 +146,7 @@ def test_driving_into_a_wall_counts_exactly_one_collision() -> None:
 
     box = build_arena("box")
     config = TaskConfig(decisions=60).noiseless()
-    env = tasks.load("explore", arena=box, seed=0, task_config=config)
+    env = tasks.explore(arena=box, seed=0, task_config=config)
     env.reset()
     # put the robot 10 cm from the east wall, facing it
     placement = env.task._draws.placement  # type: ignore[union-attr]
@@ -173,7 +173,7 @@ def test_moving_obstacles_move_deterministically_in_the_task() -> None:
     """In the training maze the movers change place during an episode, identically per seed."""
 
     def mocap_track(seed: int) -> np.ndarray:
-        env = tasks.load("explore", seed=seed, task_config=SHORT)
+        env = tasks.explore(seed=seed, task_config=SHORT)
         env.reset()
         out = []
         for _ in range(20):
@@ -189,7 +189,7 @@ def test_moving_obstacles_move_deterministically_in_the_task() -> None:
 @pytest.mark.parametrize("bad", [4, -1, 1.5, [0, 1]])
 def test_bad_commands_are_refused(bad: object) -> None:
     """A command outside 0..3 (or not one integer) is a ValueError naming it."""
-    env = tasks.load("explore", seed=0, task_config=SHORT)
+    env = tasks.explore(seed=0, task_config=SHORT)
     env.reset()
     with pytest.raises(ValueError, match="command"):
         env.step(bad)
@@ -198,12 +198,118 @@ def test_bad_commands_are_refused(bad: object) -> None:
 def test_bad_options_are_refused() -> None:
     """Unknown task, layout or arena names and impossible configs are ValueErrors."""
     with pytest.raises(ValueError, match="unknown task"):
-        tasks.load("dance")
+        tasks.load("mkalpha", "dance")
+    with pytest.raises(ValueError, match="unknown domain"):
+        tasks.load("cartpole", "explore")
+    with pytest.raises(ValueError, match="RandomState"):
+        tasks.explore(random=1.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="genes"):
-        tasks.load("explore", layout=PAPER_GENOME + "0")
+        tasks.explore(layout=PAPER_GENOME + "0")
     with pytest.raises(ValueError, match="unknown arena"):
-        tasks.load("explore", arena="kitchen")
+        tasks.explore(arena="kitchen")
     with pytest.raises(ValueError, match="probability"):
         TaskConfig(sensor_error_prob=1.5)
     with pytest.raises(ValueError, match="whole number"):
-        tasks.load("explore", task_config=TaskConfig(decision_period_s=0.21))
+        tasks.explore(task_config=TaskConfig(decision_period_s=0.21))
+
+
+# ------------------------------------------------------------ suite conventions
+def _metrics_under(env: object, table: list[int]) -> tuple[np.ndarray, int]:
+    m = tasks.run_table(env, table)  # type: ignore[arg-type]
+    return m.trajectory, m.collisions
+
+
+WANDER = [0, 1, 2, 1, 2, 1, 2, 1, 3, 1, 2, 1, 2, 1, 2, 1]
+
+
+def test_load_takes_the_suite_signature_and_an_integer_random_is_the_seed() -> None:
+    """tasks.load(domain, task, task_kwargs=..., environment_kwargs=...) as dm_control.suite.load;
+    task_kwargs={"random": 7} gives episode k = episode_seed(7, "task", k), exactly the episode
+    the library's own factory tasks.explore(seed=7) runs."""
+    env = tasks.load("mkalpha", "explore", task_kwargs={"random": 7, "task_config": SHORT})
+    ref = tasks.explore(seed=7, task_config=SHORT)
+    for _ in range(2):
+        a, b = _metrics_under(env, WANDER), _metrics_under(ref, WANDER)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+    assert env.task.seed == 7 and env.task.episode == 1
+    env = tasks.load("mkalpha", "explore", environment_kwargs={"n_sub_steps": 10}, visualize_reward=True)
+    assert env.task.visualize_reward is True
+
+
+def test_suite_has_every_arena_and_noise_variant_and_each_runs_to_spec() -> None:
+    """SUITE names one task per arena plus a noiseless twin of each; every one runs an episode
+    whose observations validate against their bounded specs (dm_control's suite test)."""
+    expected = {"explore", "explore_box", "explore_complex"}
+    assert set(tasks.SUITE) == expected | {f"{n}_noiseless" for n in expected}
+    for name in tasks.SUITE:
+        env = tasks.load("mkalpha", name, task_kwargs={"random": 1, "task_config": TaskConfig(decisions=5)})
+        arena = {"explore": "maze", "explore_box": "box", "explore_complex": "complex"}
+        assert env.task.arena.name == arena[name.removesuffix("_noiseless")]
+        noiseless = env.task.config == env.task.config.noiseless()
+        assert noiseless is name.endswith("_noiseless")
+        spec = env.observation_spec()
+        ts = env.reset()
+        while True:
+            for key, array_spec in spec.items():
+                array_spec.validate(ts.observation[key])
+            if ts.last():
+                break
+            ts = env.step(1)
+
+
+def test_specs_are_bounded_and_the_action_is_discrete() -> None:
+    """The action is DiscreteArray(4); percepts are bounded 0..1 and ranges 0..cutoff."""
+    from dm_env import specs
+
+    env = tasks.explore(seed=0, task_config=SHORT)
+    action = env.action_spec()
+    assert isinstance(action, specs.DiscreteArray) and action.num_values == 4
+    obs = env.observation_spec()
+    for key, high in (("percepts", 1.0), ("ranges", 0.10)):
+        assert isinstance(obs[key], specs.BoundedArray)
+        np.testing.assert_array_equal(obs[key].minimum, 0.0)
+        np.testing.assert_array_equal(obs[key].maximum, high)
+        assert obs[key].shape == (4,)
+
+
+def test_ranges_read_the_cutoff_when_nothing_is_in_range() -> None:
+    """Where a rangefinder sees nothing within its cutoff (MuJoCo: -cutoff with nothing beyond,
+    +cutoff with a surface beyond), the observation reads the cutoff, one value; elsewhere it
+    reads the distance itself."""
+    env = tasks.explore(arena=_open_arena(), seed=0, task_config=SHORT)
+    ts = env.reset()
+    raw = env.physics.ranges()
+    assert np.all(raw < 0)  # an open floor: nothing anywhere
+    np.testing.assert_array_equal(ts.observation["ranges"], 0.10)
+    env = tasks.explore(seed=0, task_config=SHORT)
+    seen_near = False
+    ts = env.reset()
+    for _ in range(40):
+        raw = env.physics.ranges()
+        obs = ts.observation["ranges"]
+        near = (raw >= 0) & (raw < 0.10)
+        np.testing.assert_array_equal(obs[near], raw[near])
+        np.testing.assert_array_equal(obs[~near], 0.10)
+        seen_near |= bool(near.any())
+        ts = env.step(0)
+    assert seen_near
+
+
+def test_a_random_state_draws_the_episode_and_reseeding_reproduces_it() -> None:
+    """random=RandomState(s): reseeding the task's state with the same s gives the same
+    episode, another s another one; replacing the state of an integer-seeded task (what
+    shimmy's reset(seed=...) does) switches it to drawing from that state."""
+    env = tasks.explore(random=np.random.RandomState(3), task_config=SHORT)
+    a = _metrics_under(env, WANDER)
+    env.task._random = np.random.RandomState(3)
+    b = _metrics_under(env, WANDER)
+    env.task._random = np.random.RandomState(4)
+    c = _metrics_under(env, WANDER)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert not np.array_equal(a[0], c[0])
+    with pytest.raises(ValueError, match="integer seed"):
+        env.task.seek(0)
+    seeded = tasks.explore(seed=5, task_config=SHORT)
+    seeded.task._random = np.random.RandomState(3)
+    np.testing.assert_array_equal(_metrics_under(seeded, WANDER)[0], a[0])

@@ -309,8 +309,7 @@ class _Life:
         from mkalpha_mj import tasks
 
         self.config = config
-        self.env = tasks.load(
-            "explore",
+        self.env = tasks.explore(
             layout=config.layout,
             arena=config.arena,
             seed=episode_seed(seed, "online", 0),

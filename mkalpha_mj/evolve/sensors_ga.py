@@ -566,18 +566,22 @@ def optimal_share(
 
 
 # ------------------------------------------------------------------------ benchmark
-def benchmark(evaluations: int = 20_000, rounds: int = 3, seed: int = 0) -> dict[str, float]:
+def benchmark(
+    evaluations: int = 20_000, rounds: int = 3, seed: int = 0, with_deap: bool = True
+) -> dict[str, float | None]:
     """GA speed, and its speed against the same GA written with DEAP (paper §3 settings).
 
     Both run the ``literal`` variant with population 200, tournament 3 and the
     paper's operators, on the same fitness terms, ``rounds`` times each,
     interleaved in this process; the ratio is the median of the per-round
-    ratios (robust to load from other processes).
+    ratios (robust to load from other processes). Without ``with_deap`` (DEAP is
+    only in the ``test`` extra) only this project's GA is timed.
 
     Returns:
-        ``{"ga_evals_per_s": ..., "ga_vs_deap": ...}``.
+        ``{"ga_evals_per_s": ..., "ga_vs_deap": ...}`` (``ga_vs_deap`` None without DEAP).
     """
-    from mkalpha_mj.evolve.ga_deap import run_deap_ga
+    if with_deap:
+        from mkalpha_mj.evolve.ga_deap import run_deap_ga
 
     config = SensorGAConfig(evaluations=evaluations, budget="custom")
     strings = draw_strings(config.region_weights, config.n_strings, np.random.default_rng(seed))
@@ -595,9 +599,13 @@ def benchmark(evaluations: int = 20_000, rounds: int = 3, seed: int = 0) -> dict
         t0 = time.perf_counter()
         run(SensorLayoutProblem(model, config), loop, seed + r)
         rate = evaluations / (time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        run_deap_ga(model, config, seed=seed + r)
-        deap_rate = evaluations / (time.perf_counter() - t0)
         ours.append(rate)
-        ratios.append(rate / deap_rate)
-    return {"ga_evals_per_s": statistics.median(ours), "ga_vs_deap": statistics.median(ratios)}
+        if with_deap:
+            t0 = time.perf_counter()
+            run_deap_ga(model, config, seed=seed + r)
+            deap_rate = evaluations / (time.perf_counter() - t0)
+            ratios.append(rate / deap_rate)
+    return {
+        "ga_evals_per_s": statistics.median(ours),
+        "ga_vs_deap": statistics.median(ratios) if ratios else None,
+    }

@@ -1,0 +1,80 @@
+"""The Gymnasium environments (mkalpha_mj.gym_env): registered, checked by gymnasium itself."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+from conftest import require
+
+from mkalpha_mj import gym_env
+from mkalpha_mj.episode import TaskConfig
+
+
+@pytest.fixture(autouse=True)
+def _gym_extra() -> None:
+    have = all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "shimmy", "imageio"))
+    require(have, "the gym extra (gymnasium, shimmy, imageio) is not installed (make test installs it)")
+
+
+def _gymnasium():  # type: ignore[no-untyped-def]
+    import gymnasium
+
+    return gymnasium
+
+SHORT = {"task_config": TaskConfig(decisions=12)}
+
+
+def test_every_suite_task_is_registered() -> None:
+    """One Gymnasium id per SUITE task, under the mkalpha_mj namespace."""
+    gymnasium = _gymnasium()
+    gym_env.register_envs()
+    gym_env.register_envs()  # idempotent
+    assert "mkalpha_mj/Explore-v0" in gymnasium.registry
+    assert set(gym_env.ENV_IDS.values()) == {
+        "explore",
+        "explore_noiseless",
+        "explore_box",
+        "explore_box_noiseless",
+        "explore_complex",
+        "explore_complex_noiseless",
+    }
+    for env_id in gym_env.ENV_IDS:
+        assert env_id in gymnasium.registry
+
+
+def test_the_environment_passes_gymnasiums_check_env() -> None:
+    """gymnasium.utils.env_checker.check_env passes (on main: "Deterministic step observations
+    are not equivalent for the same seed and action")."""
+    from gymnasium.utils.env_checker import check_env
+
+    gymnasium = _gymnasium()
+    gym_env.register_envs()
+    env = gymnasium.make("mkalpha_mj/Explore-v0", task_kwargs=SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert isinstance(env.action_space, gymnasium.spaces.Discrete) and env.action_space.n == 4
+    assert env.observation_space["percepts"].high.max() == 1.0
+    assert env.observation_space["ranges"].high.max() == pytest.approx(0.10)
+
+
+def test_reset_with_a_seed_reproduces_the_episode_and_it_ends_truncated() -> None:
+    """reset(seed=3) twice gives the same episode (observations, rewards) under the same
+    actions, seed 4 another; after its decisions the episode ends truncated, not terminated."""
+    env = gym_env.make_env("explore", task_kwargs=SHORT)
+    actions = [0, 1, 0, 2, 0, 0, 3, 0, 1, 0, 0, 2]
+
+    def episode(seed: int) -> tuple[list[np.ndarray], list[float], bool]:
+        obs, _ = env.reset(seed=seed)
+        seen, rewards = [obs["ranges"]], []
+        for a in actions:
+            obs, reward, terminated, truncated, _ = env.step(a)
+            seen.append(obs["ranges"])
+            rewards.append(reward)
+            assert not terminated
+        return seen, rewards, truncated
+
+    a, b, c = episode(3), episode(3), episode(4)
+    np.testing.assert_array_equal(np.array(a[0]), np.array(b[0]))
+    assert a[1] == b[1] and a[2] is True
+    assert not np.array_equal(np.array(a[0]), np.array(c[0]))
