@@ -1,4 +1,4 @@
-"""The ``mkalpha`` command line (DESIGN.md, "CLI"): argument parsing only.
+"""The ``mkalpha`` command line (README.md, "Command line"): argument parsing only.
 
 Every command takes ``--seed``, writes only where ``--out``/``-o`` says
 (default under ``logs/``), shows progress on long work (on stderr), and exits
@@ -39,20 +39,17 @@ def _common(p: argparse.ArgumentParser, *, out: str | None = None) -> None:
         p.add_argument("--out", "-o", default=out, help=f"output path (default {out})")
 
 
+_PRINTERS: list[Any] = []
+
+
 def _progress(enabled: bool) -> Callable[[str], None]:
-    """A progress printer on stderr (a carriage-return line on a terminal)."""
-    tty = sys.stderr.isatty()
+    """A progress printer on stderr (:class:`mkalpha_mj.progress.ProgressPrinter`: a tqdm
+    bar with rate and time left on a terminal, a line every few seconds when piped)."""
+    from mkalpha_mj.progress import ProgressPrinter
 
-    def show(text: str) -> None:
-        if not enabled:
-            return
-        if tty:
-            sys.stderr.write("\r" + text[:120].ljust(120))
-            sys.stderr.flush()
-        else:
-            sys.stderr.write(text + "\n")
-
-    return show
+    printer = ProgressPrinter(enabled)
+    _PRINTERS.append(printer)
+    return printer
 
 
 def _print_json(obj: Any) -> None:
@@ -72,7 +69,13 @@ def _register(fn: Callable[[Any], None]) -> Callable[[Any], None]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full ``mkalpha`` parser."""
-    parser = _Parser(prog="mkalpha", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="mkalpha",
+        description="MKalpha in MuJoCo: evolve sensor layouts and obstacle-avoidance controllers "
+        "(Chandrasekaran, Nadig, Rasheed), evaluate and record them, export them as C.",
+        epilog="Run 'mkalpha COMMAND --help' for a command's options; README.md ('Command line') "
+        "has the table of commands.",
+    )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -88,12 +91,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args) or 0)
     except (CliError, ValueError, OSError) as exc:
+        _close_printers()
         message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        _close_printers()
         print(f"mkalpha {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        _close_printers()
+
+
+def _close_printers() -> None:
+    while _PRINTERS:
+        _PRINTERS.pop().close()
 
 
 def _out_path(value: str) -> Path:
@@ -241,6 +253,7 @@ def _cmd_ga(args: argparse.Namespace) -> int:
 
         recording.check_output(args.record)
     result = sensors_ga.run_ga(config, args.seed, out, progress=_progress(not args.quiet))
+    _close_printers()
     if args.record:
         import pandas as pd
 
@@ -368,6 +381,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from mkalpha_mj import bench
 
     figures = bench.run(seed=args.seed, quick=args.quick, progress=_progress(not args.quiet))
+    _close_printers()
     text = json.dumps(figures, indent=2, sort_keys=True)
     print(text)
     if args.json_out:
@@ -439,8 +453,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         progress=_progress(not args.quiet),
         record=args.record,
     )
-    if not args.quiet and sys.stderr.isatty():
-        sys.stderr.write("\n")
+    _close_printers()
     print(
         f"best fitness {result.fitness:.3f} after {result.evaluations} evaluations "
         f"(cache hit rate {result.cache_hit_rate:.0%}, {result.wall_s:.1f} s)"
@@ -502,8 +515,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
 
         recording.check_output(args.record)
     result = run_online(config, args.seed, out, progress=_progress(not args.quiet))
-    if not args.quiet and sys.stderr.isatty():
-        sys.stderr.write("\n")
+    _close_printers()
     if args.record:
         from mkalpha_mj import trace
 

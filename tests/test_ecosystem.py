@@ -47,3 +47,74 @@ def test_bench_without_deap_skips_that_figure_with_one_line(
     assert figures["ga_evals_per_s"] is not None and figures["ga_evals_per_s"] > 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "deap is not installed" in err[0]
+
+
+# ------------------------------------------------------------------- progress
+def test_piped_progress_is_a_line_every_few_seconds_with_rate_and_time_left() -> None:
+    """Not on a terminal: a phase's first and last update and at most one line per interval
+    in between (a 5,000-update run is a handful of lines, not 500), each with the rate and
+    the time left; a line without a count is written as it is."""
+    import io
+
+    from mkalpha_mj.progress import ProgressPrinter
+
+    out = io.StringIO()
+    printer = ProgressPrinter(stream=out, interval_s=3600.0, tty=False)
+    for done in range(0, 5001, 10):
+        printer(f"evolve gp: {done}/5000 evaluations, best 1.00")
+    printer("record: a note")
+    printer("ga literal: 1/10 evaluations")
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 4, lines
+    assert lines[0].startswith("evolve gp: 0/5000") and lines[1].startswith("evolve gp: 5000/5000")
+    assert "it/s" in lines[1] and "100%" in lines[1]
+    assert lines[2] == "record: a note"
+    assert lines[3].startswith("ga literal: 1/10")
+
+
+def test_terminal_progress_is_a_tqdm_bar_and_quiet_writes_nothing() -> None:
+    """On a terminal the count drives one tqdm bar (carriage returns, percentage, rate);
+    disabled (-q), nothing is written at all."""
+    import io
+
+    from mkalpha_mj.progress import ProgressPrinter
+
+    out = io.StringIO()
+    with ProgressPrinter(stream=out, tty=True) as printer:
+        for done in range(0, 101, 20):
+            printer(f"online: minute {done}/100, collisions 0")
+    text = out.getvalue()
+    assert "\r" in text and "100%" in text and "it/s" in text and text.endswith("\n")
+    silent = io.StringIO()
+    quiet = ProgressPrinter(enabled=False, stream=silent, tty=True)
+    quiet("online: minute 1/100")
+    quiet("a line")
+    quiet.close()
+    assert silent.getvalue() == ""
+
+
+def test_cli_quiet_silences_progress_and_piped_progress_has_lines(tmp_path: Path) -> None:
+    """`mkalpha record` piped: progress lines on stderr; `mkalpha -q record`: none."""
+    import json
+    import os
+    import subprocess
+
+    controller = tmp_path / "c.json"
+    controller.write_text(
+        json.dumps(
+            {
+                "kind": "table",
+                "layout": "101000010000010",
+                "table": [0, 1, 2, 1, 2, 1, 2, 1, 3, 1, 2, 1, 2, 1, 2, 1],
+                "provenance": {"seed": 0},
+            }
+        )
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    base = [sys.executable, "-m", "mkalpha_mj.cli"]
+    args = ["record", str(controller), "--arena", "box", "--steps", "5", "-o", str(tmp_path / "e.rrd")]
+    loud = subprocess.run([*base, *args], capture_output=True, text=True, env=env, check=False)
+    quiet = subprocess.run([*base, "-q", *args], capture_output=True, text=True, env=env, check=False)
+    assert loud.returncode == 0 and quiet.returncode == 0, loud.stderr + quiet.stderr
+    assert "record:" in loud.stderr
+    assert quiet.stderr == ""
