@@ -275,7 +275,14 @@ def _cmd_ga(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------ mjcf / evaluate / bench
 @_register
 def _add_mjcf(sub: Any) -> None:
-    p = sub.add_parser("mjcf", help="write a standalone MJCF scene for a sensor layout")
+    p = sub.add_parser(
+        "mjcf",
+        help="write a standalone MJCF scene for a sensor layout",
+        description="Write one self-contained MJCF file: the robot with its rangefinders at the "
+        "layout's slots and the arena (--seed picks the maze), its bodies at the home placement "
+        "(qpos0 is the home pose) and a 'home' keyframe. python -m mujoco.viewer --mjcf FILE.xml "
+        "opens it. --robot-only writes the robot alone, to attach to other models.",
+    )
     _common(p)
     p.add_argument(
         "--layout",
@@ -318,7 +325,15 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
 
 @_register
 def _add_evaluate(sub: Any) -> None:
-    p = sub.add_parser("evaluate", help="metrics of a controller file over episodes")
+    p = sub.add_parser(
+        "evaluate",
+        help="metrics of a controller file over episodes",
+        description="Run a controller file for --runs episodes (episode seeds derived from --seed) "
+        "in an arena and print the §4 metrics per episode and their means: area covered, "
+        "collisions, critical decisions, encountered cases, fitness. --json prints one object, "
+        "with every timing figure under 'timing' only; serial, process and ray backends give "
+        "identical results.",
+    )
     _common(p)
     p.add_argument("controller", help="controller JSON file")
     _add_scene_options(p)
@@ -370,7 +385,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 @_register
 def _add_bench(sub: Any) -> None:
-    p = sub.add_parser("bench", help="the performance benchmark (ratios measured in one run)")
+    p = sub.add_parser(
+        "bench",
+        help="the performance benchmark (ratios measured in one run)",
+        description="Measure the performance figures of README.md ('Performance') interleaved in "
+        "rounds: raw and closed-loop physics steps per second, dm-control over raw, evaluations "
+        "per second with one and all workers, the fitness cache's hit rate, peak memory per "
+        "worker, and the sensor GA against DEAP (skipped, with a note, without deap). Prints "
+        "the figures as JSON.",
+    )
     _common(p)
     p.add_argument("--json", dest="json_out", default=None, help="also write the figures here")
     p.add_argument("--quick", action="store_true", help="short measurements (a smoke run)")
@@ -609,7 +632,9 @@ def _add_view(sub: Any) -> None:
         "its servers bind 127.0.0.1 only. --web serves the web viewer on "
         "http://127.0.0.1:9090 instead of opening a window.",
     )
-    _common(p)
+    # Viewing draws nothing at random: --seed is accepted (every command takes it) but hidden
+    # from the help and has no effect.
+    p.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
     p.add_argument("recording", metavar="FILE.rrd", help="the recording")
     p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     p.set_defaults(handler=_cmd_view)

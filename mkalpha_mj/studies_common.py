@@ -282,19 +282,35 @@ def open_settings(config: EvolutionConfig) -> list[str]:
     ]
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``ArgumentDefaultsHelpFormatter`` that shows each option's default, except where the
+    help already says it or there is none to show (None, False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text or any(action.default is v for v in (None, False, argparse.SUPPRESS)):
+            return text
+        return super()._get_help_string(action) or text
+
+
 def study_parser(
     doc: str, out: Path, runs: Path | None, paper_run: Path, seeds_help: str, runs_help: str
 ) -> argparse.ArgumentParser:
     """The arguments every GP study script shares (budget, seeds, folders, unseen episodes, backend)."""
-    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
-    ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument(
+        "--budget",
+        default="quick",
+        choices=["smoke", "quick", "paper"],
+        help="run sizes: smoke (seconds, for tests), quick (minutes), paper (the paper's)",
+    )
     ap.add_argument("--seeds", type=int, default=3, help=seeds_help)
-    ap.add_argument("--out", type=Path, default=out)
+    ap.add_argument("--out", type=Path, default=out, help="study directory (tables, figures, summary.md)")
     ap.add_argument("--runs", type=Path, default=runs, help=runs_help)
     ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
     ap.add_argument("--paper-run", type=Path, default=paper_run, help="the paper-budget run")
-    ap.add_argument("--backend", default="process")
-    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--backend", default="process", help="serial, process or ray")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     return ap
 
 

@@ -435,7 +435,9 @@ def write_summary(demo: Demo, argv: Sequence[str]) -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo; 0 on success, 1 if a stage failed (its error in one line)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
-    ap = _Parser(prog="demo.py", description=__doc__.splitlines()[0])
+    from mkalpha_mj.studies_common import HelpFormatter
+
+    ap = _Parser(prog="demo.py", description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument("--out", type=Path, default=Path("logs/demo"), help="demo directory (default logs/demo)")
     ap.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     ap.add_argument(

@@ -36,6 +36,7 @@ from mkalpha_mj.evolve.sensors_ga import (
 )
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.studies_common import HelpFormatter
 
 OUT = Path("logs/ga_sensor_layout")
 
@@ -74,10 +75,12 @@ def _mujoco_rows(result: SensorGAResult) -> list[list[object]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--budget", default="paper", choices=["smoke", "quick", "paper"])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument("--out", type=Path, default=OUT, help="study directory")
+    ap.add_argument("--seed", type=int, default=0, help="root seed")
+    ap.add_argument(
+        "--budget", default="paper", choices=["smoke", "quick", "paper"], help="GA size of the main run"
+    )
     ap.add_argument("--seeds", type=int, default=10, help="seeds for the quick-budget sweep")
     ap.add_argument("--draws", type=int, default=200, help="string draws per weight set")
     args = ap.parse_args(argv)

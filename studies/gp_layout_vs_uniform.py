@@ -244,7 +244,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = study_parser(
         __doc__, OUT, None, PAPER_RUN, "seeds 0..N-1 for each layout", "run directories (default OUT/runs)"
     )
-    ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
+    ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS), help="layouts to run")
     ap.add_argument(
         "--eval-runs", type=int, default=None, help="unseen episodes per best (default 2 x budget's)"
     )

@@ -248,7 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seeds 0..N-1 of each arm's runs",
         "run directories (shared with study a)",
     )
-    ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
+    ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS), help="controllers to test")
     ap.add_argument("--episodes", type=int, default=None, help="episodes per test (default the budget's, 10)")
     args = parse_study_args(ap, argv)
     out: Path = args.out

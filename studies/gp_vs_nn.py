@@ -42,6 +42,7 @@ from mkalpha_mj.evolve.controller_run import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,
+    HelpFormatter,
     RunRecord,
     ensure_run,
     long_history,
@@ -64,12 +65,12 @@ TEST_EPOCH = 1
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run (or reuse) the runs, then write the tables, figures and summary; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
-    ap.add_argument("--backend", default="process")
-    ap.add_argument("--workers", type=int, default=None)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument("--out", type=Path, default=OUT, help="study directory")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="root seeds of the runs")
+    ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"], help="run size")
+    ap.add_argument("--backend", default="process", help="serial, process or ray")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--test-runs", type=int, default=20, help="unseen episodes per best and arena")
     args = ap.parse_args(argv)
     if len(args.seeds) < 1:

@@ -47,7 +47,7 @@ import pandas as pd
 from mkalpha_mj.evolve.compare import minutes_below
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
 from mkalpha_mj.evolve.online import LifeResult, OnlineConfig, fixed_life, run_online
-from mkalpha_mj.studies_common import FIGURE_DPI, ensure_run, reference_tables, run_dir
+from mkalpha_mj.studies_common import FIGURE_DPI, HelpFormatter, ensure_run, reference_tables, run_dir
 
 OUT = Path("logs/offline_vs_online")
 THRESHOLDS = (1.0, 2.0, 5.0)
@@ -75,12 +75,14 @@ COLORS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Live every life of the study, then write the tables, figure and summary; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--minutes", type=int, default=60)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument("--out", type=Path, default=OUT, help="study directory")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="root seeds of the runs")
+    ap.add_argument("--minutes", type=int, default=60, help="simulated minutes of each on-line life")
     ap.add_argument("--runs", type=Path, default=Path("logs/gp_vs_nn/runs"), help="offline GP runs")
-    ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
+    ap.add_argument(
+        "--budget", default="quick", choices=["smoke", "quick", "paper"], help="size of missing offline runs"
+    )
     ap.add_argument("--backend", default="process", help="backend of missing offline runs")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -459,7 +459,9 @@ def write_report(logs: Path, out: Path | None = None, *, demo_dir: Path | None =
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Write the report; 0 on success, 2 with a one-line error on bad input."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from mkalpha_mj.studies_common import HelpFormatter
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument("--logs", type=Path, default=Path("logs"), help="the logs to read (default logs)")
     ap.add_argument("--out", type=Path, default=None, help="report file (default LOGS/REPORT.md)")
     ap.add_argument("--demo", type=Path, default=None, help="the demo's directory (default LOGS/demo)")

@@ -118,3 +118,79 @@ def test_cli_quiet_silences_progress_and_piped_progress_has_lines(tmp_path: Path
     assert loud.returncode == 0 and quiet.returncode == 0, loud.stderr + quiet.stderr
     assert "record:" in loud.stderr
     assert quiet.stderr == ""
+
+
+# ----------------------------------------------------------------------- help
+STUDY_SCRIPTS = [
+    "demo",
+    "report",
+    "ga_sensor_layout",
+    "gp_vs_nn",
+    "offline_vs_online",
+    "gp_exploration",
+    "gp_layout_vs_uniform",
+    "gp_robustness",
+]
+
+
+@pytest.mark.parametrize("name", STUDY_SCRIPTS)
+def test_every_study_option_has_help_and_shows_its_default(name: str) -> None:
+    """Each study script's options (but --help) have a help text, and every option whose
+    default is a value (not None or False) shows it in the help."""
+    import argparse
+    import contextlib
+    import io
+
+    from conftest import load_study
+
+    module = load_study(name)
+    captured: list[argparse.ArgumentParser] = []
+    original = argparse.ArgumentParser.parse_args
+
+    def grab(self: argparse.ArgumentParser, *a: object, **k: object) -> object:
+        captured.append(self)
+        raise SystemExit(0)
+
+    argparse.ArgumentParser.parse_args = grab  # type: ignore[method-assign,assignment]
+    try:
+        with contextlib.suppress(SystemExit):
+            module.main(["--help"])
+    finally:
+        argparse.ArgumentParser.parse_args = original  # type: ignore[method-assign]
+    assert captured, f"{name}.main built no parser"
+    parser = captured[0]
+    text = io.StringIO()
+    parser.print_help(text)
+    for action in parser._actions:
+        if isinstance(action, argparse._HelpAction):
+            continue
+        assert action.help, f"{name}: {action.option_strings} has no help"
+        if action.default is not None and action.default is not False:
+            assert "default" in parser.formatter_class("x")._get_help_string(action), (  # type: ignore[attr-defined]
+                f"{name}: {action.option_strings} does not show its default"
+            )
+
+
+def _cli_help(*args: str) -> str:
+    import contextlib
+    import io
+
+    from mkalpha_mj import cli
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+        cli.main([*args, "--help"])
+    return out.getvalue()
+
+
+def test_cli_help_points_to_files_that_exist_and_every_command_is_described() -> None:
+    """`mkalpha --help` names no DESIGN.md (the repo has none) and every file it names exists;
+    mjcf, evaluate and bench have a description beyond their one-line help; view shows no
+    --seed (it draws nothing at random)."""
+    top = _cli_help()
+    assert "DESIGN.md" not in top
+    for name in re.findall(r"[\w/]+\.md", top):
+        assert (ROOT / name).exists(), name
+    for command, words in (("mjcf", "qpos0"), ("evaluate", "--json"), ("bench", "deap")):
+        assert words in _cli_help(command), command
+    assert "--seed" not in _cli_help("view")
