@@ -33,6 +33,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+def _add_live_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--connect",
+        nargs="?",
+        const="rerun+http://127.0.0.1:9876/proxy",
+        default=None,
+        metavar="URL",
+        help="also stream the recording to a running rerun viewer while the file is written "
+        "(default URL rerun+http://127.0.0.1:9876/proxy, the port `rerun` listens on; a port alone works)",
+    )
+    p.add_argument(
+        "--spawn",
+        action="store_true",
+        help="start a rerun viewer (bound to 127.0.0.1) and stream the recording to it too",
+    )
+
+
+def _live(args: argparse.Namespace, record: str | None) -> str | None:
+    """The viewer url of --connect/--spawn (None without them); they need a recording file."""
+    if args.connect is None and not args.spawn:
+        return None
+    if record is None:
+        raise CliError("--connect and --spawn stream a recording: give --record FILE.rrd too")
+    from mkalpha_mj import recording
+
+    return recording.live_url(args.connect, args.spawn)
+
+
 def _common(p: argparse.ArgumentParser, *, out: str | None = None) -> None:
     p.add_argument("--seed", type=int, default=0, help="root random seed (default 0)")
     if out is not None:
@@ -233,6 +261,7 @@ def _add_ga(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log each variant's best and mean fitness curves for rerun (a layout GA has no episode)",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_ga)
 
 
@@ -248,6 +277,7 @@ def _cmd_ga(args: argparse.Namespace) -> int:
         variants=tuple(args.variant) if args.variant else None,
     )
     out = _out_path(args.out)
+    live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
@@ -265,7 +295,7 @@ def _cmd_ga(args: argparse.Namespace) -> int:
             {f"{variant}_{column}": float(value) for (column, variant), value in row.items()}
             for _, row in wide.iterrows()
         ]
-        recording.record_curves(args.record, rows, name="sensor GA")
+        recording.record_curves(args.record, rows, name="sensor GA", live=live)
     for v in result.variants:
         print(f"{v.variant}: {v.genome} fitness {v.fitness:.4f} (exact optimum {v.optimum.fitness:.4f})")
     print(out)
@@ -445,8 +475,9 @@ def _add_evolve(sub: Any) -> None:
         "--record",
         default=None,
         metavar="FILE.rrd",
-        help="log fitness curves and the best's episode for rerun",
+        help="log fitness curves (each generation as it ends) and the best's episode for rerun",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_evolve)
 
 
@@ -475,6 +506,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         address=args.address,
         progress=_progress(not args.quiet),
         record=args.record,
+        live=_live(args, args.record),
     )
     _close_printers()
     print(
@@ -518,6 +550,7 @@ def _add_online(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log the per-minute curves and, at the end, an episode of the final best for rerun",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_online)
 
 
@@ -533,6 +566,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
         slice_decisions=args.slice,
     )
     out = _out_path(args.out)
+    live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
@@ -552,7 +586,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
                 seed=args.seed,
             )
         rows = result.minutes.to_dict(orient="records")
-        recording.record_curves(args.record, rows, name="on-line evolution", best=best)
+        recording.record_curves(args.record, rows, name="on-line evolution", best=best, live=live)
     rate = result.minutes["collisions"]
     print(
         f"{result.metrics.decisions} decisions ({config.minutes} min), {result.metrics.collisions} "
@@ -589,6 +623,7 @@ def _add_record(sub: Any) -> None:
         default=None,
         help="also write a PNG of the recording at its last step",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_record)
 
 
@@ -609,7 +644,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
         seed=args.seed,
         steps=args.steps,
     )
-    recording.write_episode(tr, out)
+    recording.write_episode(tr, out, live=_live(args, str(out)))
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")
     print(out)

@@ -55,12 +55,16 @@ it and grows linearly with the episode, not quadratically.
             rec.log_generation(row)         # every finite number -> evolution/<key>
         rec.log_best_episode(trace)         # a trace.EpisodeTrace of the best controller
 
-Generation rows are logged on both the ``generation`` and the ``step`` timelines
-(``step = generation``), because a time-series view draws only against the
-timeline selected in the viewer, and the best episode brings ``step``. The best
-episode is logged as above on ``step``/``sim_time``, and its final state (pose,
-whole trajectory, collisions, rays) once more at the last generation, so the
-3D view shows it on the ``generation`` timeline too.
+Generation rows are logged on the ``generation`` timeline only (the file's
+blueprint selects it, so the fitness curves show on opening); the best episode
+is logged as above on ``step``/``sim_time``, and its final state (pose, whole
+trajectory, collisions, rays) once more at the last generation, so the 3D view
+shows it on the ``generation`` timeline too. Select ``step`` to replay it.
+
+**Live viewing.** Every writer takes ``live``, a viewer's gRPC url: the stream
+then has two sinks, the file and the viewer, and both get each row as it is
+logged (``--connect [URL]``/``--spawn`` of ``record``, ``ga``, ``evolve``,
+``online``; :func:`live_url`). Servers bind 127.0.0.1 only.
 """
 
 from __future__ import annotations
@@ -221,10 +225,15 @@ def check_output(path: str | Path, suffix: str = ".rrd") -> Path:
     return out
 
 
-def _stream(path: Path, blueprint: rrb.Blueprint, recording_id: str | None) -> rr.RecordingStream:
+def _stream(
+    path: Path, blueprint: rrb.Blueprint, recording_id: str | None, live: str | None = None
+) -> rr.RecordingStream:
     check_output(path)
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
-    rec.save(path, default_blueprint=blueprint)
+    if live is None:
+        rec.save(path, default_blueprint=blueprint)
+    else:  # two sinks: the file and the viewer, each gets everything as it is logged
+        rec.set_sinks(rr.FileSink(str(path)), rr.GrpcSink(live), default_blueprint=blueprint)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     return rec
@@ -478,13 +487,16 @@ def _log_episode(
         rec.reset_time()
 
 
-def write_episode(trace: EpisodeTrace, path: str | Path, recording_id: str | None = None) -> Path:
+def write_episode(
+    trace: EpisodeTrace, path: str | Path, recording_id: str | None = None, live: str | None = None
+) -> Path:
     """Write one episode as an ``.rrd`` file with its default blueprint.
 
     Args:
         trace: The episode (:func:`mkalpha_mj.trace.record_episode`).
         path: The ``.rrd`` file to write (its directory must exist).
         recording_id: Rerun's recording id (default: random).
+        live: A viewer's gRPC url (:func:`live_url`) that receives the recording too.
 
     Returns:
         The path written.
@@ -493,7 +505,7 @@ def write_episode(trace: EpisodeTrace, path: str | Path, recording_id: str | Non
         ValueError: If the output path is a directory or is not writable.
     """
     out = Path(path)
-    rec = _stream(out, episode_blueprint(trace.arena.bounds), recording_id)
+    rec = _stream(out, episode_blueprint(trace.arena.bounds), recording_id, live)
     try:
         _log_episode(rec, trace)
     finally:
@@ -520,10 +532,18 @@ class EvolutionRecorder:
     (footer written) only after :meth:`close`.
     """
 
-    def __init__(self, path: str | Path, *, name: str = "evolution", recording_id: str | None = None) -> None:
-        """Open ``path`` for writing (its directory must exist); ``name`` titles the recording."""
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        name: str = "evolution",
+        recording_id: str | None = None,
+        live: str | None = None,
+    ) -> None:
+        """Open ``path`` for writing (its directory must exist); ``name`` titles the recording;
+        ``live``, a viewer's gRPC url (:func:`live_url`), receives it too, row by row."""
         self.path = Path(path)
-        self._rec = _stream(self.path, evolution_blueprint(), recording_id)
+        self._rec = _stream(self.path, evolution_blueprint(), recording_id, live)
         self._rec.send_recording_name(name)
         self._generation = -1
         self._named: set[str] = set()
@@ -555,7 +575,6 @@ class EvolutionRecorder:
             raise ValueError(f"generation {g} does not follow generation {self._generation}")
         self._generation = int(g)
         self._rec.set_time("generation", sequence=self._generation)
-        self._rec.set_time("step", sequence=self._generation)
         for key, value in row.items():
             if key in _INDEX_KEYS:
                 continue
@@ -603,6 +622,7 @@ def record_curves(
     *,
     name: str,
     best: EpisodeTrace | None = None,
+    live: str | None = None,
 ) -> Path:
     """An evolution recording from finished history rows, and optionally the best's episode.
 
@@ -612,12 +632,58 @@ def record_curves(
     row per simulated minute). Row ``i`` is logged at generation ``i``.
     """
     out = check_output(path)
-    with EvolutionRecorder(out, name=name) as rec:
+    with EvolutionRecorder(out, name=name, live=live) as rec:
         for i, row in enumerate(rows):
             rec.log_generation(row, generation=i)
         if best is not None:
             rec.log_best_episode(best)
     return out
+
+
+DEFAULT_LIVE_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+def live_url(connect: str | None = None, spawn: bool = False) -> str | None:
+    """The gRPC url a recording streams to while its file is written, or None.
+
+    Args:
+        connect: A running viewer's url (``rerun+http://HOST:PORT/proxy``) or just its port;
+            the viewer started with ``rerun`` listens on :data:`DEFAULT_LIVE_URL`.
+        spawn: Start a viewer bound to 127.0.0.1 on a free port (it stays open after the
+            command ends) and return its url.
+
+    Raises:
+        ValueError: Both given, a malformed url, or no display for a spawned viewer.
+    """
+    if connect is not None and spawn:
+        raise ValueError("give --connect or --spawn, not both")
+    if connect is not None:
+        text = connect.strip()
+        if text.isdigit():
+            return f"rerun+http://127.0.0.1:{int(text)}/proxy"
+        if not re.fullmatch(r"rerun(\+https?)?://[^/\s]+(/proxy)?", text):
+            raise ValueError(f"--connect wants rerun+http://HOST:PORT/proxy or a port, got {connect!r}")
+        return text if text.endswith("/proxy") else text + "/proxy"
+    if not spawn:
+        return None
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise ValueError(
+            "no display for a spawned rerun viewer (DISPLAY and WAYLAND_DISPLAY are unset); use --connect"
+        )
+    exe = viewer_binary()
+    _quiet_analytics(exe)
+    port = _free_port()
+    subprocess.Popen(
+        [str(exe), "--bind", "127.0.0.1", "--port", str(port)],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=_cli_env(),
+        start_new_session=True,  # the viewer outlives the command
+    )
+    return f"rerun+http://127.0.0.1:{port}/proxy"
 
 
 def viewer_binary() -> Path:

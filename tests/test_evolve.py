@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import signal
@@ -163,3 +164,57 @@ def test_record_writes_the_curves_and_the_best_episode(tmp_path: Path) -> None:
         check=False,
     ).stdout
     assert "evolution/best_fitness" in text and "world/robot" in text
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the receiver is stopped, not closed
+def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
+    """`evolve --record FILE.rrd --connect PORT` writes the file and streams every generation
+    row and the best episode to a gRPC receiver on 127.0.0.1:PORT (a viewer's place); the
+    generation rows carry no step (their own timeline). --connect without --record is a
+    one-line error."""
+    import socket
+
+    from rerun.chunk import RrdReader
+
+    from mkalpha_mj import cli, recording
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    received = tmp_path / "received.rrd"
+    server = subprocess.Popen(
+        [str(recording.viewer_binary()), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        rrd = tmp_path / "run.rrd"
+        args = ["-q", "evolve", "gp", "--budget", "smoke", "--backend", "serial", "-o", str(tmp_path / "run")]
+        assert cli.main([*args, "--record", str(rrd), "--connect", str(port)]) == 0
+        time.sleep(2.0)
+    finally:
+        os.killpg(server.pid, signal.SIGINT)
+        server.wait(timeout=20)
+    recording.verify_rrd(rrd)
+    history = list(csv.DictReader((tmp_path / "run" / "history.csv").open()))
+
+    def generations(path: Path) -> list[int]:
+        out = []
+        for chunk in RrdReader(path).stream():
+            if chunk.entity_path == "/evolution/best_fitness" and not chunk.is_static:
+                batch = chunk.to_record_batch()
+                assert "step" not in batch.schema.names
+                out += batch.column("generation").to_pylist()
+        return sorted(out)
+
+    assert generations(rrd) == generations(received) == list(range(len(history)))
+    assert any(c.entity_path == "/world/robot" for c in RrdReader(received).stream())
+    assert cli.main([*args[:-1], str(tmp_path / "other"), "--connect"]) == 2

@@ -271,7 +271,8 @@ def test_long_recording_stays_small(tmp_path: Path, maze_rrd: Path, maze_trace: 
 
 # ---------------------------------------------------------------- evolution
 def test_evolution_recording(tmp_path: Path, maze_trace: trace.EpisodeTrace) -> None:
-    """Generation rows land on evolution/<key> on both the generation and the step timelines;
+    """Generation rows land on evolution/<key> on the generation timeline of their own (not on
+    step, which is the best episode's decisions);
     index columns, bools, text and NaN are not plotted; the best episode follows, with its
     final pose once more at the last generation; the file verifies."""
     path = tmp_path / "evo.rrd"
@@ -291,7 +292,8 @@ def test_evolution_recording(tmp_path: Path, maze_trace: trace.EpisodeTrace) -> 
     recording.verify_rrd(path)
     rows = _rows(path, "/evolution/best_fitness")
     assert [r["Scalars:scalars"][0] for r in rows] == best
-    assert [r["generation"] for r in rows] == [r["step"] for r in rows] == list(range(6))
+    assert [r["generation"] for r in rows] == list(range(6))
+    assert all(r.get("step") is None for r in rows)
     paths = {c.entity_path for c in RrdReader(path).stream()}
     assert {"/evolution/best_fitness", "/evolution/mean_fitness"} <= paths
     assert not paths & {"/evolution/evaluations", "/evolution/flag", "/evolution/text", "/evolution/nan"}
@@ -303,6 +305,93 @@ def test_evolution_recording(tmp_path: Path, maze_trace: trace.EpisodeTrace) -> 
     np.testing.assert_allclose(final["Transform3D:translation"][0][:2], maze_trace.pose[-1, :2], atol=1e-6)
     with pytest.raises(ValueError, match="closed"):
         rec.log_generation({"best_fitness": 1.0})
+
+
+def _rrd_receiver(port: int, out: Path) -> Any:
+    """The rerun binary as a gRPC server on 127.0.0.1:port that saves what it receives."""
+    import subprocess
+
+    return subprocess.Popen(
+        [str(recording.viewer_binary()), "--bind", "127.0.0.1", "--port", str(port), "--save", str(out)],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+
+
+def _wait_listening(port: int, timeout_s: float = 30.0) -> None:
+    import socket
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.1)
+    raise AssertionError(f"nothing listens on 127.0.0.1:{port}")
+
+
+def _stop(proc: Any) -> None:
+    import os
+    import signal
+
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout=20)
+    except Exception:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the receiver is stopped, not closed
+def test_live_stream_reaches_a_running_viewer_while_the_file_is_written(
+    tmp_path: Path, maze_trace: trace.EpisodeTrace
+) -> None:
+    """With live= (--connect), an evolution recording goes both to its file and to a gRPC
+    server on 127.0.0.1: the server receives the generation rows as they are logged (before
+    the recorder is closed), and the file holds everything, its blueprint included."""
+    import time
+
+    port = recording._free_port()
+    received = tmp_path / "received.rrd"
+    server = _rrd_receiver(port, received)
+    try:
+        _wait_listening(port)
+        url = recording.live_url(str(port))
+        assert url == f"rerun+http://127.0.0.1:{port}/proxy"
+        path = tmp_path / "evo.rrd"
+        rec = recording.EvolutionRecorder(path, name="live", live=url)
+        for g in range(4):
+            rec.log_generation({"generation": g, "best_fitness": float(g)})
+        rec._rec.flush(timeout_sec=20.0)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and not (received.exists() and received.stat().st_size > 0):
+            time.sleep(0.2)
+        assert received.exists() and received.stat().st_size > 0  # streamed before close
+        rec.log_best_episode(maze_trace)
+        rec.close()
+    finally:
+        _stop(server)
+    recording.verify_rrd(path)
+    rows = _rows(path, "/evolution/best_fitness")
+    assert [r["generation"] for r in rows] == list(range(4))
+    got = _rows(received, "/evolution/best_fitness")
+    assert [r["Scalars:scalars"][0] for r in got] == [0.0, 1.0, 2.0, 3.0]
+    assert any(c.entity_path == "/world/robot" for c in RrdReader(received).stream())
+
+
+def test_live_url_accepts_a_port_or_a_url_and_refuses_both_options() -> None:
+    """--connect takes a port or a rerun+http url (default port 9876's proxy); giving it
+    and --spawn together, or a malformed url, is a ValueError."""
+    assert recording.live_url() is None
+    assert recording.live_url("rerun+http://127.0.0.1:9876/proxy") == recording.DEFAULT_LIVE_URL
+    assert recording.live_url("rerun+http://10.0.0.2:9000") == "rerun+http://10.0.0.2:9000/proxy"
+    with pytest.raises(ValueError, match="not both"):
+        recording.live_url("9876", spawn=True)
+    with pytest.raises(ValueError, match="--connect wants"):
+        recording.live_url("http:/nowhere")
 
 
 def test_evolution_generations_must_increase(tmp_path: Path) -> None:

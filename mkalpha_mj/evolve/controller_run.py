@@ -236,31 +236,22 @@ def read_history(path: str | os.PathLike[str]) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def _record(
-    path: str | Path,
-    config: EvolutionConfig,
-    seed: int,
-    history: list[dict[str, Any]],
-    best: Controller,
-) -> None:
-    """Write the run's fitness curves and an episode of its best controller for rerun."""
-    from mkalpha_mj import recording, trace
+def _record_best(rec: Any, config: EvolutionConfig, seed: int, best: Controller) -> None:
+    """Log an episode of the run's best controller to its open ``EvolutionRecorder``."""
+    from mkalpha_mj import trace
 
-    with recording.EvolutionRecorder(path, name=f"evolve {config.kind}") as rec:
-        for row in history:
-            rec.log_generation(row)
-        rec.log_best_episode(
-            trace.record_episode(
-                best.table,
-                best.layout,
-                config.arena,
-                arena_seed=config.arena_seed,
-                seed=seed,
-                steps=config.steps,
-                task_config=config.task,
-                robot_config=config.robot,
-            )
+    rec.log_best_episode(
+        trace.record_episode(
+            best.table,
+            best.layout,
+            config.arena,
+            arena_seed=config.arena_seed,
+            seed=seed,
+            steps=config.steps,
+            task_config=config.task,
+            robot_config=config.robot,
         )
+    )
 
 
 def run_evolution(
@@ -275,6 +266,7 @@ def run_evolution(
     progress: Callable[[str], None] | None = None,
     generation_fn: Callable[[dict[str, Any]], Any] | None = None,
     record: str | Path | None = None,
+    live: str | None = None,
 ) -> EvolutionResult:
     """Evolve a GP or NN controller and write the run's files.
 
@@ -288,10 +280,12 @@ def run_evolution(
         address: Ray cluster address.
         progress: Called with a one-line status after each batch.
         generation_fn: Called with each new history row.
-        record: A rerun ``.rrd`` file for the fitness curves (every history row) and,
-            at the end, an episode of the best controller (``recording.EvolutionRecorder``).
+        record: A rerun ``.rrd`` file for the fitness curves (every history row, logged as
+            it is made; on resume the checkpoint's rows first) and, at the end, an episode of
+            the best controller (``recording.EvolutionRecorder``).
+        live: A rerun gRPC url (``recording.live_url``) that receives the recording too, as
+            it is written (needs ``record``).
     """
-    import time
 
     out = Path(out_dir)
     if backend not in BACKENDS:
@@ -318,6 +312,40 @@ def run_evolution(
             )
             + "\n",
         )
+    if live is not None and record is None:
+        raise ValueError("a live viewer needs a recording file (--record FILE.rrd)")
+    rec: Any = None
+    if record is not None:
+        from mkalpha_mj import recording
+
+        rec = recording.EvolutionRecorder(record, name=f"evolve {config.kind}", live=live)
+        if resume:
+            saved = json.loads((out / "checkpoint" / "checkpoint.json").read_text(encoding="utf-8"))
+            for row in saved.get("history", []):
+                rec.log_generation(row)
+    try:
+        return _evolve(
+            config, int(seed), out, resume, backend, workers, address, progress, generation_fn, rec
+        )
+    finally:
+        if rec is not None:
+            rec.close()
+
+
+def _evolve(
+    config: EvolutionConfig,
+    seed: int,
+    out: Path,
+    resume: bool,
+    backend: str,
+    workers: int | None,
+    address: str | None,
+    progress: Callable[[str], None] | None,
+    generation_fn: Callable[[dict[str, Any]], Any] | None,
+    rec: Any,
+) -> EvolutionResult:
+    import time
+
     scene = config.scene()
     layout = scene.sensor_layout
     seeds = episode_seeds(seed, "fitness", 0, config.runs)
@@ -344,6 +372,8 @@ def run_evolution(
 
         def on_row(row: dict[str, Any]) -> None:
             rows_done.append(row)
+            if rec is not None:
+                rec.log_generation(row)
             if generation_fn is not None:
                 generation_fn(row)
 
@@ -378,8 +408,8 @@ def run_evolution(
     else:
         controller = Controller.from_weights(result.best, layout, config.nn.hidden, provenance)
     save_controller(controller, out / "best_controller.json")
-    if record is not None:
-        _record(record, config, int(seed), result.history, controller)
+    if rec is not None:
+        _record_best(rec, config, int(seed), controller)
     return EvolutionResult(
         controller=controller,
         fitness=result.best_fitness,
