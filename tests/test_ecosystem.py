@@ -6,6 +6,7 @@ import re
 import sys
 import tomllib
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -194,3 +195,117 @@ def test_cli_help_points_to_files_that_exist_and_every_command_is_described() ->
     for command, words in (("mjcf", "qpos0"), ("evaluate", "--json"), ("bench", "deap")):
         assert words in _cli_help(command), command
     assert "--seed" not in _cli_help("view")
+
+
+# ------------------------------------------------------------------ scale-out
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_for_port(port: int, proc: Any, timeout_s: float) -> None:
+    import socket
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "ray start --head exited early"
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                time.sleep(2.0)  # the GCS listens before the raylet has registered
+                return
+        time.sleep(0.2)
+    raise AssertionError(f"the Ray head did not listen on 127.0.0.1:{port}")
+
+
+def _stop_group(proc: Any) -> None:
+    import os
+    import signal
+    import subprocess
+
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=60)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def test_joining_a_ray_cluster_gives_the_serial_results(tmp_path: Path) -> None:
+    """A Ray head started apart on 127.0.0.1 (as on another machine: `ray start --head`), joined
+    with `evaluate --backend ray --address 127.0.0.1:PORT`, gives the same `evaluate --json` as
+    the serial backend, timing aside. The head is stopped in any case."""
+    import importlib.util
+    import json
+    import os
+    import shutil
+    import subprocess
+
+    from conftest import require
+
+    have_ray = importlib.util.find_spec("ray") is not None
+    require(have_ray, "ray is not installed (the ray extra; make test installs it)")
+    ray_cli = shutil.which("ray", path=str(Path(sys.executable).parent)) or shutil.which("ray")
+    require(ray_cli is not None, "the ray command is not installed")
+    assert ray_cli is not None
+    controller = tmp_path / "c.json"
+    controller.write_text(
+        json.dumps(
+            {
+                "kind": "table",
+                "layout": "101000010000010",
+                "table": [0, 1, 2, 1, 2, 1, 2, 1, 3, 1, 2, 1, 2, 1, 2, 1],
+                "provenance": {"seed": 0},
+            }
+        )
+    )
+    port = _free_port()
+    temp = Path("/tmp") / f"mkray{port}"  # ray's socket paths must stay short
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", "RAY_USAGE_STATS_ENABLED": "0"}
+    head = [
+        ray_cli, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
+        "--num-cpus", "1", "--include-dashboard", "false", "--temp-dir", str(temp),
+        "--disable-usage-stats",
+    ]  # fmt: skip
+    evaluate = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evaluate", str(controller)]
+    evaluate += ["--arena", "box", "--runs", "2", "--steps", "40", "--seed", "3", "--json"]
+    # --block keeps `ray start` in the foreground, owning the head's processes: stopping it (by
+    # its own process group, never `ray stop`, which would end every Ray on the machine) stops
+    # exactly this head.
+    proc = subprocess.Popen(
+        [*head, "--block"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
+    try:
+        _wait_for_port(port, proc, 180.0)
+        joined = subprocess.run(
+            [*evaluate, "--backend", "ray", "--address", f"127.0.0.1:{port}"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+            check=False,
+        )
+    finally:
+        _stop_group(proc)
+        shutil.rmtree(temp, ignore_errors=True)
+    assert joined.returncode == 0, joined.stderr
+    serial = subprocess.run(
+        [*evaluate, "--backend", "serial"], capture_output=True, text=True, env=env, timeout=300, check=True
+    )
+    a, b = json.loads(joined.stdout), json.loads(serial.stdout)
+    a.pop("timing", None)
+    b.pop("timing", None)
+    assert a == b
+    assert a["runs"] and len(a["runs"]) == 2
