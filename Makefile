@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr mesa-vulkan-drivers
+SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr arduino-builder mesa-vulkan-drivers
 export MUJOCO_GL ?= egl
 export PYTHONHASHSEED := 0
 

@@ -8,6 +8,9 @@
 #   make sim                  run both firmwares in simavr over all 16 percepts
 #   make harness              the libsimavr test harness (host gcc, -lsimavr)
 #   make expr-check CHECKLIST=dir/mkalpha_checklist.h   test firmware (see test/expr_check.c)
+#   make arduino-cli          the sketch built by arduino-cli (its arduino:avr core installed)
+#   make arduino-builder      the sketch built by Debian's arduino-builder (the Arduino IDE's
+#                             builder, apt-get install arduino-builder arduino-core-avr)
 #
 # Needs avr-gcc, avr-libc and binutils-avr; the sketch also needs the Arduino AVR core
 # (Debian's arduino-core-avr), built here the "plain" way: core sources to an archive,
@@ -70,7 +73,7 @@ SKETCH_CXXFLAGS := -c -g -Os -Wall -Wextra -Werror -std=gnu++11 -fno-exceptions 
 
 MOTION_H := mkalpha/mkalpha_config.h mkalpha/mkalpha_motion.h
 
-.PHONY: all header main sketch size sim harness expr-check clean FORCE
+.PHONY: all header main sketch size sim harness expr-check arduino-cli arduino-builder clean FORCE
 
 all: main sketch size
 
@@ -125,6 +128,30 @@ $(BUILD)/sketch/mkalpha.ino.o: $(BUILD)/sketch/mkalpha.ino.cpp $(HEADER) $(MOTIO
 
 $(BUILD)/mkalpha.elf: $(BUILD)/sketch/mkalpha.ino.o $(CORE_DIR)/core.a
 	$(CC_AVR) -w -Os -g -flto -fuse-linker-plugin -Wl,--gc-sections $(MCU_FLAGS) -o $@ $^ -lm
+
+# ---- the same sketch through Arduino's own tools: the board's platform.txt recipes (the
+# flags above are copied from them), the generated header on the include path.
+ARDUINO_CLI      ?= arduino-cli
+ARDUINO_BUILDER  ?= arduino-builder
+FQBN             ?= arduino:avr:uno
+ARDUINO_HARDWARE ?= $(patsubst %/,%,$(dir $(patsubst %/,%,$(dir $(ARDUINO_AVR)))))
+BUILDER_PLATFORM ?= /usr/share/arduino-builder
+ARDUINO_INCLUDES := -I$(abspath $(HEADER_DIR)) $(EXTRA_FLAGS)
+
+arduino-cli: $(HEADER) $(MOTION_H)
+	@mkdir -p $(BUILD)/arduino-cli
+	$(ARDUINO_CLI) compile --fqbn $(FQBN) --warnings all \
+	  --build-property "compiler.cpp.extra_flags=$(ARDUINO_INCLUDES)" \
+	  --build-path $(abspath $(BUILD)/arduino-cli) mkalpha
+
+# Debian's core needs DECIMAL_DIG spelled out (its avr-libc lacks it), as in the core build above.
+arduino-builder: $(HEADER) $(MOTION_H)
+	@mkdir -p $(BUILD)/arduino-builder $(BUILD)/arduino-tools
+	$(ARDUINO_BUILDER) -compile -hardware $(ARDUINO_HARDWARE) -hardware $(BUILDER_PLATFORM) \
+	  -tools $(abspath $(BUILD)/arduino-tools) -fqbn $(FQBN) -warnings all \
+	  -prefs runtime.ide.version=$(ARDUINO_VERSION) \
+	  -prefs "compiler.cpp.extra_flags=$(ARDUINO_INCLUDES) -DDECIMAL_DIG=__DECIMAL_DIG__" \
+	  -build-path $(abspath $(BUILD)/arduino-builder) mkalpha/mkalpha.ino
 
 # ---- flash and SRAM use: flash = .text + .data, static SRAM = .data + .bss + .noinit
 # (the stack comes on top: a few bytes here, see -fstack-usage)

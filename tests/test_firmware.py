@@ -320,3 +320,45 @@ def test_avr_evaluates_expressions_exactly_like_python(
             end="",
         )
     assert worst_table < 60  # a PROGMEM lookup, not a computation
+
+
+# ------------------------------------------------------- Arduino's own build tools
+def _sketch_size(output: str) -> tuple[int, int]:
+    """(flash, SRAM) from the Arduino tools' "Sketch uses N bytes" report."""
+    flash = re.search(r"Sketch uses (\d+) bytes", output)
+    sram = re.search(r"Global variables use (\d+) bytes", output)
+    assert flash and sram, output[-2000:]
+    return int(flash[1]), int(sram[1])
+
+
+def test_the_sketch_builds_with_arduino_builder_as_with_the_plain_recipe(
+    toolchain: Path, tmp_path: Path
+) -> None:
+    """`make arduino-builder` (Debian's arduino-builder, the Arduino IDE's builder, over the
+    board's platform.txt) builds the sketch to a .hex, and its flash and SRAM are those the
+    plain Makefile recipe gives for the same controller (the recipe copies those flags)."""
+    require_tool("arduino-builder")
+    header = export_c.write_header(export_c.from_tree(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
+    out = _make(tmp_path / "b", toolchain, "arduino-builder", "sketch", CONTROLLER_H=str(header))
+    assert (tmp_path / "b" / "arduino-builder" / "mkalpha.ino.hex").is_file()
+    flash, sram = _sketch_size(out)
+    assert flash <= FLASH_MAX and sram <= SRAM_MAX
+    assert (flash, sram) == _avr_size(tmp_path / "b" / "mkalpha.elf")
+
+
+def test_the_sketch_builds_with_arduino_cli(toolchain: Path, tmp_path: Path) -> None:
+    """`make arduino-cli` builds the sketch with arduino-cli, within the ATmega328P's limits.
+    arduino-cli is not packaged by Debian and its cores come from the network, so this runs
+    only where it is installed with its arduino:avr core (also in CI)."""
+    import shutil
+
+    cli = shutil.which("arduino-cli")
+    if cli is None:
+        pytest.skip("arduino-cli is not installed (not in Debian; see firmware/README.md)")
+    cores = subprocess.run([cli, "core", "list"], capture_output=True, text=True, check=False).stdout
+    if "arduino:avr" not in cores:
+        pytest.skip("arduino-cli has no arduino:avr core (arduino-cli core install arduino:avr)")
+    header = export_c.write_header(export_c.from_tree(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
+    out = _make(tmp_path / "b", toolchain, "arduino-cli", CONTROLLER_H=str(header))
+    flash, sram = _sketch_size(out)
+    assert flash <= FLASH_MAX and sram <= SRAM_MAX
