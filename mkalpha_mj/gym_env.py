@@ -5,8 +5,9 @@ Needs the ``gym`` extra (``pip install 'mkalpha-mj[gym]'``: gymnasium and shimmy
     import gymnasium
     from mkalpha_mj import gym_env
 
-    gym_env.register_envs()                     # also run by gymnasium's plugin hook
+    gymnasium.register_envs(gym_env)            # importing it registers every id
     env = gymnasium.make("mkalpha_mj/Explore-v0", task_kwargs={"layout": "uniform"})
+    # or, without the import: gymnasium.make("mkalpha_mj.gym_env:mkalpha_mj/Explore-v0")
     obs, info = env.reset(seed=3)               # the same episode for the same seed
     obs, reward, terminated, truncated, info = env.step(0)
 
@@ -21,6 +22,7 @@ episode (:mod:`mkalpha_mj.tasks`); ``reset()`` alone goes on to the next episode
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 from mkalpha_mj import tasks
@@ -57,9 +59,15 @@ def make_env(
 
 
 def register_envs() -> None:
-    """Register every suite task with Gymnasium (idempotent)."""
-    import gymnasium
+    """Register every suite task with Gymnasium (idempotent; done on import when gymnasium
+    is installed, the Gymnasium 1.x convention: ``gymnasium.make("mkalpha_mj.gym_env:ID")``
+    imports this module first)."""
+    from gymnasium.envs.registration import register, registry
 
     for env_id, task_name in ENV_IDS.items():
-        if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=f"{__name__}:make_env", kwargs={"task_name": task_name})
+        if env_id not in registry:
+            register(env_id, entry_point=f"{__name__}:make_env", kwargs={"task_name": task_name})
+
+
+with contextlib.suppress(ImportError):  # without the gym extra, make_env says what to install
+    register_envs()

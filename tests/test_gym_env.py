@@ -27,7 +27,8 @@ SHORT = {"task_config": TaskConfig(decisions=12)}
 
 
 def test_every_suite_task_is_registered() -> None:
-    """One Gymnasium id per SUITE task, under the mkalpha_mj namespace."""
+    """One Gymnasium id per SUITE task, under the mkalpha_mj namespace; make() with the
+    module prefix ("mkalpha_mj.gym_env:ID") works in a fresh interpreter."""
     gymnasium = _gymnasium()
     gym_env.register_envs()
     gym_env.register_envs()  # idempotent
@@ -42,6 +43,25 @@ def test_every_suite_task_is_registered() -> None:
     }
     for env_id in gym_env.ENV_IDS:
         assert env_id in gymnasium.registry
+    code = (
+        "import gymnasium; env = gymnasium.make('mkalpha_mj.gym_env:mkalpha_mj/ExploreBox-v0'); "
+        "print(env.action_space)"
+    )
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": root},
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0 and "Discrete(4)" in done.stdout, done.stderr[-2000:]
 
 
 def test_the_environment_passes_gymnasiums_check_env() -> None:
