@@ -233,8 +233,11 @@ def test_load_takes_the_suite_signature_and_an_integer_random_is_the_seed() -> N
         np.testing.assert_array_equal(a[0], b[0])
         assert a[1] == b[1]
     assert env.task.seed == 7 and env.task.episode == 1
-    env = tasks.load("mkalpha", "explore", environment_kwargs={"n_sub_steps": 10}, visualize_reward=True)
+    env = tasks.load(
+        "mkalpha", "explore", environment_kwargs={"flat_observation": True}, visualize_reward=True
+    )
     assert env.task.visualize_reward is True
+    assert set(env.reset().observation) == {"observations"}  # environment_kwargs reached control
 
 
 def test_suite_has_every_arena_and_noise_variant_and_each_runs_to_spec() -> None:
