@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr mesa-vulkan-drivers
+SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr arduino-builder mesa-vulkan-drivers
 export MUJOCO_GL ?= egl
 export PYTHONHASHSEED := 0
 
@@ -14,7 +14,7 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,ray]'
+	$(BIN)/python -m pip install -q -e '.[test,ray,gym]'
 	-$(BIN)/rerun analytics disable >/dev/null 2>&1
 	touch $(STAMP)
 

@@ -1,4 +1,4 @@
-"""The ``mkalpha`` command line (DESIGN.md, "CLI"): argument parsing only.
+"""The ``mkalpha`` command line (README.md, "Command line"): argument parsing only.
 
 Every command takes ``--seed``, writes only where ``--out``/``-o`` says
 (default under ``logs/``), shows progress on long work (on stderr), and exits
@@ -33,26 +33,51 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+def _add_live_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--connect",
+        nargs="?",
+        const="rerun+http://127.0.0.1:9876/proxy",
+        default=None,
+        metavar="URL",
+        help="also stream the recording to a running rerun viewer while the file is written "
+        "(default URL rerun+http://127.0.0.1:9876/proxy, the port `rerun` listens on; a port alone works)",
+    )
+    p.add_argument(
+        "--spawn",
+        action="store_true",
+        help="start a rerun viewer (bound to 127.0.0.1) and stream the recording to it too",
+    )
+
+
+def _live(args: argparse.Namespace, record: str | None) -> str | None:
+    """The viewer url of --connect/--spawn (None without them); they need a recording file."""
+    if args.connect is None and not args.spawn:
+        return None
+    if record is None:
+        raise CliError("--connect and --spawn stream a recording: give --record FILE.rrd too")
+    from mkalpha_mj import recording
+
+    return recording.live_url(args.connect, args.spawn)
+
+
 def _common(p: argparse.ArgumentParser, *, out: str | None = None) -> None:
     p.add_argument("--seed", type=int, default=0, help="root random seed (default 0)")
     if out is not None:
         p.add_argument("--out", "-o", default=out, help=f"output path (default {out})")
 
 
+_PRINTERS: list[Any] = []
+
+
 def _progress(enabled: bool) -> Callable[[str], None]:
-    """A progress printer on stderr (a carriage-return line on a terminal)."""
-    tty = sys.stderr.isatty()
+    """A progress printer on stderr (:class:`mkalpha_mj.progress.ProgressPrinter`: a tqdm
+    bar with rate and time left on a terminal, a line every few seconds when piped)."""
+    from mkalpha_mj.progress import ProgressPrinter
 
-    def show(text: str) -> None:
-        if not enabled:
-            return
-        if tty:
-            sys.stderr.write("\r" + text[:120].ljust(120))
-            sys.stderr.flush()
-        else:
-            sys.stderr.write(text + "\n")
-
-    return show
+    printer = ProgressPrinter(enabled)
+    _PRINTERS.append(printer)
+    return printer
 
 
 def _print_json(obj: Any) -> None:
@@ -72,7 +97,13 @@ def _register(fn: Callable[[Any], None]) -> Callable[[Any], None]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full ``mkalpha`` parser."""
-    parser = _Parser(prog="mkalpha", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="mkalpha",
+        description="MKalpha in MuJoCo: evolve sensor layouts and obstacle-avoidance controllers "
+        "(Chandrasekaran, Nadig, Rasheed), evaluate and record them, export them as C.",
+        epilog="Run 'mkalpha COMMAND --help' for a command's options; README.md ('Command line') "
+        "has the table of commands.",
+    )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -88,12 +119,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args) or 0)
     except (CliError, ValueError, OSError) as exc:
+        _close_printers()
         message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        _close_printers()
         print(f"mkalpha {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        _close_printers()
+
+
+def _close_printers() -> None:
+    while _PRINTERS:
+        _PRINTERS.pop().close()
 
 
 def _out_path(value: str) -> Path:
@@ -221,6 +261,7 @@ def _add_ga(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log each variant's best and mean fitness curves for rerun (a layout GA has no episode)",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_ga)
 
 
@@ -236,11 +277,13 @@ def _cmd_ga(args: argparse.Namespace) -> int:
         variants=tuple(args.variant) if args.variant else None,
     )
     out = _out_path(args.out)
+    live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
         recording.check_output(args.record)
     result = sensors_ga.run_ga(config, args.seed, out, progress=_progress(not args.quiet))
+    _close_printers()
     if args.record:
         import pandas as pd
 
@@ -252,7 +295,7 @@ def _cmd_ga(args: argparse.Namespace) -> int:
             {f"{variant}_{column}": float(value) for (column, variant), value in row.items()}
             for _, row in wide.iterrows()
         ]
-        recording.record_curves(args.record, rows, name="sensor GA")
+        recording.record_curves(args.record, rows, name="sensor GA", live=live)
     for v in result.variants:
         print(f"{v.variant}: {v.genome} fitness {v.fitness:.4f} (exact optimum {v.optimum.fitness:.4f})")
     print(out)
@@ -262,7 +305,14 @@ def _cmd_ga(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------ mjcf / evaluate / bench
 @_register
 def _add_mjcf(sub: Any) -> None:
-    p = sub.add_parser("mjcf", help="write a standalone MJCF scene for a sensor layout")
+    p = sub.add_parser(
+        "mjcf",
+        help="write a standalone MJCF scene for a sensor layout",
+        description="Write one self-contained MJCF file: the robot with its rangefinders at the "
+        "layout's slots and the arena (--seed picks the maze), its bodies at the home placement "
+        "(qpos0 is the home pose) and a 'home' keyframe. python -m mujoco.viewer --mjcf FILE.xml "
+        "opens it. --robot-only writes the robot alone, to attach to other models.",
+    )
     _common(p)
     p.add_argument(
         "--layout",
@@ -270,7 +320,11 @@ def _add_mjcf(sub: Any) -> None:
         help="genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
     )
     p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--robot-only", action="store_true", help="write the robot alone")
+    p.add_argument(
+        "--robot-only",
+        action="store_true",
+        help="write the robot alone, without a free joint, to attach to other models (as robot.xml)",
+    )
     _add_fidelity(p)
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
@@ -314,7 +368,15 @@ def _add_fidelity(p: argparse.ArgumentParser) -> None:
 
 @_register
 def _add_evaluate(sub: Any) -> None:
-    p = sub.add_parser("evaluate", help="metrics of a controller file over episodes")
+    p = sub.add_parser(
+        "evaluate",
+        help="metrics of a controller file over episodes",
+        description="Run a controller file for --runs episodes (episode seeds derived from --seed) "
+        "in an arena and print the §4 metrics per episode and their means: area covered, "
+        "collisions, critical decisions, encountered cases, fitness. --json prints one object, "
+        "with every timing figure under 'timing' only; serial, process and ray backends give "
+        "identical results.",
+    )
     _common(p)
     p.add_argument("controller", help="controller JSON file")
     _add_scene_options(p)
@@ -368,7 +430,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 @_register
 def _add_bench(sub: Any) -> None:
-    p = sub.add_parser("bench", help="the performance benchmark (ratios measured in one run)")
+    p = sub.add_parser(
+        "bench",
+        help="the performance benchmark (ratios measured in one run)",
+        description="Measure the performance figures of README.md ('Performance') interleaved in "
+        "rounds: raw and closed-loop physics steps per second, dm-control over raw, evaluations "
+        "per second with one and all workers, the fitness cache's hit rate, peak memory per "
+        "worker, and the sensor GA against DEAP (skipped, with a note, without deap). Prints "
+        "the figures as JSON.",
+    )
     _common(p)
     p.add_argument("--json", dest="json_out", default=None, help="also write the figures here")
     p.add_argument("--quick", action="store_true", help="short measurements (a smoke run)")
@@ -379,6 +449,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from mkalpha_mj import bench
 
     figures = bench.run(seed=args.seed, quick=args.quick, progress=_progress(not args.quiet))
+    _close_printers()
     text = json.dumps(figures, indent=2, sort_keys=True)
     print(text)
     if args.json_out:
@@ -447,8 +518,9 @@ def _add_evolve(sub: Any) -> None:
         "--record",
         default=None,
         metavar="FILE.rrd",
-        help="log fitness curves and the best's episode for rerun",
+        help="log fitness curves (each generation as it ends) and the best's episode for rerun",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_evolve)
 
 
@@ -482,9 +554,9 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         address=args.address,
         progress=_progress(not args.quiet),
         record=args.record,
+        live=_live(args, args.record),
     )
-    if not args.quiet and sys.stderr.isatty():
-        sys.stderr.write("\n")
+    _close_printers()
     print(
         f"best fitness {result.fitness:.3f} after {result.evaluations} evaluations "
         f"(cache hit rate {result.cache_hit_rate:.0%}, {result.wall_s:.1f} s)"
@@ -561,6 +633,7 @@ def _add_online(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log the per-minute curves and, at the end, an episode of the final best for rerun",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_online)
 
 
@@ -576,13 +649,13 @@ def _cmd_online(args: argparse.Namespace) -> int:
         slice_decisions=args.slice,
     )
     out = _out_path(args.out)
+    live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
         recording.check_output(args.record)
     result = run_online(config, args.seed, out, progress=_progress(not args.quiet))
-    if not args.quiet and sys.stderr.isatty():
-        sys.stderr.write("\n")
+    _close_printers()
     if args.record:
         from mkalpha_mj import trace
 
@@ -596,7 +669,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
                 seed=args.seed,
             )
         rows = result.minutes.to_dict(orient="records")
-        recording.record_curves(args.record, rows, name="on-line evolution", best=best)
+        recording.record_curves(args.record, rows, name="on-line evolution", best=best, live=live)
     rate = result.minutes["collisions"]
     print(
         f"{result.metrics.decisions} decisions ({config.minutes} min), {result.metrics.collisions} "
@@ -634,6 +707,7 @@ def _add_record(sub: Any) -> None:
         default=None,
         help="also write a PNG of the recording at its last step",
     )
+    _add_live_options(p)
     p.set_defaults(handler=_cmd_record)
 
 
@@ -655,7 +729,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
         steps=args.steps,
         fidelity=args.fidelity,
     )
-    recording.write_episode(tr, out)
+    recording.write_episode(tr, out, live=_live(args, str(out)))
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")
     print(out)
@@ -678,7 +752,9 @@ def _add_view(sub: Any) -> None:
         "its servers bind 127.0.0.1 only. --web serves the web viewer on "
         "http://127.0.0.1:9090 instead of opening a window.",
     )
-    _common(p)
+    # Viewing draws nothing at random: --seed is accepted (every command takes it) but hidden
+    # from the help and has no effect.
+    p.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
     p.add_argument("recording", metavar="FILE.rrd", help="the recording")
     p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     p.set_defaults(handler=_cmd_view)

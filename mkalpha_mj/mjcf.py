@@ -249,13 +249,18 @@ def _add_robot_defaults(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
 
 
 def _add_robot(
-    spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig, planar: PlanarConfig | None = None
+    spec: mujoco.MjSpec,
+    layout: SensorLayout,
+    cfg: RobotConfig,
+    free: bool = True,
+    planar: PlanarConfig | None = None,
 ) -> None:
-    """Add the robot body, its actuators and its sensors to ``spec``.
+    """Add the robot body (with its free joint ``root`` when ``free``), its actuators and
+    its sensors to ``spec``.
 
     With ``planar`` the chassis is the planar fidelity's (:mod:`mkalpha_mj.planar`):
-    no wheels or casters, slide x / slide y / hinge yaw servos; everything else
-    (shell, bumper, sensors, camera) is the same.
+    no wheels or casters, slide x / slide y / hinge yaw servos instead of the free
+    joint; everything else (shell, bumper, sensors, camera) is the same.
     """
     _add_robot_defaults(spec, cfg)
     r = cfg.radius_m
@@ -267,7 +272,11 @@ def _add_robot(
         root = add_planar_robot(spec, layout, cfg, planar)
     else:
         root = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0.0, 0.0, 0.0], childclass="mkalpha")
-        root.add_freejoint(name=ROOT_JOINT)
+    if free and planar is None:
+        # The free joint takes the robot's own class: left to the default, MjSpec writes
+        # class="main" explicitly, which dm_control.mjcf cannot resolve once it namespaces
+        # the robot's classes on attach ("unknown default class name 'mkalpha/main'").
+        root.add_joint(name=ROOT_JOINT, type=mujoco.mjtJoint.mjJNT_FREE, default=spec.find_default("mkalpha"))
     root.add_geom(
         name="shell",
         default=spec.find_default("visual"),
@@ -400,17 +409,28 @@ def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
 
 
 def robot_spec(
-    layout: SensorLayout, config: RobotConfig | None = None, planar: PlanarConfig | None = None
+    layout: SensorLayout,
+    config: RobotConfig | None = None,
+    free_joint: bool = False,
+    planar: PlanarConfig | None = None,
 ) -> mujoco.MjSpec:
-    """The robot alone, menagerie style (``models/mkalpha/robot.xml``; with ``planar``,
-    ``robot_planar.xml``)."""
+    """The robot alone, to compose into other scenes (``models/mkalpha/robot.xml``).
+
+    By default the robot has no free joint: the model it is attached to gives it one,
+    as dm_control does (``frame = arena.attach(robot); frame.add("freejoint")``), and as
+    ``MjSpec`` does (``body = frame.attach_body(...); body.add_freejoint()``): a free joint
+    inside the robot would sit below dm_control's attachment body, which MuJoCo refuses.
+    ``free_joint=True`` adds the robot's own (``root``), for loading the file alone.
+    With ``planar`` it is the planar fidelity's robot (``robot_planar.xml``), whose
+    x, y and yaw joints are its own.
+    """
     cfg = config or RobotConfig()
     spec = mujoco.MjSpec()
     spec.modelname = "mkalpha" if planar is None else "mkalpha_planar"
     _set_options(spec, cfg)
     if planar is not None:
         spec.option.timestep = planar.timestep_s
-    _add_robot(spec, layout, cfg, planar)
+    _add_robot(spec, layout, cfg, free=free_joint, planar=planar)
     if planar is not None:
         tune_planar_servos(spec, planar)
     return spec
@@ -550,9 +570,17 @@ def scene_spec(
     arena: Arena,
     config: RobotConfig | None = None,
     placement: EpisodePlacement | None = None,
+    bodies_at_home: bool = True,
     planar: PlanarConfig | None = None,
 ) -> mujoco.MjSpec:
     """Robot plus arena as one standalone scene, with a ``home`` keyframe.
+
+    With ``bodies_at_home`` the bodies themselves sit at the placement too, so ``qpos0`` is
+    the home pose (before its half-second settle) and loading the file alone shows a
+    sensible scene. :func:`build_model` compiles without it: MuJoCo computes a few solver
+    constants (``dof_invweight0``, ``body_invweight0``) at ``qpos0``, and moving it changes
+    them in the 12th digit, enough to change episodes bit for bit; with the bodies at the
+    origin every result stays what it was.
 
     Args:
         layout: Sensor layout of the robot.
@@ -569,11 +597,13 @@ def scene_spec(
     if planar is not None:
         spec.option.timestep = planar.timestep_s
     _add_scene_dressing(spec, arena)
-    _add_robot(spec, layout, cfg, planar)
+    _add_robot(spec, layout, cfg, planar=planar)
     _add_arena(spec, arena)
     if planar is not None:
         tune_planar_servos(spec, planar)
     where = placement or place_episode(arena, np.random.default_rng(arena.seed))
+    if bodies_at_home:
+        _place_bodies(spec, arena, where)
     model = spec.compile()
     index = index_model(model, layout, arena)
     data = mujoco.MjData(model)
@@ -587,11 +617,33 @@ def scene_spec(
     return spec
 
 
+def _place_bodies(spec: mujoco.MjSpec, arena: Arena, placement: EpisodePlacement) -> None:
+    """Write ``placement`` (before settling) into the bodies' own positions, so that the
+    model's ``qpos0`` and mocap reset are the home pose: a viewer or ``mj_forward`` on the
+    bare model shows the robot and the obstacles where the ``home`` keyframe has them, not
+    all at the origin. Episodes do not depend on it: :func:`apply_placement` resets the
+    data and then sets every placed coordinate."""
+    robot = spec.body(ROBOT_BODY)
+    pose = (float(placement.robot_xy[0]), float(placement.robot_xy[1]), float(placement.robot_yaw))
+    if spec.joint(PLANAR_JOINTS[0]) is not None:  # planar: the joints' reference is qpos0
+        for name, value in zip(PLANAR_JOINTS, pose, strict=True):
+            spec.joint(name).ref = value
+    else:
+        robot.pos = [pose[0], pose[1], 0.0]
+        robot.quat = _quat_z(pose[2])
+    for i, obs in enumerate(arena.obstacles):
+        body = spec.body(obs.name)
+        x, y = placement.obstacle_xy[i]
+        body.pos = [float(x), float(y), obs.height / 2]
+        body.quat = _quat_z(float(placement.obstacle_yaw[i]))
+
+
 def build_model(
     layout: SensorLayout, arena: Arena, config: RobotConfig | None = None, planar: PlanarConfig | None = None
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the scene (wheeled, or planar with ``planar``) and index its parts."""
-    model = scene_spec(layout, arena, config, planar=planar).compile()
+    """Compile the scene (wheeled, or planar with ``planar``) and index its parts (bodies
+    at the origin: see :func:`scene_spec`)."""
+    model = scene_spec(layout, arena, config, bodies_at_home=False, planar=planar).compile()
     return model, index_model(model, layout, arena)
 
 
