@@ -80,6 +80,8 @@ LEVEL = 0.95
 ALPHA = 0.05
 """Significance level of the tests (after Holm's correction across a family)."""
 
+Values = Sequence[float] | np.ndarray
+"""One arm's values: a sequence or an array of numbers."""
 Direction = Literal["greater", "less"]
 Verdict = Literal["agrees", "disagrees", "inconclusive"]
 
@@ -232,7 +234,7 @@ def fmt(value: float | None, digits: int = 1, reason: str = "undefined") -> str:
 
 
 # --------------------------------------------------------------------- inputs
-def _clean(a: Sequence[float], b: Sequence[float], paired: bool) -> tuple[np.ndarray, np.ndarray, str]:
+def _clean(a: Values, b: Values, paired: bool) -> tuple[np.ndarray, np.ndarray, str]:
     x = np.asarray(a, dtype=float).ravel()
     y = np.asarray(b, dtype=float).ravel()
     if paired:
@@ -252,7 +254,7 @@ def _few(n: int) -> str:
 
 
 # ---------------------------------------------------------------------- tests
-def paired_t(a: Sequence[float], b: Sequence[float]) -> TestResult:
+def paired_t(a: Values, b: Values) -> TestResult:
     """Paired t-test of ``a - b`` (two-sided; :func:`scipy.stats.ttest_rel`)."""
     from scipy import stats
 
@@ -268,7 +270,7 @@ def paired_t(a: Sequence[float], b: Sequence[float]) -> TestResult:
     return TestResult("paired t", float(r.statistic), float(r.pvalue), int(d.size), note)
 
 
-def wilcoxon(a: Sequence[float], b: Sequence[float]) -> TestResult:
+def wilcoxon(a: Values, b: Values) -> TestResult:
     """Wilcoxon signed-rank test of ``a - b`` (two-sided, zero differences dropped; exact when small)."""
     from scipy import stats
 
@@ -282,7 +284,7 @@ def wilcoxon(a: Sequence[float], b: Sequence[float]) -> TestResult:
     return TestResult("Wilcoxon signed-rank", float(r.statistic), float(r.pvalue), int(d.size), note)
 
 
-def welch(a: Sequence[float], b: Sequence[float]) -> TestResult:
+def welch(a: Values, b: Values) -> TestResult:
     """Welch's unequal-variance t-test (two-sided), for arms whose values do not pair."""
     from scipy import stats
 
@@ -298,7 +300,7 @@ def welch(a: Sequence[float], b: Sequence[float]) -> TestResult:
     return TestResult("Welch t", float(r.statistic), float(r.pvalue), n, note)
 
 
-def mann_whitney(a: Sequence[float], b: Sequence[float]) -> TestResult:
+def mann_whitney(a: Values, b: Values) -> TestResult:
     """Mann-Whitney U test (two-sided), for arms whose values do not pair."""
     from scipy import stats
 
@@ -313,7 +315,7 @@ def mann_whitney(a: Sequence[float], b: Sequence[float]) -> TestResult:
 
 
 # ------------------------------------------------------------- effect sizes
-def cohen_dz(a: Sequence[float], b: Sequence[float]) -> float | None:
+def cohen_dz(a: Values, b: Values) -> float | None:
     """Cohen's dz: mean of the paired differences over their sd (ddof 1).
 
     ``None`` with fewer than 2 pairs or a constant non-zero difference; 0 when every difference is 0.
@@ -328,7 +330,7 @@ def cohen_dz(a: Sequence[float], b: Sequence[float]) -> float | None:
     return float(np.mean(d)) / sd
 
 
-def cohen_d(a: Sequence[float], b: Sequence[float]) -> float | None:
+def cohen_d(a: Values, b: Values) -> float | None:
     """Cohen's d: difference of means over the pooled sd (each arm ddof 1).
 
     ``None`` with fewer than 2 values in an arm or zero pooled sd with unequal means; 0 when equal.
@@ -343,7 +345,7 @@ def cohen_d(a: Sequence[float], b: Sequence[float]) -> float | None:
     return diff / math.sqrt(float(pooled))
 
 
-def a12(a: Sequence[float], b: Sequence[float]) -> float | None:
+def a12(a: Values, b: Values) -> float | None:
     """Vargha-Delaney A12: P(a > b) + 0.5 P(a = b) over all pairs (one value of each arm).
 
     0.5 means no tendency; 1 means every ``a`` beats every ``b``. ``None`` when an arm is empty.
@@ -358,8 +360,8 @@ def a12(a: Sequence[float], b: Sequence[float]) -> float | None:
 
 # ------------------------------------------------------------------ interval
 def bootstrap_ci(
-    a: Sequence[float],
-    b: Sequence[float],
+    a: Values,
+    b: Values,
     *,
     paired: bool,
     resamples: int = RESAMPLES,
@@ -432,8 +434,8 @@ def verdict(
 
 
 def compare(
-    a: Sequence[float],
-    b: Sequence[float],
+    a: Values,
+    b: Values,
     *,
     paired: bool,
     direction: Direction = "greater",
