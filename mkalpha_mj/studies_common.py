@@ -41,7 +41,9 @@ from mkalpha_mj.layout import SensorLayout, parse_layout
 __all__ = [
     "ARMS",
     "ARM_TITLES",
+    "BUDGET_ORDER",
     "FIGURE_DPI",
+    "FIGURE_FORMATS",
     "PAPER_AREA",
     "RunRecord",
     "ensure_run",
@@ -56,8 +58,11 @@ __all__ = [
     "pm",
     "reference_tables",
     "run_dir",
+    "save_figure",
     "spread",
+    "study_out",
     "study_runs",
+    "write_study_config",
 ]
 
 ARMS: dict[str, str] = {
@@ -78,6 +83,12 @@ PAPER_AREA = 254
 
 FIGURE_DPI = 100
 """Resolution of every study figure."""
+
+FIGURE_FORMATS = ("png", "svg", "pdf")
+"""Formats a study can write its figures in (``--format``; png by default)."""
+
+BUDGET_ORDER = ("smoke", "quick", "paper")
+"""Budget presets from the smallest to the largest."""
 
 
 @dataclass
@@ -282,6 +293,90 @@ def open_settings(config: EvolutionConfig) -> list[str]:
     ]
 
 
+def study_out(
+    default: Path, committed_budget: str, budget: str, out: Path | None, seeds: int | None = None
+) -> Path:
+    """Where a study run writes (issue 13, item 8: results are safe); the one rule of every study.
+
+    * ``out`` given: there;
+    * else, at the committed budget (the one whose results are kept in git
+      under ``default``): ``default`` itself;
+    * else ``default / f"budget_{budget}"`` (``logs/<study>/budget_smoke/``).
+
+    The chosen folder is refused when it already holds a study's results
+    (``summary.md``) of a larger budget, or of the same budget with more seeds
+    (read from its ``config.json``, see :func:`write_study_config`), or of a
+    budget that cannot be read (a ``summary.md`` without ``config.json``,
+    taken to be ``committed_budget`` when the folder is ``default``): a smaller
+    run never overwrites committed results.
+
+    Raises:
+        ValueError: When the folder holds results that the run would overwrite with a smaller one.
+    """
+    if budget not in BUDGET_ORDER:
+        raise ValueError(f"unknown budget {budget!r}; choose from {', '.join(BUDGET_ORDER)}")
+    default = Path(default)
+    target = Path(out) if out is not None else default if budget == committed_budget else default / (
+        f"budget_{budget}"
+    )
+    if not (target / "summary.md").is_file():
+        return target
+    held_budget: str | None = None
+    held_seeds: int | None = None
+    cfg_path = target / "config.json"
+    if cfg_path.is_file():
+        try:
+            data = json.loads(cfg_path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError:
+            data = {}
+        if isinstance(data, dict) and data.get("budget") in BUDGET_ORDER:
+            held_budget = str(data["budget"])
+            held_seeds = int(data["seeds"]) if isinstance(data.get("seeds"), int) else None
+    elif target.resolve() == default.resolve():
+        held_budget = committed_budget
+    if held_budget is None:
+        raise ValueError(
+            f"{target} holds study results of unknown budget (no config.json); pass another --out"
+        )
+    smaller = BUDGET_ORDER.index(budget) < BUDGET_ORDER.index(held_budget) or (
+        budget == held_budget and seeds is not None and held_seeds is not None and seeds < held_seeds
+    )
+    if smaller:
+        held = f"budget {held_budget!r}" + (f", {held_seeds} seeds" if held_seeds is not None else "")
+        raise ValueError(
+            f"{target} holds results of {held}; a {budget!r} run"
+            + (f" with {seeds} seeds" if seeds is not None else "")
+            + " would overwrite them: pass another --out"
+        )
+    return target
+
+
+def write_study_config(out: Path, study: str, budget: str, seeds: int, **extra: Any) -> Path:
+    """A study's own ``config.json``: its budget, seeds and whatever else it states (primary metrics).
+
+    :func:`study_out` and ``studies/report.py`` read ``budget`` and ``seeds`` from it.
+    """
+    data = {"study": study, "budget": budget, "seeds": int(seeds), **extra}
+    path = Path(out) / "config.json"
+    path.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n", encoding="utf-8")
+    return path
+
+
+def add_figure_format(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The shared ``--format png|svg|pdf`` option of every study's figures."""
+    ap.add_argument("--format", default="png", choices=FIGURE_FORMATS, help="figure file format")
+    return ap
+
+
+def save_figure(fig: Any, out: Path, stem: str, fmt: str = "png") -> Path:
+    """Save a matplotlib figure as ``out/<stem>.<fmt>`` (dpi :data:`FIGURE_DPI`) and return the path."""
+    if fmt not in FIGURE_FORMATS:
+        raise ValueError(f"unknown figure format {fmt!r}; choose from {', '.join(FIGURE_FORMATS)}")
+    path = Path(out) / f"{stem}.{fmt}"
+    fig.savefig(path, dpi=FIGURE_DPI, format=fmt)
+    return path
+
+
 def study_parser(
     doc: str, out: Path, runs: Path | None, paper_run: Path, seeds_help: str, runs_help: str
 ) -> argparse.ArgumentParser:
@@ -289,20 +384,32 @@ def study_parser(
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
     ap.add_argument("--seeds", type=int, default=3, help=seeds_help)
-    ap.add_argument("--out", type=Path, default=out)
+    ap.add_argument(
+        "--out", type=Path, default=None, help=f"output folder (default {out} at the committed budget)"
+    )
     ap.add_argument("--runs", type=Path, default=runs, help=runs_help)
     ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
     ap.add_argument("--paper-run", type=Path, default=paper_run, help="the paper-budget run")
     ap.add_argument("--backend", default="process")
     ap.add_argument("--workers", type=int, default=None)
+    add_figure_format(ap)
+    ap.set_defaults(default_out=out)
     return ap
 
 
+COMMITTED_BUDGET = "quick"
+"""The budget whose GP-study results are kept in git (``logs/<study>/``)."""
+
+
 def parse_study_args(ap: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
-    """Parse, check ``--seeds`` and create ``--out``."""
+    """Parse, check ``--seeds``, choose the output folder (:func:`study_out`) and create it."""
     args = ap.parse_args(argv)
     if args.seeds < 1:
         raise SystemExit("--seeds must be at least 1")
+    try:
+        args.out = study_out(args.default_out, COMMITTED_BUDGET, args.budget, args.out, args.seeds)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     return args
 

@@ -1,0 +1,286 @@
+"""The paper's claims as computed comparisons (issue 13, items 5 and 8): one definition per claim.
+
+Each :class:`Claim` names the study that tests it, the paper's figure, its one
+primary metric, the two arms, the claimed direction and how the values pair;
+:func:`evaluate_claim` reads the study's own CSV (never re-simulating) and
+returns a :class:`mkalpha_mj.stats.Comparison`. The studies' summaries and
+``studies/report.py`` use the same definitions, so a claim's verdict is the
+same number wherever it is printed; the report adds Holm's correction across
+all of them (:func:`mkalpha_mj.stats.holm_family`).
+
+**Verdict rule** (:func:`mkalpha_mj.stats.verdict`): ``agrees`` when the
+bootstrap 95% interval of the mean difference (``a - b``, 10,000 resamples,
+seed 0; paired when the values pair) excludes 0 in the claimed direction,
+``disagrees`` when it excludes 0 in the other, ``inconclusive`` otherwise. The
+p-values (the paired t-test's, Holm-adjusted across the report's claims) are
+given beside it, but the verdict does not require them (``require_p=False``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mkalpha_mj import stats
+
+__all__ = ["CLAIMS", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper, as a comparison of two arms on one primary metric.
+
+    Attributes:
+        key: Short name.
+        study: The study folder under ``logs/`` that tests it.
+        text: The claim in the paper's words (shortened).
+        paper: The paper's figure for it (its number, or what it shows).
+        metric: The primary metric, in words (named in the study's ``config.json``).
+        source: The study's CSV the values come from.
+        a: Arm ``a``'s name.
+        b: Arm ``b``'s name.
+        direction: ``greater`` (claim: ``a`` above ``b``) or ``less``.
+        pairing: How values pair (``seed``, ``episode``), or ``""`` when they do not.
+        values: Reads ``(a, b)`` from the source frame; paired values aligned.
+    """
+
+    key: str
+    study: str
+    text: str
+    paper: str
+    metric: str
+    source: str
+    a: str
+    b: str
+    direction: stats.Direction
+    pairing: str
+    values: Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]
+
+    def to_json(self) -> dict[str, Any]:
+        """The claim's definition (without the reader), for a study's ``config.json``."""
+        return {
+            "key": self.key,
+            "text": self.text,
+            "paper": self.paper,
+            "primary_metric": self.metric,
+            "source": self.source,
+            "a": self.a,
+            "b": self.b,
+            "direction": self.direction,
+            "paired_by": self.pairing or "unpaired",
+        }
+
+
+def paired_by(
+    frame: pd.DataFrame, value: str, arm_col: str, a: str, b: str, on: str = "seed"
+) -> tuple[np.ndarray, np.ndarray]:
+    """``value`` of arms ``a`` and ``b`` matched on ``on`` (seed or episode), as two aligned arrays.
+
+    Rows of arm ``a`` are those with ``frame[arm_col] == a``; several rows of one
+    arm and ``on`` value (the pooled bests of one episode) are averaged; a value
+    missing on one side is NaN (and :func:`mkalpha_mj.stats.compare` drops the pair).
+    """
+    sub = frame[frame[arm_col].isin([a, b])]
+    table = sub.groupby([on, arm_col])[value].mean().unstack(arm_col)
+    for arm in (a, b):
+        if arm not in table.columns:
+            table[arm] = np.nan
+    return table[a].to_numpy(dtype=float), table[b].to_numpy(dtype=float)
+
+
+def _layout(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    return paired_by(df, "unseen_fitness", "arm", "paper_ga", "uniform")
+
+
+def _gp_nn(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    return paired_by(df, "maze_fitness", "arm", "gp", "nn")
+
+
+def _first_last(col: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+    def read(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+        d = df.sort_values("seed")
+        return d[f"{col}_last"].to_numpy(dtype=float), d[f"{col}_first"].to_numpy(dtype=float)
+
+    return read
+
+
+def _robust(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    sub = df[(df["scenario"] == "complex") & (df["arm"] == "paper_ga")]
+    return paired_by(sub, "fitness", "group", "gp_paper_ga", "hand_reactive", on="run")
+
+
+def _lives(col: str, a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+    def read(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+        d = df.copy()
+        if col == "collisions_per_100_cells":
+            d[col] = 100 * d["collisions"] / d["area_cells"].where(d["area_cells"] > 0)
+        return paired_by(d, col, "method", a, b)
+
+    return read
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "layout",
+        "gp_layout_vs_uniform",
+        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6)",
+        "better, shown over 1000 GE (no number)",
+        "fitness of each seed's best on 20 unseen maze episodes",
+        "final.csv",
+        "paper_ga",
+        "uniform",
+        "greater",
+        "seed",
+        _layout,
+    ),
+    Claim(
+        "gp_vs_nn",
+        "gp_vs_nn",
+        "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b)",
+        "GP above NN over 1000 GE (curves, no number)",
+        "fitness of each seed's best on unseen maze episodes (`test.csv` maze_fitness)",
+        "test.csv",
+        "gp",
+        "nn",
+        "greater",
+        "seed",
+        _gp_nn,
+    ),
+    Claim(
+        "collisions_fall",
+        "gp_exploration",
+        "collisions become more and more infrequent over the generations (§7, Fig. 3a)",
+        "falling curve (no number)",
+        "the best's collisions per training episode, last GE minus first GE, per seed",
+        "trend.csv",
+        "last GE",
+        "first GE",
+        "less",
+        "seed",
+        _first_last("collisions"),
+    ),
+    Claim(
+        "area_rises",
+        "gp_exploration",
+        "a greater area is explored over the generations; best area 254 in 600 steps (§7, Fig. 3a)",
+        "254 (unit not given)",
+        "the best's area (2 cm cells) per training episode, last GE minus first GE, per seed",
+        "trend.csv",
+        "last GE",
+        "first GE",
+        "greater",
+        "seed",
+        _first_last("area"),
+    ),
+    Claim(
+        "robust_complex",
+        "gp_robustness",
+        "the evolved controller is robust in a completely different environment (§8)",
+        "robust (no number)",
+        "fitness in the complex arena: mean of the paper layout's GP bests against the hand-written "
+        "reactive rule, per episode",
+        "episodes.csv",
+        "gp_paper_ga",
+        "hand_reactive",
+        "greater",
+        "episode",
+        _robust,
+    ),
+    Claim(
+        "offline_faster",
+        "offline_vs_online",
+        "the offline GP converges much faster than on-line evolution (§7)",
+        "on-line good only after 40-60 min",
+        "collisions per minute over a life's first 10 minutes",
+        "lives.csv",
+        "offline",
+        "online",
+        "less",
+        "seed",
+        _lives("first10_rate", "offline", "online"),
+    ),
+    Claim(
+        "online_small_advantage",
+        "offline_vs_online",
+        "the converged on-line controller keeps a (small) advantage over the offline one (§7)",
+        "small advantage (no number)",
+        "collisions per minute over a life's last 10 minutes",
+        "lives.csv",
+        "online",
+        "offline",
+        "less",
+        "seed",
+        _lives("converged_rate", "online", "offline"),
+    ),
+    Claim(
+        "online_advantage_per_cell",
+        "offline_vs_online",
+        "the same advantage, per area explored (issue 13: the rate per minute rewards standing still)",
+        "(not in the paper)",
+        "collisions per 100 cells explored over the whole life",
+        "lives.csv",
+        "online",
+        "offline",
+        "less",
+        "seed",
+        _lives("collisions_per_100_cells", "online", "offline"),
+    ),
+)
+"""Every claim the studies judge, in report order."""
+
+
+def claims_of(study: str) -> list[Claim]:
+    """The claims a study tests."""
+    return [c for c in CLAIMS if c.study == study]
+
+
+def evaluate_claim(
+    claim: Claim, study_dir: Path, frame: pd.DataFrame | None = None
+) -> stats.Comparison | None:
+    """The claim's comparison from the study's CSV (``frame`` if given), or ``None`` when it is missing."""
+    if frame is None:
+        path = Path(study_dir) / claim.source
+        if not path.is_file():
+            return None
+        frame = pd.read_csv(path)
+    try:
+        a, b = claim.values(frame)
+    except KeyError:
+        return None
+    return stats.compare(
+        a,
+        b,
+        paired=bool(claim.pairing),
+        direction=claim.direction,
+        names=(claim.a, claim.b),
+        metric=claim.metric,
+    )
+
+
+def claim_lines(claim: Claim, comp: stats.Comparison | None) -> list[str]:
+    """Markdown: the claim, its primary metric, ours with the interval, the tests, effect size and verdict."""
+    head = f"**Claim `{claim.key}`** ({claim.text}). Primary metric: {claim.metric}."
+    if comp is None:
+        return [head, "", f"Not computed: `{claim.source}` lacks the values.", ""]
+    pairing = f"paired by {claim.pairing}" if claim.pairing else "unpaired"
+    means = (
+        f"{claim.a} {stats.fmt(comp.mean_a)} vs {claim.b} {stats.fmt(comp.mean_b)} "
+        f"(n = {comp.n_a}, {pairing})"
+    )
+    return [
+        head,
+        "",
+        f"- ours: {means}; difference {claim.a} - {claim.b} = {comp.ci_text()} "
+        f"({comp.ci.level:.0%} {comp.ci.method}, {comp.ci.resamples:,} resamples)",
+        f"- tests: {comp.test_text()}",
+        f"- effect size: {comp.effect_text()}",
+        f"- claimed direction: {claim.a} {'>' if claim.direction == 'greater' else '<'} {claim.b}; "
+        f"verdict (interval rule, `mkalpha_mj.claims`): **{comp.verdict}**"
+        + (f" ({comp.note})" if comp.note else ""),
+        "",
+    ]
