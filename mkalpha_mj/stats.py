@@ -60,6 +60,7 @@ __all__ = [
     "TestResult",
     "a12",
     "bootstrap_ci",
+    "censored_median",
     "cohen_d",
     "cohen_dz",
     "compare",
@@ -356,6 +357,24 @@ def a12(a: Values, b: Values) -> float | None:
     gt = (x[:, None] > y[None, :]).sum()
     eq = (x[:, None] == y[None, :]).sum()
     return float((gt + 0.5 * eq) / (x.size * y.size))
+
+
+def censored_median(values: Values) -> float | None:
+    """Median of times-to-event where NaN means "not reached within the budget" (counted as infinity).
+
+    Runs that never reached a level are not dropped (that would average only
+    the fast ones): they count as later than every run that did. Returns
+    ``math.inf`` when the median falls among them (for an even count, when the
+    upper of the two middle values is not reached), ``None`` for no values.
+    """
+    x = np.asarray(values, dtype=float).ravel()
+    if x.size == 0:
+        return None
+    x = np.sort(np.where(np.isnan(x), np.inf, x))
+    lo, hi = x[(x.size - 1) // 2], x[x.size // 2]
+    if math.isinf(hi):
+        return math.inf
+    return float((lo + hi) / 2)
 
 
 # ------------------------------------------------------------------ interval

@@ -427,9 +427,11 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
 
 
 def pm(mean: float, std: float, digits: int = 1) -> str:
-    """``mean ± std`` as text (``std`` left out when it is not a number)."""
+    """``mean ± std`` as text; ``n/a (1 seed)`` for a std that is not a number (one value), never nan."""
+    if mean is None or not math.isfinite(mean):
+        return "n/a (no data)"
     if std is None or not math.isfinite(std):
-        return f"{mean:.{digits}f}"
+        return f"{mean:.{digits}f} ± n/a (1 seed)"
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 

@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from mkalpha_mj import rollout
+from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_run import BUDGETS
 from mkalpha_mj.layout import parse_layout
@@ -40,7 +41,6 @@ from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
     ARM_TITLES,
     ARMS,
-    FIGURE_DPI,
     RunRecord,
     load_run,
     long_history,
@@ -51,10 +51,12 @@ from mkalpha_mj.studies_common import (
     plot_band,
     pm,
     reference_tables,
+    save_figure,
     say,
     spread,
     study_parser,
     study_runs,
+    write_study_config,
 )
 
 OUT = Path("logs/gp_layout_vs_uniform")
@@ -168,7 +170,9 @@ def _final(records: Sequence[RunRecord], unseen: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _fitness_figure(hist: pd.DataFrame, arms: Sequence[str], path: Path, runs: int, steps: int) -> None:
+def _fitness_figure(
+    hist: pd.DataFrame, arms: Sequence[str], out: Path, fmt: str, runs: int, steps: int
+) -> None:
     from matplotlib.figure import Figure
 
     agg = spread(hist, ["best_fitness", "mean_fitness"], ["arm", "generation_equivalent"])
@@ -184,10 +188,12 @@ def _fitness_figure(hist: pd.DataFrame, arms: Sequence[str], path: Path, runs: i
     ax.set_ylabel(f"fitness after {steps} decisions (mean of {runs} episodes)")
     ax.set_title(f"GP fitness by sensor layout: mean of {n} seeds, band = min..max", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    save_figure(fig, out, "fitness", fmt)
 
 
-def _unseen_figure(final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str], path: Path) -> None:
+def _unseen_figure(
+    final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str], out: Path, fmt: str
+) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 3.6), layout="constrained")
@@ -208,10 +214,10 @@ def _unseen_figure(final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str
     ax.set_ylabel("fitness (mean over episodes)")
     ax.set_title("each seed's best: training vs unseen maze episodes", fontsize=9)
     ax.legend(fontsize=7)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    save_figure(fig, out, "unseen", fmt)
 
 
-def _paper_figure(status: dict, path: Path) -> None:
+def _paper_figure(status: dict, out: Path, fmt: str) -> None:
     from matplotlib.figure import Figure
 
     h = status["history"]
@@ -228,15 +234,7 @@ def _paper_figure(status: dict, path: Path) -> None:
         fontsize=9,
     )
     ax.legend(fontsize=7)
-    fig.savefig(path, dpi=FIGURE_DPI)
-
-
-def _welch(a: Sequence[float], b: Sequence[float]) -> float:
-    from scipy import stats
-
-    if len(a) < 2 or len(b) < 2:
-        return math.nan
-    return float(stats.ttest_ind(a, b, equal_var=False).pvalue)
+    save_figure(fig, out, "paper_run", fmt)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -283,10 +281,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         probe.append(load_run(args.paper_run, "paper_run"))
     neighbours = _neighbours(probe, args.backend, args.workers)
     neighbours.to_csv(out / "neighbours.csv", index=False)
-    _fitness_figure(hist, args.arms, out / "fitness.png", records[0].config.runs, records[0].config.steps)
-    _unseen_figure(final, unseen, args.arms, out / "unseen.png")
+    _fitness_figure(hist, args.arms, out, args.format, records[0].config.runs, records[0].config.steps)
+    _unseen_figure(final, unseen, args.arms, out, args.format)
     if status is not None and len(status["history"]):
-        _paper_figure(status, out / "paper_run.png")
+        _paper_figure(status, out, args.format)
     if status is not None and status["controller"] is not None:
         from mkalpha_mj.evolve.controller_run import load_config
 
@@ -309,6 +307,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         status["resimulated"] = float(again["controller_fitness"].iloc[0])
     text = _summary(
         records, final, agg, unseen, neighbours, status, args, eval_runs, time.perf_counter() - t0
+    )
+    write_study_config(
+        out,
+        "gp_layout_vs_uniform",
+        args.budget,
+        args.seeds,
+        arms=list(args.arms),
+        eval_runs=eval_runs,
+        eval_seed=args.eval_seed,
+        claims=[c.to_json() for c in claims_of("gp_layout_vs_uniform")],
+        wall_s=round(time.perf_counter() - t0, 1),
     )
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
@@ -355,7 +364,7 @@ def _summary(
         "",
         "## Fitness over generation equivalents (`fitness.png`, `fitness_spread.csv`)",
         "",
-        "![fitness](fitness.png)",
+        f"![fitness](fitness.{args.format})",
         "",
     ]
     rows = []
@@ -464,7 +473,7 @@ def _summary(
         "",
         "```",
         f"python studies/gp_layout_vs_uniform.py --budget {args.budget} --seeds {n_seeds}",
-        "# one run by hand: mkalpha evolve gp --budget quick --layout uniform --seed 0 --out DIR",
+        f"# one run by hand: mkalpha evolve gp --budget {args.budget} --layout uniform --seed 0 --out DIR",
         "mkalpha evolve gp --budget paper --seed 0 --out logs/gp_paper_run   # the paper-budget run",
         "```",
         "",
@@ -476,44 +485,32 @@ def _verdict(final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str]) -> 
     lines = ["## Verdict", ""]
     if "paper_ga" not in arms or "uniform" not in arms:
         return [*lines, "Needs both the `paper_ga` and `uniform` arms.", ""]
+    (claim,) = claims_of("gp_layout_vs_uniform")
+    comp = evaluate_claim(claim, Path("."), final)
+    lines += claim_lines(claim, comp)
     p = final[final["arm"] == "paper_ga"].set_index("seed")
     u = final[final["arm"] == "uniform"].set_index("seed")
     seeds = sorted(set(p.index) & set(u.index))
-    for col, what in (("train_fitness", "training"), ("unseen_fitness", "unseen")):
-        diff = [float(p.at[s, col] - u.at[s, col]) for s in seeds]
-        wins = sum(d > 0 for d in diff)
-        pval = _welch(list(p[col]), list(u[col]))
-        lines.append(
-            f"- {what} fitness, paper's GA layout minus uniform, seed by seed: "
-            f"{', '.join(f'{d:+.1f}' for d in diff)} (GA layout ahead in {wins} of {len(seeds)}; "
-            f"means {p[col].mean():.1f} vs {u[col].mean():.1f}; Welch t-test p = {pval:.2f})."
-        )
-    pu = final[final["arm"] == "paper_ga"]["unseen_fitness"]
-    uu = final[final["arm"] == "uniform"]["unseen_fitness"]
-    better = pu.mean() > uu.mean()
-    sd = max(pu.std(), uu.std())
-    clear = abs(pu.mean() - uu.mean()) > sd if math.isfinite(sd) else False
-    if better and clear:
-        word = "**agrees**: the paper's GA layout is ahead by more than the spread across seeds."
-    elif better:
-        word = (
-            "**agrees only weakly**: the paper's GA layout is ahead on average, but by less than "
-            "the spread across seeds."
-        )
-    else:
-        ahead = sum(float(u.at[x, "unseen_fitness"]) >= float(p.at[x, "unseen_fitness"]) for x in seeds)
-        word = (
-            f"**does not agree**: the uniform layout is as good or better on unseen episodes "
-            f"({uu.mean():.1f} against {pu.mean():.1f}; as good or better in {ahead} of {len(seeds)} "
-            "paired seeds)."
-        )
-    lines += ["", f"On unseen episodes our result {word}"]
+    diff = [float(p.at[x, "unseen_fitness"] - u.at[x, "unseen_fitness"]) for x in seeds]
+    train = evaluate_claim(claim, Path("."), final.assign(unseen_fitness=final["train_fitness"]))
+    lines += [
+        f"Seed by seed, paper's GA layout minus uniform on unseen episodes: "
+        f"{', '.join(f'{d:+.1f}' for d in diff)} (GA layout ahead in {sum(d > 0 for d in diff)} of "
+        f"{len(seeds)}). Secondary, on each run's own training episodes: difference "
+        f"{train.ci_text() if train else 'n/a'}, {train.test_text() if train else ''}.",
+        "",
+        "The interval is a percentile bootstrap of the seed-paired differences; with 5 seeds it is "
+        "narrower than a t interval would be, so read it beside the paired t-test's p-value.",
+        "",
+    ]
     if "our_ga" in arms:
         o = final[final["arm"] == "our_ga"]["unseen_fitness"]
+        pu = final[final["arm"] == "paper_ga"]["unseen_fitness"]
+        uu = final[final["arm"] == "uniform"]["unseen_fitness"]
         lines.append(
-            f"Our sensor GA's `fixed_count` best (`our_ga`) reaches {o.mean():.1f} ± {o.std():.1f} "
-            f"on unseen episodes, against {pu.mean():.1f} ± {pu.std():.1f} (paper's GA layout) and "
-            f"{uu.mean():.1f} ± {uu.std():.1f} (uniform)."
+            f"Our sensor GA's `fixed_count` best (`our_ga`) reaches {pm(o.mean(), o.std())} "
+            f"on unseen episodes, against {pm(pu.mean(), pu.std())} (paper's GA layout) and "
+            f"{pm(uu.mean(), uu.std())} (uniform)."
         )
     lines += [
         "",
@@ -525,7 +522,7 @@ def _verdict(final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str]) -> 
         ref = unseen[(unseen["arm"] == arm) & (unseen["name"] == "hand_reactive")]["fitness"].mean()
         beaten = int((gp_mean > ref).sum())
         lines.append(
-            f"- `{arm}`: GP bests {gp_mean.mean():.1f} ± {gp_mean.std():.1f}, hand-written rule {ref:.1f}: "
+            f"- `{arm}`: GP bests {pm(gp_mean.mean(), gp_mean.std())}, hand-written rule {ref:.1f}: "
             f"{beaten} of {len(gp_mean)} GP bests beat it."
         )
     return [*lines, ""]
@@ -541,7 +538,10 @@ def _neighbour_section(neighbours: pd.DataFrame, final: pd.DataFrame, hist: pd.D
         last_gain[(arm, seed)] = int(gains.iloc[-1])
     stalled = final[final["final_mean_fitness"] >= final["train_fitness"] - 1e-9]
     fitter = neighbours[neighbours["fitter_neighbours"] > 0]
-    gens = [g for g in converged.values() if g is not None]
+    # the medians are over the stalled runs only: the sentence is about them
+    keys = [(a, int(x)) for a, x in zip(stalled["arm"], stalled["seed"], strict=True)]
+    gens = [g for k in keys if (g := converged.get(k)) is not None]
+    gains = [last_gain[k] for k in keys if k in last_gain]
     lines = [
         "## Where the GP stops (`neighbours.csv`)",
         "",
@@ -549,9 +549,9 @@ def _neighbour_section(neighbours: pd.DataFrame, final: pd.DataFrame, hist: pd.D
         "individual has the best's fitness. "
         + (
             f"Those runs got there after {min(gens)} to {max(gens)} generation equivalents (median "
-            f"{int(np.median(gens))}), and the best last improved at generation equivalent "
-            f"{min(last_gain.values())} to {max(last_gain.values())} (median "
-            f"{int(np.median(list(last_gain.values())))}) of {int(final['evaluations'].max()) // 50}. "
+            f"{float(np.median(gens)):g}), and their best last improved at generation equivalent "
+            f"{min(gains)} to {max(gains)} (median "
+            f"{float(np.median(gains)):g}) of {int(final['evaluations'].max()) // 50}. "
             if gens
             else ""
         )
@@ -636,8 +636,8 @@ def _paper_section(
             [
                 f"best on the {len(u)} unseen episodes (fitness / area / collisions)",
                 f"{u['fitness'].mean():.1f} ± {u['fitness'].std():.1f} / {u['area_cells'].mean():.1f} / "
-                f"{u['collisions'].mean():.2f} (quick-budget bests of this layout: {quick.mean():.1f} ± "
-                f"{quick.std():.1f})",
+                f"{u['collisions'].mean():.2f} ({args.budget}-budget bests of this layout: "
+                f"{pm(quick.mean(), quick.std())})",
             ]
         )
     info = status.get("info") or {}

@@ -35,19 +35,26 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
+from mkalpha_mj import stats
+from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,
     RunRecord,
+    add_figure_format,
     ensure_run,
     long_history,
     open_settings,
     run_dir,
+    save_figure,
     spread,
+    study_out,
+    write_study_config,
 )
 
 OUT = Path("logs/gp_vs_nn")
@@ -65,15 +72,20 @@ TEST_EPOCH = 1
 def main(argv: Sequence[str] | None = None) -> int:
     """Run (or reuse) the runs, then write the tables, figures and summary; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--out", type=Path, default=None, help=f"default {OUT} at budget quick")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
     ap.add_argument("--backend", default="process")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--test-runs", type=int, default=20, help="unseen episodes per best and arena")
+    add_figure_format(ap)
     args = ap.parse_args(argv)
     if len(args.seeds) < 1:
         raise SystemExit("gp_vs_nn: error: give at least one seed")
+    try:
+        args.out = study_out(OUT, "quick", args.budget, args.out, len(args.seeds))
+    except ValueError as exc:
+        raise SystemExit(f"gp_vs_nn: error: {exc}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 
@@ -98,9 +110,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     reach.to_csv(args.out / "levels.csv", index=False, float_format="%.6g")
     test = _test_table(records, args.test_runs, args.backend, args.workers)
     test.to_csv(args.out / "test.csv", index=False, float_format="%.6g")
-    _figures(curve, args.out, len(args.seeds))
+    _figures(curve, args.out, len(args.seeds), args.format)
     (args.out / "summary.md").write_text(
         _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0), encoding="utf-8"
+    )
+    write_study_config(
+        args.out,
+        "gp_vs_nn",
+        args.budget,
+        len(args.seeds),
+        seed_list=list(args.seeds),
+        test_runs=args.test_runs,
+        level_fractions=list(LEVEL_FRACTIONS),
+        claims=[c.to_json() for c in claims_of("gp_vs_nn")],
+        wall_s=round(time.perf_counter() - t0, 1),
     )
     print(args.out)
     return 0
@@ -127,7 +150,7 @@ def _test_table(records: list[RunRecord], n: int, backend: str, workers: int | N
     return pd.DataFrame(rows)
 
 
-def _figures(curve: pd.DataFrame, out: Path, n_seeds: int) -> None:
+def _figures(curve: pd.DataFrame, out: Path, n_seeds: int, fmt: str = "png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -146,7 +169,7 @@ def _figures(curve: pd.DataFrame, out: Path, n_seeds: int) -> None:
     axes[0].legend(fontsize=8, loc="lower right")
     fig.suptitle(f"GP vs hybrid NN (Fig. 3b): mean over {n_seeds} seeds, band min-max", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / "fitness.png")
+    save_figure(fig, out, "fitness", fmt)
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), dpi=FIGURE_DPI)
@@ -161,7 +184,7 @@ def _figures(curve: pd.DataFrame, out: Path, n_seeds: int) -> None:
     axes[0].legend(fontsize=8, loc="lower right")
     fig.suptitle("Exploration and collisions of the best (Fig. 3a), mean per episode", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / "exploration.png")
+    save_figure(fig, out, "exploration", fmt)
     plt.close(fig)
 
 
@@ -173,10 +196,6 @@ def _band_plot(ax: object, curve: pd.DataFrame, col: str) -> None:
         ax.fill_between(  # type: ignore[attr-defined]
             x, c[f"{col}_min"], c[f"{col}_max"], color=COLORS[kind], alpha=0.2, linewidth=0
         )
-
-
-def _fmt(x: float, digits: int = 1) -> str:
-    return "n/a" if pd.isna(x) else f"{x:.{digits}f}"
 
 
 def _summary(
@@ -245,9 +264,12 @@ def _summary(
         "## Generation equivalents to reach a fitness level (`levels.csv`)",
         "",
         "Levels are fractions of the highest final best fitness of any run (the paper names none). "
-        "Mean over the seeds that reached the level; `k/n` is how many did.",
+        "`k/n`: the runs that reached the level within the budget; the median counts a run that "
+        f"never reached it as infinitely late (a censored median: '> {n_ge}' when half or more did "
+        "not), so slow runs are never dropped from it.",
         "",
-        "| level (fraction) | fitness | GP: runs reaching | GP: mean GE | NN: runs reaching | NN: mean GE |",
+        "| level (fraction) | fitness | GP: runs reaching | GP: median GE | NN: runs reaching | "
+        "NN: median GE |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for frac, level in zip(LEVEL_FRACTIONS, sorted(reach["level"].unique()), strict=True):
@@ -255,7 +277,8 @@ def _summary(
         for kind in KINDS:
             sub = reach[(reach["arm"] == kind) & (reach["level"] == level)]
             cells.append(f"{int(sub['reached'].sum())}/{len(sub)}")
-            cells.append(_fmt(sub.loc[sub["reached"], "generation_equivalent"].mean()))
+            med = stats.censored_median(sub["generation_equivalent"].to_numpy(dtype=float))
+            cells.append("n/a" if med is None else f"> {n_ge}" if np.isinf(med) else f"{med:g}")
         lines.append(f"| {frac:g} | {level:g} | " + " | ".join(cells) + " |")
     lines += [
         "",
@@ -298,7 +321,7 @@ def _summary(
         "",
         "## The paper's claim",
         "",
-        _verdict(last, gp_wins, nn_wins, len(per_seed)),
+        _verdict(last, gp_wins, nn_wins, len(per_seed), test),
         "",
         "## Settings the paper leaves open (shared by both controllers)",
         "",
@@ -337,29 +360,29 @@ def _simulated(rec: RunRecord) -> int:
     return int(h["count_episodes"].sum() - h["count_cache_hits"].sum())
 
 
-def _verdict(last: pd.DataFrame, gp_wins: int, nn_wins: int, n: int) -> str:
-    gp, nn = last.loc["gp", "best_fitness_mean"], last.loc["nn", "best_fitness_mean"]
-    spread = max(last.loc["gp", "best_fitness_std"], last.loc["nn", "best_fitness_std"])
+def _verdict(last: pd.DataFrame, gp_wins: int, nn_wins: int, n: int, test: pd.DataFrame) -> str:
     claim = (
         "Paper (§7, Fig. 3b): 'GP was able to generate a better control strategy than an evolved "
         "neural controller for equal number of generations'. "
     )
-    if gp > nn and gp - nn > spread:
-        return claim + (
-            f"Here: it holds at this budget; GP's mean best {gp:.1f} against the NN's {nn:.1f}, a gap "
-            f"larger than the spread over seeds (sd up to {spread:.1f}); GP ahead in {gp_wins} of {n} seeds."
-        )
-    if nn > gp and nn - gp > spread:
-        return claim + (
-            f"Here: it does not hold at this budget; the NN's mean best {nn:.1f} against GP's {gp:.1f}, "
-            f"a gap larger than the spread over seeds (sd up to {spread:.1f}); NN ahead in {nn_wins} "
-            f"of {n} seeds, GP in {gp_wins}."
-        )
-    leader = "GP" if gp > nn else "the NN" if nn > gp else "neither"
-    return claim + (
-        f"Here: not confirmed at this budget; {leader} is ahead on average (GP {gp:.1f}, NN {nn:.1f}) "
-        f"but by less than the spread over seeds (sd up to {spread:.1f}); GP ahead in {gp_wins} of "
-        f"{n} seeds, the NN in {nn_wins}."
+    (c,) = claims_of("gp_vs_nn")
+    comp = evaluate_claim(c, Path("."), test)
+    gp, nn = last.loc["gp", "best_fitness_mean"], last.loc["nn", "best_fitness_mean"]
+    train = stats.compare(
+        test.sort_values("seed").loc[lambda t: t["arm"] == "gp", "train_fitness"].to_numpy(),
+        test.sort_values("seed").loc[lambda t: t["arm"] == "nn", "train_fitness"].to_numpy(),
+        paired=True,
+    )
+    verdict = comp.verdict if comp is not None else "inconclusive"
+    return "\n".join(
+        [
+            claim + f"Here: **{verdict}** (computed, symmetric rule below).",
+            "",
+            *claim_lines(c, comp),
+            f"Secondary, the final best on its own training episodes: GP {gp:.1f}, NN {nn:.1f}, "
+            f"difference {train.ci_text()} ({train.test_text()}); GP ahead in {gp_wins} of {n} seeds, "
+            f"the NN in {nn_wins}.",
+        ]
     )
 
 

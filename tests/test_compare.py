@@ -41,3 +41,15 @@ def test_minutes_below_finds_where_the_rate_stays_below() -> None:
         minutes_below(rates, 2, window=0)
     with pytest.raises(ValueError, match="at least one minute"):
         minutes_below([], 2)
+
+
+def test_minutes_below_needs_min_left_minutes_to_count_as_settled() -> None:
+    """A rate that drops below the threshold only near the end has not settled: with min_left K,
+    the answer needs at least K minutes from it to the end (minute m included)."""
+    rates = [5, 5, 5, 5, 5, 5, 5, 0, 0, 0]
+    assert minutes_below(rates, 2) == 8
+    assert minutes_below(rates, 2, min_left=3) == 8  # minutes 8, 9, 10 left
+    assert minutes_below(rates, 2, min_left=4) is None
+    assert minutes_below([0] * 5, 2, min_left=5) == 1
+    with pytest.raises(ValueError):
+        minutes_below(rates, 2, min_left=0)

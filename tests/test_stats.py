@@ -169,3 +169,13 @@ def test_nan_values_are_dropped_and_counted() -> None:
     _no_nan_text(c)
     with pytest.raises(ValueError):
         stats.compare([1.0, 2.0], [1.0], paired=True)
+
+
+def test_censored_median_counts_not_reached_as_infinity() -> None:
+    """Not-reached runs (NaN) are later than every reached one, never dropped: the median of
+    3, 5, not, not is infinite (half did not reach it); of 3, 5, 7, not it is (5 + 7) / 2."""
+    nan = float("nan")
+    assert stats.censored_median([3, 5, nan, nan]) == float("inf")
+    assert stats.censored_median([3, 5, 7, nan]) == 6.0
+    assert stats.censored_median([nan, 2, 4]) == 4.0
+    assert stats.censored_median([]) is None

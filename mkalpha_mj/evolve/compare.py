@@ -66,22 +66,30 @@ def generations_to_reach(
     return pd.DataFrame(rows)
 
 
-def minutes_below(rates: Sequence[float], threshold: float, window: int = 1) -> int | None:
+def minutes_below(
+    rates: Sequence[float], threshold: float, window: int = 1, min_left: int = 1
+) -> int | None:
     """The first minute ``m`` (1-based) from which the trailing mean rate stays below ``threshold``.
 
     The rate of minute ``k`` is averaged with the ``window - 1`` minutes before
     it (fewer at the start); the answer is the smallest ``m`` such that every
     such mean from minute ``m`` to the end is strictly below the threshold, or
-    ``None`` when even the last minute's is not.
+    ``None`` when even the last minute's is not, or when fewer than
+    ``min_left`` minutes (minute ``m`` included) are left from ``m`` to the
+    end: a rate reached only at the very end has not been shown to settle
+    (issue 13: with 60 minutes and ``min_left`` 10, settling at minute 55 is
+    not counted).
 
     Raises:
-        ValueError: On an empty series, a window below 1 or a non-finite threshold.
+        ValueError: On an empty series, a window or ``min_left`` below 1 or a non-finite threshold.
     """
     r = np.asarray(rates, dtype=float)
     if r.size == 0:
         raise ValueError("minutes_below needs at least one minute")
     if window < 1:
         raise ValueError(f"window must be at least 1 minute, got {window}")
+    if min_left < 1:
+        raise ValueError(f"min_left must be at least 1 minute, got {min_left}")
     if not math.isfinite(threshold):
         raise ValueError(f"threshold must be finite, got {threshold}")
     sums = np.cumsum(r)
@@ -89,8 +97,7 @@ def minutes_below(rates: Sequence[float], threshold: float, window: int = 1) -> 
     before = np.where(lo >= 0, sums[np.maximum(lo, 0)], 0.0)
     trailing = (sums - before) / (np.arange(r.size) - lo)
     above = np.flatnonzero(trailing >= threshold)
-    if above.size == 0:
-        return 1
-    if above[-1] == r.size - 1:
+    first = 1 if above.size == 0 else int(above[-1]) + 2
+    if first > r.size or r.size - first + 1 < min_left:
         return None
-    return int(above[-1]) + 2
+    return first
