@@ -294,14 +294,22 @@ def open_settings(config: EvolutionConfig) -> list[str]:
 
 
 def study_out(
-    default: Path, committed_budget: str, budget: str, out: Path | None, seeds: int | None = None
+    default: Path,
+    committed_budget: str,
+    budget: str,
+    out: Path | None,
+    seeds: int | None = None,
+    label: str | None = None,
 ) -> Path:
     """Where a study run writes (issue 13, item 8: results are safe); the one rule of every study.
 
     * ``out`` given: there;
     * else, at the committed budget (the one whose results are kept in git
       under ``default``): ``default`` itself;
-    * else ``default / f"budget_{budget}"`` (``logs/<study>/budget_smoke/``).
+    * else ``default / f"budget_{label}"`` (``logs/<study>/budget_smoke/``);
+      ``label`` is the budget unless a study's run is smaller than its preset
+      in another way (``quick_1min``: one-minute lives), and such a run is
+      never at the committed budget.
 
     The chosen folder is refused when it already holds a study's results
     (``summary.md``) of a larger budget, or of the same budget with more seeds
@@ -316,13 +324,14 @@ def study_out(
     if budget not in BUDGET_ORDER:
         raise ValueError(f"unknown budget {budget!r}; choose from {', '.join(BUDGET_ORDER)}")
     default = Path(default)
-    target = Path(out) if out is not None else default if budget == committed_budget else default / (
-        f"budget_{budget}"
-    )
+    label = label or budget
+    at_committed = budget == committed_budget and label == budget
+    target = Path(out) if out is not None else default if at_committed else default / f"budget_{label}"
     if not (target / "summary.md").is_file():
         return target
     held_budget: str | None = None
     held_seeds: int | None = None
+    held_label: str | None = None
     cfg_path = target / "config.json"
     if cfg_path.is_file():
         try:
@@ -332,31 +341,36 @@ def study_out(
         if isinstance(data, dict) and data.get("budget") in BUDGET_ORDER:
             held_budget = str(data["budget"])
             held_seeds = int(data["seeds"]) if isinstance(data.get("seeds"), int) else None
+            held_label = str(data.get("run_label") or held_budget)
     elif target.resolve() == default.resolve():
-        held_budget = committed_budget
+        held_budget = held_label = committed_budget
     if held_budget is None:
         raise ValueError(
             f"{target} holds study results of unknown budget (no config.json); pass another --out"
         )
-    smaller = BUDGET_ORDER.index(budget) < BUDGET_ORDER.index(held_budget) or (
-        budget == held_budget and seeds is not None and held_seeds is not None and seeds < held_seeds
+    smaller = (
+        BUDGET_ORDER.index(budget) < BUDGET_ORDER.index(held_budget)
+        or (budget == held_budget and seeds is not None and held_seeds is not None and seeds < held_seeds)
+        or (budget == held_budget and label != held_label)
     )
     if smaller:
-        held = f"budget {held_budget!r}" + (f", {held_seeds} seeds" if held_seeds is not None else "")
+        held = f"budget {held_label!r}" + (f", {held_seeds} seeds" if held_seeds is not None else "")
         raise ValueError(
-            f"{target} holds results of {held}; a {budget!r} run"
+            f"{target} holds results of {held}; a {label!r} run"
             + (f" with {seeds} seeds" if seeds is not None else "")
             + " would overwrite them: pass another --out"
         )
     return target
 
 
-def write_study_config(out: Path, study: str, budget: str, seeds: int, **extra: Any) -> Path:
+def write_study_config(
+    out: Path, study: str, budget: str, seeds: int, run_label: str | None = None, **extra: Any
+) -> Path:
     """A study's own ``config.json``: its budget, seeds and whatever else it states (primary metrics).
 
     :func:`study_out` and ``studies/report.py`` read ``budget`` and ``seeds`` from it.
     """
-    data = {"study": study, "budget": budget, "seeds": int(seeds), **extra}
+    data = {"study": study, "budget": budget, "run_label": run_label or budget, "seeds": int(seeds), **extra}
     path = Path(out) / "config.json"
     path.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n", encoding="utf-8")
     return path

@@ -27,12 +27,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_run import BUDGETS, EvolutionConfig
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
-    FIGURE_DPI,
     PAPER_AREA,
     RunRecord,
     long_history,
@@ -42,10 +42,12 @@ from mkalpha_mj.studies_common import (
     parse_study_args,
     plot_band,
     pm,
+    save_figure,
     say,
     spread,
     study_parser,
     study_runs,
+    write_study_config,
 )
 
 OUT = Path("logs/gp_exploration")
@@ -85,7 +87,7 @@ def best_on_unseen(
     return rows
 
 
-def _figure(agg: pd.DataFrame, path: Path, title: str) -> None:
+def _figure(agg: pd.DataFrame, path: Path, title: str, fmt: str = "png") -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 4.6), layout="constrained")
@@ -99,7 +101,7 @@ def _figure(agg: pd.DataFrame, path: Path, title: str) -> None:
     ax1.set_title(title, fontsize=9)
     ax1.legend(fontsize=7)
     ax2.legend(fontsize=7)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    save_figure(fig, path.parent, path.stem, fmt)
 
 
 def _shares(u: pd.DataFrame) -> str:
@@ -165,6 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         agg,
         out / "exploration.png",
         f"GP best on the paper's layout: mean of {args.seeds} seeds, band = min..max ({args.budget})",
+        fmt=args.format,
     )
     trend = _trend(hist)
     trend.to_csv(out / "trend.csv", index=False)
@@ -185,6 +188,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             out / "exploration_paper_run.png",
             f"GP best, paper budget, seed 0: {status['evaluations']:,} evaluations"
             + ("" if status["finished"] else " (not finished)"),
+            fmt=args.format,
         )
         if status["controller"] is not None:
             from mkalpha_mj.evolve.controller_run import load_config
@@ -195,6 +199,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     frame = pd.DataFrame(unseen)
     frame.to_csv(out / "best_unseen.csv", index=False)
     text = _summary(records, hist, trend, frame, status, args, eval_runs, time.perf_counter() - t0)
+    write_study_config(
+        out,
+        "gp_exploration",
+        args.budget,
+        args.seeds,
+        eval_runs=eval_runs,
+        eval_seed=args.eval_seed,
+        claims=[c.to_json() for c in claims_of("gp_exploration")],
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
     return 0
@@ -228,7 +242,7 @@ def _summary(
         "",
         "## The best's area and collisions per generation equivalent (`exploration.csv`)",
         "",
-        "![exploration](exploration.png)",
+        f"![exploration](exploration.{args.format})",
         "",
         "The best is the best-so-far individual by fitness; its area and collisions are means over "
         f"its {cfg.runs} training episodes. Per seed, first and last generation equivalent "
@@ -274,38 +288,27 @@ def _summary(
             "The paper-budget run (seed 0, "
             f"{status['evaluations']:,} evaluations{'' if status['finished'] else ', not finished'}):",
             "",
-            "![paper run](exploration_paper_run.png)",
+            f"![paper run](exploration_paper_run.{args.format})",
             "",
             f"area {first['best_area_covered']:.1f} -> {last['best_area_covered']:.1f} cells, collisions "
             f"{first['best_collisions']:.1f} -> {last['best_collisions']:.1f} from generation equivalent "
             f"{int(first['generation_equivalent'])} to {int(last['generation_equivalent'])}.",
             "",
         ]
-    both = int(
-        (
-            (trend["area_last"] > trend["area_first"])
-            & (trend["collisions_last"] < trend["collisions_first"])
-        ).sum()
-    )
-    if both == n:
-        verdict = "**holds** in every seed: the best's area rose and its collisions fell"
-    elif both * 2 > n:
-        verdict = (
-            f"**holds in most seeds, not all**: area up and collisions down together in {both} of {n} seeds"
-        )
-    elif both:
-        verdict = (
-            f"**holds only in a minority of seeds**: area up and collisions down together in {both} of {n}"
-        )
-    else:
-        verdict = "**does not hold**: in no seed did the area rise while the collisions fell"
-    verdict += (
-        f"; per cell explored the collisions fell in {rate_down} of {n}. Averaged over the seeds the "
+    falls, rises = claims_of("gp_exploration")
+    c_fall = evaluate_claim(falls, Path("."), trend)
+    c_rise = evaluate_claim(rises, Path("."), trend)
+    verdict = (
+        f"is judged per seed (paired first vs last GE, symmetric interval rule): collisions fall "
+        f"**{c_fall.verdict if c_fall else 'inconclusive'}**, area rises "
+        f"**{c_rise.verdict if c_rise else 'inconclusive'}**; per cell explored the collisions fell in "
+        f"{rate_down} of {n} seeds. Averaged over the seeds the "
         f"best's area went {trend['area_first'].mean():.1f} -> {trend['area_last'].mean():.1f} cells and its "
         f"collisions {trend['collisions_first'].mean():.2f} -> {trend['collisions_last'].mean():.2f} per "
-        f"{steps}-decision episode: collisions fall, but they do not become rare"
+        f"{steps}-decision episode"
     )
-    lines += [f"'Collisions become infrequent while more area is explored' {verdict}.", ""]
+    lines += ["## Verdict", "", f"'Collisions become infrequent while more area is explored' {verdict}.", ""]
+    lines += claim_lines(falls, c_fall) + claim_lines(rises, c_rise)
     lines += [
         f"## The best's area in {steps} decisions, beside the paper's {PAPER_AREA}",
         "",

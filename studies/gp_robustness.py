@@ -32,13 +32,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import rollout
+from mkalpha_mj import rollout, stats
 from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_run import BUDGETS, EvolutionConfig, load_config
 from mkalpha_mj.studies_common import (
     ARMS,
-    FIGURE_DPI,
     RunRecord,
     md_table,
     open_settings,
@@ -46,9 +46,11 @@ from mkalpha_mj.studies_common import (
     parse_study_args,
     pm,
     reference_tables,
+    save_figure,
     say,
     study_parser,
     study_runs,
+    write_study_config,
 )
 
 OUT = Path("logs/gp_robustness")
@@ -200,7 +202,18 @@ def _aggregate(episodes: pd.DataFrame) -> pd.DataFrame:
     return agg
 
 
-def _figure(agg: pd.DataFrame, arm: str, cases: Sequence[Scenario], path: Path) -> None:
+def error_bars(mean: pd.Series, std: pd.Series) -> np.ndarray:
+    """Asymmetric ``yerr`` (2 x n) of mean ± std, the lower bar clipped at 0 (no negative counts).
+
+    A bar runs from ``max(0, mean - std)`` to ``mean + std``; a missing std gives no bar.
+    """
+    m = mean.to_numpy(dtype=float)
+    sd = np.nan_to_num(std.to_numpy(dtype=float), nan=0.0)
+    return np.vstack([np.minimum(sd, np.maximum(m, 0.0)), sd])
+
+
+def _figure(agg: pd.DataFrame, arm: str, cases: Sequence[Scenario], out: Path, fmt: str = "png") -> Any:
+    """The robustness figure (fitness and collisions per scenario), saved as ``robustness.<fmt>``."""
     from matplotlib.figure import Figure
 
     a = agg[agg["arm"] == arm]
@@ -225,7 +238,7 @@ def _figure(agg: pd.DataFrame, arm: str, cases: Sequence[Scenario], path: Path) 
             off,
             sel["collisions_mean"],
             width,
-            yerr=sel["collisions_std"],
+            yerr=error_bars(sel["collisions_mean"], sel["collisions_std"]),
             color=f"C{i}",
             error_kw={"lw": 0.6},
         )
@@ -233,9 +246,10 @@ def _figure(agg: pd.DataFrame, arm: str, cases: Sequence[Scenario], path: Path) 
     ax1.set_ylabel("fitness")
     ax2.set_ylabel("collisions")
     ax2.set_xticks(x, [c.name for c in cases], rotation=25, ha="right", fontsize=8)
-    ax1.set_title(f"{arm} layout: mean ± std over episodes", fontsize=9)
+    ax1.set_title(f"{arm} layout: mean ± std over episodes (collision bars clipped at 0)", fontsize=9)
     ax1.legend(fontsize=7, ncol=3)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    save_figure(fig, out, "robustness", fmt)
+    return fig
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -279,8 +293,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     agg = _aggregate(episodes)
     agg.to_csv(out / "robustness.csv", index=False)
     fig_arm = "paper_ga" if "paper_ga" in args.arms else args.arms[0]
-    _figure(agg, fig_arm, cases, out / "robustness.png")
-    text = _summary(records, agg, cases, status, paper, args, runs, fig_arm, time.perf_counter() - t0)
+    _figure(agg, fig_arm, cases, out, args.format)
+    text = _summary(
+        records, agg, cases, status, paper, args, runs, fig_arm, time.perf_counter() - t0, episodes
+    )
+    write_study_config(
+        out,
+        "gp_robustness",
+        args.budget,
+        args.seeds,
+        episodes=runs,
+        eval_seed=args.eval_seed,
+        scenarios=[c.name for c in cases],
+        claims=[c.to_json() for c in claims_of("gp_robustness")],
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
     return 0
@@ -296,6 +323,7 @@ def _summary(
     runs: int,
     arm: str,
     seconds: float,
+    episodes: pd.DataFrame | None = None,
 ) -> str:
     cfg = records[0].config
     lines = [
@@ -325,7 +353,7 @@ def _summary(
         "",
         "## The paper's layout (`robustness.png`, `robustness.csv`)",
         "",
-        "![robustness](robustness.png)",
+        f"![robustness](robustness.{args.format})",
         "",
     ]
     a = agg[agg["arm"] == arm]
@@ -364,7 +392,7 @@ def _summary(
     ]
     lines += md_table(["scenario", "fitness range over bests", "collisions per 100 cells", "failed"], rows)
     lines += ["", "## Verdict", ""]
-    lines += _verdict(a, cases, arm)
+    lines += _verdict(a, cases, arm, episodes)
     others = [x for x in args.arms if x != arm]
     if others:
         lines += ["", "## The other layouts' bests (fitness, mean ± std over episodes)", ""]
@@ -390,7 +418,7 @@ def _summary(
         "```",
         f"python studies/gp_layout_vs_uniform.py --budget {args.budget} --seeds {args.seeds}  # the runs",
         f"python studies/gp_robustness.py --budget {args.budget} --seeds {args.seeds}",
-        "mkalpha evaluate logs/gp_layout_vs_uniform/runs/quick/paper_ga/seed_0/best_controller.json "
+        f"mkalpha evaluate {args.runs}/{args.budget}/paper_ga/seed_0/best_controller.json "
         "--arena complex --runs 10 --json   # one cell by hand (episode seeds from --seed)",
         "```",
         "",
@@ -398,9 +426,26 @@ def _summary(
     return "\n".join(lines)
 
 
-def _verdict(a: pd.DataFrame, cases: Sequence[Scenario], arm: str) -> list[str]:
+def _verdict(
+    a: pd.DataFrame, cases: Sequence[Scenario], arm: str, episodes: pd.DataFrame | None = None
+) -> list[str]:
     gp_group = f"gp_{arm}"
     beats_all, lines = [], []
+    head: list[str] = []
+    if episodes is not None:
+        (claim,) = claims_of("gp_robustness")
+        head = claim_lines(claim, evaluate_claim(claim, Path("."), episodes))
+        counts = {"agrees": 0, "disagrees": 0, "inconclusive": 0}
+        for c in cases:
+            sub = episodes[(episodes["scenario"] == c.name) & (episodes["arm"] == arm)]
+            x, y = paired_by(sub, "fitness", "group", gp_group, "hand_reactive", on="run")
+            counts[stats.compare(x, y, paired=True).verdict] += 1
+        head += [
+            f"The same rule in every test environment (`{gp_group}` above `hand_reactive`, fitness, "
+            f"paired by episode): agrees in {counts['agrees']}, disagrees in {counts['disagrees']}, "
+            f"inconclusive in {counts['inconclusive']} of {len(cases)}.",
+            "",
+        ]
     base = a[(a["scenario"] == cases[0].name) & (a["group"] == gp_group)].iloc[0]
     for c in cases:
         s = a[a["scenario"] == c.name].set_index("group")
@@ -416,19 +461,13 @@ def _verdict(a: pd.DataFrame, cases: Sequence[Scenario], arm: str) -> list[str]:
             f"{base['collisions_per_100_cells']:.2f})."
         )
     n = len(cases)
-    if len(beats_all) == n:
-        word = (
-            "**agrees**: the evolved bests beat every reference controller in every test environment, "
-            "new arenas and moved, faster or more obstacles included"
-        )
-    elif beats_all:
-        missed = [c.name for c in cases if c.name not in beats_all]
-        word = (
-            f"**agrees only in part**: the evolved bests beat every reference in {len(beats_all)} of {n} "
-            f"environments, not in {', '.join(f'`{m}`' for m in missed)}"
-        )
-    else:
-        word = "**does not agree**: a simple reference controller does as well or better everywhere"
+    missed = [c.name for c in cases if c.name not in beats_all]
+    word = (
+        f"by mean fitness the evolved bests are above every reference in {len(beats_all)} of {n} "
+        "environments"
+        + (f", not in {', '.join(f'`{m}`' for m in missed)}" if missed else "")
+        + " (descriptive; the verdict is the interval rule above)"
+    )
     mazes = [c.name for c in cases[1:] if c.arena == "maze"]
     gp = a[a["group"] == gp_group].set_index("scenario")
     extra = []
@@ -458,7 +497,7 @@ def _verdict(a: pd.DataFrame, cases: Sequence[Scenario], arm: str) -> list[str]:
             )
             + "."
         )
-    return [f"Our result {word}.", "", *lines, "", *[x for e in extra for x in (e, "")]]
+    return [*head, f"Our result: {word}.", "", *lines, "", *[x for e in extra for x in (e, "")]]
 
 
 if __name__ == "__main__":

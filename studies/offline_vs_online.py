@@ -44,10 +44,21 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from mkalpha_mj import stats
+from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import minutes_below
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
 from mkalpha_mj.evolve.online import LifeResult, OnlineConfig, fixed_life, run_online
-from mkalpha_mj.studies_common import FIGURE_DPI, ensure_run, reference_tables, run_dir
+from mkalpha_mj.studies_common import (
+    FIGURE_DPI,
+    add_figure_format,
+    ensure_run,
+    reference_tables,
+    run_dir,
+    save_figure,
+    study_out,
+    write_study_config,
+)
 
 OUT = Path("logs/offline_vs_online")
 THRESHOLDS = (1.0, 2.0, 5.0)
@@ -55,6 +66,10 @@ THRESHOLDS = (1.0, 2.0, 5.0)
 chosen before the runs, all reported (the paper gives no threshold)."""
 WINDOW = 5
 """Trailing window (minutes) of the rate in ``minutes_below``."""
+SETTLE_MIN_LEFT = 10
+"""A life has settled below a rate only if it stays below it for at least this many minutes
+to the end of the life (``minutes_below(min_left=...)``): a rate first reached in the last
+minutes has not been shown to settle."""
 CONVERGED_MINUTES = 10
 """The converged rate is the mean over the life's last 10 minutes."""
 VARIANTS: dict[str, dict[str, int]] = {
@@ -76,13 +91,20 @@ COLORS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Live every life of the study, then write the tables, figure and summary; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--out", type=Path, default=None, help=f"default {OUT} at budget quick")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--minutes", type=int, default=60)
     ap.add_argument("--runs", type=Path, default=Path("logs/gp_vs_nn/runs"), help="offline GP runs")
     ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"])
     ap.add_argument("--backend", default="process", help="backend of missing offline runs")
+    add_figure_format(ap)
     args = ap.parse_args(argv)
+    label = args.budget if args.minutes == 60 else f"{args.budget}_{args.minutes}min"
+    try:
+        args.out = study_out(OUT, "quick", args.budget, args.out, len(args.seeds), label=label)
+    except ValueError as exc:
+        raise SystemExit(f"offline_vs_online: error: {exc}") from None
+    args.label = label
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     base = OnlineConfig(minutes=args.minutes)
@@ -156,10 +178,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     minutes.to_csv(args.out / "minutes.csv", index=False, float_format="%.6g")
     table = pd.DataFrame(lives)
     table.to_csv(args.out / "lives.csv", index=False, float_format="%.6g")
-    _figure(minutes, args.out)
+    _figure(minutes, args.out, args.format)
     cfg_text = json.dumps(base.to_json(), sort_keys=True)
     (args.out / "summary.md").write_text(
         _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text), encoding="utf-8"
+    )
+    write_study_config(
+        args.out,
+        "offline_vs_online",
+        args.budget,
+        len(args.seeds),
+        run_label=args.label,
+        seed_list=list(args.seeds),
+        minutes=args.minutes,
+        settle_window_min=WINDOW,
+        settle_min_left_min=SETTLE_MIN_LEFT,
+        claims=[c.to_json() for c in claims_of("offline_vs_online")],
+        wall_s=round(time.perf_counter() - t0, 1),
     )
     print(args.out)
     return 0
@@ -169,7 +204,7 @@ def _life_row(method: str, seed: int, life: LifeResult, extra: dict[str, Any]) -
     rates = life.minutes["collisions"].to_numpy(dtype=float)
     row: dict[str, Any] = {"method": method, "seed": seed}
     for th in THRESHOLDS:
-        m = minutes_below(rates, th, WINDOW)
+        m = minutes_below(rates, th, WINDOW, min_left=min(SETTLE_MIN_LEFT, rates.size))
         row[f"minutes_below_{th:g}"] = np.nan if m is None else m
     row.update(
         {
@@ -186,7 +221,7 @@ def _life_row(method: str, seed: int, life: LifeResult, extra: dict[str, Any]) -
     return row
 
 
-def _figure(minutes: pd.DataFrame, out: Path) -> None:
+def _figure(minutes: pd.DataFrame, out: Path, fmt: str = "png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -227,7 +262,7 @@ def _figure(minutes: pd.DataFrame, out: Path) -> None:
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(out / "collisions_per_minute.png")
+    save_figure(fig, out, "collisions_per_minute", fmt)
     plt.close(fig)
 
 
@@ -236,10 +271,12 @@ def _mean(table: pd.DataFrame, method: str, col: str) -> float:
 
 
 def _reached(table: pd.DataFrame, method: str, col: str) -> str:
+    """Censored median minute (a life that never settled counts as infinitely late) and k/n settled."""
     sub = table.loc[table["method"] == method, col]
     k = int(sub.notna().sum())
-    mean = f"{sub.mean():.1f}" if k else "never"
-    return f"{mean} ({k}/{len(sub)})"
+    med = stats.censored_median(sub.to_numpy(dtype=float))
+    text = "never" if med is None or np.isinf(med) else f"{med:g}"
+    return f"{text} ({k}/{len(sub)})"
 
 
 def _summary(
@@ -255,7 +292,8 @@ def _summary(
     lines = [
         "# Study: offline GP against on-line evolution (paper §6, §7; Nordin and Banzhaf [5])",
         "",
-        f"`python studies/offline_vs_online.py` (seeds {', '.join(map(str, args.seeds))}, "
+        f"`python studies/offline_vs_online.py --budget {args.budget} --minutes {args.minutes}` "
+        f"(run `{args.label}`: seeds {', '.join(map(str, args.seeds))}, "
         f"{args.minutes} simulated minutes per life, offline GP runs from `{args.runs}` at budget "
         f"`{args.budget}`), {seconds:.0f} s for this invocation.",
         "",
@@ -272,8 +310,12 @@ def _summary(
         f"slice fitness among individuals with at least {base.best_min_evaluations} slices.",
         "",
         f"Minutes until the collision rate stays below a threshold use the trailing {WINDOW}-minute "
-        f"mean; the converged rate is the mean of the last {CONVERGED_MINUTES} minutes. Mean over "
-        "seeds; `(k/n)`: lives that got there within the life. A fixed controller (offline, "
+        f"mean; a life counts as settled only if it then stays below for at least {SETTLE_MIN_LEFT} "
+        f"minutes to the end (`SETTLE_MIN_LEFT`), so a rate first reached after minute "
+        f"{args.minutes - SETTLE_MIN_LEFT + 1} is 'never'. The converged rate is the mean of the last "
+        f"{CONVERGED_MINUTES} minutes. Minutes: median over seeds with a life that never settled "
+        "counted as infinitely late ('never' when half or more did not); rates: mean over seeds; "
+        "`(k/n)`: lives that settled. A fixed controller (offline, "
         "online_best, the references) does not learn during its life: its 'minutes until' only says "
         "when noise last pushed its rate above the threshold.",
         "",
@@ -311,7 +353,7 @@ def _summary(
         "",
         "## The paper's claims",
         "",
-        *_verdicts(table),
+        *_verdicts(table, args.minutes),
         "",
         "Figure: `collisions_per_minute.png`. Per life: `lives.csv`; per minute: `minutes.csv`.",
         "",
@@ -325,7 +367,7 @@ def _summary(
     return "\n".join(lines)
 
 
-def _verdicts(table: pd.DataFrame) -> list[str]:
+def _verdicts(table: pd.DataFrame, life_minutes: int = 60) -> list[str]:
     mid = THRESHOLDS[1]
     col = f"minutes_below_{mid:g}"
     on = table.loc[table["method"] == "online", col].to_numpy(dtype=float)
@@ -333,21 +375,29 @@ def _verdicts(table: pd.DataFrame) -> list[str]:
     n_in = int(((on >= 40) & (on <= 60)).sum())
     n_early = int((on < 40).sum())
     n_never = int(np.isnan(on).sum())
-    if 2 * n_in >= n:
-        v1 = "holds"
-    elif 2 * n_early > n:
-        v1 = "not reproduced: here it settles sooner than the paper says"
+    # symmetric: agrees when most lives settle within 40-60 min, disagrees when most settle
+    # outside it (earlier, or never with at least SETTLE_MIN_LEFT minutes to spare), else inconclusive
+    if 2 * n_in > n:
+        v1 = "agrees"
+    elif 2 * (n - n_in) > n:
+        v1 = "disagrees" + (
+            ": here it settles sooner than the paper says" if n_early > n_never else ": most do not settle"
+        )
     else:
-        v1 = "not reproduced: most lives do not settle within the hour"
+        v1 = "inconclusive"
     out = [
-        f"- *On-line needs 40 to 60 minutes to reach a good strategy.* The on-line rate settled "
-        f"below {mid:g} collisions/min to stay within 40-60 minutes in {n_in} of {n} lives, "
-        f"earlier in {n_early}, never within the life in {n_never}: {v1}."
+        f"- *On-line needs 40 to 60 minutes to reach a good strategy.* Primary metric: the minute "
+        f"from which the on-line life's {WINDOW}-minute rate stays below {mid:g} collisions/min with "
+        f"at least {SETTLE_MIN_LEFT} minutes left. It settled within 40-60 minutes in {n_in} of {n} "
+        f"lives, earlier in {n_early}, not within the life in {n_never}: **{v1}** (majority rule, "
+        "a count of lives, not a test)."
     ]
     on_first = _mean(table, "online", "first10_rate")
     off_first = _mean(table, "offline", "first10_rate")
     on_conv, off_conv = _mean(table, "online", "converged_rate"), _mean(table, "offline", "converged_rate")
-    v2 = "holds" if off_first < on_first and off_first <= on_conv else "does not hold"
+    (c_fast, c_small, c_cell) = claims_of("offline_vs_online")
+    fast = evaluate_claim(c_fast, Path("."), table)
+    v2 = f"**{fast.verdict}**" if fast is not None else "**inconclusive** (no data)"
     nominal = _mean(table, "offline", "training_nominal_minutes")
     out.append(
         f"- *Offline converges much faster.* Judged in robot time: the offline controller arrives "
@@ -357,28 +407,20 @@ def _verdicts(table: pd.DataFrame) -> list[str]:
         f"{on_conv:.2f} in its last 10: {v2}. (It needed {nominal:,.0f} minutes of simulated "
         "experience instead: see the cost table.)"
     )
+    out += ["", *[f"  {x}" if x else x for x in claim_lines(c_fast, fast)]]
     best_conv = _mean(table, "online_best", "converged_rate")
-    lead = off_conv - min(on_conv, best_conv)
-    sd = max(
-        float(table.loc[table["method"] == m, "converged_rate"].std(ddof=1))
-        for m in ("offline", "online", "online_best")
-    )
-    if lead > 0.25 * max(off_conv, 1e-9):
-        v3 = f"the on-line method is ahead by {lead:.2f}/min, more than a small advantage: does not hold"
-    elif lead > 0:
-        v3 = (
-            f"the on-line method is ahead by {lead:.2f}/min, "
-            + ("well within" if lead < sd else "beyond")
-            + f" the spread across seeds (sd up to {sd:.2f}): no more than a small advantage, "
-            "consistent with the claim by this measure"
-        )
-    else:
-        v3 = "the on-line method has no advantage, the offline GP collides less: does not hold"
+    small = evaluate_claim(c_small, Path("."), table)
+    cell = evaluate_claim(c_cell, Path("."), table)
+    v3 = f"**{small.verdict}**" if small is not None else "**inconclusive** (no data)"
     out.append(
         f"- *The converged on-line controller keeps only a small advantage.* Converged rates (last "
         f"{CONVERGED_MINUTES} minutes): on-line {on_conv:.2f}/min, its final best driving unchanged "
-        f"{best_conv:.2f}/min, offline {off_conv:.2f}/min: {v3}."
+        f"{best_conv:.2f}/min, offline {off_conv:.2f}/min. The claim tested is that an advantage "
+        f"exists (on-line below offline; 'small' is not a number the paper gives): {v3}; per 100 "
+        f"cells explored (movement-normalised): **{cell.verdict if cell else 'inconclusive'}**."
     )
+    out += ["", *[f"  {x}" if x else x for x in claim_lines(c_small, small)]]
+    out += [*[f"  {x}" if x else x for x in claim_lines(c_cell, cell)]]
     shown = ("offline", "online", "online_best", "always_forward")
     area = {m: _mean(table, m, "area_cells") for m in shown}
     touch = {m: _mean(table, m, "contact_share") for m in shown}
