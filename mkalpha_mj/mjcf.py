@@ -242,7 +242,7 @@ def _add_robot(spec: mujoco.MjSpec, layout: SensorLayout, cfg: RobotConfig) -> N
     _add_robot_defaults(spec, cfg)
     r = cfg.radius_m
     body_z = cfg.ground_clearance_m + cfg.height_m / 2
-    grey = spec.add_material(name="mkalpha_shell", rgba=[0.75, 0.75, 0.78, 1.0])
+    grey = spec.add_material(name="mkalpha_shell", rgba=[0.28, 0.28, 0.32, 1.0])  # dark on the floor
     del grey
     spec.add_material(name="mkalpha_wheel", rgba=[0.1, 0.1, 0.1, 1.0])
     root = spec.worldbody.add_body(name=ROBOT_BODY, pos=[0.0, 0.0, 0.0], childclass="mkalpha")
@@ -365,8 +365,8 @@ def robot_spec(layout: SensorLayout, config: RobotConfig | None = None) -> mujoc
 
 # --------------------------------------------------------------------------- arena
 def _add_scene_dressing(spec: mujoco.MjSpec, arena: Arena) -> None:
-    spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
-    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]  # dimmer than MuJoCo's: the top view of
+    spec.visual.headlight.diffuse = [0.35, 0.35, 0.35]  # the light floor saturated (issue 15)
     spec.add_texture(
         name="skybox",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
@@ -391,6 +391,7 @@ def _add_scene_dressing(spec: mujoco.MjSpec, arena: Arena) -> None:
     floor_mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
     floor_mat.texrepeat = [10.0, 10.0]
     floor_mat.texuniform = True
+    floor_mat.specular = 0.05  # no glare spot under the top camera
     spec.add_material(name="wall", rgba=[0.55, 0.45, 0.35, 1.0])
     spec.add_material(name="obstacle", rgba=[0.2, 0.5, 0.8, 1.0])
     spec.add_material(name="mover", rgba=[0.85, 0.6, 0.1, 1.0])
@@ -409,7 +410,7 @@ def _add_scene_dressing(spec: mujoco.MjSpec, arena: Arena) -> None:
         condim=3,
         friction=[1.0, 0.005, 0.0001],
     )
-    spec.worldbody.add_light(name="sun", pos=[cx, cy, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.6, 0.6, 0.6])
+    spec.worldbody.add_light(name="sun", pos=[cx, cy, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.45, 0.45, 0.45])
     height = max(xmax - xmin, ymax - ymin) * 1.25
     spec.worldbody.add_camera(name="top", pos=[cx, cy, height], quat=[1.0, 0.0, 0.0, 0.0], fovy=50.0)
 

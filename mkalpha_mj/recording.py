@@ -127,9 +127,9 @@ EVOLUTION = "evolution"
 
 _WALL_RGB = (150, 150, 160)
 _PRISM_RGB = (120, 130, 150)
-_FLOOR_RGB = (235, 235, 228)
+_FLOOR_RGB = (210, 210, 204)
 _OBSTACLE_RGB = {"fixed": (200, 120, 40), "moving": (150, 80, 200), "loose": (150, 110, 70)}
-_ROBOT_RGBA = (70, 130, 230, 200)
+_ROBOT_RGBA = (25, 70, 190, 255)  # opaque and dark: a translucent light one washed out from the top
 _RAY_ON = (230, 40, 40, 255)
 _RAY_OFF = (40, 170, 80, 255)
 _TRAJECTORY_RGB = (30, 90, 200)

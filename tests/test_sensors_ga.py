@@ -430,3 +430,45 @@ def test_cli_runs_the_smoke_budget(tmp_path, capsys) -> None:
     rows = json.loads((tmp_path / "best_layout.json").read_text())
     assert [r["variant"] for r in rows] == ["fixed_count"]
     assert rows[0]["fitness"] == pytest.approx(rows[0]["exact_optimum_fitness"], abs=1e-9)
+
+
+def _tick_boxes_overlap(fig, ax) -> bool:  # type: ignore[no-untyped-def]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    lo, hi = ax.get_xlim()
+    boxes = [
+        t.get_window_extent(renderer)
+        for tick, t in ((tk, tk.label1) for tk in ax.xaxis.get_major_ticks() + ax.xaxis.get_minor_ticks())
+        if t.get_visible() and t.get_text() and lo <= tick.get_loc() <= hi
+    ]
+    return any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])
+
+
+@pytest.mark.parametrize("span", [(200, 1000), (100, 200_000), (300, 2_000)])
+def test_log_axis_tick_labels_do_not_overlap(span: tuple[int, int]) -> None:
+    """convergence.png's evaluation axis (issue 15): on a 3-inch panel the visible tick labels of a
+    log axis over one to three decades never overlap (matplotlib's default, which labels the minor
+    ticks of a short log axis, overlaps on the first two spans), and at least two are labelled."""
+    from matplotlib.figure import Figure
+
+    from mkalpha_mj.evolve.sensors_report import log_axis
+
+    fig = Figure(figsize=(3.0, 3.0), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(np.geomspace(*span, 50), np.linspace(0, 1, 50))
+    log_axis(ax.xaxis)
+    assert not _tick_boxes_overlap(fig, ax)
+    lo, hi = ax.get_xlim()
+    shown = [t for t in ax.xaxis.get_major_ticks() if t.label1.get_text() and lo <= t.get_loc() <= hi]
+    assert len(shown) >= 2
+
+
+def test_ga_figures_in_each_format(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """--format: run_ga writes convergence and layouts_polar as png, svg or pdf (smoke budget)."""
+    cfg = SensorGAConfig.preset("smoke", variants=("fixed_count",))
+    for fmt, magic in (("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")):
+        run_ga(cfg, 0, tmp_path / fmt, figure_format=fmt)
+        for stem in ("convergence", "layouts_polar"):
+            assert (tmp_path / fmt / f"{stem}.{fmt}").read_bytes().startswith(magic)

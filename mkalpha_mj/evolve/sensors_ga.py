@@ -433,6 +433,7 @@ def run_ga(
     seed: int = 0,
     out_dir: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
+    figure_format: str = "png",
 ) -> SensorGAResult:
     """Run the sensor GA for every configured variant and, if ``out_dir``, write the results.
 
@@ -447,6 +448,7 @@ def run_ga(
         out_dir: Where ``config.json``, ``history.csv``, ``best_layout.json``,
             ``summary.md`` and the figures go; ``None`` writes nothing.
         progress: Called with a line of text every ``log_every`` evaluations.
+        figure_format: ``png``, ``svg`` or ``pdf`` for the figures under ``out_dir``.
 
     Returns:
         The per-variant results.
@@ -515,7 +517,7 @@ def run_ga(
     if out_dir is not None:
         from mkalpha_mj.evolve.sensors_report import write_outputs
 
-        write_outputs(result, Path(out_dir))
+        write_outputs(result, Path(out_dir), figure_format)
     return result
 
 

@@ -58,15 +58,15 @@ REGION_NAMES = (
 FIGURE_DPI = 100
 
 
-def write_outputs(result: SensorGAResult, out_dir: Path) -> None:
-    """Write every file of a run under ``out_dir`` (created if needed)."""
+def write_outputs(result: SensorGAResult, out_dir: Path, figure_format: str = "png") -> None:
+    """Write every file of a run under ``out_dir`` (created if needed); figures as ``figure_format``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "config.json", json.dumps(_config_json(result), indent=2) + "\n")
     atomic_write_text(out_dir / "history.csv", _history_csv(result))
     atomic_write_text(out_dir / "best_layout.json", json.dumps(best_layout_rows(result), indent=2) + "\n")
     atomic_write_text(out_dir / "summary.md", _summary_md(result))
-    _convergence_figure(result, out_dir / "convergence.png")
-    _polar_figure(result, out_dir / "layouts_polar.png")
+    _convergence_figure(result, out_dir / f"convergence.{figure_format}")
+    _polar_figure(result, out_dir / f"layouts_polar.{figure_format}")
 
 
 # ----------------------------------------------------------------------- data
@@ -327,6 +327,37 @@ def _weights_section(result: SensorGAResult) -> list[str]:
 
 
 # -------------------------------------------------------------------- figures
+def _count_label(value: float, _pos: object = None) -> str:
+    """A count in few characters: 200, 1k, 20k, 200k, 1M."""
+    for div, suffix in ((1e6, "M"), (1e3, "k")):
+        if value >= div:
+            return f"{value / div:g}{suffix}"
+    return f"{value:g}"
+
+
+def log_axis(axis: Any) -> None:
+    """A log-scaled axis whose tick labels do not overlap (issue 15).
+
+    Major ticks at 1, 2 and 5 per decade, labelled compactly (``200``, ``1k``,
+    ``20k``), only where the axis spans under 2 decades, else at the powers of
+    10 alone; minor ticks unlabelled (matplotlib's default labels them too on a
+    short log axis, and they overlap).
+    """
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax = axis.axes
+    if axis.axis_name == "x":
+        ax.set_xscale("log")
+        lo, hi = ax.get_xlim()
+    else:
+        ax.set_yscale("log")
+        lo, hi = ax.get_ylim()
+    decades = math.log10(max(hi, 1e-12) / max(lo, 1e-12))
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0) if decades < 2 else (1.0,)))
+    axis.set_major_formatter(FuncFormatter(_count_label))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def _convergence_figure(result: SensorGAResult, path: Path) -> None:
     from matplotlib.figure import Figure
 
@@ -340,7 +371,7 @@ def _convergence_figure(result: SensorGAResult, path: Path) -> None:
         ev = [r["evaluations"] for r in logged]
         ax.plot(ev, [r["best_fitness"] for r in logged], label="best so far")
         ax.plot(ev, [r["mean_fitness"] for r in logged], "--", label="population mean")
-        ax.set_xscale("log")
+        log_axis(ax.xaxis)
         ax.axhline(v.optimum.fitness, color="k", lw=0.8, ls=":", label="exact optimum")
         ax.set_title(f"{v.variant}: best {v.genome}", fontsize=9)
         ax.set_xlabel("fitness evaluations")

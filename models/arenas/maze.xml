@@ -2,7 +2,7 @@
   <compiler angle="radian"/>
 
   <visual>
-    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35"/>
   </visual>
 
   <default>
@@ -20,7 +20,7 @@
   <asset>
     <texture type="skybox" colorspace="auto" name="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
     <texture type="2d" colorspace="auto" name="grid" builtin="checker" mark="edge" rgb1="0.82 0.82 0.8" rgb2="0.74 0.74 0.72" markrgb="0.6 0.6 0.6" width="300" height="300"/>
-    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true"/>
+    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true" specular="0.05"/>
     <material name="wall" rgba="0.55 0.45 0.35 1"/>
     <material name="obstacle" rgba="0.2 0.5 0.8 1"/>
     <material name="mover" rgba="0.85 0.6 0.1 1"/>
@@ -44,7 +44,7 @@
     <geom name="wall_12" class="wall" size="0.5 0.1 0.075" pos="1.3 0.5 0.075"/>
     <geom name="wall_13" class="wall" size="1.3 0.1 0.075" pos="1.3 0.1 0.075"/>
     <camera name="top" pos="1.3 1.1 2.75" fovy="50"/>
-    <light name="sun" pos="1.3 1.1 3" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="1.3 1.1 3" diffuse="0.45 0.45 0.45"/>
     <body name="obstacle_0" pos="0 0 0.06" mocap="true">
       <geom name="obstacle_0_geom" class="obstacle" size="0.03 0.06" type="cylinder"/>
     </body>

@@ -25,7 +25,7 @@
   </default>
 
   <asset>
-    <material name="mkalpha_shell" rgba="0.75 0.75 0.78 1"/>
+    <material name="mkalpha_shell" rgba="0.28 0.28 0.32 1"/>
     <material name="mkalpha_wheel" rgba="0.1 0.1 0.1 1"/>
   </asset>
 
