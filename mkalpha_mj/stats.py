@@ -65,6 +65,7 @@ __all__ = [
     "cohen_dz",
     "compare",
     "fmt",
+    "fmt_p",
     "holm",
     "holm_family",
     "mann_whitney",
@@ -213,10 +214,10 @@ class Comparison:
 
     def test_text(self) -> str:
         """The primary and rank tests' p-values (and Holm's), in words."""
-        parts = [f"{self.test.name} p = {fmt(self.test.pvalue, 3, self.test.note)}"]
+        parts = [f"{self.test.name} p {_eq(fmt_p(self.test.pvalue, self.test.note))}"]
         if self.p_holm is not None:
-            parts.append(f"Holm p = {self.p_holm:.3f}")
-        parts.append(f"{self.rank_test.name} p = {fmt(self.rank_test.pvalue, 3, self.rank_test.note)}")
+            parts.append(f"Holm p {_eq(fmt_p(self.p_holm))}")
+        parts.append(f"{self.rank_test.name} p {_eq(fmt_p(self.rank_test.pvalue, self.rank_test.note))}")
         return "; ".join(parts)
 
     def effect_text(self) -> str:
@@ -227,11 +228,22 @@ class Comparison:
         )
 
 
+def _eq(text: str) -> str:
+    return text if text.startswith("<") else f"= {text}"
+
+
 def fmt(value: float | None, digits: int = 1, reason: str = "undefined") -> str:
     """A number as text, or ``n/a (reason)`` when it is ``None`` or not finite (never ``nan``)."""
     if value is None or not math.isfinite(value):
         return f"n/a ({reason})" if reason else "n/a"
     return f"{value:.{digits}f}"
+
+
+def fmt_p(value: float | None, reason: str = "undefined") -> str:
+    """A p-value as text: three decimals, ``< 0.001`` below that, ``n/a (reason)`` when undefined."""
+    if value is None or not math.isfinite(value):
+        return f"n/a ({reason})" if reason else "n/a"
+    return "< 0.001" if value < 0.001 else f"{value:.3f}"
 
 
 # --------------------------------------------------------------------- inputs

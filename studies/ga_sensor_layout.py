@@ -36,6 +36,7 @@ from mkalpha_mj.evolve.sensors_ga import (
 )
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.studies_common import add_figure_format, study_out, write_study_config
 
 OUT = Path("logs/ga_sensor_layout")
 
@@ -75,12 +76,17 @@ def _mujoco_rows(result: SensorGAResult) -> list[list[object]]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--out", type=Path, default=None, help=f"default {OUT} at budget paper")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--budget", default="paper", choices=["smoke", "quick", "paper"])
     ap.add_argument("--seeds", type=int, default=10, help="seeds for the quick-budget sweep")
     ap.add_argument("--draws", type=int, default=200, help="string draws per weight set")
+    add_figure_format(ap)
     args = ap.parse_args(argv)
+    try:
+        args.out = study_out(OUT, "paper", args.budget, args.out, args.seeds)
+    except ValueError as exc:
+        raise SystemExit(f"ga_sensor_layout: error: {exc}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 
@@ -88,7 +94,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(text, file=sys.stderr)
 
     main_run = run_ga(
-        SensorGAConfig.preset(args.budget), args.seed, args.out / "default_weights", progress=say
+        SensorGAConfig.preset(args.budget),
+        args.seed,
+        args.out / "default_weights",
+        progress=say,
+        figure_format=args.format,
     )
 
     share_rows: list[list[object]] = []
@@ -99,7 +109,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             share_rows.append([v.variant, "", "", "", "", "", "", w.reason])
             continue
         cfg = SensorGAConfig.preset(args.budget, region_weights=w.weights, variants=(v.variant,))
-        rerun = run_ga(cfg, args.seed, args.out / f"paper_weights_{v.variant}").variants[0]
+        rerun = run_ga(
+            cfg, args.seed, args.out / f"paper_weights_{v.variant}", figure_format=args.format
+        ).variants[0]
         reruns[v.variant] = rerun
         share = optimal_share(cfg, v.variant, PAPER_GENOME, draws=args.draws, seed=args.seed)
         share_rows.append(
@@ -166,6 +178,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         mujoco_rows,
     )
 
+    write_study_config(
+        args.out,
+        "ga_sensor_layout",
+        args.budget,
+        args.seeds,
+        seed=args.seed,
+        draws=args.draws,
+        primary_metric="the GA best's fitness (1) against the exact optimum found by enumeration",
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
     (args.out / "summary.md").write_text(
         _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0),
         encoding="utf-8",

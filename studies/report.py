@@ -9,7 +9,16 @@ logs, and the settings the paper leaves open with the values the runs used
 (from their ``config.json`` files). A study whose outputs are missing gets one
 line: ``not run yet: `python studies/<study>.py` ``.
 
-Run: ``python studies/report.py [--logs logs] [--out logs/REPORT.md] [--demo logs/demo]``.
+At the top, the table of claims (:data:`mkalpha_mj.claims.CLAIMS`): per claim
+the paper's figure, ours with its bootstrap 95% interval, the paired test with
+its Holm-adjusted p-value across all the claims, the effect size and the
+computed verdict, each read from the study's CSV (nothing is simulated).
+Budgets are never mixed silently: each study's budget is read from its
+``config.json`` (else from its ``summary.md``'s command line) and shown beside
+its claims; when they differ, the report says so above the table, and
+``--budget B`` makes any study at another budget an error.
+
+Run: ``python studies/report.py [--logs logs] [--out logs/REPORT.md] [--demo logs/demo] [--budget B]``.
 """
 
 from __future__ import annotations
@@ -25,6 +34,8 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run as a script from anywhere: the library beside it
+    sys.path.insert(0, str(REPO))
 
 
 @dataclass(frozen=True)
@@ -223,8 +234,23 @@ def study_section(number: int, study: Study, logs: Path, report_dir: Path) -> tu
     if not summary.is_file():
         detail = f" (`{study.key}/` exists but has no `summary.md` yet)" if src.is_dir() else ""
         return head + _not_run(study.command, detail), False
-    body, linked = rebase_markdown(summary.read_text(encoding="utf-8"), src, report_dir)
+    text = summary.read_text(encoding="utf-8")
+    body, linked = rebase_markdown(text, src, report_dir)
     source = f"**Our results** (`{_rel(summary, report_dir)}`, from `{study.command}`):"
+    budget, where = study_budget(src)
+    head.append(f"**Budget:** {budget or 'unknown'} (from {where}).")
+    head.append("")
+    from mkalpha_mj.claims import claims_of
+
+    for c in claims_of(study.key):
+        head += [f"**Primary metric of claim `{c.key}`:** {c.metric} (`{c.source}`).", ""]
+    if claims_of(study.key) and "verdict (interval rule" not in text:
+        head += [
+            "*This `summary.md` was written before the computed verdict rule; where its own verdict "
+            "words differ from the table of claims at the top, the table (computed from the same "
+            "CSV files) is the current verdict.*",
+            "",
+        ]
     return [*head, source, "", *body, "", *_figures(src, study.figures, report_dir, linked)], True
 
 
@@ -402,9 +428,108 @@ def _flatten(data: Any, prefix: str = "") -> list[tuple[str, Any]]:
     return [(prefix.rstrip("."), data)]
 
 
+# ------------------------------------------------------------------- claims
+_BUDGET_IN_SUMMARY = re.compile(r"--budget (smoke|quick|paper)\b|budget `(smoke|quick|paper)`")
+
+
+def study_budget(src: Path) -> tuple[str | None, str]:
+    """A study folder's budget and where it was read: its ``config.json``, else its summary's command."""
+    data = _read_json(src / "config.json")
+    if data is not None and isinstance(data.get("budget"), str):
+        label = data.get("run_label") or data["budget"]
+        return str(label), "config.json"
+    summary = src / "summary.md"
+    if summary.is_file():
+        m = _BUDGET_IN_SUMMARY.search(summary.read_text(encoding="utf-8"))
+        if m:
+            return m.group(1) or m.group(2), "summary.md (no config.json)"
+    return None, "not recorded"
+
+
+def budgets(logs: Path) -> dict[str, tuple[str | None, str]]:
+    """Each study's budget (see :func:`study_budget`), for the studies that have results."""
+    return {s.key: study_budget(logs / s.key) for s in STUDIES if (logs / s.key / "summary.md").is_file()}
+
+
+def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None) -> list[str]:
+    """Markdown lines on the budgets; with ``required``, any other budget is an error.
+
+    Raises:
+        ValueError: When ``required`` is given and a study ran at another (or an unknown) budget.
+    """
+    if required is not None:
+        wrong = {k: b for k, (b, _) in found.items() if b != required}
+        if wrong:
+            raise ValueError(
+                f"--budget {required}: "
+                + ", ".join(f"{k} is at {b or 'an unknown budget'}" for k, b in sorted(wrong.items()))
+            )
+    kinds = sorted({b or "unknown" for b, _ in found.values()})
+    lines = ["Budgets of the studies (read from each one's files): "]
+    lines[0] += "; ".join(f"`{k}` {b or 'unknown'} (from {where})" for k, (b, where) in found.items()) + "."
+    if len(kinds) > 1:
+        lines += [
+            "",
+            f"**The studies ran at different budgets ({', '.join(kinds)})**: claims from different "
+            "studies are not at the same scale. (The sensor GA's `paper` budget is the GA's own preset; "
+            "the GP studies' `quick` is 20 generation equivalents, 2% of the paper's 1000.)",
+        ]
+    return [*lines, ""]
+
+
+def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[str]:
+    """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all)."""
+    from mkalpha_mj import stats
+    from mkalpha_mj.claims import CLAIMS, evaluate_claim
+
+    done = [(c, evaluate_claim(c, logs / c.study)) for c in CLAIMS]
+    have = [(c, r) for c, r in done if r is not None]
+    adjusted = stats.holm_family([r for _, r in have])
+    by_key = {c.key: r for (c, _), r in zip(have, adjusted, strict=True)}
+    lines = [
+        "## Claims at a glance",
+        "",
+        "Each claim is judged on one primary metric, named here and in its study's `config.json`. "
+        "Ours: the two arms' means and the difference a - b with its bootstrap 95% interval "
+        f"({stats.RESAMPLES:,} resamples, seed 0; paired when the values pair). Verdict, symmetric "
+        "and computed (`mkalpha_mj.claims`): **agrees** when the interval excludes 0 in the claimed "
+        "direction, **disagrees** when it excludes 0 in the other, **inconclusive** otherwise; the "
+        f"paired t-test's p-value is Holm-adjusted across the {len(have)} claims computed here and "
+        "shown beside it (the verdict does not require it; with 5 seeds the percentile interval is "
+        "narrower than a t interval, so a verdict whose Holm p is above 0.05 is a weak one).",
+        "",
+        "| claim | study (budget) | the paper | primary metric | ours: a vs b; a - b [95% CI] | test "
+        "(Holm p) | effect size | verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for c, _ in done:
+        r = by_key.get(c.key)
+        budget = found.get(c.study, (None, ""))[0] or "unknown"
+        head = f"| `{c.key}`: {c.text} | `{c.study}` ({budget}) | {c.paper} | {c.metric} |"
+        if r is None:
+            lines.append(f"{head} not computed: `{c.study}/{c.source}` missing | | | n/a |")
+            continue
+        sign = ">" if c.direction == "greater" else "<"
+        pairing = f"paired by {c.pairing}" if c.pairing else "unpaired"
+        lines.append(
+            f"{head} {c.a} {stats.fmt(r.mean_a, 2)} vs {c.b} {stats.fmt(r.mean_b, 2)} (n = {r.n_a}, "
+            f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
+            f"**{r.verdict}** (claim: {c.a} {sign} {c.b}) |"
+        )
+    return [*lines, ""]
+
+
 # ------------------------------------------------------------------- report
-def render_report(logs: Path, report_dir: Path, demo_dir: Path | None = None) -> str:
-    """The whole report as markdown, with links relative to ``report_dir``."""
+def render_report(
+    logs: Path, report_dir: Path, demo_dir: Path | None = None, budget: str | None = None
+) -> str:
+    """The whole report as markdown, with links relative to ``report_dir``.
+
+    Raises:
+        ValueError: When ``budget`` is given and a study ran at another one.
+    """
+    found = budgets(logs)
+    budget_lines = check_budgets(found, budget)
     demo_dir = demo_dir if demo_dir is not None else logs / "demo"
     sections: list[tuple[str, list[str], bool]] = []
     for i, study in enumerate(STUDIES, start=1):
@@ -423,6 +548,8 @@ def render_report(logs: Path, report_dir: Path, demo_dir: Path | None = None) ->
         "Miniature Robot*). Generated by `python studies/report.py` from the files under `logs/` "
         "only; nothing is re-run here. Each section quotes the study's own `summary.md`.",
         "",
+        *budget_lines,
+        *claims_table(logs, found),
         "| section | status |",
         "| --- | --- |",
     ]
@@ -439,7 +566,9 @@ def render_report(logs: Path, report_dir: Path, demo_dir: Path | None = None) ->
     return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
 
 
-def write_report(logs: Path, out: Path | None = None, *, demo_dir: Path | None = None) -> Path:
+def write_report(
+    logs: Path, out: Path | None = None, *, demo_dir: Path | None = None, budget: str | None = None
+) -> Path:
     """Write the report (default ``logs/REPORT.md``) and return its path.
 
     Raises:
@@ -450,7 +579,7 @@ def write_report(logs: Path, out: Path | None = None, *, demo_dir: Path | None =
         raise ValueError(f"no logs directory at {logs}")
     out = Path(out) if out is not None else logs / "REPORT.md"
     out.parent.mkdir(parents=True, exist_ok=True)
-    text = render_report(logs, out.parent, demo_dir)
+    text = render_report(logs, out.parent, demo_dir, budget)
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, out)
@@ -463,9 +592,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--logs", type=Path, default=Path("logs"), help="the logs to read (default logs)")
     ap.add_argument("--out", type=Path, default=None, help="report file (default LOGS/REPORT.md)")
     ap.add_argument("--demo", type=Path, default=None, help="the demo's directory (default LOGS/demo)")
+    ap.add_argument(
+        "--budget",
+        default=None,
+        choices=["smoke", "quick", "paper"],
+        help="require every study at this budget (else the report states each one's)",
+    )
     args = ap.parse_args(argv)
     try:
-        path = write_report(args.logs, args.out, demo_dir=args.demo)
+        path = write_report(args.logs, args.out, demo_dir=args.demo, budget=args.budget)
     except (ValueError, OSError) as exc:
         print(f"report: error: {exc}", file=sys.stderr)
         return 2
