@@ -1,0 +1,162 @@
+"""Results are safe (issue 13, item 8) and the figures' format and bars (issue 15).
+
+* :func:`mkalpha_mj.studies_common.study_out`: the committed folder only at the
+  committed budget, a ``budget_<label>`` folder otherwise, ``--out`` when given;
+  a folder holding results of a larger budget or more seeds is refused;
+* ``studies/report.py`` states each study's budget and errors with ``--budget``
+  when one differs;
+* every study figure can be png, svg or pdf; the robustness figure's collision
+  bars never go below 0 (read from the plotted bars, on the committed data).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from conftest import load_study
+
+from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.studies_common import save_figure, study_out, write_study_config
+
+LOGS = Path(__file__).resolve().parents[1] / "logs"
+
+
+def _results(folder: Path, budget: str | None, seeds: int = 5) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "summary.md").write_text("# results\n")
+    if budget is not None:
+        write_study_config(folder, "x", budget, seeds)
+    return folder
+
+
+def test_default_folder_only_at_the_committed_budget(tmp_path: Path) -> None:
+    """At the committed budget the default folder; any other budget a budget_<b> folder beside the
+    committed results; an explicit --out wins."""
+    default = tmp_path / "logs" / "study"
+    assert study_out(default, "quick", "quick", None) == default
+    assert study_out(default, "quick", "smoke", None) == default / "budget_smoke"
+    assert study_out(default, "quick", "paper", None) == default / "budget_paper"
+    assert study_out(default, "quick", "quick", None, label="quick_1min") == default / "budget_quick_1min"
+    assert study_out(default, "quick", "smoke", tmp_path / "mine") == tmp_path / "mine"
+    with pytest.raises(ValueError, match="unknown budget"):
+        study_out(default, "quick", "huge", None)
+
+
+def test_smaller_runs_never_overwrite_results(tmp_path: Path) -> None:
+    """A folder with results refuses a smaller budget, fewer seeds, another run label, or (without a
+    config.json, outside the default folder) an unknown budget; the same or a larger run is allowed."""
+    default = tmp_path / "study"
+    _results(default, None)  # committed results without config.json: taken as the committed budget
+    with pytest.raises(ValueError, match="would overwrite"):
+        study_out(default, "quick", "smoke", default)
+    assert study_out(default, "quick", "quick", None) == default
+    assert study_out(default, "quick", "paper", default) == default
+    held = _results(tmp_path / "held", "quick", seeds=5)
+    with pytest.raises(ValueError, match="5 seeds"):
+        study_out(default, "quick", "quick", held, seeds=3)
+    with pytest.raises(ValueError):
+        study_out(default, "quick", "smoke", held, seeds=10)
+    with pytest.raises(ValueError):
+        study_out(default, "quick", "quick", held, seeds=5, label="quick_1min")
+    assert study_out(default, "quick", "quick", held, seeds=10) == held
+    unknown = _results(tmp_path / "unknown", None)
+    with pytest.raises(ValueError, match="unknown budget"):
+        study_out(default, "quick", "quick", unknown)
+    assert study_out(default, "quick", "smoke", tmp_path / "empty") == tmp_path / "empty"
+
+
+def test_a_study_script_refuses_to_overwrite(tmp_path: Path) -> None:
+    """The rule is wired into the scripts: a smoke run pointed at a folder of quick results exits with
+    a one-line error before running anything."""
+    held = _results(tmp_path / "held", "quick", seeds=5)
+    before = sorted(p.name for p in held.iterdir())
+    for study, args in (
+        ("gp_layout_vs_uniform", ["--seeds", "1"]),
+        ("gp_vs_nn", ["--seeds", "0"]),
+        ("offline_vs_online", ["--seeds", "0", "--minutes", "1"]),
+        ("ga_sensor_layout", ["--seeds", "1"]),
+    ):
+        with pytest.raises(SystemExit, match="would overwrite"):
+            load_study(study).main(["--budget", "smoke", "--out", str(held), *args])
+    assert sorted(p.name for p in held.iterdir()) == before
+
+
+def test_report_states_budgets_and_refuses_a_required_one(tmp_path: Path) -> None:
+    """The report reads each study's budget (config.json, else its summary's command line) and shows
+    it; with --budget, a study at another budget is an error (exit 2), not a silent mix."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs"))
+    _results(logs / "gp_layout_vs_uniform", "smoke", seeds=1)
+    text = report.render_report(logs, logs)
+    assert "`gp_vs_nn` quick (from summary.md" in text and "`gp_layout_vs_uniform` smoke" in text
+    assert "different budgets" in text
+    assert report.main(["--logs", str(logs), "--budget", "quick", "--out", str(tmp_path / "r.md")]) == 2
+    assert not (tmp_path / "r.md").exists()
+
+
+def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
+    """The table of claims is computed from the study's CSV: the gp_vs_nn row's means are the means of
+    test.csv's maze_fitness per arm, with a paired test, an effect size and a verdict."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs"))
+    text = report.render_report(logs, logs)
+    test = pd.read_csv(logs / "gp_vs_nn" / "test.csv")
+    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
+    gp = test.loc[test["arm"] == "gp", "maze_fitness"].mean()
+    nn = test.loc[test["arm"] == "nn", "maze_fitness"].mean()
+    assert f"gp {gp:.2f} vs nn {nn:.2f}" in row and "paired t" in row and "dz = " in row
+    assert any(f"**{v}**" in row for v in ("agrees", "disagrees", "inconclusive"))
+    assert "nan" not in row.replace("n/a", "")
+    missing = next(line for line in text.splitlines() if line.startswith("| `layout`"))
+    assert "not computed" in missing
+
+
+def test_figures_in_each_format(tmp_path: Path) -> None:
+    """save_figure writes png, svg and pdf (the --format choices) and refuses others."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    for fmt, magic in (("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")):
+        assert save_figure(fig, tmp_path, "f", fmt).read_bytes().startswith(magic)
+    with pytest.raises(ValueError):
+        save_figure(fig, tmp_path, "f", "jpg")
+
+
+def test_robustness_collision_bars_stay_at_or_above_zero(tmp_path: Path) -> None:
+    """On the committed robustness.csv (where mean - std < 0 for some groups), every plotted collision
+    error bar's lower end is at or above 0 and its upper end is mean + std."""
+    rob = load_study("gp_robustness")
+    agg = pd.read_csv(LOGS / "gp_robustness" / "robustness.csv")
+    assert ((agg["collisions_mean"] - agg["collisions_std"]) < 0).any()  # the case that needs clipping
+    cases = rob.scenarios(ArenaConfig())
+    fig = rob._figure(agg, "paper_ga", cases, tmp_path, "svg")
+    assert (tmp_path / "robustness.svg").is_file()
+    ax2 = fig.axes[1]
+    lows, highs = [], []
+    for container in ax2.containers:
+        if type(container).__name__ != "ErrorbarContainer":
+            continue
+        for coll in container.lines[2]:
+            for seg in coll.get_segments():
+                lows.append(min(seg[:, 1]))
+                highs.append(max(seg[:, 1]))
+    assert lows and min(lows) >= 0.0
+    a = agg[agg["arm"] == "paper_ga"]
+    assert max(highs) == pytest.approx((a["collisions_mean"] + a["collisions_std"]).max())
+
+
+def test_study_config_names_the_primary_metric(tmp_path: Path) -> None:
+    """write_study_config records budget, seeds and the claims' primary metrics, as JSON."""
+    from mkalpha_mj.claims import claims_of
+
+    write_study_config(tmp_path, "gp_vs_nn", "smoke", 1, claims=[c.to_json() for c in claims_of("gp_vs_nn")])
+    data = json.loads((tmp_path / "config.json").read_text())
+    assert (data["budget"], data["seeds"], data["run_label"]) == ("smoke", 1, "smoke")
+    assert data["claims"][0]["primary_metric"].startswith("fitness of each seed's best")
