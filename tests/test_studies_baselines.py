@@ -56,7 +56,9 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     same minutes; the summary judges the paper's three claims."""
     out = tmp_path / "ovo"
     args = ["--seeds", "0", "--minutes", "1", "--runs", str(gp_vs_nn / "runs"), "--budget", "smoke"]
-    assert _study("offline_vs_online").main([*args, "--out", str(out), "--backend", "serial"]) == 0
+    argv = [*args, "--out", str(out), "--backend", "serial", "--format", "svg"]
+    assert _study("offline_vs_online").main(argv) == 0
+    assert (out / "collisions_per_minute.svg").read_bytes().startswith(b"<?xml")
     lives = pd.read_csv(out / "lives.csv")
     minutes = pd.read_csv(out / "minutes.csv")
     assert {"offline", "online", "online_best", "always_forward", "hand_reactive"} <= set(lives["method"])
@@ -70,3 +72,4 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(offline, again, check_dtype=False, atol=1e-5)
     summary = (out / "summary.md").read_text()
     assert summary.count("- *") == 3 and "40 to 60 minutes" in summary
+    assert "n/a (1 seed)" in summary and "nan" not in summary.replace("n/a", "")

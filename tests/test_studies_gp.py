@@ -8,6 +8,7 @@ against the library recomputing them independently.
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -114,6 +115,12 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
     ).all()
     text = (out / "summary.md").read_text()
     assert "## Verdict" in text and "area_weight" in text and "collision_penalty" in text
+    # one seed per arm: no test can run, and the summary says so instead of printing nan
+    assert re.search(r"\bnan\b", text) is None and "n/a (1 seed)" in text
+    assert "verdict (interval rule" in text and "**inconclusive**" in text
+    cfg = json.loads((out / "config.json").read_text())
+    assert (cfg["budget"], cfg["seeds"]) == ("smoke", 1)
+    assert cfg["claims"][0]["primary_metric"] in text
     assert f"{final['train_fitness'].iloc[0]:.1f}" in text
 
 
@@ -154,6 +161,8 @@ def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> N
             "serial",
             "--paper-run",
             str(run_dir(runs, "smoke", "paper_ga", 0)),
+            "--format",
+            "svg",
         ]
     )
     assert rc == 0
@@ -161,8 +170,8 @@ def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> N
         "exploration.csv",
         "trend.csv",
         "best_unseen.csv",
-        "exploration.png",
-        "exploration_paper_run.png",
+        "exploration.svg",
+        "exploration_paper_run.svg",
         "summary.md",
     ):
         assert (out / name).is_file(), name
@@ -204,9 +213,12 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
             "serial",
             "--paper-run",
             str(run_dir(runs, "smoke", "paper_ga", 0)),
+            "--format",
+            "pdf",
         ]
     )
     assert rc == 0
+    assert (out / "robustness.pdf").read_bytes().startswith(b"%PDF")
     agg = pd.read_csv(out / "robustness.csv")
     study = sys.modules["study_gp_robustness"]
     names = [s.name for s in study.scenarios(EvolutionConfig().arena_config)]
