@@ -104,6 +104,11 @@ def _figure(agg: pd.DataFrame, path: Path, title: str, fmt: str = "png") -> None
     save_figure(fig, path.parent, path.stem, fmt)
 
 
+def _signed(x: float) -> str:
+    """A correlation as ``+0.38``, or ``n/a (constant)`` when it is undefined (never ``nan``)."""
+    return "n/a (constant)" if not np.isfinite(x) else f"{x:+.2f}"
+
+
 def _shares(u: pd.DataFrame) -> str:
     turn = u["share_turn_right"].mean() + u["share_turn_left"].mean()
     return f"{u['share_forward'].mean():.0%} / {turn:.0%} / {u['share_backward'].mean():.0%}"
@@ -255,8 +260,8 @@ def _summary(
             f"{t['area_first']:.1f} -> {t['area_last']:.1f}",
             f"{t['collisions_first']:.1f} -> {t['collisions_last']:.1f}",
             f"{t['collisions_per_100_cells_first']:.2f} -> {t['collisions_per_100_cells_last']:.2f}",
-            f"{t['spearman_area']:+.2f}",
-            f"{t['spearman_collisions']:+.2f}",
+            _signed(t["spearman_area"]),
+            _signed(t["spearman_collisions"]),
         ]
         for _, t in trend.iterrows()
     ]

@@ -303,6 +303,20 @@ def _is_ga(cfg: dict[str, Any]) -> bool:
     return "region_weights" in cfg
 
 
+def real_budget(cfg: dict[str, Any]) -> str:
+    """A run's budget by its real size: the preset whose evaluations, runs and steps it has, else
+    ``custom (...)`` (a run whose ``budget`` field says ``quick`` but has smoke sizes is ``smoke``)."""
+    from mkalpha_mj.evolve.controller_run import BUDGETS
+
+    size = {k: cfg.get(k) for k in ("evaluations", "runs", "steps")}
+    named = cfg.get("budget")
+    order = [named, *BUDGETS] if named in BUDGETS else list(BUDGETS)
+    for name in order:
+        if all(BUDGETS[name][k] == v for k, v in size.items()):
+            return str(name) if name == named else f"{name} (labelled {named})"
+    return f"custom ({size['evaluations']} evaluations of {size['runs']} x {size['steps']})"
+
+
 def runs_section(number: int, logs: Path, report_dir: Path) -> list[str]:
     """Every controller-evolution run under the logs, one row each (config, history, best)."""
     lines = [f"## {number}. Controller evolution runs under `logs/`", ""]
@@ -323,7 +337,7 @@ def runs_section(number: int, logs: Path, report_dir: Path) -> list[str]:
             what = what[:77] + "...`"
         what = what.replace("|", "\\|")  # a pipe ends a table cell even in a code span (GFM)
         rows.append(
-            f"| `{_rel(run, report_dir)}` | {cfg['kind']} | {cfg.get('budget', '')} | `{cfg['layout']}` | "
+            f"| `{_rel(run, report_dir)}` | {cfg['kind']} | {real_budget(cfg)} | `{cfg['layout']}` | "
             f"{data.get('seed', '')} | {done} of {int(cfg['evaluations']):,} | {fit} | {what} |"
         )
     if not rows:

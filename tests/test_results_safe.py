@@ -160,3 +160,14 @@ def test_study_config_names_the_primary_metric(tmp_path: Path) -> None:
     data = json.loads((tmp_path / "config.json").read_text())
     assert (data["budget"], data["seeds"], data["run_label"]) == ("smoke", 1, "smoke")
     assert data["claims"][0]["primary_metric"].startswith("fitness of each seed's best")
+
+
+def test_runs_are_labelled_by_their_real_size() -> None:
+    """The report's list of runs names a run's budget by its sizes, not by its label alone: smoke
+    sizes labelled quick are 'smoke (labelled quick)'; other sizes are custom."""
+    report = load_study("report")
+    smoke = {"budget": "quick", "evaluations": 150, "runs": 2, "steps": 60}
+    assert report.real_budget(smoke) == "smoke (labelled quick)"
+    assert report.real_budget({**smoke, "budget": "smoke"}) == "smoke"
+    assert report.real_budget({"budget": "quick", "evaluations": 1000, "runs": 10, "steps": 600}) == "quick"
+    assert report.real_budget({**smoke, "evaluations": 7}).startswith("custom (7 evaluations")
