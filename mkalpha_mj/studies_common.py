@@ -366,11 +366,27 @@ def study_out(
 def write_study_config(
     out: Path, study: str, budget: str, seeds: int, run_label: str | None = None, **extra: Any
 ) -> Path:
-    """A study's own ``config.json``: its budget, seeds and whatever else it states (primary metrics).
+    """A study's own ``config.json``: its budget, seeds and whatever else it states (primary metrics),
+    and the machine it ran on (CPU count, platform, Python).
 
     :func:`study_out` and ``studies/report.py`` read ``budget`` and ``seeds`` from it.
     """
-    data = {"study": study, "budget": budget, "run_label": run_label or budget, "seeds": int(seeds), **extra}
+    import platform
+
+    machine = {
+        "cpus": os.cpu_count(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+    }
+    data = {
+        "study": study,
+        "budget": budget,
+        "run_label": run_label or budget,
+        "seeds": int(seeds),
+        **extra,
+        "machine": machine,
+    }
     path = Path(out) / "config.json"
     path.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n", encoding="utf-8")
     return path

@@ -436,7 +436,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo; 0 on success, 1 if a stage failed (its error in one line)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
     ap = _Parser(prog="demo.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path("logs/demo"), help="demo directory (default logs/demo)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="demo directory (default logs/demo at budget quick, else logs/demo/budget_<budget>)",
+    )
     ap.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     ap.add_argument(
         "--budget", choices=sorted(DEMO_BUDGETS), default="quick", help="quick (minutes) or smoke"
@@ -451,6 +456,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(args_list)
     if args.seed < 0:
         ap.error(f"--seed must be non-negative, got {args.seed}")
+    from mkalpha_mj.studies_common import study_out
+
+    routed = args.out is None and args.budget != "quick"
+    args.out = study_out(DEMO_OUT, "quick", args.budget, args.out)
+    if routed and args.report is None:  # a smaller demo never rewrites the committed report
+        args.report = args.out / "REPORT.md"
     args.out.mkdir(parents=True, exist_ok=True)
     demo = Demo(args.out, args.seed, args.budget)
     try:
@@ -468,6 +479,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     path = write_summary(demo, args_list)
     print(f"demo: {sum(s for _, s, _ in demo.stages):.0f} s in all; {path}")
     return 0
+
+
+DEMO_OUT = Path("logs/demo")
+"""The committed demo folder (budget ``quick``); other budgets go to ``logs/demo/budget_<budget>``."""
 
 
 if __name__ == "__main__":

@@ -171,3 +171,23 @@ def test_runs_are_labelled_by_their_real_size() -> None:
     assert report.real_budget({**smoke, "budget": "smoke"}) == "smoke"
     assert report.real_budget({"budget": "quick", "evaluations": 1000, "runs": 10, "steps": 600}) == "quick"
     assert report.real_budget({**smoke, "evaluations": 7}).startswith("custom (7 evaluations")
+
+
+def test_demo_at_another_budget_goes_beside_the_committed_one(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The demo's default folder is logs/demo only at quick; a smoke demo without --out is routed to
+    logs/demo/budget_smoke (the folder the demo is given, its stages stopped before any work)."""
+    demo = load_study("demo")
+    monkeypatch.chdir(tmp_path)
+    seen: dict[str, Path] = {}
+
+    def stop(self, out, seed, budget):  # type: ignore[no-untyped-def]
+        seen["out"] = out
+        raise ValueError("stopped before the stages")
+
+    monkeypatch.setattr(demo.Demo, "__init__", stop)
+    with pytest.raises(ValueError, match="stopped"):
+        demo.main(["--budget", "smoke"])
+    assert seen["out"] == Path("logs/demo/budget_smoke")
+    with pytest.raises(ValueError, match="stopped"):
+        demo.main(["--budget", "quick"])
+    assert seen["out"] == Path("logs/demo")
