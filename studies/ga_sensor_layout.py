@@ -36,6 +36,7 @@ from mkalpha_mj.evolve.sensors_ga import (
 )
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.stats import censored_median
 from mkalpha_mj.studies_common import add_figure_format, study_out, write_study_config
 
 OUT = Path("logs/ga_sensor_layout")
@@ -275,14 +276,18 @@ def _summary(
     ]
     reached = sum(1 for r in seed_rows if r[5] is True)
     needed = [int(r[6]) for r in seed_rows if r[6] is not None]
+    # the median is over every run, a run that never reached the optimum counted as infinitely late
+    med = censored_median([float(r[6]) if r[6] is not None else float("nan") for r in seed_rows])
+    max_text = f"{max(needed):,}" if needed else "n/a"
+    med_text = "n/a" if med is None else "not reached by half" if math.isinf(med) else f"{med:,g}"
     lines += [
         "",
         "## Does the GA reach the optimum? (`seeds.csv`)",
         "",
         f"{reached} of {len(seed_rows)} runs ({args.seeds} seeds x {len(cfg.variants)} "
         f"variants, quick budget) end at the exact optimum; the best first tied it after at "
-        f"most {max(needed) if needed else 'n/a':,} evaluations (median "
-        f"{sorted(needed)[len(needed) // 2] if needed else 'n/a':,}; logged every 100), "
+        f"most {max_text} evaluations in the runs that did (median "
+        f"over all runs, not-reached counted as infinite: {med_text}; logged every 100), "
         f"against a budget of {cfg.evaluations:,} per run at `{args.budget}` and a search "
         f"space of {main_run.variants[0].optimum.n_enumerated:,} genomes.",
         "",
