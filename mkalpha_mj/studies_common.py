@@ -56,6 +56,7 @@ __all__ = [
     "paper_run_status",
     "plot_band",
     "pm",
+    "provenance_md",
     "reference_tables",
     "run_dir",
     "save_figure",
@@ -371,14 +372,7 @@ def write_study_config(
 
     :func:`study_out` and ``studies/report.py`` read ``budget`` and ``seeds`` from it.
     """
-    import platform
-
-    machine = {
-        "cpus": os.cpu_count(),
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "python": platform.python_version(),
-    }
+    machine = _machine()
     data = {
         "study": study,
         "budget": budget,
@@ -390,6 +384,38 @@ def write_study_config(
     path = Path(out) / "config.json"
     path.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n", encoding="utf-8")
     return path
+
+
+def _machine() -> dict[str, Any]:
+    import platform
+
+    return {
+        "cpus": os.cpu_count(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+    }
+
+
+def provenance_md(study: str, argv: Sequence[str] | None, seconds: float) -> str:
+    """The closing lines of a study's ``summary.md``: how long it took, on what, and how to reproduce."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    m = _machine()
+    return "\n".join(
+        [
+            "",
+            "## Provenance",
+            "",
+            f"This invocation took {seconds:.0f} s on {m['cpus']} CPUs ({m['processor']}, "
+            f"{m['platform']}, Python {m['python']}); finished runs found on disk were reused, not "
+            "re-timed. Reproduce:",
+            "",
+            "```",
+            " ".join(["python", f"studies/{study}.py", *args]),
+            "```",
+            "",
+        ]
+    )
 
 
 def add_figure_format(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:

@@ -37,7 +37,7 @@ from mkalpha_mj.evolve.sensors_ga import (
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.stats import censored_median
-from mkalpha_mj.studies_common import add_figure_format, study_out, write_study_config
+from mkalpha_mj.studies_common import add_figure_format, provenance_md, study_out, write_study_config
 
 OUT = Path("logs/ga_sensor_layout")
 
@@ -190,7 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         wall_s=round(time.perf_counter() - t0, 1),
     )
     (args.out / "summary.md").write_text(
-        _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0),
+        _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
+        + provenance_md("ga_sensor_layout", argv, time.perf_counter() - t0),
         encoding="utf-8",
     )
     print(args.out)

@@ -42,6 +42,7 @@ from mkalpha_mj.studies_common import (
     parse_study_args,
     plot_band,
     pm,
+    provenance_md,
     save_figure,
     say,
     spread,
@@ -214,6 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_exploration")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
+    text += provenance_md("gp_exploration", argv, time.perf_counter() - t0)
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
     return 0

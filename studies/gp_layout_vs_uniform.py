@@ -50,6 +50,7 @@ from mkalpha_mj.studies_common import (
     parse_study_args,
     plot_band,
     pm,
+    provenance_md,
     reference_tables,
     save_figure,
     say,
@@ -319,6 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_layout_vs_uniform")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
+    text += provenance_md("gp_layout_vs_uniform", argv, time.perf_counter() - t0)
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
     return 0

@@ -45,6 +45,7 @@ from mkalpha_mj.studies_common import (
     paper_run_status,
     parse_study_args,
     pm,
+    provenance_md,
     reference_tables,
     save_figure,
     say,
@@ -308,6 +309,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_robustness")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
+    text += provenance_md("gp_robustness", argv, time.perf_counter() - t0)
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(out)
     return 0

@@ -50,6 +50,7 @@ from mkalpha_mj.studies_common import (
     ensure_run,
     long_history,
     open_settings,
+    provenance_md,
     run_dir,
     save_figure,
     spread,
@@ -112,7 +113,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     test.to_csv(args.out / "test.csv", index=False, float_format="%.6g")
     _figures(curve, args.out, len(args.seeds), args.format)
     (args.out / "summary.md").write_text(
-        _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0), encoding="utf-8"
+        _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0)
+        + provenance_md("gp_vs_nn", argv, time.perf_counter() - t0),
+        encoding="utf-8",
     )
     write_study_config(
         args.out,

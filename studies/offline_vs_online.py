@@ -53,6 +53,7 @@ from mkalpha_mj.studies_common import (
     FIGURE_DPI,
     add_figure_format,
     ensure_run,
+    provenance_md,
     reference_tables,
     run_dir,
     save_figure,
@@ -181,7 +182,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     _figure(minutes, args.out, args.format)
     cfg_text = json.dumps(base.to_json(), sort_keys=True)
     (args.out / "summary.md").write_text(
-        _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text), encoding="utf-8"
+        _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text)
+        + provenance_md("offline_vs_online", argv, time.perf_counter() - t0),
+        encoding="utf-8",
     )
     write_study_config(
         args.out,

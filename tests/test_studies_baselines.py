@@ -7,6 +7,7 @@ against the library recomputing it.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -72,4 +73,4 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(offline, again, check_dtype=False, atol=1e-5)
     summary = (out / "summary.md").read_text()
     assert summary.count("- *") == 3 and "40 to 60 minutes" in summary
-    assert "n/a (1 seed)" in summary and "nan" not in summary.replace("n/a", "")
+    assert "n/a (1 seed)" in summary and re.search(r"\bnan\b", summary) is None
