@@ -291,6 +291,7 @@ def _summary(
     cfg_text: str,
 ) -> str:
     per = base.decisions_per_minute
+    keep_min = min(SETTLE_MIN_LEFT, args.minutes)
     methods = ["offline", "online", "online_best", "always_forward", "hand_reactive", *list(VARIANTS)[1:]]
     lines = [
         "# Study: offline GP against on-line evolution (paper §6, §7; Nordin and Banzhaf [5])",
@@ -313,9 +314,9 @@ def _summary(
         f"slice fitness among individuals with at least {base.best_min_evaluations} slices.",
         "",
         f"Minutes until the collision rate stays below a threshold use the trailing {WINDOW}-minute "
-        f"mean; a life counts as settled only if it then stays below for at least {SETTLE_MIN_LEFT} "
+        f"mean; a life counts as settled only if it then stays below for at least {keep_min} "
         f"minutes to the end (`SETTLE_MIN_LEFT`), so a rate first reached after minute "
-        f"{args.minutes - SETTLE_MIN_LEFT + 1} is 'never'. The converged rate is the mean of the last "
+        f"{args.minutes - keep_min + 1} is 'never'. The converged rate is the mean of the last "
         f"{CONVERGED_MINUTES} minutes. Minutes: median over seeds with a life that never settled "
         "counted as infinitely late ('never' when half or more did not); rates: mean over seeds; "
         "`(k/n)`: lives that settled. A fixed controller (offline, "
@@ -358,7 +359,7 @@ def _summary(
         "",
         *_verdicts(table, args.minutes),
         "",
-        "Figure: `collisions_per_minute.png`. Per life: `lives.csv`; per minute: `minutes.csv`.",
+        f"Figure: `collisions_per_minute.{args.format}`. Per life: `lives.csv`; per minute: `minutes.csv`.",
         "",
         "<details><summary>on-line config</summary>",
         "",
@@ -391,7 +392,8 @@ def _verdicts(table: pd.DataFrame, life_minutes: int = 60) -> list[str]:
     out = [
         f"- *On-line needs 40 to 60 minutes to reach a good strategy.* Primary metric: the minute "
         f"from which the on-line life's {WINDOW}-minute rate stays below {mid:g} collisions/min with "
-        f"at least {SETTLE_MIN_LEFT} minutes left. It settled within 40-60 minutes in {n_in} of {n} "
+        f"at least {min(SETTLE_MIN_LEFT, life_minutes)} minutes left. It settled within 40-60 minutes "
+        f"in {n_in} of {n} "
         f"lives, earlier in {n_early}, not within the life in {n_never}: **{v1}** (majority rule, "
         "a count of lives, not a test)."
     ]
