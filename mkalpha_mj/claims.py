@@ -130,7 +130,7 @@ CLAIMS: tuple[Claim, ...] = (
         "gp_layout_vs_uniform",
         "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6)",
         "better, shown over 1000 GE (no number)",
-        "fitness of each seed's best on 20 unseen maze episodes",
+        "fitness of each seed's best on unseen maze episodes (`final.csv` unseen_fitness; 20 at quick)",
         "final.csv",
         "paper_ga",
         "uniform",

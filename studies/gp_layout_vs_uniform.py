@@ -501,8 +501,8 @@ def _verdict(final: pd.DataFrame, unseen: pd.DataFrame, arms: Sequence[str]) -> 
         f"{len(seeds)}). Secondary, on each run's own training episodes: difference "
         f"{train.ci_text() if train else 'n/a'}, {train.test_text() if train else ''}.",
         "",
-        "The interval is a percentile bootstrap of the seed-paired differences; with 5 seeds it is "
-        "narrower than a t interval would be, so read it beside the paired t-test's p-value.",
+        f"The interval is a percentile bootstrap of the seed-paired differences; with {len(seeds)} "
+        "seeds it is narrower than a t interval would be, so read it beside the paired t-test's p-value.",
         "",
     ]
     if "our_ga" in arms:
