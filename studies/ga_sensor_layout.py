@@ -36,7 +36,14 @@ from mkalpha_mj.evolve.sensors_ga import (
 )
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
-from mkalpha_mj.studies_common import HelpFormatter
+from mkalpha_mj.stats import censored_median
+from mkalpha_mj.studies_common import (
+    HelpFormatter,
+    add_figure_format,
+    provenance_md,
+    study_out,
+    write_study_config,
+)
 
 OUT = Path("logs/ga_sensor_layout")
 
@@ -76,14 +83,19 @@ def _mujoco_rows(result: SensorGAResult) -> list[list[object]]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--out", type=Path, default=OUT, help="study directory")
+    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget paper)")
     ap.add_argument("--seed", type=int, default=0, help="root seed")
     ap.add_argument(
         "--budget", default="paper", choices=["smoke", "quick", "paper"], help="GA size of the main run"
     )
     ap.add_argument("--seeds", type=int, default=10, help="seeds for the quick-budget sweep")
     ap.add_argument("--draws", type=int, default=200, help="string draws per weight set")
+    add_figure_format(ap)
     args = ap.parse_args(argv)
+    try:
+        args.out = study_out(OUT, "paper", args.budget, args.out, args.seeds)
+    except ValueError as exc:
+        raise SystemExit(f"ga_sensor_layout: error: {exc}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 
@@ -91,7 +103,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(text, file=sys.stderr)
 
     main_run = run_ga(
-        SensorGAConfig.preset(args.budget), args.seed, args.out / "default_weights", progress=say
+        SensorGAConfig.preset(args.budget),
+        args.seed,
+        args.out / "default_weights",
+        progress=say,
+        figure_format=args.format,
     )
 
     share_rows: list[list[object]] = []
@@ -102,7 +118,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             share_rows.append([v.variant, "", "", "", "", "", "", w.reason])
             continue
         cfg = SensorGAConfig.preset(args.budget, region_weights=w.weights, variants=(v.variant,))
-        rerun = run_ga(cfg, args.seed, args.out / f"paper_weights_{v.variant}").variants[0]
+        rerun = run_ga(
+            cfg, args.seed, args.out / f"paper_weights_{v.variant}", figure_format=args.format
+        ).variants[0]
         reruns[v.variant] = rerun
         share = optimal_share(cfg, v.variant, PAPER_GENOME, draws=args.draws, seed=args.seed)
         share_rows.append(
@@ -169,8 +187,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         mujoco_rows,
     )
 
+    write_study_config(
+        args.out,
+        "ga_sensor_layout",
+        args.budget,
+        args.seeds,
+        seed=args.seed,
+        draws=args.draws,
+        primary_metric="the GA best's fitness (1) against the exact optimum found by enumeration",
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
     (args.out / "summary.md").write_text(
-        _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0),
+        _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
+        + provenance_md("ga_sensor_layout", argv, time.perf_counter() - t0),
         encoding="utf-8",
     )
     print(args.out)
@@ -256,14 +285,18 @@ def _summary(
     ]
     reached = sum(1 for r in seed_rows if r[5] is True)
     needed = [int(r[6]) for r in seed_rows if r[6] is not None]
+    # the median is over every run, a run that never reached the optimum counted as infinitely late
+    med = censored_median([float(r[6]) if r[6] is not None else float("nan") for r in seed_rows])
+    max_text = f"{max(needed):,}" if needed else "n/a"
+    med_text = "n/a" if med is None else "not reached by half" if math.isinf(med) else f"{med:,g}"
     lines += [
         "",
         "## Does the GA reach the optimum? (`seeds.csv`)",
         "",
         f"{reached} of {len(seed_rows)} runs ({args.seeds} seeds x {len(cfg.variants)} "
         f"variants, quick budget) end at the exact optimum; the best first tied it after at "
-        f"most {max(needed) if needed else 'n/a':,} evaluations (median "
-        f"{sorted(needed)[len(needed) // 2] if needed else 'n/a':,}; logged every 100), "
+        f"most {max_text} evaluations in the runs that did (median "
+        f"over all runs, not-reached counted as infinite: {med_text}; logged every 100), "
         f"against a budget of {cfg.evaluations:,} per run at `{args.budget}` and a search "
         f"space of {main_run.variants[0].optimum.n_enumerated:,} genomes.",
         "",

@@ -7,7 +7,7 @@
   <size nkey="1"/>
 
   <visual>
-    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35"/>
   </visual>
 
   <default>
@@ -43,12 +43,12 @@
   <asset>
     <texture type="skybox" colorspace="auto" name="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
     <texture type="2d" colorspace="auto" name="grid" builtin="checker" mark="edge" rgb1="0.82 0.82 0.8" rgb2="0.74 0.74 0.72" markrgb="0.6 0.6 0.6" width="300" height="300"/>
-    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true"/>
+    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true" specular="0.05"/>
     <material name="wall" rgba="0.55 0.45 0.35 1"/>
     <material name="obstacle" rgba="0.2 0.5 0.8 1"/>
     <material name="mover" rgba="0.85 0.6 0.1 1"/>
     <material name="loose" rgba="0.3 0.7 0.3 1"/>
-    <material name="mkalpha_shell" rgba="0.75 0.75 0.78 1"/>
+    <material name="mkalpha_shell" rgba="0.28 0.28 0.32 1"/>
     <material name="mkalpha_wheel" rgba="0.1 0.1 0.1 1"/>
     <mesh name="pillar_hex_mesh" vertex="0.536933 1.17329 0 0.473294 1.23693 0 0.38636 1.21364 0 0.363067 1.12671 0 0.426706 1.06307 0 0.51364 1.08636 0 0.536933 1.17329 0.15 0.473294 1.23693 0.15 0.38636 1.21364 0.15 0.363067 1.12671 0.15 0.426706 1.06307 0.15 0.51364 1.08636 0.15" face="3 4 10 10 9 3 0 5 1 1 4 3 1 5 4 3 2 1 11 5 0 0 6 11 4 5 11 11 10 4 8 2 3 3 9 8 9 10 7 10 11 7 7 11 6 7 8 9 0 1 7 7 6 0 7 1 2 2 8 7"/>
     <mesh name="pillar_wedge_mesh" vertex="0.85 0.45 0 1.05 0.52 0 0.9 0.62 0 0.85 0.45 0.15 1.05 0.52 0.15 0.9 0.62 0.15" face="2 1 0 3 4 5 4 3 0 0 1 4 0 3 5 5 2 0 5 4 1 1 2 5"/>
@@ -69,7 +69,7 @@
     <geom name="pillar_hex" class="wall" type="mesh" mesh="pillar_hex_mesh"/>
     <geom name="pillar_wedge" class="wall" pos="-2.88658e-15 -1.66533e-15 -2.35922e-16" quat="1 0 0 0" type="mesh" mesh="pillar_wedge_mesh"/>
     <camera name="top" pos="0.7 0.9 2.25" fovy="50"/>
-    <light name="sun" pos="0.7 0.9 3" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="0.7 0.9 3" diffuse="0.45 0.45 0.45"/>
     <body name="mkalpha" childclass="mkalpha" pos="0.855644 1.19546 0" quat="0.586883 0 0 -0.809672">
       <joint name="root" type="free"/>
       <geom name="shell" class="visual" size="0.05 0.05" pos="0 0 0.055" type="cylinder" mass="0.12" material="mkalpha_shell"/>

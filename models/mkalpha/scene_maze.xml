@@ -7,7 +7,7 @@
   <size nkey="1"/>
 
   <visual>
-    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35"/>
   </visual>
 
   <default>
@@ -43,12 +43,12 @@
   <asset>
     <texture type="skybox" colorspace="auto" name="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
     <texture type="2d" colorspace="auto" name="grid" builtin="checker" mark="edge" rgb1="0.82 0.82 0.8" rgb2="0.74 0.74 0.72" markrgb="0.6 0.6 0.6" width="300" height="300"/>
-    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true"/>
+    <material name="floor" texture="grid" texrepeat="10 10" texuniform="true" specular="0.05"/>
     <material name="wall" rgba="0.55 0.45 0.35 1"/>
     <material name="obstacle" rgba="0.2 0.5 0.8 1"/>
     <material name="mover" rgba="0.85 0.6 0.1 1"/>
     <material name="loose" rgba="0.3 0.7 0.3 1"/>
-    <material name="mkalpha_shell" rgba="0.75 0.75 0.78 1"/>
+    <material name="mkalpha_shell" rgba="0.28 0.28 0.32 1"/>
     <material name="mkalpha_wheel" rgba="0.1 0.1 0.1 1"/>
   </asset>
 
@@ -69,7 +69,7 @@
     <geom name="wall_12" class="wall" size="0.5 0.1 0.075" pos="1.3 0.5 0.075"/>
     <geom name="wall_13" class="wall" size="1.3 0.1 0.075" pos="1.3 0.1 0.075"/>
     <camera name="top" pos="1.3 1.1 2.75" fovy="50"/>
-    <light name="sun" pos="1.3 1.1 3" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="1.3 1.1 3" diffuse="0.45 0.45 0.45"/>
     <body name="mkalpha" childclass="mkalpha" pos="1.91706 1.47042 0" quat="0.984129 0 0 -0.177456">
       <joint name="root" type="free"/>
       <geom name="shell" class="visual" size="0.05 0.05" pos="0 0 0.055" type="cylinder" mass="0.12" material="mkalpha_shell"/>
