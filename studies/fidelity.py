@@ -1,0 +1,403 @@
+"""Study: the planar fidelity against the wheeled reference, on the same episodes (issue 12, item 2).
+
+The ``planar`` fidelity (:mod:`mkalpha_mj.planar`) is about three times
+cheaper than the ``wheeled`` model. Before any study evolves in it, this study
+measures how far its results are from the wheeled model's:
+
+* controllers: for each of the three studied layouts (the paper's GA layout,
+  uniform, our GA's), random command tables, always-forward, the hand-written
+  reactive rule and every committed GP, NN and on-line best of that layout;
+* every arena (maze, box, complex), the same episode seeds in both fidelities
+  (purpose ``fidelity``: same starts, noise draws and obstacle paths);
+* a **retest**: the wheeled model again on a second set of episode seeds, so
+  that the wheeled-against-wheeled agreement (how well two independent
+  estimates of the same controller agree) gives the ceiling that any model can
+  reach with this many episodes.
+
+Per arena and metric (area, collisions, fitness: the mean over a controller's
+episodes) it reports the mean absolute and relative difference, the mean bias
+(planar minus wheeled), Spearman's rank correlation over controllers and the
+overlap of the top 10 by fitness; the same for the retest.
+
+Writes under ``logs/fidelity/`` (``--budget paper``, the committed one; other
+budgets go to ``logs/fidelity/budget_<b>/``): ``controllers.csv`` (one row per
+controller, arena, fidelity and seed set), ``agreement.csv``, ``timing.csv``,
+``fidelity.png``, ``config.json`` and ``summary.md``. Each (arena, fidelity,
+seed set) is written to ``parts/`` as it finishes, and a rerun reuses the
+finished parts, so a killed run resumes where it stopped.
+
+Run: ``python studies/fidelity.py`` (about 40 minutes on 2 cores), or
+``--budget smoke`` (seconds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.stats import spearmanr
+
+from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evaluator import Evaluator
+from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.simulator import Scene
+from mkalpha_mj.studies_common import (
+    ARMS,
+    HelpFormatter,
+    add_figure_format,
+    md_table,
+    provenance_md,
+    reference_tables,
+    save_figure,
+    study_out,
+    write_study_config,
+)
+
+OUT = Path("logs/fidelity")
+LOGS = Path("logs")
+ARENAS = ("maze", "box", "complex")
+METRICS = ("area_cells", "collisions", "fitness")
+SETS = {"A": 0, "B": 1}  # episode seed sets: A for both fidelities, B the wheeled retest
+BUDGETS: dict[str, dict[str, Any]] = {
+    "smoke": {"random": {"paper_ga": 4, "uniform": 2, "our_ga": 2}, "episodes": 2, "decisions": 40},
+    "quick": {"random": {"paper_ga": 30, "uniform": 10, "our_ga": 10}, "episodes": 4, "decisions": 600},
+    "paper": {"random": {"paper_ga": 90, "uniform": 45, "our_ga": 45}, "episodes": 10, "decisions": 600},
+}
+TOP = 10
+
+
+def controllers(budget: str, logs: Path = LOGS) -> pd.DataFrame:
+    """The controllers compared: ``arm, name, source, table`` (table as a digit string)."""
+    rows = []
+    for arm, layout in ARMS.items():
+        refs = reference_tables(layout, seed=11, random_tables=BUDGETS[budget]["random"][arm])
+        rows.append(
+            {"arm": arm, "name": "always_forward", "source": "reference", "table": refs["always_forward"][0]}
+        )
+        rows.append(
+            {"arm": arm, "name": "hand_reactive", "source": "reference", "table": refs["hand_reactive"][0]}
+        )
+        for i, t in enumerate(refs["random_table"]):
+            rows.append({"arm": arm, "name": f"random_{i}", "source": "random", "table": t})
+        if budget == "smoke":
+            continue
+        spec = Scene(layout=layout).layout
+        for path in sorted(logs.rglob("best_controller.json")):
+            if "budget_" in str(path) or path.parts[1] == "demo":
+                continue
+            c = load_controller(path)
+            if c.layout.spec == spec:
+                rows.append({"arm": arm, "name": str(path.parent), "source": c.kind, "table": c.table})
+    frame = pd.DataFrame(rows)
+    frame["table"] = frame["table"].map(lambda t: "".join(str(int(c)) for c in t))
+    return frame.drop_duplicates(subset=["arm", "table"]).reset_index(drop=True)
+
+
+def _part(
+    ctl: pd.DataFrame, arena: str, fidelity: str, seed_set: str, cfg: dict[str, Any], args: argparse.Namespace
+) -> pd.DataFrame:
+    """Mean metrics of every controller in one arena, fidelity and seed set (plus its wall time)."""
+    task = TaskConfig(decisions=cfg["decisions"])
+    seeds = episode_seeds(args.seed, "fidelity", SETS[seed_set], cfg["episodes"])
+    frames = []
+    start = time.perf_counter()
+    episodes = 0
+    for arm, group in ctl.groupby("arm", sort=False):
+        scene = Scene(layout=ARMS[str(arm)], arena=arena, task=task, fidelity=fidelity)
+        tables = [tuple(int(c) for c in t) for t in group["table"]]
+        with Evaluator(scene, backend=args.backend, workers=args.workers, cache=False) as ev:
+            rows = ev.episodes(tables, seeds)
+        episodes += len(tables) * len(seeds)
+        for (_, c), eps in zip(group.iterrows(), rows, strict=True):
+            frames.append(
+                {
+                    "arm": arm,
+                    "name": c["name"],
+                    "source": c["source"],
+                    "table": c["table"],
+                    "arena": arena,
+                    "fidelity": fidelity,
+                    "seed_set": seed_set,
+                    **{m: float(np.mean([getattr(e, m) for e in eps])) for m in METRICS},
+                    "failed": int(sum(e.failed for e in eps)),
+                }
+            )
+    out = pd.DataFrame(frames)
+    out.attrs["wall_s"] = time.perf_counter() - start
+    out.attrs["episodes"] = episodes
+    return out
+
+
+def agreement(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per arena and metric: planar against wheeled (same seeds), and the wheeled retest."""
+    key = ["arm", "table", "arena"]
+    w = frame[(frame.fidelity == "wheeled") & (frame.seed_set == "A")].set_index(key)
+    rows = []
+    pairs = {
+        "planar_vs_wheeled": frame[(frame.fidelity == "planar") & (frame.seed_set == "A")].set_index(key),
+        "wheeled_retest": frame[(frame.fidelity == "wheeled") & (frame.seed_set == "B")].set_index(key),
+    }
+    for comparison, other in pairs.items():
+        joined = w.merge(other, left_index=True, right_index=True, suffixes=("", "_o"))
+        for arena, g in joined.groupby(level="arena"):
+            for m in METRICS:
+                a, b = g[m].to_numpy(), g[f"{m}_o"].to_numpy()
+                scale = float(np.mean(np.abs(a))) or 1.0
+                rho = spearmanr(a, b).statistic if len(a) > 2 and np.std(a) > 0 and np.std(b) > 0 else np.nan
+                top = len(set(np.argsort(-a)[:TOP]) & set(np.argsort(-b)[:TOP])) if m == "fitness" else np.nan
+                rows.append(
+                    {
+                        "comparison": comparison,
+                        "arena": arena,
+                        "metric": m,
+                        "controllers": len(a),
+                        "wheeled_mean": float(np.mean(a)),
+                        "other_mean": float(np.mean(b)),
+                        "bias": float(np.mean(b - a)),
+                        "mean_abs_diff": float(np.mean(np.abs(b - a))),
+                        "relative_diff": float(np.mean(np.abs(b - a))) / scale,
+                        "spearman": float(rho),
+                        "top10_overlap": top,
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def _figure(frame: pd.DataFrame, out: Path, fmt: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    key = ["arm", "table", "arena"]
+    w = frame[(frame.fidelity == "wheeled") & (frame.seed_set == "A")].set_index(key)
+    p = frame[(frame.fidelity == "planar") & (frame.seed_set == "A")].set_index(key)
+    r = frame[(frame.fidelity == "wheeled") & (frame.seed_set == "B")].set_index(key)
+    fig, axes = plt.subplots(2, len(ARENAS), figsize=(4 * len(ARENAS), 7.5), squeeze=False)
+    for j, arena in enumerate(ARENAS):
+        for i, m in enumerate(("fitness", "collisions")):
+            ax = axes[i][j]
+            if arena not in w.index.get_level_values("arena"):
+                ax.set_visible(False)
+                continue
+            wa = w.xs(arena, level="arena")[m]
+            for other, style in (
+                (r, {"c": "0.6", "marker": "x", "label": "wheeled retest (seeds B)"}),
+                (p, {"c": "tab:blue", "marker": "o", "label": "planar (same seeds)"}),
+            ):
+                if arena in other.index.get_level_values("arena"):
+                    oa = other.xs(arena, level="arena")[m].reindex(wa.index)
+                    ax.scatter(wa, oa, s=10, alpha=0.7, **style)
+            lo, hi = float(min(wa.min(), 0)), float(wa.max())
+            ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+            ax.set_xlabel(f"wheeled {m} (seeds A)")
+            ax.set_ylabel(m)
+            ax.set_title(f"{arena}: {m}")
+            if i == 0 and j == 0:
+                ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = save_figure(fig, out, "fidelity", fmt)
+    plt.close(fig)
+    return path
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "n/a" if x != x else f"{x:.{digits}f}"
+
+
+def _summary(agree: pd.DataFrame, timing: pd.DataFrame, ctl: pd.DataFrame, cfg: dict[str, Any]) -> str:
+    lines = [
+        "# Planar fidelity against the wheeled reference (issue 12)",
+        "",
+        f"{len(ctl)} controllers ({', '.join(f'{n} {s}' for s, n in ctl['source'].value_counts().items())}) "
+        f"over the three layouts; {cfg['episodes']} episodes of {cfg['decisions']} decisions per controller "
+        "and arena, the same episode seeds (set A) in both fidelities; the wheeled model again on seed set B "
+        "(the retest) gives the ceiling of agreement between two independent estimates. Planar settings: "
+        + ", ".join(f"`{k}={v}`" for k, v in asdict(PlanarConfig()).items())
+        + ".",
+        "",
+        "## Agreement per arena",
+        "",
+    ]
+    rows = []
+    for arena in ARENAS:
+        for m in METRICS:
+            g = agree[(agree.arena == arena) & (agree.metric == m)].set_index("comparison")
+            if "planar_vs_wheeled" not in g.index:
+                continue
+            pv, rt = (
+                g.loc["planar_vs_wheeled"],
+                g.loc["wheeled_retest"] if "wheeled_retest" in g.index else None,
+            )
+            rows.append(
+                [
+                    arena,
+                    m,
+                    f"{pv.wheeled_mean:.1f}",
+                    f"{pv.other_mean:.1f}",
+                    f"{pv.bias:+.1f}",
+                    f"{pv.mean_abs_diff:.1f} ({pv.relative_diff:.0%})",
+                    _fmt(pv.spearman),
+                    "n/a" if rt is None else _fmt(rt.spearman),
+                    "" if m != "fitness" else f"{int(pv.top10_overlap)}/10",
+                    "" if m != "fitness" or rt is None else f"{int(rt.top10_overlap)}/10",
+                ]
+            )
+    lines += md_table(
+        [
+            "arena",
+            "metric",
+            "wheeled mean",
+            "planar mean",
+            "bias",
+            "mean abs diff (rel.)",
+            "Spearman planar/wheeled",
+            "Spearman retest",
+            "top-10 planar",
+            "top-10 retest",
+        ],
+        rows,
+    )
+    maze = agree[(agree.arena == "maze") & (agree.metric == "fitness")].set_index("comparison")
+    lines += ["", "## Verdict", ""]
+    if "planar_vs_wheeled" in maze.index:
+        rho = float(maze.loc["planar_vs_wheeled", "spearman"])
+        target = "meets" if rho >= 0.9 else "misses"
+        lines.append(
+            f"- Maze fitness rank correlation planar/wheeled: {_fmt(rho)}; "
+            f"the target is >= 0.9: it **{target}** it"
+            + (
+                f" (the wheeled retest reaches {_fmt(float(maze.loc['wheeled_retest', 'spearman']))})."
+                if "wheeled_retest" in maze.index
+                else "."
+            )
+        )
+    for arena in ARENAS:
+        g = agree[(agree.arena == arena) & (agree.comparison == "planar_vs_wheeled")].set_index("metric")
+        if g.empty:
+            continue
+        worst = g["relative_diff"].idxmax()
+        lines.append(
+            f"- {arena}: fitness Spearman {_fmt(float(g.loc['fitness', 'spearman']))}; "
+            f"collisions {g.loc['collisions', 'other_mean']:.2f} planar against "
+            f"{g.loc['collisions', 'wheeled_mean']:.2f} wheeled, "
+            f"area {g.loc['area_cells', 'other_mean']:.1f} "
+            f"against {g.loc['area_cells', 'wheeled_mean']:.1f}; "
+            f"the largest relative difference is in {worst} ({g.loc[worst, 'relative_diff']:.0%})."
+        )
+    lines += [
+        "",
+        "Where they disagree: per controller the two models' episodes diverge within a few dozen decisions "
+        "(any millimetre of difference changes which cell the robot enters and when it meets a wall), so "
+        "only the controllers' means can agree, up to the noise the retest shows. Any study that evolves in "
+        "the planar fidelity re-scores its final bests in the wheeled one and reports both.",
+        "",
+        "## Cost",
+        "",
+    ]
+    t = timing.groupby(["arena", "fidelity"])[["episodes", "wall_s"]].sum().reset_index()
+    t["episodes_per_s"] = t["episodes"] / t["wall_s"]
+    rows = [
+        [r.arena, r.fidelity, int(r.episodes), f"{r.wall_s:.0f}", f"{r.episodes_per_s:.1f}"]
+        for r in t.itertuples()
+    ]
+    lines += md_table(["arena", "fidelity", "episodes", "wall s", "episodes/s"], rows)
+    for arena in ARENAS:
+        sub = t[t.arena == arena].set_index("fidelity")
+        if {"wheeled", "planar"} <= set(sub.index):
+            ratio = sub.loc["planar", "episodes_per_s"] / sub.loc["wheeled", "episodes_per_s"]
+            lines.append(
+                f"\n{arena}: planar runs {ratio:.1f}x as many episodes per second as wheeled "
+                "(same backend, same run)."
+            )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument("--budget", default="paper", choices=list(BUDGETS), help="study size")
+    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at budget paper)")
+    ap.add_argument("--seed", type=int, default=0, help="root seed of the episodes")
+    ap.add_argument("--arenas", nargs="+", default=list(ARENAS), choices=ARENAS, help="arenas")
+    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
+    ap.add_argument("--workers", type=int, default=None, help="workers (default: all cores)")
+    ap.add_argument("--logs", type=Path, default=LOGS, help="where the committed bests are read from")
+    add_figure_format(ap)
+    args = ap.parse_args(argv)
+    try:
+        args.out = study_out(OUT, "paper", args.budget, args.out)
+    except ValueError as exc:
+        raise SystemExit(f"fidelity: error: {exc}") from None
+    parts = args.out / "parts"
+    parts.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    cfg = BUDGETS[args.budget]
+    ctl = controllers(args.budget, args.logs)
+    frames, timing = [], []
+    for arena in args.arenas:
+        for fidelity, seed_set in (("wheeled", "A"), ("planar", "A"), ("wheeled", "B")):
+            path = parts / f"{arena}_{fidelity}_{seed_set}.csv"
+            tpath = parts / f"{arena}_{fidelity}_{seed_set}.timing.csv"
+            if path.is_file() and tpath.is_file():
+                part, tpart = pd.read_csv(path, dtype={"table": str}), pd.read_csv(tpath)
+            else:
+                print(
+                    f"fidelity: {arena} {fidelity} seeds {seed_set} ({len(ctl)} controllers)", file=sys.stderr
+                )
+                part = _part(ctl, arena, fidelity, seed_set, cfg, args)
+                tpart = pd.DataFrame(
+                    [
+                        {
+                            "arena": arena,
+                            "fidelity": fidelity,
+                            "seed_set": seed_set,
+                            "episodes": part.attrs["episodes"],
+                            "wall_s": part.attrs["wall_s"],
+                        }
+                    ]
+                )
+                part.to_csv(path, index=False, float_format="%.6g")
+                tpart.to_csv(tpath, index=False, float_format="%.6g")
+            frames.append(part)
+            timing.append(tpart)
+    frame = pd.concat(frames, ignore_index=True)
+    tim = pd.concat(timing, ignore_index=True)
+    agree = agreement(frame)
+    frame.to_csv(args.out / "controllers.csv", index=False, float_format="%.6g")
+    agree.to_csv(args.out / "agreement.csv", index=False, float_format="%.6g")
+    tim.to_csv(args.out / "timing.csv", index=False, float_format="%.6g")
+    _figure(frame, args.out, args.format)
+    wall = time.perf_counter() - t0
+    (args.out / "summary.md").write_text(
+        _summary(agree, tim, ctl, cfg) + provenance_md("fidelity", argv, wall), encoding="utf-8"
+    )
+    write_study_config(
+        args.out,
+        "fidelity",
+        args.budget,
+        1,
+        episodes=cfg["episodes"],
+        decisions=cfg["decisions"],
+        controllers=len(ctl),
+        arenas=list(args.arenas),
+        backend=args.backend,
+        fidelities={"reference": "wheeled", "candidate": "planar"},
+        planar=asdict(PlanarConfig()),
+        primary_metric="Spearman rank correlation of controller mean fitness, planar vs wheeled, maze",
+        wall_s=round(wall, 1),
+    )
+    print(args.out / "summary.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
