@@ -430,3 +430,73 @@ def test_cli_runs_the_smoke_budget(tmp_path, capsys) -> None:
     rows = json.loads((tmp_path / "best_layout.json").read_text())
     assert [r["variant"] for r in rows] == ["fixed_count"]
     assert rows[0]["fitness"] == pytest.approx(rows[0]["exact_optimum_fitness"], abs=1e-9)
+
+
+# ------------------------------------------------------------------ the fast loop
+@pytest.mark.parametrize(("lo", "hi"), [(1, 4), (4, 4), (2, 3), (1, 15)])
+def test_breed_mask_is_breed_on_bit_masks(lo: int, hi: int) -> None:
+    """breed_mask on masks, given the uniforms breed would draw, makes breed's child for every
+    parent pair, sensor limit and mutation set (including each mutation alone)."""
+    rng = np.random.default_rng(11)
+    n = 15
+    parents = [tuple(int(x) for x in rng.integers(0, 2, n)) for _ in range(400)]
+    for k, (a, b) in enumerate(itertools.pairwise(parents)):
+        names = tuple(ops.MUTATIONS) if k % 5 == 4 else (tuple(ops.MUTATIONS)[k % 5],)
+        kw = {"crossover_prob": 0.9, "mutation_prob": 0.9, "mutations": names, "min_ones": lo, "max_ones": hi}
+        state = rng.bit_generator.state
+        child = ops.breed(a, b, rng, **kw)  # type: ignore[arg-type]
+        after = rng.bit_generator.state
+        rng.bit_generator.state = state
+        u = rng.random(6 + 2 * n).tolist()
+        assert rng.bit_generator.state == after  # breed draws exactly these uniforms
+        codes = tuple(ops.MUTATION_CODES[m] for m in names)
+        mask = ops.breed_mask(ops.genome_mask(a), ops.genome_mask(b), u, n, 0.9, 0.9, codes, lo, hi)
+        assert ops.mask_genome(mask, n) == child
+
+
+def _loop_results_equal(a, b) -> bool:  # type: ignore[no-untyped-def]
+    return (
+        a.history == b.history
+        and a.best == b.best
+        and a.best_fitness == b.best_fitness
+        and a.population == b.population
+        and np.array_equal(a.fitness, b.fitness)
+        and a.evaluations == b.evaluations
+    )
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_fast_loop_gives_the_shared_loops_result(variant: str) -> None:
+    """run_masks (bit masks, memoised fitness, worst kept in a heap) returns exactly what the
+    shared steady-state loop returns: history rows, best, final population and fitness, for
+    the GA's loop settings and for another population, tournament, log period and a budget
+    that ends between rows."""
+    from mkalpha_mj.evolve.sensors_ga import run_masks
+    from mkalpha_mj.evolve.steady_state import SteadyStateConfig, run
+
+    strings = np.random.default_rng(3).random((100, 8)) < np.array(DEFAULT_REGION_WEIGHTS)
+    loops = [
+        (SensorGAConfig(evaluations=3000, budget="custom"), SteadyStateConfig(200, 3, 3000, log_every=100)),
+        (
+            SensorGAConfig(evaluations=1234, population_size=30, tournament_size=5, budget="custom"),
+            SteadyStateConfig(30, 5, 1234, log_every=7, n_parents=3),
+        ),
+    ]
+    for cfg, loop in loops:
+        problem = SensorLayoutProblem(build_model(cfg, variant, strings), cfg)
+        for seed in (0, 1):
+            assert _loop_results_equal(run(problem, loop, seed), run_masks(problem, loop, seed))
+
+
+def test_fast_loop_refuses_loops_it_does_not_cover() -> None:
+    """run_masks names what it does not cover (batches, reseeding) instead of running it."""
+    from mkalpha_mj.evolve.sensors_ga import run_masks
+    from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+
+    cfg = SensorGAConfig.preset("smoke")
+    problem = SensorLayoutProblem(build_model(cfg, "literal", STRINGS), cfg)
+    batched = SteadyStateConfig(200, 3, 400, batch_size=4)
+    reseeding = SteadyStateConfig(200, 3, 400, reseed_after=50)
+    for loop in (batched, reseeding):
+        with pytest.raises(ValueError, match=r"steady_state\.run"):
+            run_masks(problem, loop, 0)

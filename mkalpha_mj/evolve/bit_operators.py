@@ -15,6 +15,10 @@ the GA breeds 200,000 children (the bias is below 1e-15).
 * :func:`breed`: crossover, mutation and repair for one child with every
   uniform number drawn in a single generator call (the GA's hot path; it uses
   the same cores as the single operators).
+* :func:`breed_mask`: :func:`breed` on genomes held as bit masks (bit ``i`` is
+  gene ``i``), given the child's uniforms: the sensor GA's inner loop
+  (:func:`~mkalpha_mj.evolve.sensors_ga.run_masks`). The same child for the
+  same uniforms, by construction and by test.
 * :func:`repair`: crossover can give a child more sensors than the robot has
   (or none). The GA **repairs** rather than penalises: excess sensors are
   removed at random, and a child short of the minimum (no sensor, or fewer than
@@ -31,10 +35,14 @@ import numpy as np
 
 __all__ = [
     "MUTATIONS",
+    "MUTATION_CODES",
     "Genome",
     "breed",
+    "breed_mask",
+    "genome_mask",
     "insert_mutation",
     "inversion_mutation",
+    "mask_genome",
     "mutate",
     "one_point_crossover",
     "random_genome",
@@ -219,3 +227,86 @@ def random_genome(n_slots: int, min_ones: int, max_ones: int, rng: np.random.Gen
     k = min_ones + _index(rng, max_ones - min_ones + 1)
     chosen = set(int(i) for i in rng.choice(n_slots, size=k, replace=False))
     return tuple(1 if i in chosen else 0 for i in range(n_slots))
+
+
+# ----------------------------------------------------------- bit-mask twins
+MUTATION_CODES: dict[str, int] = {"insert": 0, "inversion": 1, "scramble": 2, "swap": 3}
+"""Small-integer codes of the mutations for :func:`breed_mask`."""
+
+
+def genome_mask(g: Genome) -> int:
+    """A genome as an integer, gene ``i`` in bit ``i``."""
+    return sum(bit << i for i, bit in enumerate(g) if bit)
+
+
+def mask_genome(mask: int, n: int) -> Genome:
+    """The inverse of :func:`genome_mask` for ``n`` genes."""
+    return tuple((mask >> i) & 1 for i in range(n))
+
+
+def breed_mask(
+    a: int,
+    b: int,
+    u: Sequence[float],
+    n: int,
+    crossover_prob: float,
+    mutation_prob: float,
+    codes: Sequence[int],
+    min_ones: int,
+    max_ones: int,
+) -> int:
+    """:func:`breed` on bit masks, with the child's ``6 + 2 n`` uniforms ``u`` given.
+
+    ``breed(a, b, rng, ...)`` equals ``mask_genome(breed_mask(genome_mask(a),
+    genome_mask(b), rng.random(6 + 2 n).tolist(), ...), n)`` for the same
+    generator state: the same draws are used for the same decisions. Each
+    mutation only rearranges genes inside ``i..j``, so a segment of equal genes
+    is left as it is. ``codes`` are :data:`MUTATION_CODES` of the allowed
+    mutations; the caller checks the limits (as :func:`breed` does).
+    """
+    child = a
+    if u[0] < crossover_prob:
+        low = (1 << (1 + int(u[1] * (n - 1)))) - 1
+        child = (a & low) | (b & ~low)
+    if u[2] < mutation_prob:
+        i = int(u[4] * n)
+        j = int(u[5] * (n - 1))
+        if j >= i:
+            j += 1
+        if j < i:
+            i, j = j, i
+        width = j - i + 1
+        ones = (1 << width) - 1
+        seg = (child >> i) & ones
+        if seg and seg != ones:  # a segment of equal genes is unchanged by every mutation
+            code = codes[int(u[3] * len(codes))]
+            if code == 3:  # swap: genes i and j differ unless both ends are equal
+                if (seg ^ (seg >> (width - 1))) & 1:
+                    child ^= (1 << i) | (1 << j)
+            elif code == 1:  # inversion
+                rev = int(format(seg, f"0{width}b")[::-1], 2)
+                child = (child & ~(ones << i)) | (rev << i)
+            elif code == 0:  # insert: gene j goes to i + 1, genes i+1..j-1 move up one
+                mid = (seg >> 1) & ((1 << (width - 2)) - 1) if width > 2 else 0
+                moved = (seg & 1) | ((seg >> (width - 1)) << 1) | (mid << 2)
+                child = (child & ~(ones << i)) | (moved << i)
+            else:  # scramble: Fisher-Yates on the segment, one uniform per step
+                bits = [(seg >> t) & 1 for t in range(width)]
+                for t in range(width - 1, 0, -1):
+                    s = int(u[5 + t] * (t + 1))
+                    bits[t], bits[s] = bits[s], bits[t]
+                seg = 0
+                for t in range(width - 1, -1, -1):
+                    seg = (seg << 1) | bits[t]
+                child = (child & ~(ones << i)) | (seg << i)
+    k = child.bit_count()
+    if min_ones <= k <= max_ones:
+        return child
+    if k > max_ones:
+        pool, count = [t for t in range(n) if (child >> t) & 1], k - max_ones
+    else:
+        pool, count = [t for t in range(n) if not (child >> t) & 1], min_ones - k
+    r = 6 + n
+    for t in range(count):  # as _repair_with: `count` distinct slots from the pool
+        child ^= 1 << pool.pop(int(u[r + t] * len(pool)))
+    return child

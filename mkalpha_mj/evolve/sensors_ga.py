@@ -33,6 +33,7 @@ genome.
 
 from __future__ import annotations
 
+import heapq
 import math
 import statistics
 import time
@@ -44,7 +45,16 @@ from typing import Any
 
 import numpy as np
 
-from mkalpha_mj.evolve.bit_operators import MUTATIONS, Genome, breed, random_genome
+from mkalpha_mj.evolve.bit_operators import (
+    MUTATION_CODES,
+    MUTATIONS,
+    Genome,
+    breed,
+    breed_mask,
+    genome_mask,
+    mask_genome,
+    random_genome,
+)
 from mkalpha_mj.evolve.sensor_fitness import (
     FIXED_COUNT_VARIANTS,
     N_REGIONS,
@@ -61,7 +71,13 @@ from mkalpha_mj.evolve.sensor_fitness import (
     slot_regions,
     weights_making_optimal,
 )
-from mkalpha_mj.evolve.steady_state import Evaluation, SteadyStateConfig, run
+from mkalpha_mj.evolve.steady_state import (
+    SELECT_BLOCK,
+    WORST_FITNESS,
+    Evaluation,
+    RunResult,
+    SteadyStateConfig,
+)
 from mkalpha_mj.layout import (
     MAX_SENSORS,
     PAPER_GENOME,
@@ -84,6 +100,7 @@ __all__ = [
     "optimal_share",
     "parse_region_weights",
     "run_ga",
+    "run_masks",
 ]
 
 DEFAULT_REGION_WEIGHTS = (0.7, 0.55, 0.4, 0.25, 0.1, 0.25, 0.4, 0.55)
@@ -100,6 +117,7 @@ batch the rows at multiples of ``log_every`` are the same either way."""
 
 _NO_EXTRAS: Mapping[str, float | int | str] = MappingProxyType({})
 _BATCH_VECTORISE = 8  # batches at least this long are scored with numpy
+_UNIFORM_BLOCK = 2048  # children whose breeding uniforms are drawn per numpy call
 
 
 @dataclass(frozen=True)
@@ -360,6 +378,148 @@ class SensorLayoutProblem:
         return tuple(int(c) for c in str(layout.genome))
 
 
+# ------------------------------------------------------------------------ the fast loop
+def run_masks(
+    problem: SensorLayoutProblem,
+    config: SteadyStateConfig,
+    seed: int,
+    history_fn: Callable[[dict[str, Any]], None] | None = None,
+) -> RunResult[Genome]:
+    """:func:`~mkalpha_mj.evolve.steady_state.run` for the sensor GA, specialised for speed.
+
+    The same loop, the same random streams and the same result (best, history
+    rows, final population and fitness, bit for bit; the tests compare the two
+    on every variant), for ``batch_size=1`` without reseeding or checkpoints,
+    which is how :func:`run_ga` and :func:`benchmark` run it. What differs is
+    only how the work is done:
+
+    * genomes are bit masks (gene ``i`` in bit ``i``) bred by
+      :func:`~mkalpha_mj.evolve.bit_operators.breed_mask` from the same
+      uniforms :func:`~mkalpha_mj.evolve.bit_operators.breed` draws, taken
+      from the breeding stream ``_UNIFORM_BLOCK`` children at a time (numpy
+      fills an array from the stream in the order of single calls);
+    * every child is **evaluated** through a memo of
+      :meth:`~mkalpha_mj.evolve.sensor_fitness.FitnessModel.fitness_one`
+      keyed by its mask: the first time a genome is seen it is scored by that
+      very function, later it is looked up (the fitness is a fixed function of
+      the genome within a run, and at most ``C(15, 4) + ... + 15 = 1940``
+      genomes are feasible). Each child counts as one evaluation either way,
+      so the budget is the same as the shared loop's;
+    * the worst member is kept in a heap of ``(fitness, index)``, whose top is
+      ``argmin``'s answer (lowest index among equal fitness), instead of a scan
+      per child; the fitness is a Python list, copied into numpy for each
+      history row (so its mean is numpy's, as in the shared loop).
+
+    Raises:
+        ValueError: For a loop config this specialisation does not cover.
+    """
+    if config.batch_size != 1 or config.reseed_after is not None or config.n_parents < 2:
+        raise ValueError(
+            "run_masks covers batch_size=1, two or more parents, no reseeding; use steady_state.run"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    model = problem.model
+    n = model.n_slots
+    pop_size, budget, every = config.population_size, config.evaluations, config.log_every
+    init_ss, breed_ss, select_ss = np.random.SeedSequence(int(seed)).spawn(3)  # as steady_state
+    init_rng, breed_rng, select_rng = (np.random.default_rng(s) for s in (init_ss, breed_ss, select_ss))
+
+    population = [problem.random_individual(init_rng, i) for i in range(pop_size)]
+    first = np.array([_clean(r.fitness) for r in problem.evaluate(population, 0)], dtype=float)
+    best_i = int(np.argmax(first))
+    best, best_fit = genome_mask(population[best_i]), float(first[best_i])
+    masks = [genome_mask(g) for g in population]
+    fit = first.tolist()
+    heap = [(f, i) for i, f in enumerate(fit)]
+    heapq.heapify(heap)
+    history: list[dict[str, Any]] = []
+
+    def emit(evaluations: int, flush: bool) -> None:  # steady_state._emit_rows, no extras
+        rows_needed = evaluations // every - len(history) + (1 if flush and evaluations % every else 0)
+        for _ in range(max(0, rows_needed)):
+            arr = np.array(fit)
+            finite = arr[np.isfinite(arr)]
+            row: dict[str, Any] = {
+                "evaluations": evaluations,
+                "generation_equivalent": evaluations / every,
+                "best_fitness": best_fit,
+                "mean_fitness": float(finite.mean()) if finite.size else WORST_FITNESS,
+                "population_best": float(arr.max()),
+                "reseeds": 0,
+            }
+            history.append(row)
+            if history_fn is not None:
+                history_fn(row)
+
+    evaluations = pop_size
+    emit(evaluations, False)
+    memo: dict[int, float] = {}
+    fitness_one = model.fitness_one
+    cx, mp = problem.crossover_prob, problem.mutation_prob
+    codes = tuple(MUTATION_CODES[name] for name in problem.mutations)
+    lo, hi = problem.min_sensors, problem.max_sensors
+    size = config.tournament_size
+    n_drawn = size * config.n_parents
+    width = 6 + 2 * n
+    drawn: list[int] = []
+    pos = 0
+    rows: list[list[float]] = []
+    row_at = 0
+    next_row = (len(history) + 1) * every
+    heapreplace = heapq.heapreplace
+    while evaluations < budget:
+        if pos + n_drawn > len(drawn):  # steady_state._Contestants: blocks of SELECT_BLOCK
+            drawn = drawn[pos:]
+            pos = 0
+            while len(drawn) < n_drawn:
+                drawn += select_rng.integers(0, pop_size, size=SELECT_BLOCK).tolist()
+        if row_at == len(rows):
+            rows = breed_rng.random((min(_UNIFORM_BLOCK, budget - evaluations), width)).tolist()
+            row_at = 0
+        parents = []
+        for start in range(pos, pos + n_drawn, size):  # tournaments; a tie goes to the first drawn
+            w = drawn[start]
+            wf = fit[w]
+            for c in drawn[start + 1 : start + size]:
+                if fit[c] > wf:
+                    w, wf = c, fit[c]
+            parents.append(masks[w])
+        pos += n_drawn
+        child = breed_mask(parents[0], parents[1], rows[row_at], n, cx, mp, codes, lo, hi)
+        row_at += 1
+        f = memo.get(child)
+        if f is None:
+            f = memo[child] = _clean(fitness_one(mask_genome(child, n)))
+        evaluations += 1
+        worst_f, worst = heap[0]
+        if f >= worst_f:
+            masks[worst] = child
+            fit[worst] = f
+            heapreplace(heap, (f, worst))
+        if f > best_fit:
+            best, best_fit = child, f
+        if evaluations >= next_row or evaluations >= budget:
+            emit(evaluations, evaluations >= budget)
+            next_row = (len(history) + 1) * every
+    return RunResult(
+        best=mask_genome(best, n),
+        best_fitness=best_fit,
+        best_extras={},
+        population=[mask_genome(m, n) for m in masks],
+        fitness=np.array(fit, dtype=float),
+        history=history,
+        evaluations=evaluations,
+        reseeds=0,
+    )
+
+
+def _clean(value: float) -> float:
+    """NaN counts as the worst fitness (as in the shared loop)."""
+    value = float(value)
+    return WORST_FITNESS if math.isnan(value) else value
+
+
 # ------------------------------------------------------------------------ results
 @dataclass(frozen=True)
 class VariantResult:
@@ -480,7 +640,7 @@ def run_ga(
                 )
 
         t0 = time.perf_counter()
-        out = run(problem, loop, _child_seed(seed, 1, VARIANTS.index(variant)), history_fn=report)
+        out = run_masks(problem, loop, _child_seed(seed, 1, VARIANTS.index(variant)), history_fn=report)
         seconds = time.perf_counter() - t0
         best = genome_text(out.best)
         fit = float(model.fitness(genome_array(best))[0])
@@ -593,7 +753,7 @@ def benchmark(evaluations: int = 20_000, rounds: int = 3, seed: int = 0) -> dict
     ratios: list[float] = []
     for r in range(rounds):
         t0 = time.perf_counter()
-        run(SensorLayoutProblem(model, config), loop, seed + r)
+        run_masks(SensorLayoutProblem(model, config), loop, seed + r)
         rate = evaluations / (time.perf_counter() - t0)
         t0 = time.perf_counter()
         run_deap_ga(model, config, seed=seed + r)
