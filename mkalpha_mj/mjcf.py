@@ -50,6 +50,7 @@ __all__ = [
     "RobotConfig",
     "SceneIndex",
     "build_model",
+    "exact_speedups",
     "index_model",
     "robot_spec",
     "scene_spec",
@@ -97,6 +98,13 @@ class RobotConfig:
         sensor_cutoff_m: Rangefinder cutoff: the sensor's 10 cm maximum range.
         collision_release_m: Distance the bumper must clear before a collision ends.
         timestep_s: MuJoCo timestep.
+        solver_warmstart: Start each step's constraint solve from the last step's
+            forces (MuJoCo's default). ``False`` sets ``mjDSBL_WARMSTART``: about
+            10% faster, positions differ by about 1e-7 m per episode, the motion
+            figures unchanged (``logs/bench_wheeled_profile.md``).
+        sleep: Let bodies at rest sleep (``mjENBL_SLEEP``): the loose objects of the
+            complex arena then cost nothing until something touches them (about
+            2x faster there); results differ where a sleeping object is touched.
     """
 
     diameter_m: float = 0.10
@@ -115,14 +123,19 @@ class RobotConfig:
     sensor_cutoff_m: float = 0.10
     collision_release_m: float = 0.005
     timestep_s: float = 0.025
+    solver_warmstart: bool = True
+    sleep: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.motor_timeconst_s) and self.motor_timeconst_s >= 0):
             raise ValueError(f"RobotConfig.motor_timeconst_s must be >= 0, got {self.motor_timeconst_s!r}")
         if not 0.0 <= self.low_mass_share < 1.0:
             raise ValueError(f"RobotConfig.low_mass_share must be in [0, 1), got {self.low_mass_share!r}")
+        for name in ("solver_warmstart", "sleep"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"RobotConfig.{name} must be true or false, got {getattr(self, name)!r}")
         for name, value in self.__dict__.items():
-            if name in ("low_mass_share", "motor_timeconst_s"):
+            if name in ("low_mass_share", "motor_timeconst_s", "solver_warmstart", "sleep"):
                 continue
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"RobotConfig.{name} must be a positive number, got {value!r}")
@@ -351,6 +364,10 @@ def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     spec.option.timestep = cfg.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.compiler.degree = False
+    if not cfg.solver_warmstart:
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
+    if cfg.sleep:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
 
 def robot_spec(layout: SensorLayout, config: RobotConfig | None = None) -> mujoco.MjSpec:
@@ -531,9 +548,28 @@ def scene_spec(
 def build_model(
     layout: SensorLayout, arena: Arena, config: RobotConfig | None = None
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the scene and index its parts."""
+    """Compile the scene and index its parts (with :func:`exact_speedups` applied)."""
     model = scene_spec(layout, arena, config).compile()
+    exact_speedups(model)
     return model, index_model(model, layout, arena)
+
+
+def exact_speedups(model: mujoco.MjModel) -> None:
+    """Switch off work that cannot change a result here (issue 12; ``logs/bench_wheeled_profile.md``).
+
+    * ``mjDSBL_MIDPHASE``: the bounding-volume tree that prunes geom pairs costs
+      more than it saves for a handful of geoms per body; without it the same
+      contacts come out in the same order (bit-identical episodes, tested).
+    * ``mjDSBL_ISLAND`` where the model has a single kinematic tree with dofs
+      (the robot: maze and box; not the complex arena, whose loose objects are
+      trees of their own): one island either way, bit-identical, tested.
+
+    The scene files of ``models/`` do not carry these flags; loaded with them
+    or without, they give the same results.
+    """
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+    if model.ntree <= 1:
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
 
 
 def index_model(model: mujoco.MjModel, layout: SensorLayout, arena: Arena) -> SceneIndex:
