@@ -1,5 +1,8 @@
 """The sensor-placement GA of paper §3 (Table 1), run through the shared steady-state loop.
 
+It runs in that loop's bit-mask specialisation :func:`run_masks` (same random
+streams, same results, tested against the shared loop; about 3x faster).
+
 Table 1, and what this module does with it:
 
 ==============  =========================================  ==========================
@@ -732,7 +735,10 @@ def benchmark(evaluations: int = 20_000, rounds: int = 3, seed: int = 0) -> dict
     Both run the ``literal`` variant with population 200, tournament 3 and the
     paper's operators, on the same fitness terms, ``rounds`` times each,
     interleaved in this process; the ratio is the median of the per-round
-    ratios (robust to load from other processes).
+    ratios (robust to load from other processes). Ours is :func:`run_masks`
+    (what :func:`run_ga` runs: bit masks, each child evaluated through a memo
+    of ``fitness_one``); the DEAP twin calls ``fitness_one`` for every child,
+    as a DEAP user would.
 
     Returns:
         ``{"ga_evals_per_s": ..., "ga_vs_deap": ...}``.
