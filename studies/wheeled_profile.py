@@ -37,8 +37,8 @@ import numpy as np
 
 from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
 from mkalpha_mj.episode import TaskConfig, draw_episode, substeps, wheel_increments, yaw_of
-from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.mjcf import RobotConfig, apply_placement, build_model, step_decision
+from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.mjcf import RobotConfig, SceneIndex, apply_placement, build_model, step_decision
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator
 
@@ -69,12 +69,16 @@ class Variant:
 
     ``exact_speedups=False`` builds the model as it was before this study (without
     :func:`~mkalpha_mj.mjcf.exact_speedups`): the reference all ratios are taken against.
+    ``opt`` sets ``model.opt`` fields and ``disable`` adds disable flags on the compiled
+    model: options tried that no config field offers (they were rejected).
     """
 
     name: str
     robot: RobotConfig
     note: str
     exact_speedups: bool = True
+    opt: tuple[tuple[str, float], ...] = ()
+    disable: int = 0
 
 
 def variants() -> list[Variant]:
@@ -92,18 +96,31 @@ def variants() -> list[Variant]:
             replace(base, solver_warmstart=False, sleep=True),
             "`RobotConfig(solver_warmstart=False, sleep=True)`",
         ),
+        Variant("elliptic", base, "tried: elliptic friction cones (`opt.cone`)", opt=(("cone", 1),)),
+        Variant(
+            "tolerance_1e-5", base, "tried: solver tolerance 1e-5 (from 1e-8)", opt=(("tolerance", 1e-5),)
+        ),
+        Variant("pgs", base, "tried: PGS solver (from Newton)", opt=(("solver", 0),)),
+        Variant("cg", base, "tried: CG solver (from Newton)", opt=(("solver", 1),)),
+        Variant("iterations_1", base, "tried: one Newton iteration a step", opt=(("iterations", 1),)),
+        Variant(
+            "no_refsafe",
+            base,
+            "tried: `mjDSBL_REFSAFE` (contact time constant 0.02 s below 2 timesteps)",
+            disable=int(mujoco.mjtDisableBit.mjDSBL_REFSAFE),
+        ),
     ]
 
 
-def _model(
-    layout_arena: tuple[object, Arena], robot: RobotConfig, exact: bool
-) -> tuple[mujoco.MjModel, object]:
-    layout, arena = layout_arena
-    model, index = build_model(layout, arena, robot)  # type: ignore[arg-type]
-    if not exact:  # undo exact_speedups: the model as it was built before issue 12
+def _model(layout: SensorLayout, arena: Arena, v: Variant) -> tuple[mujoco.MjModel, SceneIndex]:
+    model, index = build_model(layout, arena, v.robot)
+    if not v.exact_speedups:  # undo exact_speedups: the model as it was built before issue 12
         model.opt.disableflags &= ~int(
             mujoco.mjtDisableBit.mjDSBL_MIDPHASE | mujoco.mjtDisableBit.mjDSBL_ISLAND
         )
+    for key, value in v.opt:
+        setattr(model.opt, key, value)
+    model.opt.disableflags |= v.disable
     return model, index
 
 
@@ -139,15 +156,15 @@ def _drive(m: mujoco.MjModel, d: mujoco.MjData, moves: list[list[float]], n_sub:
 
 def scene_model(arena_name: str, v: Variant) -> mujoco.MjModel:
     """The committed scene of ``models/mkalpha/scene_<arena>.xml`` for variant ``v``."""
-    model, _ = _model((parse_layout(LAYOUT), build_arena(arena_name, 0)), v.robot, v.exact_speedups)
+    model, _ = _model(parse_layout(LAYOUT), build_arena(arena_name, 0), v)
     return model
 
 
 def simulator(arena_name: str, v: Variant, task: TaskConfig | None = None) -> Simulator:
     """The fast engine on ``arena_name`` for variant ``v``."""
     sim = Simulator(Scene(layout=LAYOUT, arena=arena_name, task=task or TaskConfig(), robot=v.robot))
-    if not v.exact_speedups:
-        sim.model = _model((sim.layout, sim.arena), v.robot, False)[0]
+    if not v.exact_speedups or v.opt or v.disable:
+        sim.model = _model(sim.layout, sim.arena, v)[0]
         sim.data = mujoco.MjData(sim.model)
     return sim
 
@@ -187,15 +204,30 @@ def raw_cpu_per_step(model: mujoco.MjModel, n_sub: int, decisions: int, seed: in
     return (time.process_time() - t0) / (decisions * n_sub)
 
 
-def eval_cpu(sim: Simulator, tables: Sequence[Sequence[int]], seeds: Sequence[int]) -> float:
-    """CPU seconds of one fitness evaluation per table (its episodes run in turn)."""
-    for s in seeds:
-        sim.draws(s)
-    t0 = time.process_time()
+def eval_cpu(
+    sims: dict[str, Simulator],
+    tables: Sequence[Sequence[int]],
+    seeds: Sequence[int],
+    rng: np.random.Generator,
+) -> dict[str, float]:
+    """CPU seconds of one fitness evaluation (an episode per seed) per table, for each simulator.
+
+    Interleaved episode by episode in shuffled order, so that load from other processes
+    falls on all simulators alike.
+    """
+    names = list(sims)
+    spent = dict.fromkeys(names, 0.0)
+    for sim in sims.values():
+        for s in seeds:
+            sim.draws(s)
     for table in tables:
         for s in seeds:
-            sim.run(table, s)
-    return (time.process_time() - t0) / len(tables)
+            rng.shuffle(names)  # type: ignore[arg-type]
+            for name in names:
+                t0 = time.process_time()
+                sims[name].run(table, s)
+                spent[name] += time.process_time() - t0
+    return {name: t / len(tables) for name, t in spent.items()}
 
 
 def _percentiles(values: Sequence[float]) -> tuple[float, float]:
@@ -220,7 +252,7 @@ def accuracy(v: Variant, commands: int = 300, rest_trials: int = 6, seed: int = 
     step, per_deg = wheel_increments(task, robot)
     layout = parse_layout(LAYOUT)
     floor = open_arena()
-    model, index = _model((layout, floor), robot, v.exact_speedups)  # type: ignore[assignment]
+    model, index = _model(layout, floor, v)
     data = mujoco.MjData(model)
     warnings = 0
     qa = index.qpos_adr
@@ -363,21 +395,19 @@ def measure(rounds: int, decisions: int, evals: int, seed: int) -> dict[str, obj
     vs = variants()
     n_sub = {v.name: substeps(TaskConfig(), v.robot) for v in vs}
     models = {(v.name, a): scene_model(a, v) for v in vs for a in SCENES}
-    sims = {v.name: simulator("maze", v) for v in vs}
+    sims = {v.name: simulator("maze", v) for v in vs if not v.note.startswith("tried")}
     rng = np.random.default_rng(seed)
     eval_seeds = list(episode_seeds(seed, "bench", 2, 10))
     raw: dict[tuple[str, str], list[float]] = {k: [] for k in models}
-    ev: dict[str, list[float]] = {v.name: [] for v in vs}
+    ev: dict[str, list[float]] = {name: [] for name in sims}
     order = list(models)
     for _r in range(rounds):
         rng.shuffle(order)  # type: ignore[arg-type]
         for key in order:
             raw[key].append(raw_cpu_per_step(models[key], n_sub[key[0]], decisions, seed))
         tables = [tuple(int(c) for c in rng.integers(0, 4, size=16)) for _ in range(evals)]
-        names = [v.name for v in vs]
-        rng.shuffle(names)
-        for name in names:
-            ev[name].append(eval_cpu(sims[name], tables, eval_seeds))
+        for name, cpu in eval_cpu(sims, tables, eval_seeds, rng).items():
+            ev[name].append(cpu)
     base = vs[0].name
     speed = {
         key: statistics.median(b / x for b, x in zip(raw[(base, key[1])], raw[key], strict=True))
@@ -385,9 +415,10 @@ def measure(rounds: int, decisions: int, evals: int, seed: int) -> dict[str, obj
     }
     eval_speed = {n: statistics.median(b / x for b, x in zip(ev[base], ev[n], strict=True)) for n in ev}
     raw_per_s = 1.0 / statistics.median(raw[(base, "maze")])
-    cost = {n: raw_per_s * statistics.median(ev[n]) for n in ev}  # raw steps/s over evaluations/s
+    # raw steps/s over evaluations/s, per round (the same load on both), then the median
+    cost = {n: statistics.median(e / r for e, r in zip(ev[n], raw[(base, "maze")], strict=True)) for n in ev}
     own_cost = {  # the same against each variant's own raw maze steps
-        v.name: statistics.median(ev[v.name]) / statistics.median(raw[(v.name, "maze")]) for v in vs
+        n: statistics.median(e / r for e, r in zip(ev[n], raw[(n, "maze")], strict=True)) for n in ev
     }
     timers = {
         (v.name, a): timer_breakdown(models[(v.name, a)], n_sub[v.name], decisions, seed)
@@ -464,6 +495,7 @@ def findings(res: dict[str, object]) -> list[str]:
             f"{speed[(name, 'complex')]:.2f}x (complex); evaluations {eval_speed[name]:.2f}x"
         )
 
+    best_option = min(cost.values())
     verdict = (
         "the issue's target of 30,000 is met in this run"
         if cost["exact"] <= 30_000
@@ -485,11 +517,27 @@ def findings(res: dict[str, object]) -> list[str]:
         f"- `sleep` (`RobotConfig.sleep=True`, off by default): {ratios('sleep')}: it pays "
         "mainly in the complex arena, whose loose objects rest most of the time (the robot "
         f"itself never sleeps: it is driven every decision); {effect('sleep')}.",
+        "- Tried and rejected (no config field): "
+        + "; ".join(
+            f"`{v.name}` {speed[(v.name, 'maze')] / speed[('exact', 'maze')]:.2f}x raw maze against `exact`, "
+            + (
+                f"{acc[v.name]['warnings']:.0f} MuJoCo warnings"
+                if acc[v.name]["warnings"]
+                else f"turn errors {acc[v.name]['turn_p5_deg']:+.2f}..{acc[v.name]['turn_p95_deg']:+.2f} deg"
+            )
+            for v in vs
+            if v.note.startswith("tried")
+        )
+        + ". None was kept: PGS and CG are slower, one iteration and `no_refsafe` blow up, "
+        "elliptic cones change the turns, and the tolerance's gain was not consistent: over six "
+        "runs of this script and its prototype on this shared machine (December 2026) tolerance "
+        "1e-5 or 1e-6 read 0.97-1.19x and even `exact` read 1.19-1.34x, so ratios move by about "
+        "0.1-0.2 from run to run.",
         "- A larger timestep (the one change that would cut the steps per evaluation) broke the "
         "step and turn accuracy at every servo setting tried (last section): rejected.",
         f"- `eval_cost_raw_steps_wheeled` against the reference raw step: {cost[base]:,.0f} before, "
-        f"{cost['exact']:,.0f} with the exact speed-ups, {min(cost.values()):,.0f} at best with "
-        f"the options (an evaluation is 60,000 steps): {verdict}.",
+        f"{cost['exact']:,.0f} with the exact speed-ups, {best_option:,.0f} at best with "
+        f"the config options (an evaluation is 60,000 steps): {verdict}.",
     ]
 
 
@@ -549,10 +597,14 @@ def render(res: dict[str, object], args: argparse.Namespace, seconds: float) -> 
     own_cost: dict[str, float] = res["own_cost"]  # type: ignore[assignment]
     base = vs[0].name
     for v in vs:
+        evals = (
+            f"{eval_speed[v.name]:.2f} | {eval_s[v.name]:.2f} | {cost[v.name]:,.0f} | {own_cost[v.name]:,.0f}"
+            if v.name in cost
+            else "not timed (rejected) | | |"
+        )
         lines.append(
             f"| `{v.name}` | {speed[(v.name, 'maze')]:.2f} | {speed[(v.name, 'box')]:.2f} "
-            f"| {speed[(v.name, 'complex')]:.2f} | {eval_speed[v.name]:.2f} "
-            f"| {eval_s[v.name]:.2f} | {cost[v.name]:,.0f} | {own_cost[v.name]:,.0f} |"
+            f"| {speed[(v.name, 'complex')]:.2f} | {evals} |"
         )
     lines += [
         "",
