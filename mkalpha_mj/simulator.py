@@ -104,14 +104,16 @@ class Scene:
         """A digest of the whole scene: the cache and the workers key on it.
 
         A wheeled scene's key is what it was before fidelities existed (committed
-        provenance records it); a planar scene's adds the planar settings.
+        provenance records it): robot fields added since are left out at their
+        defaults; a planar scene's key adds the planar settings.
         """
+        robot = self.robot.to_json()
         parts: tuple[Any, ...] = (
             self.layout,
             self.arena,
             self.arena_seed,
             sorted(asdict(self.task).items()),
-            sorted(asdict(self.robot).items()),
+            sorted(robot.items()),
             sorted(asdict(self.arena_config).items()),
         )
         if self.fidelity != "wheeled":
@@ -134,7 +136,7 @@ class Scene:
             "arena": self.arena,
             "arena_seed": self.arena_seed,
             "task": asdict(self.task),
-            "robot": asdict(self.robot),
+            "robot": self.robot.to_json(),
             "arena_config": asdict(self.arena_config),
             "fidelity": self.fidelity,
             **({"planar": asdict(self.planar)} if self.fidelity == "planar" else {}),

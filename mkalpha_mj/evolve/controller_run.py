@@ -247,6 +247,7 @@ class EvolutionConfig:
         """The whole config as JSON-ready data (later fields left out at their defaults)."""
         data = asdict(self)
         data["gp"] = self.gp.to_dict()
+        data["robot"] = self.robot.to_json()
         if self.fidelity == "wheeled":
             del data["planar"]  # only a planar run has planar settings
         for name, default in _ADDED_DEFAULTS.items():
