@@ -23,6 +23,9 @@ quoted from the medians of the rounds:
 * ``paper_gp_budget_hours``: 50,000 evaluations at the measured parallel rate,
   the cache counted;
 * ``peak_rss_mb_per_worker``: the workers' peak resident memory;
+* per fidelity, ``evals_per_s_*_<fidelity>``, ``eval_cost_raw_steps_<fidelity>``,
+  ``batch_over_process``, ``paper_gp_budget_minutes_<fidelity>``: see
+  :func:`fidelity_figures`;
 * ``ga_evals_per_s``, ``ga_vs_deap``: the sensor-placement GA against the
   same GA written with DEAP (:func:`mkalpha_mj.evolve.sensors_ga.benchmark`).
 """
@@ -40,6 +43,7 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.mjcf import step_decision
+from mkalpha_mj.planar import FIDELITIES
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
 
@@ -122,6 +126,74 @@ def _gp_stream_hit_rate(scene: Scene, evaluations: int, seed: int, workers: int)
         return cache.hit_rate, cache.lookups
 
 
+def fidelity_figures(
+    seed: int,
+    quick: bool,
+    workers: int,
+    raw_steps_per_s: float,
+    wheeled_hit_rate: float,
+    say: Callable[[str], None],
+) -> dict[str, Any]:
+    """Per fidelity (``wheeled``, ``planar``; issue 12): evaluations per second of the paper's
+    size on one worker process, on all workers (process pool) and on all threads (batch
+    backend), measured in alternating rounds on the same controllers, and what follows:
+
+    * ``eval_cost_raw_steps_<f>``: ``raw_steps_per_s`` (wheeled maze, this run) over
+      the one-worker rate: how many raw wheeled steps one evaluation costs;
+    * ``evals_per_s_all_workers_<f>``: the better of process and batch, ``best_backend_<f>``;
+    * ``batch_over_process_<f>`` (``batch_over_process``: the wheeled one);
+    * ``paper_gp_budget_minutes_<f>``: 50,000 evaluations at the best rate, the cache hit
+      rate of a GP stream in that fidelity counted.
+    """
+    rng = np.random.default_rng([seed, 12])
+    rounds = 2 if quick else 3
+    runs = 2 if quick else PAPER_RUNS
+    per_round = max(2, workers) if quick else 2 * workers
+    scale = PAPER_RUNS / runs
+    seeds = episode_seeds(seed, "bench", 3, runs)
+    out: dict[str, Any] = {}
+    for fidelity in FIDELITIES:
+        scene = Scene(fidelity=fidelity)
+        n = scene.sensor_layout.n_sensors
+        rates: dict[str, list[float]] = {"one": [], "process": [], "batch": []}
+        with (
+            Evaluator(scene, backend="process", workers=1, cache=False) as ev1,
+            Evaluator(scene, backend="process", workers=workers, cache=False) as evp,
+            Evaluator(scene, backend="batch", workers=workers, cache=False) as evb,
+        ):
+            warm = _random_tables(rng, workers, n)
+            for ev in (ev1, evp, evb):
+                ev.fitness(warm, seeds[:1])  # start workers, build models and batches
+            for r in range(rounds):
+                say(f"bench: {fidelity} evaluation round {r + 1}/{rounds}")
+                tables = _random_tables(rng, per_round, n)
+                for name, ev in (("one", ev1), ("process", evp), ("batch", evb)):
+                    rates[name].append(_evals_per_s(ev, tables, seeds) / scale)
+        one = statistics.median(rates["one"])
+        proc = statistics.median(rates["process"])
+        batch = statistics.median(rates["batch"])
+        best, backend = max((proc, "process"), (batch, "batch"))
+        if fidelity == "wheeled":
+            hit = wheeled_hit_rate
+        else:
+            say(f"bench: cache hit rate on a GP stream ({fidelity})")
+            stream = scene if not quick else Scene(task=scene.task.__class__(decisions=60), fidelity=fidelity)
+            hit, _ = _gp_stream_hit_rate(stream, 150 if quick else 1000, seed, workers)
+        out |= {
+            f"evals_per_s_1_worker_{fidelity}": one,
+            f"evals_per_s_process_{fidelity}": proc,
+            f"evals_per_s_batch_{fidelity}": batch,
+            f"evals_per_s_all_workers_{fidelity}": best,
+            f"best_backend_{fidelity}": backend,
+            f"batch_over_process_{fidelity}": batch / proc,
+            f"eval_cost_raw_steps_{fidelity}": raw_steps_per_s / one,
+            f"cache_hit_rate_{fidelity}": hit,
+            f"paper_gp_budget_minutes_{fidelity}": PAPER_GP_EVALUATIONS * (1.0 - hit) / best / 60.0,
+        }
+    out["batch_over_process"] = out["batch_over_process_wheeled"]
+    return out
+
+
 def ga_figures(quick: bool, say: Callable[[str], None]) -> dict[str, float | None]:
     """``ga_evals_per_s`` and ``ga_vs_deap``; without DEAP (only in the ``test`` extra) a
     one-line note on stderr and ``ga_vs_deap`` None."""
@@ -199,6 +271,7 @@ def run(
     stream_scene = scene if not quick else Scene(task=scene.task.__class__(decisions=60))
     hit_rate, lookups = _gp_stream_hit_rate(stream_scene, 150 if quick else 1000, seed, n_workers)
     effective = en / max(1e-9, 1.0 - hit_rate)
+    fidelities = fidelity_figures(seed, quick, n_workers, raw_med, hit_rate, say)
     ga = ga_figures(quick, say)
     return {
         "raw_steps_per_s": raw_med,
@@ -215,6 +288,7 @@ def run(
         "cache_lookups": lookups,
         "paper_gp_budget_hours": PAPER_GP_EVALUATIONS / effective / 3600.0,
         "peak_rss_mb_per_worker": rss,
+        **fidelities,
         "ga_evals_per_s": ga["ga_evals_per_s"],
         "ga_vs_deap": ga["ga_vs_deap"],
         "quick": quick,

@@ -48,13 +48,28 @@ def _tables(n: int, seed: int = 0) -> list[tuple[int, ...]]:
     return [tuple(int(c) for c in rng.integers(0, 4, size=16)) for _ in range(n)]
 
 
+@pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
+def test_batch_backend_gives_the_serial_frames(fidelity: str) -> None:
+    """batch (mujoco.batch, 1 and 2 threads, every arena, noise and movers on) and serial:
+    byte-identical frames, in each fidelity."""
+    tables = [*_tables(5, seed=2), WANDER]
+    for arena in ("maze", "box", "complex"):
+        kw = {"runs": 3, "steps": 60, "seed": 5, "arena": arena, "fidelity": fidelity}
+        base = evaluate(tables, backend="serial", **kw).to_csv().encode()
+        for workers in (1, 2):
+            frame = evaluate(tables, backend="batch", workers=workers, **kw)
+            assert frame.to_csv().encode() == base, (arena, workers)
+            assert frame.attrs["timing"]["backend"] == "batch"
+
+
 def test_backends_and_worker_counts_give_identical_frames() -> None:
-    """serial, process with 1 and 2 workers, and ray: byte-identical results (timing aside)."""
+    """serial, process with 1 and 2 workers, batch, and ray: byte-identical results (timing aside)."""
     tables = [*_tables(4), WANDER]
     kw = {"runs": 3, "steps": 60, "seed": 4}
     frames = [evaluate(tables, backend="serial", **kw)]
     frames.append(evaluate(tables, backend="process", workers=1, **kw))
     frames.append(evaluate(tables, backend="process", workers=2, **kw))
+    frames.append(evaluate(tables, backend="batch", workers=2, **kw))
     pytest.importorskip("ray")
     frames.append(evaluate(tables, backend="ray", workers=2, **kw))
     base = frames[0].to_csv().encode()
@@ -133,11 +148,13 @@ def test_a_physics_blow_up_is_caught_and_scored_worst() -> None:
     assert (frame["fitness"] == failed_fitness(TaskConfig(decisions=40))).all()
 
 
-def test_evaluate_json_is_backend_independent(tmp_path: Path) -> None:
-    """`mkalpha evaluate --json` prints the same object for serial and process, timing aside."""
+@pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
+def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> None:
+    """`mkalpha evaluate --json` prints the same bytes for serial, process and batch, timing
+    aside, in each fidelity (and says which fidelity it ran)."""
     path = save_controller(Controller.from_table(WANDER, "101000010000010"), tmp_path / "c.json")
     outs = []
-    for backend in ("serial", "process"):
+    for backend in ("serial", "process", "batch"):
         proc = subprocess.run(
             [
                 sys.executable,
@@ -154,6 +171,8 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path) -> None:
                 "--json",
                 "--seed",
                 "3",
+                "--fidelity",
+                fidelity,
             ],
             capture_output=True,
             text=True,
@@ -163,9 +182,11 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path) -> None:
         data = json.loads(proc.stdout)
         assert data["timing"]["backend"] == backend
         data.pop("timing")
-        outs.append(data)
-    assert outs[0] == outs[1]
-    assert len(outs[0]["runs"]) == 2 and outs[0]["scene"]["steps"] == 50
+        outs.append(json.dumps(data, sort_keys=True))
+    assert outs[0] == outs[1] == outs[2]
+    first = json.loads(outs[0])
+    assert len(first["runs"]) == 2 and first["scene"]["steps"] == 50
+    assert first["scene"]["fidelity"] == fidelity
 
 
 @pytest.mark.parametrize(

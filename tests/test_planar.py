@@ -1,0 +1,187 @@
+"""The planar fidelity (issue 12): its model, its motion against the wheeled model's, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from mkalpha_mj import cli
+from mkalpha_mj.arenas import build_arena
+from mkalpha_mj.episode import TaskConfig, wheel_increments
+from mkalpha_mj.layout import SensorLayout
+from mkalpha_mj.mjcf import apply_placement, build_model
+from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.simulator import Scene, Simulator
+
+LAYOUTS = {"paper": SensorLayout.from_genome("101000010000010"), "uniform": SensorLayout.uniform()}
+
+
+@pytest.mark.parametrize("arena", ["maze", "box", "complex"])
+@pytest.mark.parametrize("layout", list(LAYOUTS))
+def test_planar_scenes_step_warning_free_and_stay_in_the_plane(arena: str, layout: str) -> None:
+    """Every planar scene steps 2 s of random servo targets with no MuJoCo warning, a finite
+    state, the robot on its three planar joints only (x, y, yaw), loose objects included."""
+    arena_geom = build_arena(arena, 1)
+    model, index = build_model(LAYOUTS[layout], arena_geom, planar=PlanarConfig())
+    assert index.planar and index.wheel_actuators == (-1, -1)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    sim_draws = Simulator(Scene(layout=LAYOUTS[layout].spec, arena=arena, arena_seed=1, fidelity="planar"))
+    apply_placement(model, data, index, arena_geom, sim_draws.draws(3).placement)
+    a = index.qpos_adr
+    steps = round(2.0 / model.opt.timestep)
+    for _ in range(steps // 5):
+        for k, act in enumerate(index.planar_actuators):
+            data.ctrl[act] = data.qpos[a + k] + rng.uniform(-0.02, 0.02) * (10 if k == 2 else 1)
+        mujoco.mj_step(model, data, 5)
+    assert all(w.number == 0 for w in data.warning)
+    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+    body = index.chassis_body
+    assert abs(float(data.xpos[body][2])) < 1e-12  # the chassis frame never leaves the floor plane
+
+
+def _chain(scene: Scene, command: int, decisions: int = 3, turn_deg: float = 15.0) -> tuple[float, float]:
+    """Distance (m) and heading change (deg) after ``decisions`` equal commands from rest on
+    the open floor of the box, through each model's own drive."""
+    sim = Simulator(scene)
+    m, d, idx = sim.model, sim.data, sim.index
+    xmin, ymin, xmax, ymax = sim.arena.bounds
+    start = dataclasses.replace(
+        sim.draws(1).placement, robot_xy=np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), robot_yaw=0.0
+    )
+    apply_placement(m, d, idx, sim.arena, start)
+    mujoco.mj_forward(m, d)
+    a = idx.qpos_adr
+
+    def pose() -> tuple[float, float, float]:
+        if idx.planar:
+            return float(d.qpos[a]), float(d.qpos[a + 1]), float(d.qpos[a + 2])
+        w, _x, _y, z = d.qpos[a + 3 : a + 7]
+        return float(d.qpos[a]), float(d.qpos[a + 1]), 2 * math.atan2(float(z), float(w))
+
+    x0, y0, th0 = pose()
+    for _ in range(decisions):
+        x, y, th = pose()
+        if idx.planar:
+            p = scene.planar
+            ax, ay, ath = idx.planar_actuators
+            if command == 0:
+                s = p.step_scale * scene.task.step_m
+                d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x + s * math.cos(th), y + s * math.sin(th), th
+            else:
+                d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x, y, th + math.radians(turn_deg) * p.turn_scale
+        else:
+            step, per_deg = wheel_increments(scene.task, scene.robot)
+            (wl, wr), (al, ar) = idx.wheel_qpos_adr, idx.wheel_actuators
+            left, right = (step, step) if command == 0 else (-turn_deg * per_deg, turn_deg * per_deg)
+            d.ctrl[al], d.ctrl[ar] = d.qpos[wl] + left, d.qpos[wr] + right
+        mujoco.mj_step(m, d, sim.n_sub)
+    x, y, th = pose()
+    return math.hypot(x - x0, y - y0), math.degrees(th - th0)
+
+
+def test_planar_primitives_cover_what_the_wheeled_ones_do() -> None:
+    """The calibration (step_scale, turn_scale): three forward steps and three 15-degree left
+    turns from rest cover the wheeled model's distance within 1 mm and its angle within
+    1 degree, both measured here in the same run."""
+    wheeled, planar = Scene(arena="box"), Scene(arena="box", fidelity="planar")
+    dw, _ = _chain(wheeled, 0)
+    dp, _ = _chain(planar, 0)
+    _, tw = _chain(wheeled, 2)
+    _, tp = _chain(planar, 2)
+    assert 0.05 < dw < 0.06
+    assert abs(dp - dw) < 1e-3, (dp, dw)
+    assert 40 < tw < 47
+    assert abs(tp - tw) < 1.0, (tp, tw)
+
+
+def test_planar_push_into_a_wall_sinks_about_a_millimetre() -> None:
+    """Driving forward into a wall for ten decisions: at the impact the planar bumper sinks at
+    most 5 mm into it, and while it keeps pushing at most 1.5 mm (contact_timeconst_s; the
+    wheeled model sinks about 1 mm; without it the planar one sank 7-10 mm), one collision is
+    counted, and nothing warns."""
+    from mkalpha_mj.episode import CollisionTracker
+
+    scene = Scene(arena="box", fidelity="planar")
+    sim = Simulator(scene)
+    m, d, idx = sim.model, sim.data, sim.index
+    _xmin, ymin, xmax, ymax = sim.arena.bounds
+    start = dataclasses.replace(
+        sim.draws(1).placement, robot_xy=np.array([xmax - 0.12, (ymin + ymax) / 2]), robot_yaw=0.0
+    )
+    apply_placement(m, d, idx, sim.arena, start)
+    a, (ax, ay, ath) = idx.qpos_adr, idx.planar_actuators
+    tracker, deepest, last = CollisionTracker(), 0.0, 0.0
+    for _ in range(10):
+        x, y, th = (float(v) for v in d.qpos[a : a + 3])
+        s = scene.planar.step_scale * scene.task.step_m
+        d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x + s * math.cos(th), y + s * math.sin(th), th
+        mujoco.mj_step(m, d, sim.n_sub)
+        found, dist = d.sensordata[idx.contact_adr], d.sensordata[idx.contact_adr + 1]
+        tracker.update(found, dist)
+        last = float(dist) if found > 0 else 0.0
+        deepest = min(deepest, last)
+    assert tracker.count == 1
+    assert -0.005 <= deepest < 0.0
+    assert -0.0015 <= last < 0.0
+    assert all(w.number == 0 for w in d.warning)
+
+
+def test_planar_episodes_are_deterministic_and_differ_from_wheeled() -> None:
+    """The same (table, seed) gives the same planar episode twice, and the planar scene has its
+    own cache key (so a shared cache never serves a wheeled result for it)."""
+    task = TaskConfig(decisions=80)
+    table = (0, 1, 2, 1, 2, 1, 2, 1, 1, 1, 2, 1, 2, 1, 2, 1)
+    a = Simulator(Scene(task=task, fidelity="planar")).run(table, 7, full=True)
+    b = Simulator(Scene(task=task, fidelity="planar")).run(table, 7, full=True)
+    assert a.summary() == b.summary()
+    np.testing.assert_array_equal(a.trajectory, b.trajectory)
+    assert Scene(fidelity="planar").key != Scene().key
+    assert Scene().key == Scene(fidelity="wheeled").key
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"omega": 0}, "omega must be positive"),
+        ({"omega": float("nan")}, "omega must be a finite number"),
+        ({"timestep_s": 0.5}, "above 0.25"),
+        ({"step_scale": -1.0}, "step_scale must be positive"),
+        ({"lateral_damping": -3.0}, "lateral_damping must be >= 0"),
+        ({"turn_scale": True}, "turn_scale must be a finite number"),
+    ],
+)
+def test_bad_planar_settings_are_refused(kwargs: dict, match: str) -> None:
+    """Each bad PlanarConfig value is a ValueError naming the field."""
+    with pytest.raises(ValueError, match=match):
+        PlanarConfig(**kwargs)
+
+
+def test_bad_fidelity_and_timestep_mismatch_are_refused() -> None:
+    """An unknown fidelity, or a decision period that is no whole number of planar steps."""
+    with pytest.raises(ValueError, match="unknown fidelity 'hover'"):
+        Scene(fidelity="hover")
+    with pytest.raises(ValueError, match="whole number of timesteps"):
+        Scene(fidelity="planar", planar=PlanarConfig(timestep_s=0.06))
+
+
+def test_mjcf_cli_writes_a_planar_scene_the_viewer_loads(tmp_path: Path) -> None:
+    """`mkalpha mjcf --fidelity planar` writes a standalone scene: it compiles from the file, its
+    home keyframe holds the robot still (the servo targets are in the keyframe), warning-free."""
+    out = tmp_path / "planar.xml"
+    assert cli.main(["mjcf", "--fidelity", "planar", "-o", str(out)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(out))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    home = data.qpos[:3].copy()
+    mujoco.mj_step(model, data, 40)
+    np.testing.assert_allclose(data.qpos[:3], home, atol=1e-3)
+    assert all(w.number == 0 for w in data.warning)
+    robot = tmp_path / "robot.xml"
+    assert cli.main(["mjcf", "--fidelity", "planar", "--robot-only", "-o", str(robot)]) == 0
+    assert mujoco.MjModel.from_xml_path(str(robot)).njnt == 3
