@@ -45,7 +45,13 @@ import numpy as np
 
 from mkalpha_mj.arenas import Arena, EpisodePlacement, ObstacleSpec, Prism, place_episode
 from mkalpha_mj.layout import SensorLayout
-from mkalpha_mj.planar import PLANAR_JOINTS, PlanarConfig, add_planar_robot, tune_planar_servos
+from mkalpha_mj.planar import (
+    PLANAR_JOINTS,
+    PlanarConfig,
+    add_planar_robot,
+    set_contact_times,
+    tune_planar_servos,
+)
 
 __all__ = [
     "RobotConfig",
@@ -324,12 +330,9 @@ def _add_robot(
         pos=[r - 0.012, 0.0, body_z + cfg.height_m / 2 + 0.002],
         rgba=[0.9, 0.2, 0.2, 1.0],
     )
-    bumper = root.add_geom(
+    root.add_geom(
         name=BUMPER, default=spec.find_default("bumper"), size=[r, 0.0, 0.0], pos=[0.0, 0.0, body_z]
     )
-    if planar is not None and planar.contact_timeconst_s > 0:
-        bumper.solref = [planar.contact_timeconst_s, 1.0]
-        bumper.solmix = 1e6  # the bumper's solref rules its contacts
     if planar is None:
         _add_wheels(spec, root, cfg)
     else:
@@ -458,6 +461,7 @@ def robot_spec(
     _add_robot(spec, layout, cfg, free=free_joint, planar=planar)
     if planar is not None:
         tune_planar_servos(spec, planar)
+        set_contact_times(spec, planar, BUMPER)
     return spec
 
 
@@ -627,6 +631,7 @@ def scene_spec(
     _add_arena(spec, arena)
     if planar is not None:
         tune_planar_servos(spec, planar)
+        set_contact_times(spec, planar, BUMPER)
     where = placement or place_episode(arena, np.random.default_rng(arena.seed))
     if bodies_at_home:
         _place_bodies(spec, arena, where)

@@ -49,7 +49,14 @@ import mujoco
 
 from mkalpha_mj.layout import SensorLayout
 
-__all__ = ["FIDELITIES", "PLANAR_JOINTS", "PlanarConfig", "add_planar_robot", "tune_planar_servos"]
+__all__ = [
+    "FIDELITIES",
+    "PLANAR_JOINTS",
+    "PlanarConfig",
+    "add_planar_robot",
+    "set_contact_times",
+    "tune_planar_servos",
+]
 
 FIDELITIES = ("wheeled", "planar")
 PLANAR_JOINTS = ("root_x", "root_y", "root_yaw")
@@ -120,8 +127,6 @@ def add_planar_robot(
         act.set_to_position(kp=1.0, kv=1.0)  # the gains are set by tune_planar_servos
         act.ctrllimited = 0
         act.forcelimited = 0  # a clamped servo's damping is integrated as if unclamped: it chatters
-    if planar.contact_timeconst_s > 0:
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_REFSAFE
     if planar.lateral_damping > 0:
         root.add_site(name="mkalpha_centre", pos=[0.0, 0.0, 0.0], group=5)
         grip = spec.add_actuator(
@@ -151,3 +156,24 @@ def tune_planar_servos(spec: mujoco.MjSpec, planar: PlanarConfig) -> None:
             act.set_to_position(kp=m * w * w, kv=2.0 * z * m * w, timeconst=planar.timeconst_s)
         else:
             act.set_to_position(kp=m * w * w, kv=2.0 * z * m * w)
+
+
+def set_contact_times(spec: mujoco.MjSpec, planar: PlanarConfig, bumper: str = "bumper") -> None:
+    """The bumper's contacts at ``contact_timeconst_s``; every other contact as MuJoCo's safety
+    clamp would make it.
+
+    ``mjDSBL_REFSAFE`` lets the bumper's time constant be shorter than twice the step; it is a
+    global flag, so every other colliding geom (floor, walls, obstacles, loose objects) gets
+    the clamp's value, twice the timestep, written out: loose objects resting on the floor
+    at MuJoCo's default 20 ms, a step of 50 ms, would otherwise blow up.
+    """
+    if planar.contact_timeconst_s <= 0:
+        return
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_REFSAFE
+    floor = 2.0 * planar.timestep_s
+    for geom in spec.geoms:
+        if geom.name == bumper:
+            geom.solref = [planar.contact_timeconst_s, 1.0]
+            geom.solmix = 1e6  # the bumper's solref rules its contacts
+        elif geom.contype or geom.conaffinity:
+            geom.solref = [max(float(geom.solref[0]), floor), float(geom.solref[1])]

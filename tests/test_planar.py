@@ -45,6 +45,27 @@ def test_planar_scenes_step_warning_free_and_stay_in_the_plane(arena: str, layou
     assert abs(float(data.xpos[body][2])) < 1e-12  # the chassis frame never leaves the floor plane
 
 
+def test_planar_loose_objects_rest_on_the_floor() -> None:
+    """In the complex arena the loose objects of a planar scene rest where they were placed
+    (within 5 mm, velocities ~0) through 5 s: only the bumper's contacts are stiffened; with
+    MuJoCo's 20 ms default on the floor at a 50 ms step and the safety clamp off, they flew
+    off (z of 126 m) without a single MuJoCo warning."""
+    sim = Simulator(Scene(arena="complex", fidelity="planar"))
+    m, d, idx = sim.model, sim.data, sim.index
+    apply_placement(m, d, idx, sim.arena, sim.draws(2).placement)
+    loose = [q for q in idx.obstacle_qpos_adr if q >= 0]
+    assert loose
+    start = np.array([d.qpos[q : q + 3] for q in loose])
+    mujoco.mj_step(m, d, round(5.0 / m.opt.timestep))
+    end = np.array([d.qpos[q : q + 3] for q in loose])
+    assert np.abs(end - start).max() < 0.005
+    assert float(np.abs(d.qvel).max()) < 1e-3
+    bumper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "bumper")
+    assert m.geom_solref[bumper][0] == pytest.approx(PlanarConfig().contact_timeconst_s)
+    others = [g for g in range(m.ngeom) if g != bumper and (m.geom_contype[g] or m.geom_conaffinity[g])]
+    assert all(m.geom_solref[g][0] >= 2 * m.opt.timestep for g in others)
+
+
 def _chain(scene: Scene, command: int, decisions: int = 3, turn_deg: float = 15.0) -> tuple[float, float]:
     """Distance (m) and heading change (deg) after ``decisions`` equal commands from rest on
     the open floor of the box, through each model's own drive."""

@@ -55,21 +55,21 @@
   </asset>
 
   <worldbody>
-    <geom name="floor" size="1.6 1.6 0.05" pos="1.3 1.1 0" type="plane" material="floor"/>
-    <geom name="wall_0" class="wall" size="1.3 0.1 0.075" pos="1.3 2.1 0.075"/>
-    <geom name="wall_1" class="wall" size="0.1 0.1 0.075" pos="0.1 1.9 0.075"/>
-    <geom name="wall_2" class="wall" size="0.1 0.9 0.075" pos="2.5 1.1 0.075"/>
-    <geom name="wall_3" class="wall" size="0.3 0.1 0.075" pos="0.3 1.7 0.075"/>
-    <geom name="wall_4" class="wall" size="0.1 0.1 0.075" pos="0.9 1.7 0.075"/>
-    <geom name="wall_5" class="wall" size="0.1 0.3 0.075" pos="2.1 1.5 0.075"/>
-    <geom name="wall_6" class="wall" size="0.1 0.7 0.075" pos="0.1 0.9 0.075"/>
-    <geom name="wall_7" class="wall" size="0.5 0.1 0.075" pos="0.9 1.3 0.075"/>
-    <geom name="wall_8" class="wall" size="0.1 0.1 0.075" pos="1.7 1.3 0.075"/>
-    <geom name="wall_9" class="wall" size="0.1 0.4 0.075" pos="0.5 0.8 0.075"/>
-    <geom name="wall_10" class="wall" size="0.1 0.2 0.075" pos="0.9 1 0.075"/>
-    <geom name="wall_11" class="wall" size="0.3 0.1 0.075" pos="1.9 0.9 0.075"/>
-    <geom name="wall_12" class="wall" size="0.5 0.1 0.075" pos="1.3 0.5 0.075"/>
-    <geom name="wall_13" class="wall" size="1.3 0.1 0.075" pos="1.3 0.1 0.075"/>
+    <geom name="floor" size="1.6 1.6 0.05" pos="1.3 1.1 0" type="plane" solref="0.1" material="floor"/>
+    <geom name="wall_0" class="wall" size="1.3 0.1 0.075" pos="1.3 2.1 0.075" solref="0.1"/>
+    <geom name="wall_1" class="wall" size="0.1 0.1 0.075" pos="0.1 1.9 0.075" solref="0.1"/>
+    <geom name="wall_2" class="wall" size="0.1 0.9 0.075" pos="2.5 1.1 0.075" solref="0.1"/>
+    <geom name="wall_3" class="wall" size="0.3 0.1 0.075" pos="0.3 1.7 0.075" solref="0.1"/>
+    <geom name="wall_4" class="wall" size="0.1 0.1 0.075" pos="0.9 1.7 0.075" solref="0.1"/>
+    <geom name="wall_5" class="wall" size="0.1 0.3 0.075" pos="2.1 1.5 0.075" solref="0.1"/>
+    <geom name="wall_6" class="wall" size="0.1 0.7 0.075" pos="0.1 0.9 0.075" solref="0.1"/>
+    <geom name="wall_7" class="wall" size="0.5 0.1 0.075" pos="0.9 1.3 0.075" solref="0.1"/>
+    <geom name="wall_8" class="wall" size="0.1 0.1 0.075" pos="1.7 1.3 0.075" solref="0.1"/>
+    <geom name="wall_9" class="wall" size="0.1 0.4 0.075" pos="0.5 0.8 0.075" solref="0.1"/>
+    <geom name="wall_10" class="wall" size="0.1 0.2 0.075" pos="0.9 1 0.075" solref="0.1"/>
+    <geom name="wall_11" class="wall" size="0.3 0.1 0.075" pos="1.9 0.9 0.075" solref="0.1"/>
+    <geom name="wall_12" class="wall" size="0.5 0.1 0.075" pos="1.3 0.5 0.075" solref="0.1"/>
+    <geom name="wall_13" class="wall" size="1.3 0.1 0.075" pos="1.3 0.1 0.075" solref="0.1"/>
     <camera name="top" pos="1.3 1.1 2.75" fovy="50"/>
     <light name="sun" pos="1.3 1.1 3" diffuse="0.45 0.45 0.45"/>
     <body name="mkalpha" childclass="mkalpha">
@@ -89,19 +89,19 @@
       <camera name="follow" quat="0.653281 0.270598 -0.270598 -0.653281" pos="-0.35 0 0.35" mode="trackcom"/>
     </body>
     <body name="obstacle_0" pos="1.85844 1.68 0.06" quat="0.184366 0 0 0.982858" mocap="true">
-      <geom name="obstacle_0_geom" class="obstacle" size="0.03 0.06" type="cylinder"/>
+      <geom name="obstacle_0_geom" class="obstacle" size="0.03 0.06" type="cylinder" solref="0.1"/>
     </body>
     <body name="obstacle_1" pos="1.01339 1.49747 0.06" quat="0.834473 0 0 0.551049" mocap="true">
-      <geom name="obstacle_1_geom" class="obstacle" size="0.03 0.06" type="cylinder"/>
+      <geom name="obstacle_1_geom" class="obstacle" size="0.03 0.06" type="cylinder" solref="0.1"/>
     </body>
     <body name="obstacle_2" pos="1.36594 0.649328 0.06" quat="0.987305 0 0 0.158834" mocap="true">
-      <geom name="obstacle_2_geom" class="obstacle" size="0.03 0.06" type="cylinder"/>
+      <geom name="obstacle_2_geom" class="obstacle" size="0.03 0.06" type="cylinder" solref="0.1"/>
     </body>
     <body name="mover_0" pos="1.24906 0.805166 0.06" quat="0.912602 0 0 0.40885" mocap="true">
-      <geom name="mover_0_geom" class="obstacle" size="0.03 0.06" type="cylinder" material="mover"/>
+      <geom name="mover_0_geom" class="obstacle" size="0.03 0.06" type="cylinder" solref="0.1" material="mover"/>
     </body>
     <body name="mover_1" pos="2.00189 0.516942 0.06" quat="0.0872751 0 0 -0.996184" mocap="true">
-      <geom name="mover_1_geom" class="obstacle" size="0.03 0.06" type="cylinder" material="mover"/>
+      <geom name="mover_1_geom" class="obstacle" size="0.03 0.06" type="cylinder" solref="0.1" material="mover"/>
     </body>
   </worldbody>
 
