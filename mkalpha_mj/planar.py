@@ -37,7 +37,8 @@ rank correlation):
 * ``step_scale`` 0.919 and ``turn_scale`` 0.931: a chain of three forward
   steps from rest covers 5.72 cm wheeled (1.91 cm a step) and a chain of three
   15-degree turns 43.5 degrees (14.5 a turn); these scales make the planar
-  chains the same length.
+  chains the same length (:func:`mkalpha_mj.planar_calibration.calibrated`
+  finds them for any other setting).
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,7 @@ from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.planar_calibration import calibrated
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene
 from mkalpha_mj.studies_common import (
@@ -73,6 +74,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
     "paper": {"random": {"paper_ga": 90, "uniform": 45, "our_ga": 45}, "episodes": 10, "decisions": 600},
 }
 TOP = 10
+SWEEP_TIMESTEPS = (0.0625, 0.125)
+"""Planar timesteps tried beside the default (maze only), each with its own calibrated scales."""
 
 
 def controllers(budget: str, logs: Path = LOGS) -> pd.DataFrame:
@@ -103,16 +106,23 @@ def controllers(budget: str, logs: Path = LOGS) -> pd.DataFrame:
 
 
 def _part(
-    ctl: pd.DataFrame, arena: str, fidelity: str, seed_set: str, cfg: dict[str, Any], args: argparse.Namespace
+    ctl: pd.DataFrame,
+    arena: str,
+    fidelity: str,
+    seed_set: str,
+    cfg: dict[str, Any],
+    args: argparse.Namespace,
+    planar: PlanarConfig | None = None,
 ) -> pd.DataFrame:
     """Mean metrics of every controller in one arena, fidelity and seed set (plus its wall time)."""
     task = TaskConfig(decisions=cfg["decisions"])
+    planar = planar or PlanarConfig()
     seeds = episode_seeds(args.seed, "fidelity", SETS[seed_set], cfg["episodes"])
     frames = []
     start = time.perf_counter()
     episodes = 0
     for arm, group in ctl.groupby("arm", sort=False):
-        scene = Scene(layout=ARMS[str(arm)], arena=arena, task=task, fidelity=fidelity)
+        scene = Scene(layout=ARMS[str(arm)], arena=arena, task=task, fidelity=fidelity, planar=planar)
         tables = [tuple(int(c) for c in t) for t in group["table"]]
         with Evaluator(scene, backend=args.backend, workers=args.workers, cache=False) as ev:
             rows = ev.episodes(tables, seeds)
@@ -214,7 +224,52 @@ def _fmt(x: float, digits: int = 2) -> str:
     return "n/a" if x != x else f"{x:.{digits}f}"
 
 
-def _summary(agree: pd.DataFrame, timing: pd.DataFrame, ctl: pd.DataFrame, cfg: dict[str, Any]) -> str:
+def _sweep(
+    ctl: pd.DataFrame, frame: pd.DataFrame, cfg: dict[str, Any], args: argparse.Namespace, parts: Path
+) -> pd.DataFrame:
+    """The planar timestep sweep in the maze: each timestep calibrated by the chain rule, run on
+    seed set A, compared with wheeled; the default's row comes from the main parts."""
+    w = frame[(frame.arena == "maze") & (frame.fidelity == "wheeled") & (frame.seed_set == "A")]
+    rows = []
+    base = PlanarConfig()
+    for dt in (base.timestep_s, *SWEEP_TIMESTEPS):
+        if dt == base.timestep_s:
+            p = frame[(frame.arena == "maze") & (frame.fidelity == "planar") & (frame.seed_set == "A")]
+            planar = base
+            t = pd.read_csv(parts / "maze_planar_A.timing.csv")
+        else:
+            planar = calibrated(replace(base, timestep_s=dt))
+            path, tpath = parts / f"maze_planar_dt{dt:g}_A.csv", parts / f"maze_planar_dt{dt:g}_A.timing.csv"
+            if path.is_file() and tpath.is_file():
+                p, t = pd.read_csv(path, dtype={"table": str}), pd.read_csv(tpath)
+            else:
+                print(f"fidelity: maze planar dt {dt:g} seeds A", file=sys.stderr)
+                p = _part(ctl, "maze", "planar", "A", cfg, args, planar)
+                t = pd.DataFrame([{"episodes": p.attrs["episodes"], "wall_s": p.attrs["wall_s"]}])
+                p.to_csv(path, index=False, float_format="%.6g")
+                t.to_csv(tpath, index=False, float_format="%.6g")
+        m = w.merge(p, on=["arm", "table"], suffixes=("_w", "_p"))
+        rows.append(
+            {
+                "timestep_s": dt,
+                "substeps": round(0.25 / dt),
+                "step_scale": planar.step_scale,
+                "turn_scale": planar.turn_scale,
+                "spearman_fitness": float(spearmanr(m.fitness_w, m.fitness_p).statistic),
+                "area_planar": float(m.area_cells_p.mean()),
+                "area_wheeled": float(m.area_cells_w.mean()),
+                "collisions_planar": float(m.collisions_p.mean()),
+                "collisions_wheeled": float(m.collisions_w.mean()),
+                "failed_episodes": int(m.failed_p.sum()),
+                "episodes_per_s": float(t["episodes"].sum() / t["wall_s"].sum()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _summary(
+    agree: pd.DataFrame, timing: pd.DataFrame, ctl: pd.DataFrame, cfg: dict[str, Any], sweep: pd.DataFrame
+) -> str:
     lines = [
         "# Planar fidelity against the wheeled reference (issue 12)",
         "",
@@ -304,6 +359,40 @@ def _summary(agree: pd.DataFrame, timing: pd.DataFrame, ctl: pd.DataFrame, cfg: 
         "## Cost",
         "",
     ]
+    if not sweep.empty:
+        lines[-2:-2] = [
+            "## The planar timestep (maze, seeds A)",
+            "",
+            "Each timestep with its own step and turn scales from the chain rule "
+            "(`mkalpha_mj.planar_calibration.calibrated`); the default is the first row.",
+            "",
+            *md_table(
+                [
+                    "timestep s",
+                    "steps a decision",
+                    "scales",
+                    "Spearman fitness",
+                    "area p / w",
+                    "collisions p / w",
+                    "failed",
+                    "episodes/s",
+                ],
+                [
+                    [
+                        f"{r.timestep_s:g}",
+                        int(r.substeps),
+                        f"{r.step_scale:.3f}, {r.turn_scale:.3f}",
+                        _fmt(r.spearman_fitness, 3),
+                        f"{r.area_planar:.1f} / {r.area_wheeled:.1f}",
+                        f"{r.collisions_planar:.2f} / {r.collisions_wheeled:.2f}",
+                        int(r.failed_episodes),
+                        f"{r.episodes_per_s:.1f}",
+                    ]
+                    for r in sweep.itertuples()
+                ],
+            ),
+            "",
+        ]
     t = timing.groupby(["arena", "fidelity"])[["episodes", "wall_s"]].sum().reset_index()
     t["episodes_per_s"] = t["episodes"] / t["wall_s"]
     rows = [
@@ -371,14 +460,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             timing.append(tpart)
     frame = pd.concat(frames, ignore_index=True)
     tim = pd.concat(timing, ignore_index=True)
+    sweep = _sweep(ctl, frame, cfg, args, parts) if "maze" in args.arenas else pd.DataFrame()
     agree = agreement(frame)
     frame.to_csv(args.out / "controllers.csv", index=False, float_format="%.6g")
     agree.to_csv(args.out / "agreement.csv", index=False, float_format="%.6g")
     tim.to_csv(args.out / "timing.csv", index=False, float_format="%.6g")
+    sweep.to_csv(args.out / "timestep_sweep.csv", index=False, float_format="%.6g")
     _figure(frame, args.out, args.format)
     wall = time.perf_counter() - t0
     (args.out / "summary.md").write_text(
-        _summary(agree, tim, ctl, cfg) + provenance_md("fidelity", argv, wall), encoding="utf-8"
+        _summary(agree, tim, ctl, cfg, sweep) + provenance_md("fidelity", argv, wall), encoding="utf-8"
     )
     write_study_config(
         args.out,

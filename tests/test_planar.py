@@ -12,10 +12,11 @@ import pytest
 
 from mkalpha_mj import cli
 from mkalpha_mj.arenas import build_arena
-from mkalpha_mj.episode import TaskConfig, wheel_increments
+from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf import apply_placement, build_model
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.planar_calibration import calibrated, chain
 from mkalpha_mj.simulator import Scene, Simulator
 
 LAYOUTS = {"paper": SensorLayout.from_genome("101000010000010"), "uniform": SensorLayout.uniform()}
@@ -66,59 +67,33 @@ def test_planar_loose_objects_rest_on_the_floor() -> None:
     assert all(m.geom_solref[g][0] >= 2 * m.opt.timestep for g in others)
 
 
-def _chain(scene: Scene, command: int, decisions: int = 3, turn_deg: float = 15.0) -> tuple[float, float]:
-    """Distance (m) and heading change (deg) after ``decisions`` equal commands from rest on
-    the open floor of the box, through each model's own drive."""
-    sim = Simulator(scene)
-    m, d, idx = sim.model, sim.data, sim.index
-    xmin, ymin, xmax, ymax = sim.arena.bounds
-    start = dataclasses.replace(
-        sim.draws(1).placement, robot_xy=np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), robot_yaw=0.0
-    )
-    apply_placement(m, d, idx, sim.arena, start)
-    mujoco.mj_forward(m, d)
-    a = idx.qpos_adr
-
-    def pose() -> tuple[float, float, float]:
-        if idx.planar:
-            return float(d.qpos[a]), float(d.qpos[a + 1]), float(d.qpos[a + 2])
-        w, _x, _y, z = d.qpos[a + 3 : a + 7]
-        return float(d.qpos[a]), float(d.qpos[a + 1]), 2 * math.atan2(float(z), float(w))
-
-    x0, y0, th0 = pose()
-    for _ in range(decisions):
-        x, y, th = pose()
-        if idx.planar:
-            p = scene.planar
-            ax, ay, ath = idx.planar_actuators
-            if command == 0:
-                s = p.step_scale * scene.task.step_m
-                d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x + s * math.cos(th), y + s * math.sin(th), th
-            else:
-                d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x, y, th + math.radians(turn_deg) * p.turn_scale
-        else:
-            step, per_deg = wheel_increments(scene.task, scene.robot)
-            (wl, wr), (al, ar) = idx.wheel_qpos_adr, idx.wheel_actuators
-            left, right = (step, step) if command == 0 else (-turn_deg * per_deg, turn_deg * per_deg)
-            d.ctrl[al], d.ctrl[ar] = d.qpos[wl] + left, d.qpos[wr] + right
-        mujoco.mj_step(m, d, sim.n_sub)
-    x, y, th = pose()
-    return math.hypot(x - x0, y - y0), math.degrees(th - th0)
-
-
 def test_planar_primitives_cover_what_the_wheeled_ones_do() -> None:
     """The calibration (step_scale, turn_scale): three forward steps and three 15-degree left
     turns from rest cover the wheeled model's distance within 1 mm and its angle within
     1 degree, both measured here in the same run."""
     wheeled, planar = Scene(arena="box"), Scene(arena="box", fidelity="planar")
-    dw, _ = _chain(wheeled, 0)
-    dp, _ = _chain(planar, 0)
-    _, tw = _chain(wheeled, 2)
-    _, tp = _chain(planar, 2)
+    dw, _ = chain(wheeled, 0)
+    dp, _ = chain(planar, 0)
+    _, tw = chain(wheeled, 2)
+    _, tp = chain(planar, 2)
     assert 0.05 < dw < 0.06
     assert abs(dp - dw) < 1e-3, (dp, dw)
     assert 40 < tw < 47
     assert abs(tp - tw) < 1.0, (tp, tw)
+
+
+def test_the_default_scales_are_the_calibration_procedures() -> None:
+    """PlanarConfig's default step and turn scales are what planar_calibration.calibrated finds
+    for its other defaults (to 0.002), and a planar config calibrated that way matches the
+    wheeled chains to 0.1 mm and 0.05 degrees (the procedure is exact, not a fit)."""
+    cal = calibrated(PlanarConfig())
+    assert abs(cal.step_scale - PlanarConfig().step_scale) < 0.002
+    assert abs(cal.turn_scale - PlanarConfig().turn_scale) < 0.002
+    tuned = Scene(fidelity="planar", planar=calibrated(PlanarConfig(timestep_s=0.0625)))
+    assert abs(chain(tuned, 0)[0] - chain(Scene(), 0)[0]) < 1e-4
+    assert abs(chain(tuned, 2)[1] - chain(Scene(), 2)[1]) < 0.05
+    with pytest.raises(ValueError, match="forward \\(0\\) or turn-left"):
+        chain(Scene(), 3)
 
 
 def test_planar_push_into_a_wall_sinks_about_a_millimetre() -> None:
