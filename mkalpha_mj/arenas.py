@@ -309,8 +309,8 @@ def build_arena(name: str, seed: int = 0, config: ArenaConfig | None = None) -> 
     """
     if name not in ARENA_NAMES:
         raise ValueError(f"unknown arena {name!r}; choose one of {', '.join(ARENA_NAMES)}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"arena seed must be a non-negative integer, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**31:
+        raise ValueError(f"arena seed must be an integer in 0..{2**31 - 1} (labmaze's range), got {seed!r}")
     cfg = config or ArenaConfig()
     if name == "maze":
         return _maze(int(seed), cfg)

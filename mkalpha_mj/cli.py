@@ -11,15 +11,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from mkalpha_mj.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
+
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+EXIT_TERMINATED = 143
+WORKERS = bounded_int(1, 256)
+ARENA_SEED = bounded_int(0, MAZE_SEED_MAX)
 
 
 class CliError(Exception):
@@ -30,11 +34,46 @@ class _Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (no usage block)."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {one_line(message)}\n")
 
 
-def _common(p: argparse.ArgumentParser, *, out: str | None = None) -> None:
-    p.add_argument("--seed", type=int, default=0, help="root random seed (default 0)")
+class _GivenStore(argparse._StoreAction):
+    """A store action that also notes its option in ``namespace.given_options``."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: Any = None) -> None:
+        super().__call__(parser, namespace, values, option_string)
+        namespace.given_options = {*getattr(namespace, "given_options", ()), self.dest}
+
+
+class _GivenStoreTrue(argparse._StoreTrueAction):
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: Any = None) -> None:
+        super().__call__(parser, namespace, values, option_string)
+        namespace.given_options = {*getattr(namespace, "given_options", ()), self.dest}
+
+
+def _track_given(p: argparse.ArgumentParser) -> None:
+    """Options added to ``p`` after this note, when given, their dest in ``args.given_options``."""
+    p.register("action", None, _GivenStore)
+    p.register("action", "store", _GivenStore)
+    p.register("action", "store_true", _GivenStoreTrue)
+
+
+def _arena(text: str) -> str:
+    from mkalpha_mj.arenas import ARENA_NAMES
+
+    if text not in ARENA_NAMES:
+        choose = ", ".join(ARENA_NAMES)
+        raise argparse.ArgumentTypeError(f"unknown arena {text[:40]!r}; choose one of {choose}")
+    return text
+
+
+def _common(p: argparse.ArgumentParser, *, out: str | None = None, seed_max: int = SEED_MAX) -> None:
+    p.add_argument(
+        "--seed",
+        type=bounded_int(0, seed_max),
+        default=0,
+        help=f"root random seed, 0..{seed_max} (default 0)",
+    )
     if out is not None:
         p.add_argument("--out", "-o", default=out, help=f"output path (default {out})")
 
@@ -83,24 +122,39 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mkalpha`` console script."""
+    from mkalpha_mj.lifecycle import Terminated, sigterm_as_interrupt
+
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return int(args.handler(args) or 0)
-    except (CliError, ValueError, OSError) as exc:
-        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a bad option (one line, exit 2) or --help (exit 0)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    try:
+        with sigterm_as_interrupt():  # SIGTERM cleans up like Ctrl-C: pools, viewers, temp files
+            return int(args.handler(args) or 0)
+    except (CliError, ValueError, OSError, RecursionError) as exc:
+        text = str(exc).strip()
+        if isinstance(exc, RecursionError):
+            text = "the input is nested too deeply"
+        message = one_line(text.splitlines()[0]) if text else type(exc).__name__
         print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Terminated:
+        print(f"mkalpha {args.command}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print(f"mkalpha {args.command}: interrupted", file=sys.stderr)
         return 130
 
 
 def _out_path(value: str) -> Path:
-    path = Path(value)
-    if path.exists() and path.is_dir() and not os.access(path, os.W_OK):
-        raise CliError(f"output directory {path} is not writable")
-    return path
+    """An output directory, tested by creating a file in it (or its nearest existing parent)."""
+    return check_writable_output(value, directory=True)
+
+
+def _out_file(value: str, suffix: str | None = None) -> Path:
+    """An output file, tested by creating a file beside it."""
+    return check_writable_output(value, suffix=suffix)
 
 
 # ------------------------------------------------------------------------- gp
@@ -165,6 +219,7 @@ def _add_export_c(sub: Any) -> None:
 def _cmd_export_c(args: argparse.Namespace) -> int:
     from mkalpha_mj import __version__, export_c
 
+    out = _out_path(args.out)
     if args.expr is not None:
         provenance = f"mkalpha export-c --expr (mkalpha_mj {__version__})"
         ctl = export_c.from_expression(args.expr, args.layout, provenance)
@@ -172,7 +227,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
         if args.layout is not None:
             raise CliError("--layout goes with --expr; a controller file names its own layout")
         ctl = export_c.controller_from_file(args.controller)
-    path = export_c.write_header(ctl, _out_path(args.out))
+    path = export_c.write_header(ctl, out)
     print(path)
     return 0
 
@@ -210,10 +265,17 @@ def _add_ga(sub: Any) -> None:
         help="the 8 region weights, forward first, counter-clockwise "
         "(default 0.7,0.55,0.4,0.25,0.1,0.25,0.4,0.55)",
     )
-    p.add_argument("--max-sensors", type=int, default=None, help="sensors available (default 4)")
-    p.add_argument("--population", type=int, default=None, help="population size (default 200)")
     p.add_argument(
-        "--evaluations", type=int, default=None, help="evaluations per variant (overrides --budget)"
+        "--max-sensors", type=bounded_int(1, 15), default=None, help="sensors available, 1..15 (default 4)"
+    )
+    p.add_argument(
+        "--population", type=bounded_int(2, 100_000), default=None, help="population size (default 200)"
+    )
+    p.add_argument(
+        "--evaluations",
+        type=bounded_int(1, 10**8),
+        default=None,
+        help="evaluations per variant (overrides --budget)",
     )
     p.add_argument(
         "--record",
@@ -263,13 +325,13 @@ def _cmd_ga(args: argparse.Namespace) -> int:
 @_register
 def _add_mjcf(sub: Any) -> None:
     p = sub.add_parser("mjcf", help="write a standalone MJCF scene for a sensor layout")
-    _common(p)
+    _common(p, seed_max=MAZE_SEED_MAX)
     p.add_argument(
         "--layout",
         default="101000010000010",
         help="genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
     )
-    p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
+    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
     p.add_argument("--robot-only", action="store_true", help="write the robot alone")
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
@@ -280,14 +342,14 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj.arenas import build_arena
     from mkalpha_mj.layout import parse_layout
 
+    out = _out_file(args.out)
     layout = parse_layout(args.layout)
     if args.robot_only:
         spec = mjcf.robot_spec(layout)
     else:
         spec = mjcf.scene_spec(layout, build_arena(args.arena, args.seed))
     xml = spec.to_xml()
-    out = _out_path(args.out)
-    from mkalpha_mj.evolve.steady_state import atomic_write_text
+    from mkalpha_mj.safe_io import atomic_write_text
 
     atomic_write_text(out, xml)
     print(out)
@@ -295,8 +357,8 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
 
 
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--arena-seed", type=int, default=0, help="arena seed (the maze; default 0)")
+    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
+    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (the maze; default 0)")
 
 
 @_register
@@ -305,10 +367,12 @@ def _add_evaluate(sub: Any) -> None:
     _common(p)
     p.add_argument("controller", help="controller JSON file")
     _add_scene_options(p)
-    p.add_argument("--runs", type=int, default=10, help="episodes (default 10)")
-    p.add_argument("--steps", type=int, default=600, help="decisions per episode (default 600)")
+    p.add_argument("--runs", type=bounded_int(1, 10_000), default=10, help="episodes, 1..10000 (default 10)")
+    p.add_argument(
+        "--steps", type=bounded_int(1, 100_000), default=600, help="decisions per episode (default 600)"
+    )
     p.add_argument("--backend", default="process", help="serial, process or ray (default process)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_cmd_evaluate)
@@ -363,13 +427,14 @@ def _add_bench(sub: Any) -> None:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from mkalpha_mj import bench
 
+    json_out = _out_file(args.json_out) if args.json_out else None
     figures = bench.run(seed=args.seed, quick=args.quick, progress=_progress(not args.quiet))
     text = json.dumps(figures, indent=2, sort_keys=True)
     print(text)
-    if args.json_out:
-        from mkalpha_mj.evolve.steady_state import atomic_write_text
+    if json_out is not None:
+        from mkalpha_mj.safe_io import atomic_write_text
 
-        atomic_write_text(_out_path(args.json_out), text + "\n")
+        atomic_write_text(json_out, text + "\n")
     return 0
 
 
@@ -377,6 +442,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 @_register
 def _add_evolve(sub: Any) -> None:
     p = sub.add_parser("evolve", help="evolve a GP or neural controller (paper §4, §5)")
+    _track_given(p)  # a resumed run refuses run options that differ from its saved ones
     p.add_argument("kind", choices=["gp", "nn"], help="gp (equation trees) or nn (hybrid network)")
     _common(p)
     p.add_argument("--out", "-o", default=None, help="run directory (default logs/evolve_<kind>)")
@@ -391,11 +457,18 @@ def _add_evolve(sub: Any) -> None:
         default="quick",
         help="smoke (seconds), quick (minutes), paper (50,000 evaluations)",
     )
-    p.add_argument("--evaluations", type=int, default=None, help="override the budget's evaluations")
-    p.add_argument("--checkpoint-every", type=int, default=None, help="evaluations between checkpoints")
+    p.add_argument(
+        "--evaluations", type=bounded_int(1, 10**8), default=None, help="override the budget's evaluations"
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=bounded_int(1, 10**8),
+        default=None,
+        help="evaluations between checkpoints",
+    )
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
     p.add_argument("--backend", default="process", help="serial, process or ray (default process)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
     p.add_argument(
         "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
@@ -415,6 +488,8 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
 
     out = _out_path(args.resume or args.out or f"logs/evolve_{args.kind}")
+    if args.resume is not None:
+        _check_resume(args, out)
     config = EvolutionConfig.preset(
         args.kind,
         args.budget,
@@ -448,6 +523,30 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_resume(args: argparse.Namespace, out: Path) -> None:
+    """Refuse run options given with --resume that differ from the saved run's (one line)."""
+    from mkalpha_mj.evolve.controller_run import check_resume_options
+
+    given: set[str] = getattr(args, "given_options", set())
+    values = {
+        "seed": args.seed,
+        "layout": args.layout,
+        "budget": args.budget,
+        "evaluations": args.evaluations,
+        "checkpoint_every": args.checkpoint_every,
+        "relational": not args.no_relational,
+    }
+    dest = {"no_relational": "relational"}
+    chosen = {"kind": args.kind}
+    for name in sorted(given):
+        key = dest.get(name, name)
+        if key in values:
+            chosen[key] = values[key]
+    check_resume_options(out, chosen)
+    if "out" in given and Path(args.out) != Path(args.resume):
+        raise CliError("--out and --resume name different directories; --resume DIR continues DIR")
+
+
 # --------------------------------------------------------------------- online
 @_register
 def _add_online(sub: Any) -> None:
@@ -462,11 +561,17 @@ def _add_online(sub: Any) -> None:
         "and result.json under --out.",
     )
     _common(p, out="logs/online")
-    p.add_argument("--arena", default="complex", help="maze, box or complex (default complex)")
-    p.add_argument("--arena-seed", type=int, default=0, help="arena seed (default 0)")
-    p.add_argument("--minutes", type=int, default=60, help="simulated minutes (default 60)")
-    p.add_argument("--population", type=int, default=30, help="GP individuals (default 30)")
-    p.add_argument("--slice", type=int, default=5, help="decisions per time slice (default 5)")
+    p.add_argument("--arena", type=_arena, default="complex", help="maze, box or complex (default complex)")
+    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (default 0)")
+    p.add_argument(
+        "--minutes", type=bounded_int(1, 10_000), default=60, help="simulated minutes, 1..10000 (default 60)"
+    )
+    p.add_argument(
+        "--population", type=bounded_int(2, 10_000), default=30, help="GP individuals, 4..10000 (default 30)"
+    )
+    p.add_argument(
+        "--slice", type=bounded_int(1, 10_000), default=5, help="decisions per time slice (default 5)"
+    )
     p.add_argument(
         "--layout",
         default="101000010000010",
@@ -540,9 +645,11 @@ def _add_record(sub: Any) -> None:
     )
     _common(p)
     p.add_argument("controller", metavar="CONTROLLER.json", help="controller file")
-    p.add_argument("--arena", default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--arena-seed", type=int, default=0, help="arena seed (the maze; default 0)")
-    p.add_argument("--steps", type=int, default=600, help="decisions (default 600)")
+    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
+    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (the maze; default 0)")
+    p.add_argument(
+        "--steps", type=bounded_int(1, 20_000), default=600, help="decisions, 1..20000 (default 600)"
+    )
     p.add_argument("--out", "-o", required=True, metavar="FILE.rrd", help="output .rrd file")
     p.add_argument(
         "--screenshot",
@@ -557,9 +664,9 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
     from mkalpha_mj.controllers.files import load_controller
 
-    controller = load_controller(args.controller)
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
+    controller = load_controller(args.controller)
     show = _progress(not args.quiet)
     show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
     tr = trace.record_episode(

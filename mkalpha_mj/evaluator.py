@@ -18,6 +18,7 @@ the worker, so every backend and worker count gives the same bytes.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import resource
 import time
@@ -112,6 +113,8 @@ class Evaluator:
             raise ValueError(f"workers must be at least 1, got {workers}")
         if chunk < 1:
             raise ValueError(f"chunk must be at least 1, got {chunk}")
+        if backend == "ray" and importlib.util.find_spec("ray") is None:
+            raise ValueError("the ray backend needs the [ray] extra: pip install 'mkalpha-mj[ray]'")
         self.scene = scene
         self.backend = backend
         self.workers = workers or (os.cpu_count() or 1)
@@ -187,8 +190,14 @@ class Evaluator:
         if self._pool is None:
             import multiprocessing
 
+            from mkalpha_mj.lifecycle import die_with_parent
+
+            # workers die with this process, however it dies (issue 16: no orphans)
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=die_with_parent,
+                initargs=(os.getpid(),),
             )
         return self._pool
 

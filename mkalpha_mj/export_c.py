@@ -53,6 +53,7 @@ from mkalpha_mj import __version__
 from mkalpha_mj.controllers import files, gp
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout, parse_layout
+from mkalpha_mj.safe_io import atomic_write_text
 
 __all__ = [
     "C_HELPERS",
@@ -534,15 +535,7 @@ def write_header(ctl: CController, out_dir: str | os.PathLike[str]) -> Path:
     directory = Path(out_dir)
     directory.mkdir(parents=True, exist_ok=True)
     target = directory / HEADER_NAME
-    fd, tmp = tempfile.mkstemp(prefix=".mkalpha_controller.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(target, text, encoding="ascii")
     return target
 
 

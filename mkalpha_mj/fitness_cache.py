@@ -28,9 +28,60 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from mkalpha_mj.safe_io import parse_json, short
 from mkalpha_mj.simulator import METRIC_COLUMNS, EpisodeResult
 
 __all__ = ["FitnessCache"]
+
+MAX_JOURNAL_LINE = 1 << 20
+"""Longest journal line read back (an episode of 100,000 decisions is far shorter)."""
+_COUNT_FIELDS = frozenset(
+    {"area_cells", "collisions", "critical_decisions", "encountered_cases", "decisions"}
+)
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _journal_entry(entry: Any, n_percepts: int) -> tuple[str, int, list[int], EpisodeResult]:
+    """One journal line as (scene key, seed, a table with the consulted entries, result).
+
+    Raises:
+        ValueError: Naming the first field out of its range.
+    """
+    if not isinstance(entry, list) or len(entry) != 5:
+        raise ValueError("not a [scene, seed, percepts, commands, metrics] list")
+    key, seed, percepts, commands, fields = entry
+    if not isinstance(key, str) or not _is_int(seed) or seed < 0:
+        raise ValueError("bad scene key or seed")
+    if not isinstance(percepts, list) or not isinstance(commands, list) or len(percepts) != len(commands):
+        raise ValueError("percepts and commands must be lists of one length")
+    table = [0] * max(n_percepts, 1)
+    for percept, command in zip(percepts, commands, strict=True):
+        if not _is_int(percept) or not 0 <= percept < n_percepts:
+            raise ValueError(f"percept {short(percept)} is outside 0..{n_percepts - 1}")
+        if not _is_int(command) or not 0 <= command <= 3:
+            raise ValueError(f"command {short(command)} is outside 0..3")
+        table[percept] = command
+    names = ("seed", *METRIC_COLUMNS)
+    if not isinstance(fields, list) or len(fields) != len(names):
+        raise ValueError(f"metrics must be a list of {len(names)} values")
+    if fields[0] != seed:
+        raise ValueError("the metrics' seed differs from the line's")
+    for name, value in zip(names, fields, strict=True):
+        if name == "failed":
+            if not isinstance(value, bool):
+                raise ValueError(f"failed = {short(value)} is not true or false")
+        elif name in _COUNT_FIELDS or name == "seed":
+            if not _is_int(value) or value < 0:
+                raise ValueError(f"{name} = {short(value)} is not a non-negative integer")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+            raise ValueError(f"{name} = {short(value)} is not a number")
+        elif name == "area_m2" and not 0 <= value < float("inf"):
+            raise ValueError(f"area_m2 = {short(value)} is not a non-negative area")
+    result = EpisodeResult(**dict(zip(names, fields, strict=True)), consulted=tuple(percepts))
+    return key, seed, table, result
 
 
 class FitnessCache:
@@ -54,32 +105,45 @@ class FitnessCache:
         self._journal_lines = 0
 
     # ----------------------------------------------------------------- journal
-    def attach_journal(self, path: str | os.PathLike[str], keep_lines: int = 0) -> None:
+    def attach_journal(
+        self, path: str | os.PathLike[str], keep_lines: int = 0, n_percepts: int = 256
+    ) -> None:
         """Log every new leaf to ``path`` (JSON lines), first replaying its first ``keep_lines``.
 
         A resumed evolution replays the journal up to the length its checkpoint
         recorded (dropping anything written after it), so its cache, and the hit
-        counts it reports, are exactly those of an uninterrupted run.
+        counts it reports, are exactly those of an uninterrupted run. Every kept
+        line is validated first (percepts in ``0..n_percepts-1``, commands 0..3,
+        counts non-negative, a consistent trie), and only then is the file
+        rewritten: a refused journal is left as it was.
+
+        Raises:
+            ValueError: One line naming the journal and its first bad line.
         """
         p = Path(path)
         kept: list[str] = []
+        if isinstance(keep_lines, bool) or not isinstance(keep_lines, int) or keep_lines < 0:
+            raise ValueError(f"fitness cache journal length {short(keep_lines)} is not a count")
         if keep_lines:
             if not p.is_file():
                 raise ValueError(f"fitness cache journal {p} is missing")
-            with p.open(encoding="utf-8") as fh:
+            with p.open("rb") as fh:
                 for _ in range(keep_lines):
-                    line = fh.readline()
-                    if not line.endswith("\n"):
+                    raw = fh.readline(MAX_JOURNAL_LINE + 1)
+                    if len(raw) > MAX_JOURNAL_LINE:
+                        raise ValueError(f"fitness cache journal {p} has a line over {MAX_JOURNAL_LINE} B")
+                    if not raw.endswith(b"\n"):
                         raise ValueError(f"fitness cache journal {p} is shorter than its checkpoint")
-                    kept.append(line)
-            for line in kept:
-                key, seed, path_, commands, fields = json.loads(line)
-                table = [0] * 256
-                for percept, command in zip(path_, commands, strict=True):
-                    table[percept] = command
-                names = ("seed", *METRIC_COLUMNS)
-                result = EpisodeResult(**dict(zip(names, fields, strict=True)), consulted=tuple(path_))
-                self._insert(key, seed, table, result)
+                    try:
+                        kept.append(raw.decode("utf-8"))
+                    except UnicodeDecodeError:
+                        raise ValueError(f"fitness cache journal {p} is not UTF-8 text") from None
+            for number, line in enumerate(kept, start=1):
+                try:
+                    key, seed, table, result = _journal_entry(parse_json(line, "line"), n_percepts)
+                    self._insert(key, seed, table, result)
+                except (ValueError, RuntimeError) as exc:
+                    raise ValueError(f"fitness cache journal {p}, line {number}: {exc}") from None
         p.parent.mkdir(parents=True, exist_ok=True)
         with p.open("w", encoding="utf-8") as fh:
             fh.writelines(kept)
@@ -137,7 +201,7 @@ class FitnessCache:
             node = [path[0], {}]
             self._roots[key] = node
         for i, percept in enumerate(path):
-            if node[0] != percept:  # the episode is deterministic: this cannot happen
+            if node[0] != percept:  # the episode is deterministic: only a bad journal does this
                 raise RuntimeError("fitness cache: non-deterministic episode detected")
             children: dict[int, list[Any]] = node[1]
             command = table[percept]

@@ -90,6 +90,7 @@ import rerun.blueprint as rrb
 from mkalpha_mj.arenas import Arena, ObstacleSpec
 from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.mjcf import prism_mesh
+from mkalpha_mj.safe_io import atomic_path, check_writable_output, one_line
 from mkalpha_mj.trace import EpisodeTrace
 
 __all__ = [
@@ -204,36 +205,35 @@ def trajectory_every(decisions: int) -> int:
 def check_output(path: str | Path, suffix: str = ".rrd") -> Path:
     """Check that ``path`` can be written as a file ending in ``suffix``; return it.
 
+    The test creates (and removes) a file beside it (:func:`mkalpha_mj.safe_io.check_writable_output`),
+    so it holds for root too.
+
     Raises:
         ValueError: If it has another suffix, is a directory, or its directory is missing
             or not writable (one line naming the path).
     """
-    out = Path(path)
-    if out.suffix.lower() != suffix:
-        raise ValueError(f"output {out} must end in {suffix}")
-    if out.is_dir():
-        raise ValueError(f"output {out} is a directory, not a {suffix} file")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ValueError(f"cannot write {out}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
-        raise ValueError(f"output {out} is not writable")
-    return out
+    return check_writable_output(path, suffix=suffix)
 
 
 def _stream(path: Path, blueprint: rrb.Blueprint, recording_id: str | None) -> rr.RecordingStream:
-    check_output(path)
-    rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
-    rec.save(path, default_blueprint=blueprint)
-    rec.set_log_time_enabled(False)
-    rec.set_log_tick_enabled(False)
+    """A recording stream saving to ``path`` (a temporary name: see :func:`_atomic_recording`)."""
+    try:
+        rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
+        rec.save(path, default_blueprint=blueprint)
+        rec.set_log_time_enabled(False)
+        rec.set_log_tick_enabled(False)
+    except RuntimeError as exc:
+        raise OSError(f"rerun cannot write {path}: {one_line(str(exc), total_limit=200)}") from None
     return rec
 
 
 def _close(rec: rr.RecordingStream, path: Path) -> None:
-    rec.flush(timeout_sec=60.0)
-    rec.disconnect()
-    if not Path(path).is_file():
+    try:
+        rec.flush(timeout_sec=60.0)
+        rec.disconnect()
+    except RuntimeError as exc:
+        raise OSError(f"rerun could not finish {path}: {one_line(str(exc), total_limit=200)}") from None
+    if not Path(path).is_file() or Path(path).stat().st_size == 0:
         raise OSError(f"rerun did not write {path}")
 
 
@@ -492,12 +492,14 @@ def write_episode(trace: EpisodeTrace, path: str | Path, recording_id: str | Non
     Raises:
         ValueError: If the output path is a directory or is not writable.
     """
-    out = Path(path)
-    rec = _stream(out, episode_blueprint(trace.arena.bounds), recording_id)
-    try:
-        _log_episode(rec, trace)
-    finally:
-        _close(rec, out)
+    out = check_output(path)
+    # written under a temporary name, renamed on success: a full disk leaves no corrupt .rrd
+    with atomic_path(out) as tmp:
+        rec = _stream(tmp, episode_blueprint(trace.arena.bounds), recording_id)
+        try:
+            _log_episode(rec, trace)
+        finally:
+            _close(rec, tmp)
     return out
 
 
@@ -522,8 +524,16 @@ class EvolutionRecorder:
 
     def __init__(self, path: str | Path, *, name: str = "evolution", recording_id: str | None = None) -> None:
         """Open ``path`` for writing (its directory must exist); ``name`` titles the recording."""
-        self.path = Path(path)
-        self._rec = _stream(self.path, evolution_blueprint(), recording_id)
+        self.path = check_output(path)
+        # written under a temporary name, renamed onto ``path`` by close(); an error discards it
+        self._atomic = atomic_path(self.path)
+        tmp = self._atomic.__enter__()
+        try:
+            self._rec = _stream(tmp, evolution_blueprint(), recording_id)
+        except BaseException as exc:
+            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        self._tmp = tmp
         self._rec.send_recording_name(name)
         self._generation = -1
         self._named: set[str] = set()
@@ -579,10 +589,22 @@ class EvolutionRecorder:
         _log_episode(self._rec, trace, also_at=also)
 
     def close(self) -> None:
-        """Flush and write the file's footer; further calls do nothing."""
-        if not self._closed:
-            self._closed = True
-            _close(self._rec, self.path)
+        """Flush and write the file's footer, then rename it into place; further calls do nothing."""
+        self._finish(None)
+
+    def _finish(self, exc: BaseException | None) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            _close(self._rec, self._tmp)
+        except BaseException as err:
+            self._atomic.__exit__(type(err), err, err.__traceback__)
+            raise
+        if exc is None:
+            self._atomic.__exit__(None, None, None)
+        else:  # the caller failed: discard the unfinished recording
+            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
 
     def __enter__(self) -> EvolutionRecorder:
         return self
@@ -593,7 +615,7 @@ class EvolutionRecorder:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        self._finish(exc)
 
 
 # --------------------------------------------------------- files and the viewer
@@ -716,7 +738,34 @@ def view(path: str | Path, *, web: bool = False) -> int:
             "no display for the rerun viewer (DISPLAY and WAYLAND_DISPLAY are unset); "
             "use --web, or `mkalpha record ... --screenshot FILE.png`"
         )
-    return subprocess.call([*cmd, str(p)])
+    for port in (VIEWER_PORTS if web else VIEWER_PORTS[:1]):
+        _check_port_free(port)
+    from mkalpha_mj.lifecycle import parent_death_signal
+
+    # its own process group, killed on any exit of ours (Ctrl-C, SIGTERM via the CLI);
+    # and it dies with us if we are killed outright
+    proc = subprocess.Popen([*cmd, str(p)], start_new_session=True, preexec_fn=parent_death_signal)
+    try:
+        return proc.wait()
+    finally:
+        if proc.poll() is None:
+            _kill_group(proc)
+
+
+VIEWER_PORTS = (9876, 9090)
+"""The viewer's gRPC port and (``--web``) its web viewer's port, on 127.0.0.1."""
+
+
+def _check_port_free(port: int) -> None:
+    """Refuse a port something already listens on (one line), before starting the viewer."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is not "in use"
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            raise ValueError(
+                f"port {port} on 127.0.0.1 is in use (another rerun viewer?); stop it and retry"
+            ) from None
 
 
 # ------------------------------------------------------------------ screenshot
@@ -909,7 +958,8 @@ def screenshot(
             _until(deadline, "the screenshot file", log_path, shot.is_file)
             state = client.get_state()
         reports = [(v.name or v.view_class, r) for v in state.views for r in v.reports]
-        shutil.move(str(shot), out)
+        with atomic_path(out) as tmp_png:
+            shutil.copyfile(shot, tmp_png)
     elapsed = time.monotonic() - start
     return ScreenshotResult(
         path=out,

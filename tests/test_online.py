@@ -104,10 +104,10 @@ def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed() -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--minutes", "0"], "minutes must be at least 1"),
+        (["--minutes", "0"], "--minutes: 0 is not an integer in 1..10000"),
         (["--population", "3"], "population 3 is smaller than a tournament of 4"),
         (["--arena", "moon"], "unknown arena 'moon'"),
-        (["--slice", "0"], "slice_decisions must be at least 1"),
+        (["--slice", "0"], "--slice: 0 is not an integer in 1..10000"),
     ],
 )
 def test_impossible_settings_are_one_line_of_error(

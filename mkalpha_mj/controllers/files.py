@@ -31,10 +31,13 @@ from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
 __all__ = ["KINDS", "Controller", "controller_from_json", "load_controller", "save_controller"]
 
 KINDS = ("gp", "nn", "table")
+CONTROLLER_MAX_BYTES = 16 << 20
+"""Largest controller file read (a 20-hidden-neuron network is about 8 kB)."""
 
 
 @dataclass(frozen=True)
@@ -137,7 +140,8 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
         raise ValueError(f"{source}: a controller file must hold a JSON object")
     kind = data.get("kind")
     if kind not in KINDS:
-        raise ValueError(f"{source}: unknown controller kind {kind!r}; expected one of {', '.join(KINDS)}")
+        expected = ", ".join(KINDS)
+        raise ValueError(f"{source}: unknown controller kind {short(repr(kind))}; expected one of {expected}")
     if "layout" not in data:
         raise ValueError(f"{source}: missing 'layout' (the genome string)")
     provenance = data.get("provenance", {})
@@ -159,8 +163,9 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
             )
         elif kind == "nn":
             hidden = data.get("hidden", 20)
-            if isinstance(hidden, bool) or not isinstance(hidden, int) or hidden < 1:
-                raise ValueError(f"'hidden' must be a positive integer, got {hidden!r}")
+            top = neural.MAX_HIDDEN
+            if isinstance(hidden, bool) or not isinstance(hidden, int) or not 1 <= hidden <= top:
+                raise ValueError(f"'hidden' must be an integer in 1..{top}, got {short(hidden)}")
             if "weights" not in data:
                 raise ValueError("an nn controller needs 'weights'")
             w = neural.validate_weights(data["weights"], layout.n_sensors, hidden)
@@ -197,23 +202,15 @@ def load_controller(path: str | os.PathLike[str]) -> Controller:
         ValueError: A missing, unreadable, non-JSON or invalid file, in one line.
     """
     p = Path(path)
+    data = read_json_file(p, CONTROLLER_MAX_BYTES, "controller file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"controller file {p} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"cannot read controller file {p}: {exc.__class__.__name__}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"controller file {p} is not valid JSON (line {exc.lineno})") from None
-    return controller_from_json(data, str(p))
+        return controller_from_json(data, str(p))
+    except RecursionError:
+        raise ValueError(f"{p}: the controller is nested too deeply") from None
 
 
 def save_controller(controller: Controller, path: str | os.PathLike[str]) -> Path:
     """Write a controller file atomically."""
-    from mkalpha_mj.evolve.steady_state import atomic_write_text
-
     p = Path(path)
     atomic_write_text(p, json.dumps(controller.to_json(), indent=2) + "\n")
     return p

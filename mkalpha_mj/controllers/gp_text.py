@@ -32,6 +32,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from mkalpha_mj.controllers.gp_tree import CONST, CONST_MAX, INPUT, OPS, Node, Tree
+from mkalpha_mj.safe_io import short
 
 __all__ = ["DEFAULT_MAX_FUNCTION_NODES", "PRECEDENCE", "parse", "to_text"]
 
@@ -82,8 +83,8 @@ def _tokenize(text: str, n_sensors: int) -> list[_Token]:
             if close < 0:
                 raise ValueError(f"'[' at column {col} is never closed by ']'")
             inner = text[i + 1 : close].strip()
-            if not (inner.isascii() and inner.isdigit()):
-                raise ValueError(f"bad input index {text[i : close + 1]!r} at column {col}")
+            if not (inner.isascii() and inner.isdigit()) or len(inner) > 6:
+                raise ValueError(f"bad input index {short(text[i : close + 1])} at column {col}")
             k = int(inner)
             if k >= n_sensors:
                 raise ValueError(
@@ -96,9 +97,9 @@ def _tokenize(text: str, n_sensors: int) -> list[_Token]:
             j = i
             while j < n and text[j].isascii() and text[j].isdigit():
                 j += 1
+            if j - i > 6 or int(text[i:j]) > CONST_MAX:  # long digit strings are not parsed at all
+                raise ValueError(f"constant {short(text[i:j])} at column {col} is outside 0..{CONST_MAX}")
             value = int(text[i:j])
-            if value > CONST_MAX:
-                raise ValueError(f"constant {value} at column {col} is outside 0..{CONST_MAX}")
             tokens.append(_Token("leaf", text[i:j], col, Node(CONST, value)))
             i = j
         elif text[i : i + 2] in _TWO_CHAR:

@@ -52,6 +52,8 @@ __all__ = [
 ]
 
 N_COMMANDS = 4
+MAX_HIDDEN = 1024
+"""Most hidden neurons a controller file may give."""
 
 
 @dataclass(frozen=True)
@@ -123,12 +125,19 @@ def validate_weights(weights: Any, n_sensors: int, hidden: int = 20) -> np.ndarr
         ValueError: Naming the expected and the given weight count, or a
             non-finite weight.
     """
+    if isinstance(weights, (str, bytes, dict)) or (
+        isinstance(weights, (list, tuple))
+        and any(isinstance(x, (bool, str, list, tuple, dict)) or x is None for x in weights)
+    ):
+        raise ValueError("nn weights must be a flat list of numbers")
     try:
         w = np.asarray(weights, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError("nn weights must be a list of numbers") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError("nn weights must be a flat list of finite numbers") from None
     expected = n_weights(n_sensors, hidden)
-    if w.ndim != 1 or w.shape[0] != expected:
+    if w.ndim != 1:
+        raise ValueError("nn weights must be a flat list of numbers")
+    if w.shape[0] != expected:
         raise ValueError(
             f"nn controller needs {expected} weights for {n_sensors} sensors and {hidden} hidden "
             f"neurons, got {w.size}"

@@ -54,8 +54,8 @@ class ControllerProblem:
         """Rebuild the fitness cache from its journal, as it was at the checkpoint."""
         cache = self.evaluator.cache
         if cache is not None:
-            lines = int(state["cache_lines"]) if isinstance(state, dict) else 0
-            cache.attach_journal(directory / self.JOURNAL, keep_lines=lines)
+            lines = state.get("cache_lines", 0) if isinstance(state, dict) else 0
+            cache.attach_journal(directory / self.JOURNAL, keep_lines=lines, n_percepts=2**self.n_sensors)
 
     def evaluate(self, individuals: Sequence[Any], first_index: int) -> list[Evaluation]:
         """Mean episode fitness over the run's seeds, with area, collisions and cache use."""

@@ -47,8 +47,10 @@ from mkalpha_mj.evolve.steady_state import (
     run,
 )
 from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
+from mkalpha_mj.safe_io import clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = ["BUDGETS", "EvolutionConfig", "EvolutionResult", "load_config", "run_evolution"]
@@ -60,6 +62,21 @@ BUDGETS: dict[str, dict[str, int]] = {
     "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
     "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
 }
+MAX_EVALUATIONS = 10**8
+MAX_RUNS = 10_000
+MAX_STEPS = 100_000
+CONFIG_MAX_BYTES = 1 << 20
+"""Largest ``config.json`` read on resume."""
+RESUME_OPTIONS = {
+    "kind": "kind",
+    "seed": "--seed",
+    "layout": "--layout",
+    "budget": "--budget",
+    "evaluations": "--evaluations",
+    "checkpoint_every": "--checkpoint-every",
+    "relational": "--no-relational",
+}
+"""What defines a run, by its command-line name: a resumed run keeps its saved values."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +128,12 @@ class EvolutionConfig:
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if self.runs < 1 or self.steps < 1:
             raise ValueError(f"runs and steps must be positive, got {self.runs} and {self.steps}")
+        if self.runs > MAX_RUNS or self.steps > MAX_STEPS or self.evaluations > MAX_EVALUATIONS:
+            raise ValueError(
+                f"runs, steps and evaluations must be at most {MAX_RUNS}, {MAX_STEPS} and "
+                f"{MAX_EVALUATIONS}, got {short(self.runs)}, {short(self.steps)} and "
+                f"{short(self.evaluations)}"
+            )
         if self.evaluations < self.population:
             raise ValueError(
                 f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
@@ -170,20 +193,60 @@ def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
         values["robot"] = RobotConfig(**values["robot"])
         values["arena_config"] = ArenaConfig(**values["arena_config"])
         return EvolutionConfig(**values)
-    except (KeyError, TypeError) as exc:
-        raise ValueError(f"config.json is not an evolution config ({exc})") from None
+    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
+        raise ValueError(f"config.json is not an evolution config ({short(str(exc), 120)})") from None
 
 
 def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:
     """The config and seed of an existing run directory (for ``--resume``)."""
     path = Path(out_dir) / "config.json"
-    if not path.is_file():
+    if not path.exists():
         raise CheckpointError(f"no run to resume in {out_dir} (config.json is missing)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        return config_from_json(data["config"]), int(data["seed"])
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path} is corrupt or foreign: {exc}") from None
+        data = read_json_file(path, CONFIG_MAX_BYTES, "run config")
+        seed = data["seed"]
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed {short(seed)} is not a non-negative integer")
+        return config_from_json(data["config"]), seed
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path} is corrupt or foreign: {short(str(exc), 160)}") from None
+
+
+def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any]) -> EvolutionConfig:
+    """Refuse run options given with ``--resume`` that differ from the saved run's.
+
+    Args:
+        out_dir: The run directory.
+        given: The options the user gave, keyed as in :data:`RESUME_OPTIONS` (``layout``
+            as text; ``relational`` False for ``--no-relational``).
+
+    Returns:
+        The saved config.
+
+    Raises:
+        ValueError: One line naming the first conflicting option and the saved value.
+    """
+    config, seed = load_config(out_dir)
+    saved = {
+        "kind": config.kind,
+        "seed": seed,
+        "layout": config.layout,
+        "budget": config.budget,
+        "evaluations": config.evaluations,
+        "checkpoint_every": config.checkpoint_every,
+        "relational": config.gp.relational,
+    }
+    for name, value in given.items():
+        if name == "layout":
+            value = parse_layout(value).spec
+        if value != saved[name]:
+            option = RESUME_OPTIONS[name]
+            shown = "given" if name == "relational" else short(value)
+            raise ValueError(
+                f"--resume {short(str(out_dir), 80)}: {option} {shown} conflicts with the saved run's "
+                f"{short(saved[name])}; omit it or give the saved value"
+            )
+    return config
 
 
 @dataclass
@@ -302,35 +365,51 @@ def run_evolution(
         recording.check_output(record)
     if resume:
         config, seed = load_config(out)
-    else:
-        if (out / "checkpoint" / "checkpoint.json").exists():
-            raise CheckpointError(
-                f"{out} already holds a run; use --resume to continue it or choose another --out"
-            )
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(
-            out / "config.json",
-            json.dumps(
-                {"config": config.to_json(), "seed": int(seed), "version": __version__},
-                indent=2,
-                sort_keys=True,
-                default=str,
-            )
-            + "\n",
+    elif (out / "checkpoint" / "checkpoint.json").exists():
+        raise CheckpointError(
+            f"{out} already holds a run; use --resume to continue it or choose another --out"
         )
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
+    # everything is validated before the first file is written (issue 16, class 5)
+    loop = config.loop()
     scene = config.scene()
     layout = scene.sensor_layout
     seeds = episode_seeds(seed, "fitness", 0, config.runs)
     start = time.perf_counter()
     cache = FitnessCache()
-    with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
+    ev = Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address)
+    out.mkdir(parents=True, exist_ok=True)
+    with lock_directory(out), ev:
+        ckpt_dir = out / "checkpoint"
+        clean_leftover_temporaries(out)
+        clean_leftover_temporaries(ckpt_dir)
+        has_checkpoint = (ckpt_dir / "checkpoint.json").exists()
+        if not resume and has_checkpoint:  # another run got here first
+            raise CheckpointError(
+                f"{out} already holds a run; use --resume to continue it or choose another --out"
+            )
+        if resume and not has_checkpoint and progress is not None:
+            progress(f"evolve {config.kind}: no checkpoint in {out} yet; starting afresh from config.json")
+        resume = resume and has_checkpoint
+        if not resume:
+            atomic_write_text(
+                out / "config.json",
+                json.dumps(
+                    {"config": config.to_json(), "seed": int(seed), "version": __version__},
+                    indent=2,
+                    sort_keys=True,
+                    default=str,
+                )
+                + "\n",
+            )
         problem: GPProblem | NNProblem
         if config.kind == "gp":
             problem = GPProblem(config.gp, ev, seeds, layout.n_sensors)
         else:
             problem = NNProblem(config.nn, ev, seeds, layout.n_sensors)
         if not resume:
-            problem.start_journal(out / "checkpoint")
+            problem.start_journal(ckpt_dir)
 
         def report(p: Progress) -> None:
             if progress is not None:
@@ -349,9 +428,9 @@ def run_evolution(
 
         result: RunResult[Any] = run(
             problem,
-            config.loop(),
+            loop,
             seed,
-            checkpoint_dir=out / "checkpoint",
+            checkpoint_dir=ckpt_dir,
             resume=resume,
             fingerprint={"kind": config.kind, "config": config.to_json()},
             progress_fn=report,
@@ -359,7 +438,7 @@ def run_evolution(
         )
         simulated = ev.timing.episodes_simulated
         cache.close()
-    write_history(result.history, out / "history.csv")
+        write_history(result.history, out / "history.csv")
     provenance = {
         "seed": int(seed),
         "budget": config.budget,

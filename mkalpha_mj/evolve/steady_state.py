@@ -43,13 +43,14 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
+
+from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short  # atomic_write_text: re-exported
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -64,8 +65,11 @@ __all__ = [
 
 G = TypeVar("G")
 
-CHECKPOINT_FORMAT = "mkalpha-checkpoint/2"
-"""Version 2 added the tournament-selection stream (``select``)."""
+CHECKPOINT_FORMAT = "mkalpha-checkpoint/3"
+"""Version 2 added the tournament-selection stream (``select``); version 3 the
+``content_sha256`` digest over the rest, so that an edited checkpoint is refused."""
+CHECKPOINT_MAX_BYTES = 1 << 30
+"""Largest checkpoint file read on resume."""
 CHECKPOINT_FILE = "checkpoint.json"
 WORST_FITNESS = -math.inf
 SELECT_BLOCK = 4096
@@ -326,7 +330,7 @@ def run(
     if resume:
         if ckpt_path is None:
             raise CheckpointError("resume needs a checkpoint directory")
-        state = _load_checkpoint(ckpt_path, problem, digest)
+        state = _load_checkpoint(ckpt_path, problem, digest, config)
         resumed_from = state.evaluations
     else:
         state = _initial_state(problem, config, seed)
@@ -580,7 +584,16 @@ def _write_checkpoint(path: Path, state: _State[G], digest: str, problem: Proble
     saver = getattr(problem, "checkpoint_state", None)
     if saver is not None:  # e.g. the fitness cache's journal length
         payload["problem_state"] = saver(path.parent)
+    payload["content_sha256"] = _content_digest(payload)
     atomic_write_text(path, json.dumps(payload, default=_json_default))
+
+
+def _content_digest(payload: Mapping[str, Any]) -> str:
+    """sha256 over a checkpoint's content (all but the digest itself), in a canonical
+    JSON form that a load reproduces exactly (floats print as their shortest repr)."""
+    body = {k: v for k, v in payload.items() if k != "content_sha256"}
+    blob = json.dumps(body, sort_keys=True, separators=(",", ":"), default=_json_default)
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 def _json_default(obj: Any) -> Any:
@@ -593,33 +606,36 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that a kill leaves either the old or the new file.
-
-    The file is readable by all (0644), like one written with ``open``; the
-    temporary file ``mkstemp`` makes would otherwise leave it 0600.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, 0o644)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _count_field(payload: Mapping[str, Any], key: str, lo: int, hi: int) -> int:
+    value = payload[key]
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"{key} = {short(value)} is outside {lo}..{hi}")
+    return value
 
 
-def _load_checkpoint(path: Path, problem: Problem[G], digest: str) -> _State[G]:
-    if not path.is_file():
+def _fitness_value(x: Any, what: str) -> float:
+    """A saved fitness: a finite number or the worst fitness (``-inf``), nothing else."""
+    if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+        raise ValueError(f"{what} {short(x)} is not a number")
+    value = _parse_float(x)
+    if math.isnan(value) or value == math.inf:
+        raise ValueError(f"{what} {short(x)} is not a fitness")
+    return value
+
+
+def _load_checkpoint(
+    path: Path, problem: Problem[G], digest: str, config: SteadyStateConfig | None = None
+) -> _State[G]:
+    """Read and validate a checkpoint as strictly as fresh input: its format, the run's
+    fingerprint, the content digest, then every count and length against ``config``.
+    The problem's own state (the fitness cache's journal) is restored last, once all
+    else is known good, so a refused checkpoint changes no file."""
+    if not path.exists():
         raise CheckpointError(f"no checkpoint to resume at {path}")
     try:
-        payload = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CheckpointError(f"checkpoint {path} is corrupt ({exc.__class__.__name__})") from None
+        payload = read_json_file(path, CHECKPOINT_MAX_BYTES, "checkpoint")
+    except ValueError as exc:
+        raise CheckpointError(str(exc)) from None
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path} is not a {CHECKPOINT_FORMAT} checkpoint")
     if payload.get("fingerprint") != digest:
@@ -627,34 +643,55 @@ def _load_checkpoint(path: Path, problem: Problem[G], digest: str) -> _State[G]:
             f"checkpoint {path} was made by a run with another config or seed; "
             "resume with the same options or start a new --out directory"
         )
+    edited = CheckpointError(f"checkpoint {path} was edited or damaged (its content digest differs)")
     try:
+        same = payload.get("content_sha256") == _content_digest(payload)
+    except (TypeError, ValueError, RecursionError):
+        same = False
+    if not same:
+        raise edited
+    try:
+        n = config.population_size if config is not None else len(payload["population"])
+        budget = config.evaluations if config is not None else 2**62
+        evaluations = _count_field(payload, "evaluations", n, budget)
+        since_improvement = _count_field(payload, "since_improvement", 0, evaluations)
+        reseeds = _count_field(payload, "reseeds", 0, evaluations)
+        for key in ("population", "fitness", "extras", "history"):
+            if not isinstance(payload[key], list):
+                raise ValueError(f"{key} is not a list")
+        if not len(payload["population"]) == len(payload["fitness"]) == len(payload["extras"]) == n:
+            raise ValueError(f"population, fitness and extras must each hold {n} entries")
+        if config is not None and len(payload["history"]) > evaluations // config.log_every + 1:
+            raise ValueError(f"{len(payload['history'])} history rows for {evaluations} evaluations")
         init_rng = np.random.default_rng()
         init_rng.bit_generator.state = payload["init_rng"]
         breed_rng = np.random.default_rng()
         breed_rng.bit_generator.state = payload["breed_rng"]
         population = [problem.decode(g) for g in payload["population"]]
-        fitness = np.array([_parse_float(f) for f in payload["fitness"]], dtype=float)
-        if len(population) != fitness.shape[0]:
-            raise ValueError("population and fitness differ in length")
+        fitness = np.array([_fitness_value(f, "fitness") for f in payload["fitness"]], dtype=float)
+        best_fitness = _fitness_value(payload["best_fitness"], "best_fitness")
+        if best_fitness < float(fitness.max()):
+            raise ValueError(f"best_fitness {best_fitness!r} is below the population's best")
         contestants = _Contestants.from_json(payload["select"], len(population))
-        loader = getattr(problem, "restore_state", None)
-        if loader is not None:
-            loader(path.parent, payload.get("problem_state"))
-        return _State(
+        state = _State(
             population=population,
             fitness=fitness,
             extras=[dict(e) for e in payload["extras"]],
-            evaluations=int(payload["evaluations"]),
+            evaluations=evaluations,
             best=problem.decode(payload["best"]),
-            best_fitness=_parse_float(payload["best_fitness"]),
+            best_fitness=best_fitness,
             best_extras=dict(payload["best_extras"]),
-            since_improvement=int(payload["since_improvement"]),
-            reseeds=int(payload["reseeds"]),
+            since_improvement=since_improvement,
+            reseeds=reseeds,
             history=[dict(r) for r in payload["history"]],
             row_counts=dict(payload["row_counts"]),
             init_rng=init_rng,
             breed_rng=breed_rng,
             contestants=contestants,
         )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"checkpoint {path} is corrupt: {exc}") from None
+        loader = getattr(problem, "restore_state", None)
+        if loader is not None:
+            loader(path.parent, payload.get("problem_state"))
+        return state
+    except (KeyError, TypeError, ValueError, OverflowError, RecursionError, IndexError) as exc:
+        raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 120)}") from None
