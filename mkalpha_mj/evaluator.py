@@ -136,6 +136,10 @@ class Evaluator:
         return self
 
     def __exit__(self, *exc: object) -> None:
+        if self._pool is not None and isinstance(exc[1], KeyboardInterrupt):
+            # interrupted (Ctrl-C, or SIGTERM through the CLI): stop the workers now
+            for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+                proc.terminate()
         self.close()
 
     def close(self) -> None:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import stat
 import tempfile
 from collections.abc import Callable, Iterator
@@ -53,12 +54,14 @@ SEED_MAX = 2**32 - 1
 MAZE_SEED_MAX = 2**31 - 1
 """Largest maze (arena) seed: labmaze takes a C ``int``."""
 _TMP_SUFFIX = ".tmp"
+_DECIMAL = re.compile(r"[+-]?[0-9]{1,30}")
+_LINE_BREAKS = frozenset("\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029")
+"""What ``str.splitlines`` splits on: none may reach a one-line message."""
 
 
 def short(value: Any, limit: int = ECHO_CHARS) -> str:
     """``value`` as text (``str``), cut to ``limit`` characters plus ``...``; one line."""
-    text = value if isinstance(value, str) else repr(value)
-    text = text.replace("\r", "\\r").replace("\n", "\\n")
+    text = repr(value)[1:-1] if isinstance(value, str) else repr(value)  # non-printables escaped
     return text if len(text) <= limit else text[:limit] + "..."
 
 
@@ -66,7 +69,7 @@ def one_line(message: str, *, token_limit: int = 120, total_limit: int = 500) ->
     """A message as one line, every word longer than ``token_limit`` cut (a path or a
     value echoed whole), and the whole cut to ``total_limit`` characters."""
     words = []
-    for word in message.replace("\r", " ").replace("\n", " ").split(" "):
+    for word in "".join(" " if ch in _LINE_BREAKS else ch for ch in message).split(" "):
         words.append(word if len(word) <= token_limit else word[: token_limit - 20] + "...")
     text = " ".join(words).strip()
     return text if len(text) <= total_limit else text[: total_limit - 3] + "..."
@@ -140,18 +143,16 @@ def read_json_file(path: str | os.PathLike[str], max_bytes: int, what: str) -> A
 
 # ------------------------------------------------------------------------ numbers
 def bounded_int(lo: int, hi: int) -> Callable[[str], int]:
-    """An ``argparse`` type: an integer in ``lo..hi`` (decimal, at most 30 characters).
+    """An ``argparse`` type: an integer in ``lo..hi`` (ASCII decimal digits, at most 30, and a sign).
 
     The error names the range and echoes at most :data:`ECHO_CHARS` characters.
     """
 
     def parse(text: str) -> int:
         value: int | None = None
-        if len(text) <= 30:
-            try:
-                value = int(text, 10)
-            except ValueError:
-                value = None
+        digits = text.strip()
+        if _DECIMAL.fullmatch(digits):  # not int()'s "1_000", "0x10" or non-ASCII digits
+            value = int(digits, 10)
         if value is None or not lo <= value <= hi:
             raise argparse.ArgumentTypeError(f"{short(text)} is not an integer in {lo}..{hi}")
         return value
@@ -198,6 +199,8 @@ def check_writable_output(
     shown = short(str(out), 80)
     if not str(path):
         raise ValueError("an empty output path")
+    if "\x00" in str(path):  # pathlib's exists() and is_dir() say False to it rather than fail
+        raise ValueError(f"output path {shown} holds a NUL byte")
     if suffix is not None and out.suffix.lower() != suffix:
         raise ValueError(f"output {shown} must end in {suffix}")
     try:

@@ -606,6 +606,9 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
+_DECODE_ERRORS = (KeyError, TypeError, ValueError, OverflowError, RecursionError, IndexError, AttributeError)
+
+
 def _count_field(payload: Mapping[str, Any], key: str, lo: int, hi: int) -> int:
     value = payload[key]
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
@@ -693,5 +696,5 @@ def _load_checkpoint(
         if loader is not None:
             loader(path.parent, payload.get("problem_state"))
         return state
-    except (KeyError, TypeError, ValueError, OverflowError, RecursionError, IndexError) as exc:
+    except _DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
         raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 120)}") from None
