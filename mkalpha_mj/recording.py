@@ -63,6 +63,7 @@ whole trajectory, collisions, rays) once more at the last generation, so the
 3D view shows it on the ``generation`` timeline too.
 """
 
+# ruff: noqa: E402 (rerun is imported after RUST_LOG is set, below)
 from __future__ import annotations
 
 import importlib.util
@@ -84,6 +85,11 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
+
+# rerun's own log lines (a full disk gives three) would break the one-line error contract;
+# its failures surface as exceptions, turned into one line here. RUST_LOG=warn shows them again.
+_USER_RUST_LOG = os.environ.get("RUST_LOG")
+os.environ.setdefault("RUST_LOG", "off")
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -227,14 +233,15 @@ def _stream(path: Path, blueprint: rrb.Blueprint, recording_id: str | None) -> r
     return rec
 
 
-def _close(rec: rr.RecordingStream, path: Path) -> None:
+def _close(rec: rr.RecordingStream, path: Path, shown: Path) -> None:
+    """Flush ``rec`` (writing to ``path``, a temporary name for ``shown``) and end it."""
     try:
         rec.flush(timeout_sec=60.0)
         rec.disconnect()
     except RuntimeError as exc:
-        raise OSError(f"rerun could not finish {path}: {one_line(str(exc), total_limit=200)}") from None
+        raise OSError(f"rerun could not write {shown}: {one_line(str(exc), total_limit=200)}") from None
     if not Path(path).is_file() or Path(path).stat().st_size == 0:
-        raise OSError(f"rerun did not write {path}")
+        raise OSError(f"rerun did not write {shown}")
 
 
 def _quat_xyzw(wxyz: np.ndarray) -> np.ndarray:
@@ -499,7 +506,7 @@ def write_episode(trace: EpisodeTrace, path: str | Path, recording_id: str | Non
         try:
             _log_episode(rec, trace)
         finally:
-            _close(rec, tmp)
+            _close(rec, tmp, out)
     return out
 
 
@@ -597,7 +604,7 @@ class EvolutionRecorder:
             return
         self._closed = True
         try:
-            _close(self._rec, self._tmp)
+            _close(self._rec, self._tmp, self.path)
         except BaseException as err:
             self._atomic.__exit__(type(err), err, err.__traceback__)
             raise
@@ -659,7 +666,7 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
 
 def _cli_env() -> dict[str, str]:
     env = dict(os.environ)
-    env.setdefault("RUST_LOG", "error")
+    env["RUST_LOG"] = _USER_RUST_LOG or "error"  # the CLI's own reports, not the SDK's "off"
     env["NO_COLOR"] = "1"
     return env
 

@@ -692,9 +692,12 @@ def _load_checkpoint(
             breed_rng=breed_rng,
             contestants=contestants,
         )
-        loader = getattr(problem, "restore_state", None)
-        if loader is not None:
-            loader(path.parent, payload.get("problem_state"))
-        return state
     except _DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
-        raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 120)}") from None
+        raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 160)}") from None
+    loader = getattr(problem, "restore_state", None)
+    if loader is not None:
+        try:
+            loader(path.parent, payload.get("problem_state"))
+        except _DECODE_ERRORS as exc:  # the journal names itself and its bad line
+            raise CheckpointError(str(exc)) from None
+    return state

@@ -1,0 +1,340 @@
+"""Kills, locks, full disks and resumed state (issue 16).
+
+Each test states the invariant it checks: worker processes never outlive the
+CLI (SIGKILL or SIGTERM), one run directory serves one process, a recording
+that cannot be finished leaves no file, and a resumed run trusts nothing its
+files say that fresh input could not say.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from mkalpha_mj import cli, safe_io
+from mkalpha_mj.evolve.steady_state import _content_digest
+from mkalpha_mj.lifecycle import lock_directory
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", "PYTHONHASHSEED": "0"}
+SMOKE = ["evolve", "gp", "--budget", "smoke", "--backend", "serial"]
+
+
+def run_cli(argv: list[str]) -> tuple[int, str]:
+    """``cli.main`` in-process: exit status and stderr."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = cli.main(argv)
+    return rc, err.getvalue()
+
+
+def _descendants(pid: int) -> set[int]:
+    """All live descendants of ``pid``, from /proc/<pid>/task/*/children."""
+    found: set[int] = set()
+    todo = [pid]
+    while todo:
+        p = todo.pop()
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            with contextlib.suppress(OSError):
+                for child in (task / "children").read_text().split():
+                    if int(child) not in found:
+                        found.add(int(child))
+                        todo.append(int(child))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished smoke run (serial backend)."""
+    out = tmp_path_factory.mktemp("hardening") / "base"
+    rc, err = run_cli(["-q", *SMOKE, "-o", str(out)])
+    assert rc == 0, err
+    return out
+
+
+# ---------------------------------------------------------------------- orphans
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_workers_die_with_the_cli(tmp_path: Path, sig: int) -> None:
+    """Killing `mkalpha evolve` with the process backend (SIGKILL or SIGTERM) leaves no
+    process behind within a few seconds: no worker, no resource tracker, nothing holding the
+    caller's pipes (communicate() returns); SIGTERM exits 143 with one stderr line."""
+    argv = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evolve", "gp", "--budget", "quick"]
+    argv += ["--backend", "process", "--workers", "2", "-o", str(tmp_path / "run")]
+    proc = subprocess.Popen(argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        kids: set[int] = set()
+        while time.monotonic() < deadline and proc.poll() is None:
+            kids = _descendants(proc.pid)
+            workers = [k for k in kids if b"spawn_main" in Path(f"/proc/{k}/cmdline").read_bytes()]
+            if len(workers) >= 2:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None and len(kids) >= 2, "the workers never started"
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=30)  # hangs if a survivor holds the pipes
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and any(_alive(k) for k in kids):
+            time.sleep(0.1)
+        assert not [k for k in kids if _alive(k)], "processes outlived the CLI"
+        if sig == signal.SIGTERM:
+            assert proc.returncode == 143
+            assert [ln for ln in err.decode().splitlines() if "mkalpha" in ln] == [
+                "mkalpha evolve: terminated"
+            ]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+# ------------------------------------------------------------------------- lock
+def test_a_run_directory_serves_one_process(tmp_path: Path) -> None:
+    """While one process holds a run directory, a second `evolve` on it is refused in one
+    line with exit 2, before writing anything; the lock creates no file."""
+    out = tmp_path / "run"
+    out.mkdir()
+    with lock_directory(out):
+        rc, err = run_cli(["-q", *SMOKE, "-o", str(out)])
+    assert rc == 2 and err.strip().splitlines() == [
+        f"mkalpha evolve: error: run directory {out} is in use by another mkalpha process"
+    ]
+    assert list(out.iterdir()) == []
+
+
+def test_lock_is_held_across_processes(tmp_path: Path) -> None:
+    """The lock is the kernel's (flock on the directory): another process cannot take it."""
+    code = (
+        "import sys; from mkalpha_mj.lifecycle import lock_directory\n"
+        "try:\n    with lock_directory(sys.argv[1]): print('got it')\n"
+        "except ValueError as e: print(e)\n"
+    )
+    with lock_directory(tmp_path):
+        res = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path)], env=ENV, capture_output=True, text=True, check=True
+        )
+    assert "in use by another mkalpha process" in res.stdout
+    res = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path)], env=ENV, capture_output=True, text=True, check=True
+    )
+    assert res.stdout.strip() == "got it"
+
+
+# -------------------------------------------------------------------- full disk
+def test_recording_on_a_full_disk_leaves_no_file(smoke_run: Path, tmp_path: Path) -> None:
+    """`mkalpha record` onto a 64 kB tmpfs: exit 2, one stderr line, and no .rrd (corrupt or
+    not) and no temporary file left; needs root to mount the tmpfs."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    disk = tmp_path / "full"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)], check=False)
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (a container without CAP_SYS_ADMIN)")
+    try:
+        rc, err = run_cli(
+            ["-q", "record", str(smoke_run / "best_controller.json"), "-o", str(disk / "r.rrd")]
+        )
+        assert rc == 2, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"mkalpha record: error: rerun could not write {disk}")
+        assert list(disk.iterdir()) == []
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+
+
+# ----------------------------------------------------------------------- resume
+def _copy(src: Path, dst: Path) -> Path:
+    import shutil
+
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_edited_checkpoint_is_refused(smoke_run: Path, tmp_path: Path) -> None:
+    """A checkpoint edited to best_fitness = 1e9 fails its content digest: refused in one line,
+    and the best controller's provenance keeps the true fitness."""
+    run = _copy(smoke_run, tmp_path / "run")
+    ckpt = run / "checkpoint" / "checkpoint.json"
+    data = json.loads(ckpt.read_text())
+    data["best_fitness"] = 1e9
+    ckpt.write_text(json.dumps(data))
+    before = (run / "best_controller.json").read_text()
+    rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(run), "--backend", "serial"])
+    assert rc == 2 and "edited or damaged" in err and len(err.strip().splitlines()) == 1
+    assert (run / "best_controller.json").read_text() == before
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("evaluations", -5, "evaluations = -5 is outside"),
+        ("since_improvement", -1, "since_improvement = -1"),
+        ("best_fitness", -1e6, "below the population's best"),
+        ("fitness", ["nan"] * 50, "is not a fitness"),
+    ],
+)
+def test_resigned_damage_is_refused(
+    smoke_run: Path, tmp_path: Path, key: str, value: object, message: str
+) -> None:
+    """Damage hidden by a recomputed digest is still refused: counts, lengths and fitness values
+    are checked against the run's config as strictly as fresh input."""
+    run = _copy(smoke_run, tmp_path / "run")
+    ckpt = run / "checkpoint" / "checkpoint.json"
+    data = json.loads(ckpt.read_text())
+    data[key] = value
+    data["content_sha256"] = _content_digest(data)
+    ckpt.write_text(json.dumps(data))
+    rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(run), "--backend", "serial"])
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize(
+    ("percept", "message"), [(999, "percept 999 is outside 0..15"), (-1, "percept -1 is outside")]
+)
+def test_journal_percepts_out_of_range_are_refused(
+    smoke_run: Path, tmp_path: Path, percept: int, message: str
+) -> None:
+    """A cache.jsonl percept out of 0..2^N-1 is one line naming the journal's line (not an
+    IndexError, nor "non-deterministic episode"), and the journal is left as it was."""
+    run = _copy(smoke_run, tmp_path / "run")
+    journal = run / "checkpoint" / "cache.jsonl"
+    lines = journal.read_text().splitlines()
+    first = json.loads(lines[0])
+    first[2][0] = percept
+    lines[0] = json.dumps(first)
+    journal.write_text("\n".join(lines) + "\n")
+    damaged = journal.read_bytes()
+    rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(run), "--backend", "serial"])
+    assert rc == 2 and message in err and "line 1" in err, err
+    assert journal.read_bytes() == damaged
+
+
+@pytest.mark.parametrize(
+    ("extra", "option"),
+    [
+        (["--seed", "99"], "--seed 99"),
+        (["--layout", "uniform"], "--layout uniform"),
+        (["--evaluations", "5000"], "--evaluations 5000"),
+        (["--budget", "quick"], "--budget quick"),
+        (["--no-relational"], "--no-relational given"),
+    ],
+)
+def test_resume_refuses_conflicting_options(smoke_run: Path, extra: list[str], option: str) -> None:
+    """`--resume DIR` with a run option that differs from the saved run's is refused in one
+    line naming the option and the saved value."""
+    rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(smoke_run), *extra])
+    assert rc == 2 and f"{option} conflicts with the saved run's" in err, err
+
+
+def test_resume_accepts_the_saved_values(smoke_run: Path, tmp_path: Path) -> None:
+    """Options equal to the saved ones, and execution options, are accepted on resume."""
+    run = _copy(smoke_run, tmp_path / "run")
+    rc, err = run_cli(
+        [
+            "-q",
+            "evolve",
+            "gp",
+            "--resume",
+            str(run),
+            "--seed",
+            "0",
+            "--budget",
+            "smoke",
+            "--backend",
+            "serial",
+        ]
+    )
+    assert rc == 0, err
+
+
+def test_resume_before_the_first_checkpoint_starts_afresh(smoke_run: Path, tmp_path: Path) -> None:
+    """A run killed before its first checkpoint (config.json only, leftover temporaries) resumes
+    by starting afresh from its saved config, ending exactly as the uninterrupted run; the
+    leftover `.checkpoint.json.*.tmp` files are removed."""
+    run = tmp_path / "run"
+    (run / "checkpoint").mkdir(parents=True)
+    (run / "config.json").write_text((smoke_run / "config.json").read_text())
+    leftover = run / "checkpoint" / ".checkpoint.json.x1y2z3.tmp"
+    leftover.write_text("{half a checkpoint")
+    rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(run), "--backend", "serial"])
+    assert rc == 0, err
+    assert not leftover.exists()
+    assert (run / "best_controller.json").read_text() == (smoke_run / "best_controller.json").read_text()
+    assert (run / "history.csv").read_text() == (smoke_run / "history.csv").read_text()
+
+
+def test_rejected_options_leave_no_files(tmp_path: Path) -> None:
+    """Options refused by any check (workers, seed, checkpoint interval, backend) leave the
+    output directory uncreated: config.json is written only after all validation."""
+    out = tmp_path / "ev"
+    for extra in (["--workers", "0"], ["--workers", "-1"], ["--seed", "-1"], ["--checkpoint-every", "0"]):
+        rc, _ = run_cli(["-q", *SMOKE, "-o", str(out), *extra])
+        assert rc == 2 and not out.exists()
+    rc, _ = run_cli(["-q", "evolve", "gp", "--budget", "smoke", "--backend", "gpu", "-o", str(out)])
+    assert rc == 2 and not out.exists()
+
+
+# --------------------------------------------------------------------- boundary
+def test_outputs_are_tested_by_creating(tmp_path: Path) -> None:
+    """An output is judged by creating a file, so /proc is unwritable even for root (os.access
+    says otherwise), a file on the way is named, and nothing is left behind."""
+    with pytest.raises(ValueError, match=r"cannot write /proc/x\.rrd"):
+        safe_io.check_writable_output("/proc/x.rrd")
+    (tmp_path / "f").write_text("")
+    with pytest.raises(ValueError, match=r"f is not a directory"):
+        safe_io.check_writable_output(tmp_path / "f" / "r.rrd")
+    assert safe_io.check_writable_output(tmp_path / "new" / "deeper", directory=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path: Path) -> None:
+    """A FIFO given as a file is refused at once (reading it would block forever)."""
+    fifo = tmp_path / "c.json"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="is not a regular file"):
+        safe_io.read_json_file(fifo, 1000, "controller file")
+
+
+def test_messages_cut_echoed_values() -> None:
+    """A 4,000-digit constant is echoed as its first 40 characters and '...'."""
+    rc, err = run_cli(["gp", "table", "1" * 4000])
+    assert rc == 2 and "1" * 40 + "..." in err and "1" * 41 not in err
+
+
+def test_busy_viewer_port_is_one_line(tmp_path: Path) -> None:
+    """`view --web` with the viewer's port taken is a one-line error, not rerun's warning."""
+    import socket
+
+    from mkalpha_mj import recording, trace
+
+    rrd = tmp_path / "r.rrd"
+    recording.write_episode(trace.record_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", 9876))
+        except OSError:
+            pytest.skip("port 9876 is already in use here")
+        s.listen()
+        rc, err = run_cli(["view", "--web", str(rrd)])
+    assert rc == 2 and err.strip().splitlines() == [
+        "mkalpha view: error: port 9876 on 127.0.0.1 is in use (another rerun viewer?); stop it and retry"
+    ]
