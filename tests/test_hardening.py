@@ -338,3 +338,40 @@ def test_busy_viewer_port_is_one_line(tmp_path: Path) -> None:
     assert rc == 2 and err.strip().splitlines() == [
         "mkalpha view: error: port 9876 on 127.0.0.1 is in use (another rerun viewer?); stop it and retry"
     ]
+
+
+def _listening(port: int) -> bool:
+    import socket
+
+    with socket.socket() as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_view_web_stops_its_viewer(tmp_path: Path, sig: int) -> None:
+    """SIGTERM (cleaned up like Ctrl-C) or SIGKILL (the viewer's parent-death signal) of
+    `mkalpha view --web` stops the viewer: ports 9090 and 9876 are free within seconds."""
+    from mkalpha_mj import recording, trace
+
+    if _listening(9090) or _listening(9876):
+        pytest.skip("a rerun viewer is already running here")
+    rrd = tmp_path / "r.rrd"
+    recording.write_episode(trace.record_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    argv = [sys.executable, "-m", "mkalpha_mj.cli", "view", "--web", str(rrd)]
+    proc = subprocess.Popen(argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not _listening(9090):
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.2)
+        assert _listening(9090), "the web viewer never listened"
+        os.kill(proc.pid, sig)
+        proc.communicate(timeout=30)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and (_listening(9090) or _listening(9876)):
+            time.sleep(0.2)
+        assert not _listening(9090) and not _listening(9876)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
