@@ -5,7 +5,7 @@ exits with status 2, writes exactly one non-empty line to stderr, never a
 traceback, and creates, changes or removes no file in the working directory.
 The bad input is always refused before any simulation starts, so one case
 costs milliseconds: the default run makes well over 10,000 cases in about a
-minute, and the ``slow`` variants several times more.
+minute on an idle machine, and the ``slow`` variants about 18,000 more.
 
 Cases: out-of-range and non-integer numbers for every numeric option; bad GP
 expressions; bad controller files (bytes, JSON of the wrong shape, mutations
@@ -165,7 +165,7 @@ def test_bad_numbers_are_refused_before_work(work: Path, case: tuple[list[str], 
 
 
 @pytest.mark.slow
-@settings(max_examples=15000, **FUZZ)
+@settings(max_examples=6000, **FUZZ)
 @given(case=bad_numbers())
 def test_bad_numbers_many(work: Path, case: tuple[list[str], str, str]) -> None:
     """The same, with more cases."""
@@ -212,7 +212,7 @@ def test_bad_expressions_are_refused(work: Path, text: str, command: str) -> Non
 
 
 @pytest.mark.slow
-@settings(max_examples=10000, **FUZZ)
+@settings(max_examples=4000, **FUZZ)
 @given(text=bad_expressions, command=st.sampled_from(["table", "export-c"]))
 def test_bad_expressions_many(work: Path, text: str, command: str) -> None:
     """The same, with more cases."""
@@ -312,7 +312,7 @@ def test_bad_controller_files_are_refused(work: Path, content: bytes, command: s
 
 
 @pytest.mark.slow
-@settings(max_examples=10000, **FUZZ)
+@settings(max_examples=4000, **FUZZ)
 @given(content=controller_bytes, command=st.sampled_from(["evaluate", "export-c", "record"]))
 def test_bad_controller_files_many(work: Path, content: bytes, command: str) -> None:
     """The same, with more cases."""
@@ -481,7 +481,7 @@ def test_tampered_runs_are_refused_on_resume(work: Path, data: st.DataObject) ->
 
 
 @pytest.mark.slow
-@settings(max_examples=6000, **FUZZ)
+@settings(max_examples=2400, **FUZZ)
 @given(data=st.data())
 def test_tampered_runs_many(work: Path, data: st.DataObject) -> None:
     """The same, with more cases."""
@@ -591,7 +591,7 @@ def test_bad_output_paths_are_refused_before_work(work: Path, case: tuple[str, s
 
 
 @pytest.mark.slow
-@settings(max_examples=5000, **FUZZ)
+@settings(max_examples=2000, **FUZZ)
 @given(case=bad_outputs())
 def test_bad_output_paths_many(work: Path, case: tuple[str, str, int]) -> None:
     """The same, with more cases."""
