@@ -28,7 +28,7 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -192,9 +192,33 @@ def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
         values["task"] = TaskConfig(**values["task"])
         values["robot"] = RobotConfig(**values["robot"])
         values["arena_config"] = ArenaConfig(**values["arena_config"])
-        return EvolutionConfig(**values)
+        config = EvolutionConfig(**values)
+        _check_field_types(config, EvolutionConfig(), "config")
+        return config
     except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
         raise ValueError(f"config.json is not an evolution config ({short(str(exc), 120)})") from None
+
+
+def _check_field_types(value: Any, default: Any, where: str) -> None:
+    """Every scalar field of a saved config has its default's type (an int where an int goes:
+    a config read from a file is checked as strictly as one built from options)."""
+    for f in fields(value):
+        got, want = getattr(value, f.name), getattr(default, f.name)
+        name = f"{where}.{f.name}"
+        if is_dataclass(want):
+            _check_field_types(got, want, name)
+        elif isinstance(want, bool):
+            ok = isinstance(got, bool)
+        elif isinstance(want, int):
+            ok = isinstance(got, int) and not isinstance(got, bool)
+        elif isinstance(want, float):
+            ok = isinstance(got, (int, float)) and not isinstance(got, bool) and got == got  # not NaN
+        elif isinstance(want, str):
+            ok = isinstance(got, str)
+        else:
+            continue
+        if not is_dataclass(want) and not ok:
+            raise ValueError(f"{name} = {short(got)} is not of type {type(want).__name__}")
 
 
 def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:
