@@ -6,7 +6,9 @@
   kernel for ``SIGKILL`` when the parent dies (``PR_SET_PDEATHSIG``); everywhere
   it then checks the parent is still the one expected (it may have died before
   the request), and a watchdog thread polls ``os.getppid`` as the portable
-  fallback.
+  fallback. (Linux sends the signal when the *thread* that started the child
+  ends: start worker pools from a thread that lives as long as they do, as the
+  CLI's main thread does.)
 * :func:`sigterm_as_interrupt`: while active, ``SIGTERM`` raises
   :class:`Terminated` (a ``KeyboardInterrupt``), so ``finally`` blocks and context
   managers run exactly as for Ctrl-C: worker pools shut down, viewers are killed,
