@@ -243,8 +243,8 @@ def test_cli_protocol_and_search_reach_the_run(tmp_path: Path) -> None:
     from mkalpha_mj.cli import main
 
     out = tmp_path / "run"
-    with pytest.raises(SystemExit):  # argparse refuses an unknown protocol before anything runs
-        main(["-q", "evolve", "gp", "--protocol", "fresh", "--out", str(out)])
+    # argparse refuses an unknown protocol before anything runs (exit 2)
+    assert main(["-q", "evolve", "gp", "--protocol", "fresh", "--out", str(out)]) == 2
     assert not out.exists()
     args = ["-q", "evolve", "gp", "--budget", "smoke", "--backend", "serial", "--out", str(out)]
     assert main([*args, "--protocol", "resampled", "--search", "strong", "--evaluations", "100"]) == 0

@@ -181,8 +181,8 @@ class ControllerProblem:
         """Rebuild the fitness cache from its journal, as it was at the checkpoint."""
         cache = self.evaluator.cache
         if cache is not None:
-            lines = int(state["cache_lines"]) if isinstance(state, dict) else 0
-            cache.attach_journal(directory / self.JOURNAL, keep_lines=lines)
+            lines = state.get("cache_lines", 0) if isinstance(state, dict) else 0
+            cache.attach_journal(directory / self.JOURNAL, keep_lines=lines, n_percepts=2**self.n_sensors)
         if self.resampling is not None and isinstance(state, dict) and "validation_log" in state:
             self.champion = None if state["champion"] is None else self.decode(state["champion"])
             self.champion_validation = float(state["champion_validation"])

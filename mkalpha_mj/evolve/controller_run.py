@@ -44,7 +44,7 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +55,7 @@ from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
 from mkalpha_mj.evolve.steady_state import (
+    CHECKPOINT_MAX_BYTES,
     CheckpointError,
     Progress,
     RunResult,
@@ -63,9 +64,11 @@ from mkalpha_mj.evolve.steady_state import (
     run,
 )
 from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
+from mkalpha_mj.safe_io import clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [
@@ -100,6 +103,24 @@ _ADDED_DEFAULTS: dict[str, Any] = {
 }
 """Fields added after results were committed: left out of ``config.json`` at these values,
 so an earlier run's file still matches its config (and its checkpoint's fingerprint)."""
+MAX_EVALUATIONS = 10**8
+MAX_RUNS = 10_000
+MAX_STEPS = 100_000
+CONFIG_MAX_BYTES = 1 << 20
+"""Largest ``config.json`` read on resume."""
+RESUME_OPTIONS = {
+    "kind": "kind",
+    "seed": "--seed",
+    "layout": "--layout",
+    "budget": "--budget",
+    "evaluations": "--evaluations",
+    "checkpoint_every": "--checkpoint-every",
+    "relational": "--no-relational",
+    "fidelity": "--fidelity",
+    "protocol": "--protocol",
+    "search": "--search",
+}
+"""What defines a run, by its command-line name: a resumed run keeps its saved values."""
 
 
 @dataclass(frozen=True)
@@ -175,6 +196,12 @@ class EvolutionConfig:
             raise ValueError(
                 f"validation_runs and validate_top must be positive, got {self.validation_runs} "
                 f"and {self.validate_top}"
+            )
+        if self.runs > MAX_RUNS or self.steps > MAX_STEPS or self.evaluations > MAX_EVALUATIONS:
+            raise ValueError(
+                f"runs, steps and evaluations must be at most {MAX_RUNS}, {MAX_STEPS} and "
+                f"{MAX_EVALUATIONS}, got {short(self.runs)}, {short(self.steps)} and "
+                f"{short(self.evaluations)}"
             )
         if self.evaluations < self.population:
             raise ValueError(
@@ -267,21 +294,88 @@ def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
         values["arena_config"] = ArenaConfig(**values["arena_config"])
         if "planar" in values:
             values["planar"] = PlanarConfig(**values["planar"])
-        return EvolutionConfig(**values)
-    except (KeyError, TypeError) as exc:
-        raise ValueError(f"config.json is not an evolution config ({exc})") from None
+        config = EvolutionConfig(**values)
+        _check_field_types(config, EvolutionConfig(), "config")
+        return config
+    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
+        raise ValueError(f"config.json is not an evolution config ({short(str(exc), 120)})") from None
+
+
+def _check_field_types(value: Any, default: Any, where: str) -> None:
+    """Every scalar field of a saved config has its default's type (an int where an int goes:
+    a config read from a file is checked as strictly as one built from options)."""
+    for f in fields(value):
+        got, want = getattr(value, f.name), getattr(default, f.name)
+        name = f"{where}.{f.name}"
+        if is_dataclass(want):
+            _check_field_types(got, want, name)
+        elif isinstance(want, bool):
+            ok = isinstance(got, bool)
+        elif isinstance(want, int):
+            ok = isinstance(got, int) and not isinstance(got, bool)
+        elif isinstance(want, float):
+            ok = isinstance(got, (int, float)) and not isinstance(got, bool) and got == got  # not NaN
+        elif isinstance(want, str):
+            ok = isinstance(got, str)
+        else:
+            continue
+        if not is_dataclass(want) and not ok:
+            raise ValueError(f"{name} = {short(got)} is not of type {type(want).__name__}")
 
 
 def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:
     """The config and seed of an existing run directory (for ``--resume``)."""
     path = Path(out_dir) / "config.json"
-    if not path.is_file():
+    if not path.exists():
         raise CheckpointError(f"no run to resume in {out_dir} (config.json is missing)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        return config_from_json(data["config"]), int(data["seed"])
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path} is corrupt or foreign: {exc}") from None
+        data = read_json_file(path, CONFIG_MAX_BYTES, "run config")
+        seed = data["seed"]
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed {short(seed)} is not a non-negative integer")
+        return config_from_json(data["config"]), seed
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path} is corrupt or foreign: {short(str(exc), 160)}") from None
+
+
+def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any]) -> EvolutionConfig:
+    """Refuse run options given with ``--resume`` that differ from the saved run's.
+
+    Args:
+        out_dir: The run directory.
+        given: The options the user gave, keyed as in :data:`RESUME_OPTIONS` (``layout``
+            as text; ``relational`` False for ``--no-relational``).
+
+    Returns:
+        The saved config.
+
+    Raises:
+        ValueError: One line naming the first conflicting option and the saved value.
+    """
+    config, seed = load_config(out_dir)
+    saved = {
+        "kind": config.kind,
+        "seed": seed,
+        "layout": config.layout,
+        "budget": config.budget,
+        "evaluations": config.evaluations,
+        "checkpoint_every": config.checkpoint_every,
+        "relational": config.gp.relational,
+        "fidelity": config.fidelity,
+        "protocol": config.protocol,
+        "search": config.search,
+    }
+    for name, value in given.items():
+        if name == "layout":
+            value = parse_layout(value).spec
+        if value != saved[name]:
+            option = RESUME_OPTIONS[name]
+            shown = "given" if name == "relational" else short(value)
+            raise ValueError(
+                f"--resume {short(str(out_dir), 80)}: {option} {shown} conflicts with the saved run's "
+                f"{short(saved[name])}; omit it or give the saved value"
+            )
+    return config
 
 
 @dataclass
@@ -383,6 +477,9 @@ def run_evolution(
 ) -> EvolutionResult:
     """Evolve a GP or NN controller and write the run's files.
 
+    Everything is validated before the first file is written (issue 16), and the run
+    directory is locked while the run works in it.
+
     Args:
         config: The run's settings (ignored on resume: the saved one is used).
         seed: Root seed (ignored on resume).
@@ -399,22 +496,63 @@ def run_evolution(
         live: A rerun gRPC url (``recording.live_url``) that receives the recording too, as
             it is written (needs ``record``).
     """
-
     out = Path(out_dir)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if live is not None and record is None:
+        raise ValueError("a live viewer needs a recording file (--record FILE.rrd)")
     if record is not None:
         from mkalpha_mj import recording
 
         recording.check_output(record)
     if resume:
         config, seed = load_config(out)
-    else:
-        if (out / "checkpoint" / "checkpoint.json").exists():
-            raise CheckpointError(
-                f"{out} already holds a run; use --resume to continue it or choose another --out"
-            )
-        out.mkdir(parents=True, exist_ok=True)
+    elif (out / "checkpoint" / "checkpoint.json").exists():
+        raise CheckpointError(
+            f"{out} already holds a run; use --resume to continue it or choose another --out"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
+    config.loop()  # its settings are checked here, before any file is written
+    scene = config.scene()
+    ev = Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
+    out.mkdir(parents=True, exist_ok=True)
+    with lock_directory(out), ev:
+        return _evolve(config, int(seed), out, resume, ev, progress, generation_fn, record, live)
+
+
+def _evolve(
+    config: EvolutionConfig,
+    seed: int,
+    out: Path,
+    resume: bool,
+    ev: Evaluator,
+    progress: Callable[[str], None] | None,
+    generation_fn: Callable[[dict[str, Any]], Any] | None,
+    record: str | Path | None,
+    live: str | None,
+) -> EvolutionResult:
+    import time
+
+    scene = ev.scene
+    layout = scene.sensor_layout
+    seeds = episode_seeds(seed, "fitness", 0, config.runs)
+    resampling = config.resampling(seed)
+    start = time.perf_counter()
+    cache = ev.cache
+    assert cache is not None
+    ckpt_dir = out / "checkpoint"
+    clean_leftover_temporaries(out)
+    clean_leftover_temporaries(ckpt_dir)
+    has_checkpoint = (ckpt_dir / "checkpoint.json").exists()
+    if not resume and has_checkpoint:  # another run got here first
+        raise CheckpointError(
+            f"{out} already holds a run; use --resume to continue it or choose another --out"
+        )
+    if resume and not has_checkpoint and progress is not None:
+        progress(f"evolve {config.kind}: no checkpoint in {out} yet; starting afresh from config.json")
+    resume = resume and has_checkpoint
+    if not resume:
         atomic_write_text(
             out / "config.json",
             json.dumps(
@@ -425,54 +563,23 @@ def run_evolution(
             )
             + "\n",
         )
-    if live is not None and record is None:
-        raise ValueError("a live viewer needs a recording file (--record FILE.rrd)")
+    problem: GPProblem | NNProblem
+    if config.kind == "gp":
+        problem = GPProblem(config.gp, ev, seeds, layout.n_sensors, resampling)
+    else:
+        problem = NNProblem(config.nn, ev, seeds, layout.n_sensors, resampling)
+    if not resume:
+        problem.start_journal(ckpt_dir)
     rec: Any = None
     if record is not None:
         from mkalpha_mj import recording
 
         rec = recording.EvolutionRecorder(record, name=f"evolve {config.kind}", live=live)
-        if resume:
-            saved = json.loads((out / "checkpoint" / "checkpoint.json").read_text(encoding="utf-8"))
-            for row in saved.get("history", []):
-                rec.log_generation(row)
     try:
-        return _evolve(
-            config, int(seed), out, resume, backend, workers, address, progress, generation_fn, rec
-        )
-    finally:
-        if rec is not None:
-            rec.close()
-
-
-def _evolve(
-    config: EvolutionConfig,
-    seed: int,
-    out: Path,
-    resume: bool,
-    backend: str,
-    workers: int | None,
-    address: str | None,
-    progress: Callable[[str], None] | None,
-    generation_fn: Callable[[dict[str, Any]], Any] | None,
-    rec: Any,
-) -> EvolutionResult:
-    import time
-
-    scene = config.scene()
-    layout = scene.sensor_layout
-    seeds = episode_seeds(seed, "fitness", 0, config.runs)
-    resampling = config.resampling(seed)
-    start = time.perf_counter()
-    cache = FitnessCache()
-    with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
-        problem: GPProblem | NNProblem
-        if config.kind == "gp":
-            problem = GPProblem(config.gp, ev, seeds, layout.n_sensors, resampling)
-        else:
-            problem = NNProblem(config.nn, ev, seeds, layout.n_sensors, resampling)
-        if not resume:
-            problem.start_journal(out / "checkpoint")
+        if rec is not None and resume:
+            saved = read_json_file(ckpt_dir / "checkpoint.json", CHECKPOINT_MAX_BYTES, "checkpoint")
+            for row in saved.get("history", []) if isinstance(saved, dict) else []:
+                rec.log_generation(row)
 
         def report(p: Progress) -> None:
             if progress is not None:
@@ -482,10 +589,7 @@ def _evolve(
                     f"cache {cache.hit_rate:.0%}"
                 )
 
-        rows_done: list[dict[str, Any]] = []
-
         def on_row(row: dict[str, Any]) -> None:
-            rows_done.append(row)
             if rec is not None:
                 rec.log_generation(row)
             if generation_fn is not None:
@@ -495,7 +599,7 @@ def _evolve(
             problem,
             config.loop(),
             seed,
-            checkpoint_dir=out / "checkpoint",
+            checkpoint_dir=ckpt_dir,
             resume=resume,
             fingerprint={"kind": config.kind, "config": config.to_json()},
             progress_fn=report,
@@ -512,36 +616,41 @@ def _evolve(
             extra_columns += ("count_refused_repeats",)
         simulated = ev.timing.episodes_simulated
         cache.close()
-    write_history(result.history, out / "history.csv", extra_columns)
-    provenance = {
-        "seed": int(seed),
-        "budget": config.budget,
-        "version": __version__,
-        "kind": config.kind,
-        "evaluations": result.evaluations,
-        "fitness": best_fitness,
-        "arena": config.arena,
-        "arena_seed": config.arena_seed,
-        "runs": config.runs,
-        "steps": config.steps,
-        "scene": scene.key,
-    }
-    if resampling is not None:
-        provenance.update(
-            protocol=config.protocol,
-            validation_fitness=problem.champion_validation,
-            training_fitness=problem.champion_training,
-            validation_runs=config.validation_runs,
-        )
-    if config.search != "paper":
-        provenance["search"] = config.search
-    if config.kind == "gp":
-        controller = Controller.from_tree(best, layout, provenance)
-    else:
-        controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
-    save_controller(controller, out / "best_controller.json")
-    if rec is not None:
-        _record_best(rec, config, int(seed), controller)
+        write_history(result.history, out / "history.csv", extra_columns)
+        provenance = {
+            "seed": int(seed),
+            "budget": config.budget,
+            "version": __version__,
+            "kind": config.kind,
+            "evaluations": result.evaluations,
+            "fitness": best_fitness,
+            "arena": config.arena,
+            "arena_seed": config.arena_seed,
+            "runs": config.runs,
+            "steps": config.steps,
+            "scene": scene.key,
+        }
+        if resampling is not None:
+            provenance.update(
+                protocol=config.protocol,
+                validation_fitness=problem.champion_validation,
+                training_fitness=problem.champion_training,
+                validation_runs=config.validation_runs,
+            )
+        if config.search != "paper":
+            provenance["search"] = config.search
+        if config.fidelity != "wheeled":
+            provenance["fidelity"] = config.fidelity
+        if config.kind == "gp":
+            controller = Controller.from_tree(best, layout, provenance)
+        else:
+            controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+        save_controller(controller, out / "best_controller.json")
+        if rec is not None:
+            _record_best(rec, config, int(seed), controller)
+    finally:
+        if rec is not None:
+            rec.close()
     return EvolutionResult(
         controller=controller,
         fitness=best_fitness,
@@ -553,3 +662,5 @@ def _evolve(
         wall_s=time.perf_counter() - start,
         resumed_from=result.resumed_from,
     )
+
+
