@@ -95,11 +95,12 @@ def controllers(budget: str, logs: Path = LOGS) -> pd.DataFrame:
             continue
         spec = Scene(layout=layout).layout
         for path in sorted(logs.rglob("best_controller.json")):
-            if "budget_" in str(path) or path.parts[1] == "demo":
+            rel = path.relative_to(logs)
+            if "budget_" in str(rel) or rel.parts[0] in ("demo", "fidelity"):
                 continue
             c = load_controller(path)
             if c.layout.spec == spec:
-                rows.append({"arm": arm, "name": str(path.parent), "source": c.kind, "table": c.table})
+                rows.append({"arm": arm, "name": str(rel.parent), "source": c.kind, "table": c.table})
     frame = pd.DataFrame(rows)
     frame["table"] = frame["table"].map(lambda t: "".join(str(int(c)) for c in t))
     return frame.drop_duplicates(subset=["arm", "table"]).reset_index(drop=True)
