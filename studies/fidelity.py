@@ -221,6 +221,11 @@ def _figure(frame: pd.DataFrame, out: Path, fmt: str) -> Path:
     return path
 
 
+def args_backend(cfg: dict[str, Any]) -> str:
+    """How the parts were run, for the cost section."""
+    return f"backend {cfg.get('backend', 'process')}, {cfg.get('workers') or 'all'} workers"
+
+
 def _fmt(x: float, digits: int = 2) -> str:
     return "n/a" if x != x else f"{x:.{digits}f}"
 
@@ -394,6 +399,13 @@ def _summary(
             ),
             "",
         ]
+    lines += [
+        f"The parts of this study took {timing['wall_s'].sum():.0f} s of wall time in all "
+        f"({args_backend(cfg)}). Each part was timed alone, but on a shared 2-core machine at "
+        "different moments: read these rates as indications; `mkalpha bench` measures the "
+        "fidelities side by side.",
+        "",
+    ]
     t = timing.groupby(["arena", "fidelity"])[["episodes", "wall_s"]].sum().reset_index()
     t["episodes_per_s"] = t["episodes"] / t["wall_s"]
     rows = [
@@ -430,7 +442,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parts = args.out / "parts"
     parts.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    cfg = BUDGETS[args.budget]
+    cfg = {**BUDGETS[args.budget], "backend": args.backend, "workers": args.workers}
     ctl = controllers(args.budget, args.logs)
     frames, timing = [], []
     for arena in args.arenas:
