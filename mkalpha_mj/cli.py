@@ -120,10 +120,6 @@ def _progress(enabled: bool) -> Callable[[str], None]:
     return printer
 
 
-def _print_json(obj: Any) -> None:
-    print(json.dumps(obj, indent=2, sort_keys=True, default=str))
-
-
 # ----------------------------------------------------------------- registration
 # Each _add_* function registers one command. Keep handlers thin: parse, call
 # the library, print or write.
