@@ -105,6 +105,14 @@ STUDIES: tuple[Study, ...] = (
         "comparably good strategy only 40 to 60 minutes after training starts, the offline GP "
         "converges much faster, and the converged on-line controller keeps only a small advantage.",
     ),
+    Study(
+        "fidelity",
+        "The planar fidelity against the wheeled model (ours, issue 12; not a claim of the paper)",
+        "(Not in the paper.) A planar rigid-body model of MKalpha, about 3x cheaper than the wheeled "
+        "one, ranks controllers as the wheeled model does: fitness rank correlation >= 0.9 in the maze "
+        "on the same episodes, with the wheeled retest on other episodes as the ceiling.",
+        ("fidelity.png",),
+    ),
 )
 
 BENCH_CLAIM = (
