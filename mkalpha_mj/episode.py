@@ -55,6 +55,7 @@ __all__ = [
     "command_increments",
     "draw_episode",
     "failed_fitness",
+    "motion_metrics",
     "percept_number",
     "substeps",
     "wheel_increments",
@@ -291,6 +292,8 @@ class EpisodeMetrics:
         commands: (decisions,) commands executed (after actuator noise).
         percepts: (decisions,) noisy percept numbers the controller saw.
         collision_steps: Decision indices at which a collision started.
+        in_contact: (decisions,) whether the bumper was in a collision (touching, not yet
+            released) at the end of each decision.
     """
 
     seed: int
@@ -307,6 +310,7 @@ class EpisodeMetrics:
     commands: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     percepts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     collision_steps: tuple[int, ...] = ()
+    in_contact: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def summary(self) -> dict[str, float | int | bool]:
         """The scalar metrics as a flat dict (one table row)."""
@@ -321,6 +325,43 @@ class EpisodeMetrics:
             "fitness": self.fitness,
             "failed": self.failed,
         }
+
+
+def motion_metrics(m: EpisodeMetrics, task: TaskConfig) -> dict[str, float | int]:
+    """The movement-normalised metrics of one fully recorded episode (issue 13, item 3).
+
+    The paper's area counts every cell the robot's centre ends a decision in, and
+    collisions per minute reward a robot pinned to a wall; these put both beside
+    how the robot moved:
+
+    * ``forward_area_cells``: distinct cells in which the robot ends a decision whose
+      executed command was forward (a robot that explores by backing up scores low);
+    * ``contact_share``: share of decisions that end with the bumper in a collision;
+    * ``path_m``: distance the centre travelled, summed over decisions;
+    * ``collisions_per_100_cells``: ``100 * collisions / area_cells`` (``area_cells`` is
+      at least 1 once a decision is made);
+    * ``collisions_per_m``: collisions per metre travelled, the path floored at one
+      step (``task.step_m``) so that a robot that never moves is not divided by zero.
+
+    Args:
+        m: An episode run with ``full=True`` (trajectory, commands, in-contact flags).
+        task: Its task settings (cell size, step).
+    """
+    d = int(m.decisions)
+    if m.trajectory.shape[0] != d + 1 or m.commands.shape[0] != d or m.in_contact.shape[0] != d:
+        raise ValueError("motion_metrics needs an episode recorded in full (trajectory, commands, contact)")
+    xy = m.trajectory[:, :2]
+    steps = np.hypot(*np.diff(xy, axis=0).T) if d else np.zeros(0)
+    ends = zip(xy[1:].tolist(), m.commands.tolist(), strict=True)
+    forward = {cell_of(x, y, task.cell_m) for (x, y), c in ends if c == 0}
+    path = float(steps.sum())
+    return {
+        "forward_area_cells": len(forward),
+        "contact_share": float(np.mean(m.in_contact)) if d else 0.0,
+        "path_m": path,
+        "collisions_per_100_cells": 100.0 * m.collisions / max(1, m.area_cells),
+        "collisions_per_m": m.collisions / max(path, task.step_m),
+    }
 
 
 def cell_of(x: float, y: float, cell_m: float) -> tuple[int, int]:

@@ -235,6 +235,7 @@ class Simulator:
         poses = np.empty((decisions + 1, 6)) if full else None
         commands = np.empty(decisions, dtype=np.int64) if full else None
         percepts = np.empty(decisions, dtype=np.int64) if full else None
+        contact = np.empty(decisions, dtype=bool) if full else None
         onsets: list[int] = []
 
         sd = d.sensordata.tolist()
@@ -287,6 +288,8 @@ class Simulator:
             sd = d.sensordata.tolist()
             if tracker.update(sd[cadr], sd[cadr + 1]):
                 onsets.append(t)
+            if contact is not None:
+                contact[t] = tracker.in_contact
             q = d.qpos.tolist()
             cells.add(cell_of(q[qa], q[qa + 1], cell_m))
             if poses is not None:
@@ -314,6 +317,7 @@ class Simulator:
             commands=commands if commands is not None else np.zeros(0, dtype=np.int64),
             percepts=percepts if percepts is not None else np.zeros(0, dtype=np.int64),
             collision_steps=tuple(onsets),
+            in_contact=contact if contact is not None else np.zeros(0, dtype=bool),
         )
 
     def result(self, table: Sequence[int], seed: int) -> EpisodeResult:

@@ -215,6 +215,7 @@ class Explore(base.Task):
         self._commands: list[int] = []
         self._percepts: list[int] = []
         self._collision_steps: list[int] = []
+        self._in_contact: list[bool] = []
         self._poses = [physics.raw_pose()]
         self._percept = self._noisy_percept(physics)
 
@@ -276,6 +277,7 @@ class Explore(base.Task):
         onset = self._tracker.update(found, dist)
         if onset:
             self._collision_steps.append(self._t - 1)
+        self._in_contact.append(self._tracker.in_contact)
         pose = physics.raw_pose()
         self._poses.append(pose)
         cell = cell_of(pose[0], pose[1], self.config.cell_m)
@@ -320,6 +322,7 @@ class Explore(base.Task):
             commands=np.asarray(self._commands, dtype=np.int64),
             percepts=np.asarray(self._percepts, dtype=np.int64),
             collision_steps=tuple(self._collision_steps),
+            in_contact=np.asarray(self._in_contact, dtype=bool),
         )
 
 

@@ -40,6 +40,7 @@ def test_fast_path_equals_the_dm_control_task(arena: str, fidelity: str) -> None
         np.testing.assert_array_equal(slow.commands, fast.commands)
         np.testing.assert_array_equal(slow.percepts, fast.percepts)
         assert slow.collision_steps == fast.collision_steps
+        np.testing.assert_array_equal(slow.in_contact, fast.in_contact)
         assert slow.consulted == fast.consulted
 
 
