@@ -656,6 +656,7 @@ def _cmd_climb(args: argparse.Namespace) -> int:
         evaluations=args.evaluations,
         random_starts=not args.no_random_starts,
         checkpoint_every=args.checkpoint_every,
+        fidelity=args.fidelity,
     )
     result = run_climb(
         config,

@@ -201,3 +201,19 @@ def test_a_directory_of_bests_gives_every_best_of_the_layout() -> None:
     assert (str(COMMITTED), load_controller(COMMITTED).table) in starts
     with pytest.raises(ValueError, match=r"no best_controller\.json for layout"):
         start_tables("100000000000001", [runs], hand=False)
+
+
+def test_planar_climb_through_the_cli_and_the_batch_backend(tmp_path: Path) -> None:
+    """`evolve climb --fidelity planar` climbs in the planar fidelity: config.json says so, and
+    the serial and batch backends end on the same table and fitness."""
+    results = []
+    for backend in ("serial", "batch"):
+        out = tmp_path / backend
+        argv = ["-q", "evolve", "climb", "--budget", "smoke", "--fidelity", "planar", "--evaluations", "60"]
+        assert main([*argv, "--backend", backend, "--out", str(out)]) == 0
+        saved = json.loads((out / "config.json").read_text())
+        assert saved["config"]["fidelity"] == "planar"
+        best = load_controller(out / "best_controller.json")
+        results.append((best.table, best.provenance.get("fitness")))
+    assert results[0] == results[1]
+    assert ClimbConfig(fidelity="planar").scene().fidelity == "planar"

@@ -55,6 +55,7 @@ from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import Evaluator, Scene
+from mkalpha_mj.safe_io import read_json_file, short
 
 __all__ = [
     "Climb",
@@ -110,6 +111,7 @@ class ClimbConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     arena_config: ArenaConfig = field(default_factory=ArenaConfig)
+    fidelity: str = "wheeled"
 
     def __post_init__(self) -> None:
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
@@ -134,11 +136,19 @@ class ClimbConfig:
 
     def scene(self) -> Scene:
         """The scene every training episode runs in."""
-        return Scene(self.layout, self.arena, self.arena_seed, self.task, self.robot, self.arena_config)
+        return Scene(
+            self.layout,
+            self.arena,
+            self.arena_seed,
+            self.task,
+            self.robot,
+            self.arena_config,
+            fidelity=self.fidelity,
+        )
 
     def to_json(self) -> dict[str, Any]:
         """The whole config as JSON-ready data."""
-        return asdict(self)
+        return {**asdict(self), "robot": self.robot.to_json()}
 
 
 @dataclass(frozen=True)
@@ -529,15 +539,15 @@ def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[
     if not path.is_file():
         raise CheckpointError(f"no climb to resume in {out_dir} (config.json is missing)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = read_json_file(path, 1 << 20, "climb config")
         values = dict(data["config"])
         values["task"] = TaskConfig(**values["task"])
         values["robot"] = RobotConfig(**values["robot"])
         values["arena_config"] = ArenaConfig(**values["arena_config"])
         starts = [(str(label), tuple(int(c) for c in table)) for label, table in data["starts"]]
         return ClimbConfig(**values), int(data["seed"]), starts
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path} is corrupt or not a climb's: {exc}") from None
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise CheckpointError(f"{path} is corrupt or not a climb's: {short(str(exc), 120)}") from None
 
 
 def start_tables(
