@@ -32,6 +32,7 @@ import numpy as np
 
 from mkalpha_mj.episode import wheel_increments
 from mkalpha_mj.mjcf import apply_placement
+from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.simulator import EpisodeResult, Simulator
 
 __all__ = ["BatchRunner"]
@@ -118,8 +119,7 @@ class BatchRunner:
         planar = scene.planar_config
         step, per_deg = wheel_increments(task, robot)
         if planar is not None:
-            step = planar.step_scale * task.step_m
-            per_deg = planar.turn_scale * math.pi / 180.0
+            step, per_deg = planar_increments(planar, task.step_m)
             ax, ay, ath = index.planar_actuators
         else:
             wl, wr = index.wheel_qpos_adr

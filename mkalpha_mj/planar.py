@@ -55,6 +55,7 @@ __all__ = [
     "PLANAR_JOINTS",
     "PlanarConfig",
     "add_planar_robot",
+    "planar_increments",
     "set_contact_times",
     "tune_planar_servos",
 ]
@@ -106,6 +107,14 @@ class PlanarConfig:
 
 
 _MAY_BE_ZERO = ("timeconst_s", "contact_timeconst_s", "lateral_damping")
+
+def planar_increments(planar: PlanarConfig, step_m: float) -> tuple[float, float]:
+    """The planar primitives' target increments: ``(step, per_deg)``, a forward or backward step
+    moving the (x, y) target by ``step`` metres along the heading, a turn of ``a`` drawn degrees
+    moving the yaw target by ``a * per_deg`` radians (the engine, the task and the batch backend
+    all drive the chassis with these)."""
+    return planar.step_scale * step_m, planar.turn_scale * math.pi / 180.0
+
 
 def add_planar_robot(
     spec: mujoco.MjSpec, layout: SensorLayout, robot: object, planar: PlanarConfig

@@ -42,7 +42,7 @@ from mkalpha_mj.episode import (
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import RobotConfig, apply_placement, build_model, step_decision
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig
+from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 
 __all__ = ["METRIC_COLUMNS", "EpisodeResult", "Scene", "Simulator"]
 
@@ -205,8 +205,7 @@ class Simulator:
         step, per_deg = wheel_increments(task, robot)
         planar = self.scene.planar_config
         if planar is not None:  # the planar chassis: x, y, yaw servos (mkalpha_mj.planar)
-            step = planar.step_scale * task.step_m
-            per_deg = planar.turn_scale * math.pi / 180.0
+            step, per_deg = planar_increments(planar, task.step_m)
             ax, ay, ath = index.planar_actuators
         lo, hi = task.min_range_m, robot.sensor_cutoff_m
         radr = index.range_adr

@@ -77,7 +77,7 @@ from mkalpha_mj.mjcf import (
     scene_spec,
     step_decision,
 )
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig
+from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "get_model", "load"]
@@ -171,8 +171,7 @@ class Explore(base.Task):
         self.planar = planar
         self._step, self._per_deg = wheel_increments(self.config, self.robot)
         if planar is not None:  # the planar chassis' increments (mkalpha_mj.planar)
-            self._step = planar.step_scale * self.config.step_m
-            self._per_deg = planar.turn_scale * math.pi / 180.0
+            self._step, self._per_deg = planar_increments(planar, self.config.step_m)
         self._next_episode = 0
         self._draws: EpisodeDraws | None = None
         self._percept = 0  # before the first reset (dm-control reads a spec from an observation)
