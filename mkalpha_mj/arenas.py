@@ -39,6 +39,7 @@ __all__ = [
     "build_arena",
     "clearance_map",
     "moving_positions",
+    "open_floor",
     "place_episode",
 ]
 
@@ -296,6 +297,21 @@ def polygon_distance(points: np.ndarray, polygon: Sequence[tuple[float, float]])
 
 
 # ----------------------------------------------------------------------------- builders
+def open_floor() -> Arena:
+    """A wall-less 6 x 6 m floor, for measuring the motion primitives with nothing in the way."""
+    return Arena(
+        "box",
+        0,
+        ArenaConfig(),
+        (-3.0, -3.0, 3.0, 3.0),
+        (),
+        (),
+        (),
+        ((-3, -3, 3, 3),),
+        ((-3.0, -3.0), (3.0, -3.0), (3.0, 3.0), (-3.0, 3.0)),
+    )
+
+
 def build_arena(name: str, seed: int = 0, config: ArenaConfig | None = None) -> Arena:
     """Build an arena's geometry.
 

@@ -89,6 +89,21 @@ class Scene:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
         substeps(self.task, self.robot, self.timestep_s)
 
+    @classmethod
+    def of(cls, config: Any) -> Scene:
+        """The scene of a run config that holds the scene's fields (``EvolutionConfig``,
+        ``ClimbConfig``; one without ``planar`` settings gets the defaults)."""
+        return cls(
+            config.layout,
+            config.arena,
+            config.arena_seed,
+            config.task,
+            config.robot,
+            config.arena_config,
+            fidelity=config.fidelity,
+            planar=getattr(config, "planar", PlanarConfig()),
+        )
+
     @property
     def planar_config(self) -> PlanarConfig | None:
         """The planar settings when the fidelity is ``planar``, else ``None``."""

@@ -35,7 +35,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import Arena, build_arena, open_floor
 from mkalpha_mj.episode import TaskConfig, draw_episode, substeps, wheel_increments, yaw_of
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import RobotConfig, SceneIndex, apply_placement, build_model, step_decision
@@ -125,21 +125,6 @@ def _model(layout: SensorLayout, arena: Arena, v: Variant) -> tuple[mujoco.MjMod
 
 
 # ------------------------------------------------------------------ measurements
-def open_arena() -> Arena:
-    """A wall-less 6 x 6 m floor: the primitives with nothing in the way (as tests/test_tasks.py)."""
-    return Arena(
-        "box",
-        0,
-        ArenaConfig(),
-        (-3.0, -3.0, 3.0, 3.0),
-        (),
-        (),
-        (),
-        ((-3, -3, 3, 3),),
-        ((-3.0, -3.0), (3.0, -3.0), (3.0, 3.0), (-3.0, 3.0)),
-    )
-
-
 def _decision_moves(n: int, seed: int) -> list[list[float]]:
     return np.random.default_rng(seed).uniform(-1.5, 1.5, size=(n, 2)).tolist()
 
@@ -251,7 +236,7 @@ def accuracy(v: Variant, commands: int = 300, rest_trials: int = 6, seed: int = 
     n_sub = substeps(task, robot)
     step, per_deg = wheel_increments(task, robot)
     layout = parse_layout(LAYOUT)
-    floor = open_arena()
+    floor = open_floor()
     model, index = _model(layout, floor, v)
     data = mujoco.MjData(model)
     warnings = 0

@@ -8,26 +8,11 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import tasks
-from mkalpha_mj.arenas import Arena, ArenaConfig, EpisodePlacement
+from mkalpha_mj.arenas import EpisodePlacement, open_floor
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME
 
 SHORT = TaskConfig(decisions=40)
-
-
-def _open_arena() -> Arena:
-    """A wall-less floor: the motion primitives measured with nothing in the way."""
-    return Arena(
-        "box",
-        0,
-        ArenaConfig(),
-        (-3.0, -3.0, 3.0, 3.0),
-        (),
-        (),
-        (),
-        ((-3, -3, 3, 3),),
-        ((-3.0, -3.0), (3.0, -3.0), (3.0, 3.0), (-3.0, 3.0)),
-    )
 
 
 @pytest.mark.parametrize("arena", ["maze", "box", "complex"])
@@ -101,7 +86,7 @@ def test_an_episode_lasts_its_decisions_and_returns_its_fitness() -> None:
 
 
 def _env_at_rest(config: TaskConfig) -> tuple[object, tasks.Explore]:
-    env = tasks.explore(arena=_open_arena(), seed=0, task_config=config.noiseless())
+    env = tasks.explore(arena=open_floor(), seed=0, task_config=config.noiseless())
     env.reset()
     return env, env.task
 
@@ -280,7 +265,7 @@ def test_ranges_read_the_cutoff_when_nothing_is_in_range() -> None:
     """Where a rangefinder sees nothing within its cutoff (MuJoCo: -cutoff with nothing beyond,
     +cutoff with a surface beyond), the observation reads the cutoff, one value; elsewhere it
     reads the distance itself."""
-    env = tasks.explore(arena=_open_arena(), seed=0, task_config=SHORT)
+    env = tasks.explore(arena=open_floor(), seed=0, task_config=SHORT)
     ts = env.reset()
     raw = env.physics.ranges()
     assert np.all(raw < 0)  # an open floor: nothing anywhere

@@ -240,16 +240,7 @@ class EvolutionConfig:
 
     def scene(self) -> Scene:
         """The scene every fitness episode runs in."""
-        return Scene(
-            self.layout,
-            self.arena,
-            self.arena_seed,
-            self.task,
-            self.robot,
-            self.arena_config,
-            fidelity=self.fidelity,
-            planar=self.planar,
-        )
+        return Scene.of(self)
 
     def loop(self) -> SteadyStateConfig:
         """The steady-state loop's settings."""

@@ -136,15 +136,7 @@ class ClimbConfig:
 
     def scene(self) -> Scene:
         """The scene every training episode runs in."""
-        return Scene(
-            self.layout,
-            self.arena,
-            self.arena_seed,
-            self.task,
-            self.robot,
-            self.arena_config,
-            fidelity=self.fidelity,
-        )
+        return Scene.of(self)
 
     def to_json(self) -> dict[str, Any]:
         """The whole config as JSON-ready data."""
