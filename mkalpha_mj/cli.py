@@ -546,7 +546,7 @@ def _add_evolve(sub: Any) -> None:
     )
     p.add_argument(
         "--budget",
-        choices=["smoke", "quick", "paper"],
+        choices=["smoke", "quick", "scale", "paper"],
         default="quick",
         help="smoke (seconds), quick (minutes), paper (50,000 evaluations)",
     )

@@ -89,7 +89,7 @@ FIGURE_DPI = 100
 FIGURE_FORMATS = ("png", "svg", "pdf")
 """Formats a study can write its figures in (``--format``; png by default)."""
 
-BUDGET_ORDER = ("smoke", "quick", "paper")
+BUDGET_ORDER = ("smoke", "quick", "scale", "paper")
 """Budget presets from the smallest to the largest."""
 
 
@@ -443,7 +443,7 @@ def study_parser(
     ap.add_argument(
         "--budget",
         default="quick",
-        choices=["smoke", "quick", "paper"],
+        choices=["smoke", "quick", "scale", "paper"],
         help="run sizes: smoke (seconds, for tests), quick (minutes), paper (the paper's)",
     )
     ap.add_argument("--seeds", type=int, default=3, help=seeds_help)

@@ -86,8 +86,11 @@ GENERATION = 50  # evaluations per generation equivalent (the population of Tabl
 BUDGETS: dict[str, dict[str, int]] = {
     "smoke": {"evaluations": 150, "runs": 2, "steps": 60, "checkpoint_every": 50},
     "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
+    "scale": {"evaluations": 10_000, "runs": 10, "steps": 600},
     "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
 }
+"""Evaluation budgets: ``scale`` is 200 generation equivalents (issue 13's floor for a claim), ``paper``
+Table 3's 1000."""
 PROTOCOLS = ("paper", "resampled")
 SEARCHES = ("paper", "strong")
 STRONG_POPULATION = 100
@@ -184,7 +187,7 @@ class EvolutionConfig:
         if self.kind not in KINDS:
             raise ValueError(f"unknown controller kind {self.kind!r}; choose gp or nn")
         if self.budget not in (*BUDGETS, "custom"):
-            raise ValueError(f"unknown budget {self.budget!r}; choose smoke, quick or paper")
+            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if self.runs < 1 or self.steps < 1:
             raise ValueError(f"runs and steps must be positive, got {self.runs} and {self.steps}")
@@ -224,7 +227,7 @@ class EvolutionConfig:
     def preset(cls, kind: str, budget: str, search: str = "paper", **overrides: Any) -> EvolutionConfig:
         """A budget preset, with the ``search`` settings (``paper`` or ``strong``), any field overridden."""
         if budget not in BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose smoke, quick or paper")
+            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; choose {' or '.join(SEARCHES)}")
         values: dict[str, Any] = {"kind": kind, "budget": budget, "search": search, **BUDGETS[budget]}

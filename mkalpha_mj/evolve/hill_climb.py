@@ -71,6 +71,7 @@ __all__ = [
 CLIMB_BUDGETS: dict[str, dict[str, int]] = {
     "smoke": {"evaluations": 150, "runs": 2, "steps": 60},
     "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
+    "scale": {"evaluations": 10_000, "runs": 10, "steps": 600},
     "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
 }
 """The evolution budgets (:data:`mkalpha_mj.evolve.controller_run.BUDGETS`), so a climb and a GP
@@ -115,7 +116,7 @@ class ClimbConfig:
 
     def __post_init__(self) -> None:
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
-            raise ValueError(f"unknown budget {self.budget!r}; choose smoke, quick or paper")
+            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
         object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if min(self.evaluations, self.runs, self.steps, self.batch_size, self.checkpoint_every) < 1:
             raise ValueError(
@@ -129,7 +130,7 @@ class ClimbConfig:
     def preset(cls, budget: str, **overrides: Any) -> ClimbConfig:
         """A budget preset with any field overridden."""
         if budget not in CLIMB_BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose smoke, quick or paper")
+            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
         values: dict[str, Any] = {"budget": budget, **CLIMB_BUDGETS[budget]}
         values.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**values)
