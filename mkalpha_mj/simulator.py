@@ -18,6 +18,7 @@ never averaged in silently.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from collections.abc import Sequence
@@ -114,9 +115,10 @@ class Scene:
         """The MuJoCo timestep of this fidelity."""
         return self.planar.timestep_s if self.fidelity == "planar" else self.robot.timestep_s
 
-    @property
+    @functools.cached_property
     def key(self) -> str:
-        """A digest of the whole scene: the cache and the workers key on it.
+        """A digest of the whole scene: the cache and the workers key on it (computed once: the
+        scene is frozen, and the evaluator asks for it per evaluation).
 
         A wheeled scene's key is what it was before fidelities existed (committed
         provenance records it): robot fields added since are left out at their
