@@ -124,7 +124,61 @@ def _lives(col: str, a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarra
     return read
 
 
+def _scale(a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+    def read(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+        return paired_by(df[df["budget"].astype(str) == "scale"], "test_fitness", "arm", a, b)
+
+    return read
+
+
+_SCALE_METRIC = (
+    "fitness of each seed's best on 100 unseen maze episodes, planar fidelity (`final.csv` "
+    "test_fitness, budget scale: 200 GE)"
+)
+
 CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "layout_scale",
+        "conclusive",
+        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
+        "10 seeds at 200 GE",
+        "better, shown over 1000 GE (no number)",
+        _SCALE_METRIC,
+        "final.csv",
+        "gp_paper_ga",
+        "gp_uniform",
+        "greater",
+        "seed",
+        _scale("gp_paper_ga", "gp_uniform"),
+    ),
+    Claim(
+        "our_layout_scale",
+        "conclusive",
+        "our sensor GA's layout gives a better average fitness than the uniform one (ours, §3 with "
+        "our fitness variant), 10 seeds at 200 GE",
+        "(not in the paper)",
+        _SCALE_METRIC,
+        "final.csv",
+        "gp_our_ga",
+        "gp_uniform",
+        "greater",
+        "seed",
+        _scale("gp_our_ga", "gp_uniform"),
+    ),
+    Claim(
+        "gp_vs_nn_scale",
+        "conclusive",
+        "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b), "
+        "10 seeds at 200 GE",
+        "GP above NN over 1000 GE (curves, no number)",
+        _SCALE_METRIC,
+        "final.csv",
+        "gp_paper_ga",
+        "nn_paper_ga",
+        "greater",
+        "seed",
+        _scale("gp_paper_ga", "nn_paper_ga"),
+    ),
     Claim(
         "layout",
         "gp_layout_vs_uniform",

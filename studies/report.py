@@ -73,6 +73,14 @@ STUDIES: tuple[Study, ...] = (
         ("default_weights/convergence.png", "default_weights/layouts_polar.png"),
     ),
     Study(
+        "conclusive",
+        "The conclusive runs: layouts and GP against NN at 10 seeds and 200 GE (issue 13)",
+        "With the same GP, the GA-evolved sensor arrangement gives a better average fitness than 4 "
+        "uniformly spaced sensors (§6), and GP a better control strategy than the evolved neural "
+        "controller (§7, Fig. 3b), both over 1000 generation equivalents.",
+        ("conclusive.png",),
+    ),
+    Study(
         "gp_layout_vs_uniform",
         "GP: the GA layout against a uniform layout (paper §6, experiment 1)",
         "With the same GP, the GA-evolved sensor arrangement gives a better average fitness after 600 "

@@ -1,0 +1,55 @@
+"""studies/conclusive.py (issue 13): a smoke run writes every table, the figure and a summary whose
+claims are computed with paired statistics; a rerun reuses the runs and the test episodes."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pandas as pd
+from conftest import load_study
+
+
+def test_conclusive_study_smoke(tmp_path: Path) -> None:
+    study = load_study("conclusive")
+    out = tmp_path / "c"
+    argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial", "--ceiling-seeds", "1"]
+    assert study.main(argv) == 0
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["budget"] == "smoke" and cfg["fidelity"] == "planar"
+    assert [c["key"] for c in cfg["claims"]] == list(study.CLAIM_KEYS)
+    assert all(c["primary_metric"] for c in cfg["claims"])
+    final = pd.read_csv(out / "final.csv")
+    assert len(final) == 2 * len(study.RUN_ARMS)
+    assert final[["test_fitness", "wheeled_fitness", "test_forward_area_cells"]].notna().all().all()
+    assert (final["test_forward_area_cells"] <= final["test_area_cells"] + 1e-9).all()
+    test = pd.read_csv(out / "test.csv", dtype={"budget": str})
+    assert set(test["fidelity"]) == {"planar", "wheeled"}
+    assert test.groupby(study.KEY).size().eq(4).all()  # 4 unseen episodes per controller at smoke
+    comps = pd.read_csv(out / "comparisons.csv")
+    prim = comps[comps["role"] == "primary"]
+    assert list(prim["claim"]) == list(study.CLAIM_KEYS)
+    assert set(comps["verdict"]) <= {"agrees", "disagrees", "inconclusive"}
+    sweep = pd.read_csv(out / "collision_weight.csv")
+    assert sorted(set(sweep["collision_weight"])) == [5, 10, 20, 40]
+    # at the evolution's own weight (10) the sweep is the primary comparison itself
+    at10 = sweep[sweep["collision_weight"] == 10].set_index("claim")["difference"]
+    assert (at10 - prim.set_index("claim")["difference"]).abs().max() < 1e-6
+    cells = pd.read_csv(out / "cell_size.csv")
+    assert sorted(set(cells["cell_cm"])) == [1, 2, 4]
+    ceiling = pd.read_csv(out / "ceiling.csv")
+    assert set(ceiling["gp_arm"]) == {"gp_paper_ga", "gp_uniform", "gp_our_ga"}
+    assert (ceiling["climb_train_fitness"] >= ceiling["gp_train_fitness"] - 1e-9).all()
+    ga = pd.read_csv(out / "ga_alignment.csv", dtype={"optimum": str, "ga_best": str})
+    assert set(ga["region_start_deg"]) == {-22.5, 0.0}
+    summary = (out / "summary.md").read_text()
+    assert "Primary metrics" in summary and "verdict" in summary
+    assert not re.search(r"\bnan\b", summary)
+    assert (out / "conclusive.png").read_bytes().startswith(b"\x89PNG")
+    before = (out / "test.csv").stat().st_mtime_ns
+    runs_before = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("history.csv")}
+    assert study.main(argv) == 0  # everything reused: the same test rows, no run rewritten
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("history.csv")} == runs_before
+    pd.testing.assert_frame_equal(pd.read_csv(out / "test.csv", dtype={"budget": str}), test)
+    assert (out / "test.csv").stat().st_mtime_ns >= before
