@@ -632,10 +632,10 @@ def summary(
         )
         lines.append("")
     lines += [
-        "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% interval of the "
-        "mean difference (10,000 resamples) excludes 0 in the claimed direction, **disagrees** when it "
-        "excludes "
-        "0 in the other, **inconclusive** otherwise; p-values are given beside it.",
+        "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% "
+        "interval of the mean difference (10,000 resamples) excludes 0 in the claimed direction, "
+        "**disagrees** when it excludes 0 in the other, **inconclusive** otherwise; p-values are "
+        "given beside it.",
         "",
     ]
     sub = final[final["budget"] == budget]
