@@ -98,7 +98,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--minutes", type=int, default=60, help="simulated minutes of each on-line life")
     ap.add_argument("--runs", type=Path, default=Path("logs/gp_vs_nn/runs"), help="offline GP runs")
     ap.add_argument(
-        "--budget", default="quick", choices=["smoke", "quick", "paper"], help="size of missing offline runs"
+        "--budget",
+        default="quick",
+        choices=["smoke", "quick", "scale", "paper"],
+        help="size of missing offline runs",
+    )
+    ap.add_argument(
+        "--fidelity",
+        default="wheeled",
+        choices=["wheeled", "planar"],
+        help="fidelity the offline GP trained in (the lives are always wheeled dm-control episodes)",
+    )
+    ap.add_argument(
+        "--arm",
+        default="gp",
+        help="the offline runs' folder name under <runs>/<budget>/ (gp_paper_ga for studies/conclusive.py)",
     )
     ap.add_argument("--backend", default="process", help="backend of missing offline runs")
     add_figure_format(ap)
@@ -132,8 +146,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     for seed in args.seeds:
         say(f"offline_vs_online: seed {seed}")
-        out = run_dir(args.runs, args.budget, "gp", seed)
-        rec = ensure_run("gp", EvolutionConfig.preset("gp", args.budget), seed, out, backend=args.backend)
+        out = run_dir(args.runs, args.budget, args.arm, seed)
+        config = EvolutionConfig.preset("gp", args.budget, fidelity=args.fidelity)
+        rec = ensure_run("gp", config, seed, out, backend=args.backend)
         ctl = rec.controller
         h = rec.history
         per_minute = base.decisions_per_minute
@@ -197,6 +212,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         run_label=args.label,
         seed_list=list(args.seeds),
         minutes=args.minutes,
+        offline_fidelity=args.fidelity,
         settle_window_min=WINDOW,
         settle_min_left_min=SETTLE_MIN_LEFT,
         claims=[c.to_json() for c in claims_of("offline_vs_online")],
@@ -302,7 +318,7 @@ def _summary(
         f"`python studies/offline_vs_online.py --budget {args.budget} --minutes {args.minutes}` "
         f"(run `{args.label}`: seeds {', '.join(map(str, args.seeds))}, "
         f"{args.minutes} simulated minutes per life, offline GP runs from `{args.runs}` at budget "
-        f"`{args.budget}`), {seconds:.0f} s for this invocation.",
+        f"`{args.budget}`, trained in the {args.fidelity} fidelity), {seconds:.0f} s for this invocation.",
         "",
         f"Every life is one dm-control episode in the `complex` arena; a decision lasts "
         f"{base.task.decision_period_s:g} s of simulated time, so a minute is {per} decisions and "
