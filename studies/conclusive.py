@@ -430,7 +430,8 @@ def ceiling_climbs(
     workers: int | None,
 ) -> list[dict[str, Any]]:
     """Per GP layout arm and seed, a hill climb (issue 13, item 1) on the GP run's own training
-    episodes, from the hand rule, that seed's GP best at ``scale`` and random tables, at the
+    episodes, from the hand rule, that seed's GP best (and NN best, on its layout) at ``budget`` and
+    random tables, at the
     ``quick`` climb budget (1000 evaluations, counted as the GP counts them)."""
     out = []
     for seed in seeds:
@@ -438,6 +439,14 @@ def ceiling_climbs(
             if r.seed != seed or _budget(r) != budget or r.config.kind != "gp":
                 continue
             d = run_dir(runs, f"climb_{climb_budget}", r.arm, seed)
+            others = [  # the NN best of the same seed and layout: a second start (issue 13, item 1)
+                o.out_dir / "best_controller.json"
+                for o in records
+                if o.seed == seed
+                and _budget(o) == budget
+                and o.config.kind != "gp"
+                and o.config.layout == r.config.layout
+            ]
             config = ClimbConfig.preset(climb_budget, layout=r.config.layout, fidelity=r.config.fidelity)
             if not (d / "best_controller.json").is_file():
                 resume = (d / "checkpoint" / "checkpoint.json").is_file()
@@ -446,7 +455,7 @@ def ceiling_climbs(
                     config,
                     seed,
                     d,
-                    start_files=[r.out_dir / "best_controller.json"],
+                    start_files=[r.out_dir / "best_controller.json", *others],
                     resume=resume,
                     backend=backend,
                     workers=workers,
@@ -715,7 +724,8 @@ def summary(
             "## The ceiling: hill climbing from the GP's best (issue 13, item 1)",
             "",
             "First-improvement hill climbing over one-entry table changes (`mkalpha evolve climb`), on the "
-            "GP run's own training episodes, from the hand rule, that seed's GP best and random tables. A "
+            "GP run's own training episodes, from the hand rule, that seed's GP best (on the paper layout "
+            "also its NN best) and random tables. A "
             "positive "
             "gap is fitness the GP left on the table.",
             "",
