@@ -627,7 +627,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--budget",
         default=None,
-        choices=["smoke", "quick", "paper"],
+        choices=["smoke", "quick", "scale", "paper"],
         help="require every study at this budget (else the report states each one's)",
     )
     args = ap.parse_args(argv)
