@@ -101,13 +101,20 @@ class Job:
         return EvolutionConfig.preset(kind, self.budget, layout=ARMS[layout], fidelity=fidelity)
 
 
+ORDER: tuple[tuple[str, ...], ...] = (("gp_paper_ga", "gp_uniform"), ("nn_paper_ga",), ("gp_our_ga",))
+"""Which arms run first: the paper's own layout claim (§6) seed by seed, then the network of the GP
+against NN claim (§7), then our GA's layout; so a study stopped early has whole pairs of the
+paper's claims."""
+
+
 def plan(budgets: dict[str, int]) -> list[Job]:
-    """Every job, budget by budget (smallest first), seed-major within a budget."""
+    """Every job, budget by budget (smallest first), then by :data:`ORDER`, seed-major within a group."""
     return [
         Job(arm, budget, seed)
         for budget, seeds in budgets.items()
+        for group in ORDER
         for seed in range(seeds)
-        for arm in RUN_ARMS
+        for arm in group
     ]
 
 
@@ -147,13 +154,14 @@ def run_jobs(
 
 
 # ---------------------------------------------------------------- analysis
-def complete_seeds(records: Sequence[RunRecord], budget: str) -> list[int]:
-    """Seeds at ``budget`` whose runs of every arm are finished (the pairs a paired test may use)."""
-    have: dict[int, set[str]] = {}
-    for r in records:
-        if r.config.budget == budget:
-            have.setdefault(r.seed, set()).add(r.arm)
-    return sorted(s for s, arms in have.items() if arms == set(RUN_ARMS))
+def finished_seeds(records: Sequence[RunRecord], budget: str) -> dict[str, list[int]]:
+    """Per arm, the seeds whose run at ``budget`` is finished (a claim pairs the seeds both its arms have)."""
+    return {arm: sorted(r.seed for r in records if r.arm == arm and _budget(r) == budget) for arm in RUN_ARMS}
+
+
+def pairs(seeds: dict[str, list[int]], a: str, b: str) -> list[int]:
+    """The seeds both arms finished."""
+    return sorted(set(seeds[a]) & set(seeds[b]))
 
 
 def _budget(rec: RunRecord) -> str:
@@ -554,7 +562,7 @@ def _f(v: Any, d: int = 1) -> str:
 def _comp_cells(c: stats.Comparison) -> list[str]:
     ci = f"[{_f(c.ci.low)}, {_f(c.ci.high)}]" if c.ci.defined else "n/a"
     return [
-        f"{_f(c.mean_a)} vs {_f(c.mean_b)}",
+        f"{_f(c.mean_a)} vs {_f(c.mean_b)} (n = {c.n_a})",
         f"{_f(c.difference)} {ci}",
         stats.fmt_p(c.test.pvalue),
         stats.fmt_p(c.rank_test.pvalue),
@@ -574,7 +582,7 @@ def summary(
     cells: pd.DataFrame,
     ceiling: pd.DataFrame,
     ga: pd.DataFrame,
-    seeds: dict[str, list[int]],
+    seeds: dict[str, dict[str, list[int]]],
     plan_seeds: dict[str, int],
     budget: str,
     config: EvolutionConfig,
@@ -582,14 +590,16 @@ def summary(
     seconds: float,
 ) -> str:
     """``summary.md``: the claims with their statistics, then every secondary table."""
-    k = len(seeds[budget])
     n_test = int(final["n_test"].max()) if len(final) else 0
+    done = "; ".join(
+        f"budget `{b}`: " + ", ".join(f"`{a}` {len(s)}" for a, s in per_arm.items()) + f" of {plan_seeds[b]}"
+        for b, per_arm in seeds.items()
+    )
     lines = [
         "# Study: the conclusive runs (issue 13; paper §5, §6, §7)",
         "",
-        f"Budget `{budget}`: {k} of {plan_seeds[budget]} planned seeds have finished runs in every arm"
-        + "".join(f"; budget `{b}`: {len(s)} of {plan_seeds[b]}" for b, s in seeds.items() if b != budget)
-        + f". Every run evolves in the **planar** fidelity (validated in `logs/fidelity/`) with the paper's "
+        f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
+        "Every run evolves in the **planar** fidelity (validated in `logs/fidelity/`) with the paper's "
         "search (Table 3: population 50, tournaments, subtree crossover and mutation, reseeding after 1000 "
         "evaluations without a new best) and training protocol (10 fixed episodes of 600 decisions per "
         f"evaluation); each seed's best is tested on **{n_test} unseen maze episodes** (seed purpose "
@@ -622,7 +632,7 @@ def summary(
             continue
         prim = [r for r in rows if r[2] == "primary"]
         holm = stats.holm([r[3].test.pvalue for r in prim])
-        lines += [f"## Claims at budget `{b}` ({len(seeds[b])} seeds)", ""]
+        lines += [f"## Claims at budget `{b}`", ""]
         lines += md_table(
             [*head[:-1], "p (Holm, 3 claims)", head[-1]],
             [
@@ -887,21 +897,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     records = run_jobs(plan(plan_seeds), runs, backend=args.backend, workers=args.workers, deadline=deadline)
     if args.phase == "runs":
         return 0
-    seeds = {b: complete_seeds(records, b) for b in plan_seeds}
-    if len(seeds[budget]) < 2:
-        raise SystemExit(f"conclusive: error: fewer than 2 seeds finished every arm at {budget}; run more")
+    seeds = {b: finished_seeds(records, b) for b in plan_seeds}
+    primary = pairs(seeds[budget], "gp_paper_ga", "gp_uniform")
+    if len(primary) < 2:
+        raise SystemExit(
+            f"conclusive: error: fewer than 2 seeds with both layout arms finished at {budget}; run more"
+        )
     try:
-        out = study_out(OUT, "scale", budget, args.out, len(seeds[budget]))
+        out = study_out(OUT, "scale", budget, args.out, len(primary))
     except ValueError as exc:
         raise SystemExit(f"conclusive: error: {exc}") from None
     out.mkdir(parents=True, exist_ok=True)
-    used = [r for r in records if r.seed in seeds[_budget(r)]]
+    used = list(records)
     write_study_config(
         out,
         "conclusive",
         budget,
-        len(seeds[budget]),
-        seeds_by_budget=seeds,
+        len(primary),
+        finished_seeds=seeds,
         planned_seeds=plan_seeds,
         fidelity=FIDELITY,
         protocol="paper",
@@ -914,12 +927,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     climb_budget = "smoke" if smoke else CLIMB_BUDGET
     climbs = ceiling_climbs(
-        used, seeds[budget][: args.ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers
+        used, primary[: args.ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers
     )
     test = test_frame(used, climbs, out, n_test, args.eval_seed, workers)
     final = final_frame(used, test)
     final.to_csv(out / "final.csv", index=False, float_format="%.6g")
-    comps = {b: comparisons(final, b) for b in plan_seeds if len(seeds[b]) >= 2}
+    comps = {
+        b: comparisons(final, b) for b in plan_seeds if len(pairs(seeds[b], "gp_paper_ga", "gp_uniform")) >= 2
+    }
     pd.DataFrame(
         [
             {"budget": b, "claim": k, "metric": m, "role": role, **_comp_row(c)}
