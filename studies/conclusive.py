@@ -879,6 +879,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--hours", type=float, default=None, help="start no run after this many hours")
+    ap.add_argument(
+        "--arms",
+        nargs="+",
+        choices=list(RUN_ARMS),
+        default=None,
+        help="run only these arms' jobs (runners on disjoint arms can share the machine)",
+    )
     add_figure_format(ap)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -894,7 +901,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     workers = args.workers or os.cpu_count() or 1
     default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / "runs"
     runs = args.runs or default_runs
-    records = run_jobs(plan(plan_seeds), runs, backend=args.backend, workers=args.workers, deadline=deadline)
+    jobs = [j for j in plan(plan_seeds) if args.arms is None or j.arm in args.arms]
+    records = run_jobs(jobs, runs, backend=args.backend, workers=args.workers, deadline=deadline)
     if args.phase == "runs":
         return 0
     seeds = {b: finished_seeds(records, b) for b in plan_seeds}
