@@ -45,13 +45,19 @@ MAX_FRUITLESS_RESTARTS = 3
 
 
 _SIMULATORS: dict[str, Simulator] = {}
+MAX_SIMULATORS = 64
+"""Simulators a process keeps (about 11 MB each), least recently used dropped first: a search
+over many layouts (``evolve codesign``, the layout landscape) builds one per layout."""
 
 
 def _simulator(scene: Scene) -> Simulator:
-    sim = _SIMULATORS.get(scene.key)
+    key = scene.key
+    sim = _SIMULATORS.pop(key, None)
     if sim is None:
         sim = Simulator(scene)
-        _SIMULATORS[scene.key] = sim
+        while len(_SIMULATORS) >= MAX_SIMULATORS:
+            del _SIMULATORS[next(iter(_SIMULATORS))]
+    _SIMULATORS[key] = sim  # most recently used last
     return sim
 
 
@@ -151,6 +157,12 @@ class Evaluator:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def use_scene(self, scene: Scene) -> None:
+        """Run later calls in ``scene`` (another layout of a co-evolution); pool and cache are kept."""
+        if scene.key != self.scene.key:
+            self.scene = scene
+            self._batch = None  # the batch runner holds the old scene's model
 
     # -------------------------------------------------------------------- work
     def episodes(self, tables: Sequence[Sequence[int]], seeds: Sequence[int]) -> list[list[EpisodeResult]]:
