@@ -534,8 +534,9 @@ def _add_evolve(sub: Any) -> None:
     _track_given(p)  # a resumed run refuses run options that differ from its saved ones
     p.add_argument(
         "kind",
-        choices=["gp", "nn", "climb"],
-        help="gp (equation trees), nn (hybrid network) or climb (hill climbing over tables, issue 13)",
+        choices=["gp", "nn", "climb", "codesign"],
+        help="gp (equation trees), nn (hybrid network), climb (hill climbing over tables, issue 13) "
+        "or codesign (layout and controller in one genome, issue 14)",
     )
     _common(p)
     p.add_argument("--out", "-o", default=None, help="run directory (default logs/evolve_<kind>)")
@@ -588,6 +589,10 @@ def _add_evolve(sub: Any) -> None:
     )
     p.add_argument("--no-hand", action="store_true", help="climb: do not start from the hand-written rule")
     p.add_argument(
+        "--controller", choices=["table", "gp"], default="table", help="codesign: the controller genome"
+    )
+    p.add_argument("--sensors", default="4", help="codesign: sensor count N or range MIN-MAX within 1..4")
+    p.add_argument(
         "--no-random-starts", action="store_true", help="climb: stop once the given starts are climbed"
     )
     p.add_argument(
@@ -607,6 +612,8 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
 
     if args.kind == "climb":
         return _cmd_climb(args)
+    if args.kind == "codesign":
+        return _cmd_codesign(args)
     out = _out_path(args.resume or args.out or f"logs/evolve_{args.kind}")
     if args.resume is not None:
         _check_resume(args, out)
@@ -680,6 +687,59 @@ def _cmd_climb(args: argparse.Namespace) -> int:
     print(f"table: {''.join(map(str, result.table))}")
     print(out / "best_controller.json")
     return 0
+
+
+def _cmd_codesign(args: argparse.Namespace) -> int:
+    from mkalpha_mj.evolve.codesign import CodesignConfig, check_resume_options, parse_sensors, run_codesign
+
+    out = _out_path(args.resume or args.out or "logs/evolve_codesign")
+    given: set[str] = getattr(args, "given_options", set())
+    if args.resume is not None:
+        check_resume_options(out, {k: getattr(args, k) for k in sorted(given) if k in _CODESIGN_RUN_OPTIONS})
+        if "out" in given and Path(args.out) != Path(args.resume):
+            raise CliError("--out and --resume name different directories; --resume DIR continues DIR")
+        config = None
+    else:
+        low, high = parse_sensors(args.sensors)
+        config = CodesignConfig.preset(
+            args.budget,
+            controller=args.controller,
+            min_sensors=low,
+            max_sensors=high,
+            evaluations=args.evaluations,
+            checkpoint_every=args.checkpoint_every,
+            fidelity=args.fidelity,
+        )
+    result = run_codesign(
+        config or CodesignConfig(),
+        args.seed,
+        out,
+        resume=args.resume is not None,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        progress=_progress(not args.quiet),
+    )
+    _close_printers()
+    print(
+        f"best fitness {result.fitness:.3f} after {result.evaluations} evaluations "
+        f"(cache hit rate {result.cache_hit_rate:.0%}, {result.wall_s:.1f} s)"
+    )
+    print(f"layout: {result.controller.layout.spec}")
+    print(f"table: {''.join(map(str, result.controller.table))}")
+    print(out / "best_controller.json")
+    return 0
+
+
+_CODESIGN_RUN_OPTIONS = (
+    "seed",
+    "budget",
+    "evaluations",
+    "checkpoint_every",
+    "fidelity",
+    "controller",
+    "sensors",
+)
 
 
 def _check_resume(args: argparse.Namespace, out: Path) -> None:
