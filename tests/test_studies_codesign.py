@@ -1,0 +1,56 @@
+"""studies/codesign_landscape.py (issue 14): a smoke run writes the landscape, and a killed run resumes."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pandas as pd
+from conftest import load_study
+
+
+def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
+    """--budget smoke: layouts.csv has one row per layout with formula (1) under every variant,
+    screened and held-out fitness and a rank; compare.csv holds both arms; the figures and a summary
+    without NaN are written. A study cut mid-screening (its journal truncated, a half-written line
+    at the end) continues where it stopped: the layouts already done are not redone, and the
+    results are those of the uninterrupted run."""
+    study = load_study("codesign_landscape")
+    out = tmp_path / "land"
+    argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial"]
+    assert study.main(argv) == 0
+    frame = pd.read_csv(out / "layouts.csv", dtype={"genome": str, "best_table": str, "screened_table": str})
+    n = study.BUDGETS["smoke"]["layouts"]
+    assert len(frame) == n and frame["genome"].str.count("1").eq(4).all()
+    for variant in ("literal", "fixed_count", "sensor_cost", "redundancy"):
+        assert frame[f"formula_{variant}"].notna().all()
+    assert sorted(frame["rank"]) == sorted(
+        frame["best_heldout"].rank(ascending=False, method="min").astype(int)
+    )
+    assert frame["refined_train"].notna().sum() >= study.BUDGETS["smoke"]["top_k"]
+    assert (frame["best_table"].str.len() == 16).all()
+    compare = pd.read_csv(out / "compare.csv")
+    assert set(compare["arm"]) == {"sequential", "codesign"}
+    for name in ("ranked", "slots_polar", "screen_vs_refined"):
+        assert (out / f"{name}.png").read_bytes().startswith(b"\x89PNG")
+    summary = (out / "summary.md").read_text()
+    assert "Spearman" in summary and "rank" in summary and not re.search(r"\bnan\b", summary)
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["study_budget"] == "smoke" and cfg["fidelity"] == "planar"
+
+    journal = out / "work" / "journal.jsonl"
+    lines = journal.read_text().splitlines(keepends=True)
+    screened = [json.loads(x) for x in lines if json.loads(x)["phase"] == "screen"]
+    keep = lines[:3]
+    journal.write_text("".join(keep) + lines[3][: len(lines[3]) // 2])  # killed mid-write
+    before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
+    (out / "layouts.csv").unlink()
+    assert study.main(argv) == 0
+    after = pd.read_csv(out / "layouts.csv", dtype=str)
+    kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
+    walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
+    for genome, wall in kept.items():
+        assert abs(walls[genome] - wall) < 1e-3, "a finished layout was screened again"
+    pd.testing.assert_frame_equal(after.drop(columns=["screen_wall_s"]), before)
+    assert len(screened) >= n
