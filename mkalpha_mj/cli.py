@@ -694,6 +694,10 @@ def _cmd_codesign(args: argparse.Namespace) -> int:
 
     out = _out_path(args.resume or args.out or "logs/evolve_codesign")
     given: set[str] = getattr(args, "given_options", set())
+    foreign = sorted(given & {"layout", "protocol", "search", "no_relational", "start", "no_hand", "record"})
+    if foreign:
+        name = "--" + foreign[0].replace("_", "-")
+        raise CliError(f"{name} is not an option of evolve codesign (it evolves the layout itself)")
     if args.resume is not None:
         check_resume_options(out, {k: getattr(args, k) for k in sorted(given) if k in _CODESIGN_RUN_OPTIONS})
         if "out" in given and Path(args.out) != Path(args.resume):

@@ -228,6 +228,7 @@ def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> N
         (["--budget", "smoke", "--evaluations", "10"], "smaller than the population"),
         (["--resume", "/nonexistent/run"], "config.json is missing"),
         (["--budget", "smoke", "--backend", "gpu"], "unknown backend"),
+        (["--layout", "101000010000010"], "not an option of evolve codesign"),
     ],
 )
 def test_bad_codesign_options_are_one_line(args: list[str], match: str, tmp_path: Path) -> None:
