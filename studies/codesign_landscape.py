@@ -30,6 +30,19 @@ C(15, 4) = 1,365 layouts, in the planar fidelity (validated in ``logs/fidelity/`
    ground truth (the landscape's best layout and table, found with far more
    evaluations), every best scored on the held-out episodes.
 
+Future-work variants of the paper (§8), as options:
+
+* ``--failures``: the top ``wheeled_top`` layouts' best tables (and the paper's and
+  our GA's) with each sensor stuck at 0 and at 1 at every decision, noise
+  included (the table looked up with that bit forced), on the held-out
+  episodes: ``failures.csv`` and which layouts degrade gracefully;
+* ``--sensor-counts 1,2,3,4``: the layouts of each other count screened as the
+  4-sensor ones (all C(15, N) at ``full``): ``counts.csv``, what each extra
+  sensor buys. 5 and 6 sensors need the scene's 4-sensor limit
+  (``layout.MAX_SENSORS`` through ``Scene``) lifted: not done;
+* evolved motion (step length and turn range as genes): not done, since the
+  planar fidelity was calibrated at the 2 cm step and 10-20 degree turns only.
+
 Outputs under ``logs/codesign/`` (or ``--out``): ``layouts.csv`` (one row per
 layout: genome, angles, formula (1) per variant, screened and refined fitness,
 held-out fitness, area, collisions, wheeled re-score), ``compare.csv``,
@@ -91,6 +104,7 @@ from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
+    ARMS,
     add_figure_format,
     md_table,
     provenance_md,
@@ -160,6 +174,14 @@ RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~mkalpha_mj.studies_common.study_out` orders budgets
 (``full`` is the committed one, ``logs/codesign/``)."""
 CLIMB_BATCH = 10
+FULL_ESTIMATE = (
+    "Full size, measured on this 2-core machine under a concurrent study's load: screening one layout "
+    "(100 evaluations of 10 x 600 planar decisions and 20 held-out episodes) took 112 s on the 2-worker "
+    "pool, so 1,365 layouts take about 42 h; with about 18 h of refinement and 2 h of comparison runs "
+    "(both extrapolated), the whole study about 62 h (2.6 days)."
+)
+"""The full-size wall-time estimate (module docstring), restated in every summary."""
+ARM_OUR_GA = ARMS["our_ga"]
 
 
 # --------------------------------------------------------------------------- journal
@@ -197,20 +219,20 @@ class Journal:
 
 
 # ---------------------------------------------------------------------------- layouts
-def all_layouts() -> list[str]:
-    """Every genome of 4 sensors on 15 slots, in lexicographic order of their slots."""
+def all_layouts(n_sensors: int = N_SENSORS) -> list[str]:
+    """Every genome of ``n_sensors`` sensors on 15 slots, in lexicographic order of their slots."""
     out = []
-    for slots in itertools.combinations(range(N_SLOTS), N_SENSORS):
+    for slots in itertools.combinations(range(N_SLOTS), n_sensors):
         out.append("".join("1" if i in slots else "0" for i in range(N_SLOTS)))
     return out
 
 
-def chosen_layouts(n: int, must: Sequence[str], seed: int) -> list[str]:
-    """``n`` layouts: those in ``must`` (4-sensor genomes) and a seeded sample of the rest."""
-    every = all_layouts()
+def chosen_layouts(n: int, must: Sequence[str], seed: int, n_sensors: int = N_SENSORS) -> list[str]:
+    """``n`` layouts: those in ``must`` (of ``n_sensors`` sensors) and a seeded sample of the rest."""
+    every = all_layouts(n_sensors)
     if n >= len(every):
         return every
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(14, 0)))
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(14, 0, n_sensors)))
     keep = [g for g in dict.fromkeys(must) if g in every]
     rest = [g for g in every if g not in keep]
     picked = rng.choice(len(rest), size=max(0, n - len(keep)), replace=False)
@@ -296,6 +318,19 @@ class Landscape:
         held = self._score([int(c) for c in table])
         return self.journal.add({"phase": "wheeled", "layout": layout, "heldout": held["fitness"]})
 
+    def failures(self, layout: str, table: str) -> dict[str, Any]:
+        """Held-out fitness with each sensor stuck at 0 and at 1 (journalled)."""
+        done = self.journal.get("failure", layout)
+        if done is not None:
+            return done
+        self._use(layout)
+        base = tuple(int(c) for c in table)
+        scores = {}
+        for k in range(len(layout.replace("0", ""))):
+            for v in (0, 1):
+                scores[f"{k}_{v}"] = self._score(stuck_table(base, k, v))["fitness"]
+        return self.journal.add({"phase": "failure", "layout": layout, "scores": scores})
+
     def score_file(self, key: str, path: Path) -> dict[str, Any]:
         """The held-out score of a run's best controller (journalled under ``key``)."""
         done = self.journal.get("compare", key)
@@ -307,6 +342,13 @@ class Landscape:
         entry = {"phase": "compare", "layout": key, "design": ctl.layout.spec, **held}
         entry["train"] = float(ctl.provenance.get("fitness", math.nan))
         return self.journal.add(entry)
+
+
+def stuck_table(table: Sequence[int], sensor: int, value: int) -> tuple[int, ...]:
+    """The table of a robot whose sensor ``sensor`` reads ``value`` at every decision (noise included):
+    every percept is looked up with bit ``sensor`` forced to ``value``."""
+    mask = 1 << sensor
+    return tuple(int(table[(p & ~mask) | (mask if value else 0)]) for p in range(len(table)))
 
 
 def spearman(a: Sequence[float], b: Sequence[float]) -> float:
@@ -353,14 +395,16 @@ def figures(frame: pd.DataFrame, marks: dict[str, str], uniform: float, out: Pat
     save_figure(fig, out, "ranked", fmt)
     plt.close(fig)
 
-    effect = slot_effects(frame)
+    effect = np.nan_to_num(slot_effects(frame))  # a slot no sampled layout uses (or all do): no bar
     fig = plt.figure(figsize=(5, 5))
     pax = fig.add_subplot(projection="polar")
     theta = np.radians([i * 360 / N_SLOTS for i in range(N_SLOTS)])
     pax.bar(theta, effect, width=np.radians(20), bottom=0.0, color=["C0" if e >= 0 else "C3" for e in effect])
     pax.set_theta_zero_location("E")  # forward (+x) to the right, counter-clockwise as the robot's angles
     pax.set_title(
-        "Marginal effect of a sensor on each slot\n(held-out fitness with minus without)", fontsize=9
+        "Marginal effect of a sensor on each slot\n"
+        "(held-out fitness with minus without; the ring at 0 = no effect)",
+        fontsize=9,
     )
     fig.tight_layout()
     save_figure(fig, out, "slots_polar", fmt)
@@ -397,8 +441,24 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at full)")
     ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument(
+        "--failures",
+        action="store_true",
+        help="future work: score the top layouts' tables with each sensor stuck at 0 and at 1",
+    )
+    ap.add_argument(
+        "--sensor-counts",
+        default="4",
+        help="future work: comma-separated sensor counts within 1..4 to screen (4 is the landscape)",
+    )
     add_figure_format(ap)
     args = ap.parse_args(argv)
+    try:
+        args.counts = sorted({int(c) for c in args.sensor_counts.split(",")})
+    except ValueError:
+        raise SystemExit(f"error: --sensor-counts {args.sensor_counts!r} is not a list of integers") from None
+    if not all(1 <= c <= N_SENSORS for c in args.counts):
+        raise SystemExit(f"error: --sensor-counts must lie within 1..{N_SENSORS} (the scene's limit)")
     size = BUDGETS[args.budget]
     try:
         args.out = study_out(OUT, "paper", RESULTS_BUDGET[args.budget], args.out, size["compare_seeds"])
@@ -449,13 +509,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             land.wheeled(g, table)
         frame = landscape_frame(genomes, journal)
         compare = comparison(args, size, land, ga_best["fixed_count"], work / "runs")
+        failures = failure_frame(args, size, land, frame) if args.failures else None
+        counts = count_frame(args, size, land, frame) if args.counts != [N_SENSORS] else None
     finally:
         land.close()
         journal.close()
     frame.to_csv(out / "layouts.csv", index=False, float_format="%.6g")
     compare.to_csv(out / "compare.csv", index=False, float_format="%.6g")
-    marks = {"paper's GA layout": PAPER_GENOME}
-    marks.update({f"GA best, {v}": g for v, g in ga_best.items() if g.count("1") == N_SENSORS})
+    by_genome: dict[str, list[str]] = {PAPER_GENOME: ["paper's GA layout"]}
+    for v, g in ga_best.items():
+        if g.count("1") == N_SENSORS:
+            by_genome.setdefault(g, []).append(f"GA best, {v}")
+    marks = {" = ".join(labels): g for g, labels in by_genome.items()}  # one mark per layout
     figures(frame, marks, float(uni["heldout"]), out, args.format)
     seconds = time.perf_counter() - t_start
     write_study_config(
@@ -469,8 +534,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         eval_seed=args.eval_seed,
         fidelity="planar",
         ga_best=ga_best,
+        failures=bool(args.failures),
+        sensor_counts=args.counts,
     )
     text = summary(args, size, frame, compare, ga_best, uni, sample, journal, seconds)
+    if failures is not None:
+        failures.to_csv(out / "failures.csv", index=False, float_format="%.6g")
+        text += failure_md(failures)
+    if counts is not None:
+        counts.to_csv(out / "counts.csv", index=False, float_format="%.6g")
+        text += count_md(counts)
     (out / "summary.md").write_text(text + provenance_md(STUDY, argv, seconds), encoding="utf-8")
     say(f"{STUDY}: wrote {out / 'summary.md'}")
     return 0
@@ -544,6 +617,114 @@ def comparison(
                 }
             )
     return pd.DataFrame(rows)
+
+
+def failure_frame(
+    args: argparse.Namespace, size: dict[str, Any], land: Landscape, frame: pd.DataFrame
+) -> pd.DataFrame:
+    """``failures.csv``: the top layouts (and the paper's and our GA's) with one sensor stuck."""
+    chosen = frame.sort_values("best_heldout", ascending=False).head(size["wheeled_top"])
+    extra = frame[frame["genome"].isin([PAPER_GENOME, ARM_OUR_GA])]
+    rows = []
+    for r in pd.concat([chosen, extra]).drop_duplicates("genome").itertuples():
+        e = land.failures(r.genome, r.best_table)
+        slots = [i for i, c in enumerate(r.genome) if c == "1"]
+        for key, fit in e["scores"].items():
+            k, v = (int(x) for x in key.split("_"))
+            rows.append(
+                {
+                    "genome": r.genome,
+                    "rank": r.rank,
+                    "sensor": k,
+                    "slot": slots[k],
+                    "angle_deg": slots[k] * 360 / N_SLOTS,
+                    "stuck_at": v,
+                    "intact_heldout": r.best_heldout,
+                    "heldout": fit,
+                    "drop": r.best_heldout - fit,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def failure_md(failures: pd.DataFrame) -> str:
+    """The summary's section on a failed sensor: worst and mean drop per layout."""
+    agg = (
+        failures.groupby(["genome", "rank", "intact_heldout"])["drop"]
+        .agg(["max", "mean"])
+        .reset_index()
+        .sort_values("max")
+    )
+    rows = [[g, int(k), f"{i:.1f}", f"{m:.1f}", f"{a:.1f}"] for g, k, i, m, a in agg.itertuples(index=False)]
+    lines = [
+        "",
+        "## One sensor failing after evolution (future work)",
+        "",
+        "Each layout's best table with one sensor stuck at 0 or at 1 at every decision (noise "
+        "included), on the held-out episodes; sorted by the worst drop (most graceful first).",
+        "",
+        *md_table(["layout", "rank", "intact", "worst drop", "mean drop"], rows),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def count_frame(
+    args: argparse.Namespace, size: dict[str, Any], land: Landscape, frame: pd.DataFrame
+) -> pd.DataFrame:
+    """``counts.csv``: per sensor count, the screened layouts' best and mean held-out fitness."""
+    rows = []
+    for n in args.counts:
+        if n == N_SENSORS:
+            held = frame["screened_heldout"]
+            best = frame.loc[held.idxmax(), "genome"]
+            screened = len(frame)
+        else:
+            k = math.comb(N_SLOTS, n)
+            genomes = chosen_layouts(min(size["layouts"], k), [], args.seed, n)
+            entries = [land.climb("screen", g, size["screen_evals"]) for g in genomes]
+            held = pd.Series([e["heldout"] for e in entries])
+            best = genomes[int(held.idxmax())]
+            screened = len(genomes)
+        rows.append(
+            {
+                "sensors": n,
+                "layouts": screened,
+                "of": math.comb(N_SLOTS, n),
+                "best_heldout": float(held.max()),
+                "best_genome": best,
+                "mean_heldout": float(held.mean()),
+            }
+        )
+    out = pd.DataFrame(rows)
+    out["gain_over_one_fewer"] = out["best_heldout"].diff()
+    return out
+
+
+def count_md(counts: pd.DataFrame) -> str:
+    """The summary's section on what each extra sensor buys (screened fitness)."""
+    rows = [
+        [
+            int(r.sensors),
+            f"{int(r.layouts)} of {int(r.of)}",
+            r.best_genome,
+            f"{r.best_heldout:.1f}",
+            f"{r.mean_heldout:.1f}",
+            "-" if not math.isfinite(r.gain_over_one_fewer) else f"{r.gain_over_one_fewer:+.1f}",
+        ]
+        for r in counts.itertuples()
+    ]
+    lines = [
+        "",
+        "## What each extra sensor buys (future work)",
+        "",
+        "Screened layouts of each count (held-out fitness of the screened best table; 5 and 6 sensors "
+        "need the scene's 4-sensor limit lifted, not done).",
+        "",
+        *md_table(["sensors", "layouts", "best layout", "best", "mean", "gain over one fewer listed"], rows),
+        "",
+    ]
+    return "\n".join(lines)
 
 
 def summary(
@@ -638,7 +819,7 @@ def summary(
         [a, f"{m:.1f}", f"{s:.1f}" if math.isfinite(s) else "-", int(c)]
         for a, m, s, c in agg.itertuples(index=False)
     ]
-    rows.append(["ground truth (landscape best)", f"{best['best_heldout']:.1f}", "-", 1])
+    rows.append(["ground truth (landscape best)", f"{best['best_heldout']:.1f}", "-", "-"])
     lines += md_table(["design", "held-out fitness mean", "std", "seeds"], rows)
     lines += [
         "",
@@ -654,7 +835,7 @@ def summary(
         "## Cost",
         "",
         f"Median screening wall time per layout in this run: {per:.1f} s; all 1,365 at this budget: "
-        f"{1365 * per / 3600:.1f} h. The docstring states the full-size estimate measured on this machine.",
+        f"{1365 * per / 3600:.1f} h. {FULL_ESTIMATE}",
         "",
     ]
     return "\n".join(lines)

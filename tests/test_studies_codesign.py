@@ -15,7 +15,9 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     screened and held-out fitness and a rank; compare.csv holds both arms; the figures and a summary
     without NaN are written. A study cut mid-screening (its journal truncated, a half-written line
     at the end) continues where it stopped: the layouts already done are not redone, and the
-    results are those of the uninterrupted run."""
+    results are those of the uninterrupted run. The future-work variants (--failures: every sensor
+    stuck at 0 and at 1 for the top layouts; --sensor-counts: other counts screened) write their
+    tables and summary sections."""
     study = load_study("codesign_landscape")
     out = tmp_path / "land"
     argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial"]
@@ -46,7 +48,8 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     journal.write_text("".join(keep) + lines[3][: len(lines[3]) // 2])  # killed mid-write
     before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
     (out / "layouts.csv").unlink()
-    assert study.main(argv) == 0
+    # the resumed invocation also runs the future-work variants (their phases are new journal work)
+    assert study.main([*argv, "--failures", "--sensor-counts", "1,2,4"]) == 0
     after = pd.read_csv(out / "layouts.csv", dtype=str)
     kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
     walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
@@ -54,3 +57,12 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
         assert abs(walls[genome] - wall) < 1e-3, "a finished layout was screened again"
     pd.testing.assert_frame_equal(after.drop(columns=["screen_wall_s"]), before)
     assert len(screened) >= n
+    fail = pd.read_csv(out / "failures.csv", dtype={"genome": str})
+    assert set(fail["stuck_at"]) == {0, 1} and (fail.groupby("genome").size() == 8).all()
+    counts = pd.read_csv(out / "counts.csv", dtype={"best_genome": str})
+    assert list(counts["sensors"]) == [1, 2, 4]
+    assert (counts["best_genome"].str.count("1") == counts["sensors"]).all()
+    summary = (out / "summary.md").read_text()
+    assert (
+        "stuck at 0 or at 1" in summary and "extra sensor" in summary and not re.search(r"\bnan\b", summary)
+    )
