@@ -115,7 +115,7 @@ def test_layout_crossover_respects_the_sensor_range() -> None:
 
 
 def _config(**kw: object) -> CodesignConfig:
-    return CodesignConfig.preset("smoke", steps=20, **kw)  # type: ignore[arg-type]
+    return CodesignConfig.preset("smoke", **{"steps": 20, **kw})  # type: ignore[arg-type]
 
 
 def test_breeding_gives_designs_whose_controller_fits_their_layout() -> None:
@@ -176,6 +176,16 @@ def test_gp_designs_with_a_sensor_range_run(tmp_path: Path) -> None:
     assert best.kind == "gp" and 2 <= best.layout.n_sensors <= 4
 
 
+def test_batch_backend_gives_the_serial_results(tmp_path: Path) -> None:
+    """Designs of many layouts through the batch backend (its runner rebuilt for each layout)
+    give the serial backend's history and best controller, byte for byte."""
+    config = _config(evaluations=60, runs=1, steps=10, fidelity="planar")
+    run_codesign(config, 4, tmp_path / "serial", backend="serial")
+    run_codesign(config, 4, tmp_path / "batch", backend="batch", workers=2)
+    for name in ("history.csv", "best_controller.json"):
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "batch" / name).read_bytes(), name
+
+
 def _wait_for_checkpoint(path: Path, proc: subprocess.Popen[bytes], at_least: int) -> int:
     import time
 
@@ -196,7 +206,18 @@ def _wait_for_checkpoint(path: Path, proc: subprocess.Popen[bytes], at_least: in
 def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> None:
     """A co-evolution killed with SIGKILL mid-way and resumed with --resume ends with
     byte-identical history.csv and best_controller.json to an uninterrupted run."""
-    args = ["--budget", "smoke", "--seed", "5", "--backend", "serial", "--fidelity", "planar"]
+    args = [
+        "--budget",
+        "smoke",
+        "--evaluations",
+        "100",
+        "--seed",
+        "5",
+        "--backend",
+        "serial",
+        "--fidelity",
+        "planar",
+    ]
     full = tmp_path / "full"
     subprocess.run([*CLI, *args, "--out", str(full)], check=True, capture_output=True)
     cut = tmp_path / "cut"
@@ -209,7 +230,7 @@ def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> N
     done = _wait_for_checkpoint(cut / "checkpoint" / "checkpoint.json", proc, 50)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert done < 150
+    assert done < 100
     assert not (cut / "best_controller.json").exists()
     resumed = subprocess.run(
         [*CLI, "--resume", str(cut), "--backend", "serial"], capture_output=True, text=True, check=False
