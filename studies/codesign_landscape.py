@@ -102,6 +102,7 @@ from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_region
 from mkalpha_mj.evolve.sensors_ga import DEFAULT_REGION_WEIGHTS, SensorGAConfig, run_ga
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
+from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
     ARMS,
@@ -199,9 +200,9 @@ class Journal:
                     entry = json.loads(raw)
                     self.done[(entry["phase"], entry["layout"])] = entry
         path.parent.mkdir(parents=True, exist_ok=True)
-        # drop a cut last line, then append
+        # drop a cut last line (atomically: a kill now loses nothing), then append
         lines = [json.dumps(e, sort_keys=True) + "\n" for e in self.done.values()]
-        path.write_text("".join(lines), encoding="utf-8")
+        atomic_write_text(path, "".join(lines))
         self._fh = path.open("a", encoding="utf-8")
 
     def get(self, phase: str, layout: str) -> dict[str, Any] | None:
