@@ -6,10 +6,11 @@ Banzhaf's on-line curve (their Fig. 7). Here both live in the same MuJoCo
 ``complex`` arena (140 x 180 cm), per seed from the same start pose with the
 same noise draws (:func:`mkalpha_mj.evolve.online.life_seed`):
 
-* ``offline``: the best GP controller of ``mkalpha evolve gp`` (budget
-  ``quick``, trained in the maze on 600-decision episodes; the GP runs of
-  ``studies/gp_vs_nn.py``, ``--runs``, run there if missing), driving
-  unchanged for the whole life;
+* ``offline``: the best GP controller of ``mkalpha evolve gp`` (by default
+  the paper layout's runs of ``studies/conclusive.py``: budget ``scale``, 200
+  generation equivalents, trained in the maze on 600-decision episodes in the
+  planar fidelity; ``--runs``/``--budget``/``--fidelity``/``--arm`` choose
+  others, run there if missing), driving unchanged for the whole life;
 * ``online``: ``mkalpha online`` with its defaults: the population evolves
   while it drives;
 * ``online_best``: the on-line run's final best, driving unchanged for a
@@ -93,25 +94,25 @@ COLORS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Live every life of the study, then write the tables, figure and summary; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget quick)")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="root seeds of the runs")
+    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget scale)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(10)), help="root seeds of the runs")
     ap.add_argument("--minutes", type=int, default=60, help="simulated minutes of each on-line life")
-    ap.add_argument("--runs", type=Path, default=Path("logs/gp_vs_nn/runs"), help="offline GP runs")
+    ap.add_argument("--runs", type=Path, default=Path("logs/conclusive/runs"), help="offline GP runs")
     ap.add_argument(
         "--budget",
-        default="quick",
+        default="scale",
         choices=["smoke", "quick", "scale", "paper"],
         help="size of missing offline runs",
     )
     ap.add_argument(
         "--fidelity",
-        default="wheeled",
+        default="planar",
         choices=["wheeled", "planar"],
         help="fidelity the offline GP trained in (the lives are always wheeled dm-control episodes)",
     )
     ap.add_argument(
         "--arm",
-        default="gp",
+        default="gp_paper_ga",
         help="the offline runs' folder name under <runs>/<budget>/ (gp_paper_ga for studies/conclusive.py)",
     )
     ap.add_argument("--backend", default="process", help="backend of missing offline runs")
@@ -119,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     label = args.budget if args.minutes == 60 else f"{args.budget}_{args.minutes}min"
     try:
-        args.out = study_out(OUT, "quick", args.budget, args.out, len(args.seeds), label=label)
+        args.out = study_out(OUT, "scale", args.budget, args.out, len(args.seeds), label=label)
     except ValueError as exc:
         raise SystemExit(f"offline_vs_online: error: {exc}") from None
     args.label = label

@@ -57,6 +57,7 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     same minutes; the summary judges the paper's three claims."""
     out = tmp_path / "ovo"
     args = ["--seeds", "0", "--minutes", "1", "--runs", str(gp_vs_nn / "runs"), "--budget", "smoke"]
+    args += ["--arm", "gp", "--fidelity", "wheeled"]
     argv = [*args, "--out", str(out), "--backend", "serial", "--format", "svg"]
     assert _study("offline_vs_online").main(argv) == 0
     assert (out / "collisions_per_minute.svg").read_bytes().startswith(b"<?xml")
