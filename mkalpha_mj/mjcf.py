@@ -426,6 +426,7 @@ def _add_planar_wheel_discs(spec: mujoco.MjSpec, root: mujoco.MjsBody, cfg: Robo
             material="mkalpha_wheel",
         )
 
+
 def _set_options(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     spec.option.timestep = cfg.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -108,6 +108,7 @@ class PlanarConfig:
 
 _MAY_BE_ZERO = ("timeconst_s", "contact_timeconst_s", "lateral_damping")
 
+
 def planar_increments(planar: PlanarConfig, step_m: float) -> tuple[float, float]:
     """The planar primitives' target increments: ``(step, per_deg)``, a forward or backward step
     moving the (x, y) target by ``step`` metres along the heading, a turn of ``a`` drawn degrees

@@ -812,7 +812,7 @@ def view(path: str | Path, *, web: bool = False) -> int:
             "no display for the rerun viewer (DISPLAY and WAYLAND_DISPLAY are unset); "
             "use --web, or `mkalpha record ... --screenshot FILE.png`"
         )
-    for port in (VIEWER_PORTS if web else VIEWER_PORTS[:1]):
+    for port in VIEWER_PORTS if web else VIEWER_PORTS[:1]:
         _check_port_free(port)
     from mkalpha_mj.lifecycle import parent_death_signal
 

@@ -432,9 +432,8 @@ def _suite_task(arena: str, noisy: bool) -> Any:
 
     name = "explore" + ("" if arena == "maze" else f"_{arena}") + ("" if noisy else "_noiseless")
     factory.__name__ = factory.__qualname__ = name
-    factory.__doc__ = (
-        f"The explore task in the {arena} arena"
-        + (" with the paper's noise." if noisy else " without noise (percepts and commands exact).")
+    factory.__doc__ = f"The explore task in the {arena} arena" + (
+        " with the paper's noise." if noisy else " without noise (percepts and commands exact)."
     )
     return factory
 

@@ -31,7 +31,7 @@ def test_directly_imported_packages_are_declared_and_exact_pins_give_a_reason() 
     assert any(d.startswith("rerun-sdk[catalog]") for d in extras["recordings"])
     lines = (ROOT / "pyproject.toml").read_text().splitlines()
     for i, line in enumerate(lines):
-        if '==' in line and line.strip().startswith('"') and "[" not in line.split("==")[0]:
+        if "==" in line and line.strip().startswith('"') and "[" not in line.split("==")[0]:
             assert lines[i - 1].strip().startswith("#"), f"exact pin without a reason: {line.strip()}"
 
 

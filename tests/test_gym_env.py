@@ -23,6 +23,7 @@ def _gymnasium():  # type: ignore[no-untyped-def]
 
     return gymnasium
 
+
 SHORT = {"task_config": TaskConfig(decisions=12)}
 
 

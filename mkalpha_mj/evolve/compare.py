@@ -66,9 +66,7 @@ def generations_to_reach(
     return pd.DataFrame(rows)
 
 
-def minutes_below(
-    rates: Sequence[float], threshold: float, window: int = 1, min_left: int = 1
-) -> int | None:
+def minutes_below(rates: Sequence[float], threshold: float, window: int = 1, min_left: int = 1) -> int | None:
     """The first minute ``m`` (1-based) from which the trailing mean rate stays below ``threshold``.
 
     The rate of minute ``k`` is averaged with the ``window - 1`` minutes before

@@ -656,5 +656,3 @@ def _evolve(
         wall_s=time.perf_counter() - start,
         resumed_from=result.resumed_from,
     )
-
-
