@@ -773,7 +773,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
 
         best = None
         if result.controller is not None:
-            best = trace.record_episode(
+            best = trace.trace_recorded_episode(
                 result.controller.table,
                 result.controller.layout,
                 config.arena,
@@ -834,7 +834,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     controller = load_controller(args.controller)
     show = _progress(not args.quiet)
     show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    tr = trace.record_episode(
+    tr = trace.trace_recorded_episode(
         controller.table,
         controller.layout,
         args.arena,

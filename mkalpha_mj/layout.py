@@ -24,9 +24,9 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 __all__ = [
-    "MAX_SENSORS",
     "PAPER_GENOME",
     "ROBOT_DIAMETER_M",
+    "ROBOT_SENSORS",
     "SENSOR_UNIT_M",
     "SensorLayout",
     "n_slots",
@@ -40,7 +40,7 @@ ROBOT_DIAMETER_M = 0.10
 SENSOR_UNIT_M = 0.02
 """Width ``l`` of one sensor unit on the rim (paper §3)."""
 
-MAX_SENSORS = 4
+ROBOT_SENSORS = 4
 """The robot carries four infrared sensors (paper §2)."""
 
 PAPER_GENOME = "101000010000010"
@@ -117,7 +117,7 @@ class SensorLayout:
         cls,
         genome: str | Sequence[int],
         slots: int | None = None,
-        max_sensors: int = MAX_SENSORS,
+        max_sensors: int = ROBOT_SENSORS,
     ) -> SensorLayout:
         """Build a layout from a bit-string genome over the slots (paper §3).
 
@@ -148,7 +148,7 @@ class SensorLayout:
 
     @classmethod
     def from_angles(
-        cls, angles_deg: Iterable[float], max_sensors: int = MAX_SENSORS, slots: int | None = None
+        cls, angles_deg: Iterable[float], max_sensors: int = ROBOT_SENSORS, slots: int | None = None
     ) -> SensorLayout:
         """Build a layout from arbitrary angles in degrees (any order; sorted here)."""
         raw = [float(a) for a in angles_deg]
@@ -162,7 +162,7 @@ class SensorLayout:
         return cls(angles_deg=angles, slots=None, n_slots=n_slots() if slots is None else slots)
 
     @classmethod
-    def uniform(cls, count: int = MAX_SENSORS) -> SensorLayout:
+    def uniform(cls, count: int = ROBOT_SENSORS) -> SensorLayout:
         """The paper's hand-designed layout: ``count`` sensors evenly spaced from 0 deg."""
         if count < 1:
             raise ValueError(f"a uniform layout needs at least one sensor, got {count}")
@@ -187,7 +187,7 @@ class SensorLayout:
         """The text form that :func:`parse_layout` reads back to this layout."""
         if self.genome is not None:
             return self.genome
-        if self == SensorLayout.uniform(self.n_sensors) and self.n_sensors == MAX_SENSORS:
+        if self == SensorLayout.uniform(self.n_sensors) and self.n_sensors == ROBOT_SENSORS:
             return "uniform"
         return "angles:" + ",".join(_format_angle(a) for a in self.angles_deg)
 
@@ -207,7 +207,7 @@ class SensorLayout:
         }
 
 
-def parse_layout(text: str | SensorLayout, max_sensors: int = MAX_SENSORS) -> SensorLayout:
+def parse_layout(text: str | SensorLayout, max_sensors: int = ROBOT_SENSORS) -> SensorLayout:
     """Read a layout from its text form (genome, ``uniform`` or ``angles:...``).
 
     Raises:
@@ -219,7 +219,7 @@ def parse_layout(text: str | SensorLayout, max_sensors: int = MAX_SENSORS) -> Se
         raise ValueError(f"a layout must be given as text, got {text!r}")
     value = text.strip()
     if value == "uniform":
-        return SensorLayout.uniform(MAX_SENSORS)
+        return SensorLayout.uniform(ROBOT_SENSORS)
     if value.startswith("angles:"):
         parts = [p for p in value[len("angles:") :].split(",") if p.strip()]
         try:

@@ -501,7 +501,7 @@ def write_episode(
     """Write one episode as an ``.rrd`` file with its default blueprint.
 
     Args:
-        trace: The episode (:func:`mkalpha_mj.trace.record_episode`).
+        trace: The episode (:func:`mkalpha_mj.trace.trace_recorded_episode`).
         path: The ``.rrd`` file to write (its directory must exist).
         recording_id: Rerun's recording id (default: random).
         live: A viewer's gRPC url (:func:`live_url`) that receives the recording too.

@@ -74,23 +74,15 @@ from mkalpha_mj.mjcf import (
     SceneIndex,
     apply_placement,
     build_model,
-    scene_spec,
     step_decision,
 )
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.seeding import episode_seed
 
-__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "get_model", "load"]
+__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load"]
 
 DOMAIN = "mkalpha"
 SUITE = containers.TaggedTasks()
-
-
-def get_model(
-    layout: SensorLayout, arena: Arena, robot: RobotConfig | None = None
-) -> tuple[str, dict[str, bytes]]:
-    """The scene's MJCF text and its assets (none: meshes are inline)."""
-    return scene_spec(layout, arena, robot).to_xml(), {}
 
 
 class Physics(engine.Physics):

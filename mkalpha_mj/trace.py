@@ -14,7 +14,7 @@ The trace is built from the task's own bookkeeping, so it agrees with
 ``trace.collisions[-1] == metrics.collisions``, ``trace.area_cells[-1] ==
 metrics.area_cells``; :meth:`EpisodeTrace.check` asserts it.
 
-:func:`record_episode` is the one-call form used by ``mkalpha record``: a
+:func:`trace_recorded_episode` is the one-call form used by ``mkalpha record``: a
 controller, an arena and a root seed in, a trace out. Its episode seed is
 ``episode_seed(seed, "record", 0)`` (:mod:`mkalpha_mj.seeding`).
 """
@@ -35,7 +35,7 @@ from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.seeding import episode_seed
 
-__all__ = ["EpisodeTrace", "record_episode", "trace_episode"]
+__all__ = ["EpisodeTrace", "trace_episode", "trace_recorded_episode"]
 
 
 @dataclass(frozen=True)
@@ -228,7 +228,7 @@ def trace_episode(env: control.Environment, table: Sequence[int]) -> EpisodeTrac
     return tr
 
 
-def record_episode(
+def trace_recorded_episode(
     table: Sequence[int],
     layout: SensorLayout | str,
     arena: str | Arena = "maze",

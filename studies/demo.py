@@ -224,7 +224,7 @@ def stage_record(demo: Demo) -> str:
     controller = demo.notes["gp"]["controller"]
     arena, arena_seed = RECORD_ARENA
     steps = DEMO_BUDGETS[demo.budget]["steps"]
-    tr = trace.record_episode(
+    tr = trace.trace_recorded_episode(
         controller.table, controller.layout, arena, arena_seed=arena_seed, seed=demo.seed, steps=steps
     )
     rrd = recording.write_episode(tr, demo.out / "episode.rrd")

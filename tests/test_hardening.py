@@ -327,7 +327,7 @@ def test_busy_viewer_port_is_one_line(tmp_path: Path) -> None:
     from mkalpha_mj import recording, trace
 
     rrd = tmp_path / "r.rrd"
-    recording.write_episode(trace.record_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    recording.write_episode(trace.trace_recorded_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
     with socket.socket() as s:
         try:
             s.bind(("127.0.0.1", 9876))
@@ -356,7 +356,7 @@ def test_view_web_stops_its_viewer(tmp_path: Path, sig: int) -> None:
     if _listening(9090) or _listening(9876):
         pytest.skip("a rerun viewer is already running here")
     rrd = tmp_path / "r.rrd"
-    recording.write_episode(trace.record_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    recording.write_episode(trace.trace_recorded_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
     argv = [sys.executable, "-m", "mkalpha_mj.cli", "view", "--web", str(rrd)]
     proc = subprocess.Popen(argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from mkalpha_mj.controllers.gp_config import GPConfig
-from mkalpha_mj.controllers.gp_tree import CONST, INPUT, MAX_SENSORS, OPS, Node, Tree
+from mkalpha_mj.controllers.gp_tree import CONST, INPUT, MAX_TABLE_INPUTS, OPS, Node, Tree
 
 __all__ = ["initial_population", "random_individual", "random_subtree", "random_tree"]
 
@@ -40,8 +40,8 @@ __all__ = ["initial_population", "random_individual", "random_subtree", "random_
 def _check_sensors(n_sensors: int) -> None:
     if isinstance(n_sensors, bool) or not isinstance(n_sensors, (int, np.integer)):
         raise ValueError(f"n_sensors must be an integer, got {n_sensors!r}")
-    if not 1 <= n_sensors <= MAX_SENSORS:
-        raise ValueError(f"n_sensors must be in 1..{MAX_SENSORS}, got {n_sensors}")
+    if not 1 <= n_sensors <= MAX_TABLE_INPUTS:
+        raise ValueError(f"n_sensors must be in 1..{MAX_TABLE_INPUTS}, got {n_sensors}")
 
 
 def _skeleton(

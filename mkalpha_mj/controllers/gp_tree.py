@@ -26,7 +26,7 @@ __all__ = [
     "INPUT",
     "INT16_MAX",
     "INT16_MIN",
-    "MAX_SENSORS",
+    "MAX_TABLE_INPUTS",
     "OPS",
     "RELATIONAL_OPS",
     "UNARY_OPS",
@@ -45,7 +45,7 @@ INT16_MIN = -32768
 INT16_MAX = 32767
 CONST_MAX = INT16_MAX
 """Largest constant leaf: literals are non-negative (``-3`` is NEG applied to 3)."""
-MAX_SENSORS = 16
+MAX_TABLE_INPUTS = 16
 """Most inputs a table covers (2**16 percepts); the robot has 4."""
 
 INPUT = "INPUT"
@@ -221,8 +221,8 @@ def _as_node(n: Node | tuple[str, int | None]) -> Node:
 def _check_leaf(op: str, value: int | None, i: int) -> None:
     if type(value) is not int:
         raise ValueError(f"{op} leaf at node {i} needs an integer value, got {value!r}")
-    if op == INPUT and not 0 <= value < MAX_SENSORS:
-        raise ValueError(f"input index [{value}] at node {i} is outside 0..{MAX_SENSORS - 1}")
+    if op == INPUT and not 0 <= value < MAX_TABLE_INPUTS:
+        raise ValueError(f"input index [{value}] at node {i} is outside 0..{MAX_TABLE_INPUTS - 1}")
     if op == CONST and not 0 <= value <= CONST_MAX:
         raise ValueError(f"constant {value} at node {i} is outside 0..{CONST_MAX}")
 
@@ -342,11 +342,11 @@ _BINARY_VEC: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
 def _check_sensors(n_sensors: int) -> None:
     if isinstance(n_sensors, bool) or not isinstance(n_sensors, (int, np.integer)):
         raise ValueError(f"n_sensors must be an integer, got {n_sensors!r}")
-    if not 1 <= n_sensors <= MAX_SENSORS:
-        raise ValueError(f"n_sensors must be in 1..{MAX_SENSORS}, got {n_sensors}")
+    if not 1 <= n_sensors <= MAX_TABLE_INPUTS:
+        raise ValueError(f"n_sensors must be in 1..{MAX_TABLE_INPUTS}, got {n_sensors}")
 
 
-@functools.lru_cache(maxsize=MAX_SENSORS)
+@functools.lru_cache(maxsize=MAX_TABLE_INPUTS)
 def _input_bits(n_sensors: int) -> tuple[np.ndarray, ...]:
     """Read-only int16 arrays: element p of array k is bit k of percept p."""
     p = np.arange(1 << n_sensors, dtype=np.int32)

@@ -442,7 +442,7 @@ def _record_best(rec: Any, config: EvolutionConfig, seed: int, best: Controller)
     from mkalpha_mj import trace
 
     rec.log_best_episode(
-        trace.record_episode(
+        trace.trace_recorded_episode(
             best.table,
             best.layout,
             config.arena,

@@ -82,9 +82,9 @@ from mkalpha_mj.evolve.steady_state import (
     SteadyStateConfig,
 )
 from mkalpha_mj.layout import (
-    MAX_SENSORS,
     PAPER_GENOME,
     ROBOT_DIAMETER_M,
+    ROBOT_SENSORS,
     SENSOR_UNIT_M,
     SensorLayout,
     n_slots,
@@ -152,7 +152,7 @@ class SensorGAConfig:
         budget: Name of the preset the run came from (``custom`` when overridden).
     """
 
-    max_sensors: int = MAX_SENSORS
+    max_sensors: int = ROBOT_SENSORS
     robot_diameter_m: float = ROBOT_DIAMETER_M
     sensor_size_m: float = SENSOR_UNIT_M
     region_weights: tuple[float, ...] = DEFAULT_REGION_WEIGHTS
