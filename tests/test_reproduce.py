@@ -1,0 +1,57 @@
+"""Committed results reproduce byte-identically from their config (issue 11, "Done when").
+
+A refactor must not move one derived value: the sensor GA study's literal run under
+the paper's weights (``logs/ga_sensor_layout/paper_weights_literal``), a smoke GP run
+(``tests/golden/gp_smoke``, written by the code before issue 11's refactor), one
+``mkalpha evaluate --json`` of the demo controller, and the demo's C header
+(``logs/demo/firmware``) are rebuilt here from their inputs and compared byte for byte
+(only ``evaluate``'s wall-clock ``timing`` is left out).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mkalpha_mj.cli import main
+from mkalpha_mj.evolve.controller_run import load_config, run_evolution
+from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, run_ga
+
+REPO = Path(__file__).resolve().parents[1]
+GOLDEN = Path(__file__).resolve().parent / "golden"
+DEMO = REPO / "logs" / "demo"
+
+
+def test_sensor_ga_study_run_reproduces(tmp_path: Path) -> None:
+    """The GA's committed best layout, config and history come back byte for byte."""
+    src = REPO / "logs" / "ga_sensor_layout" / "paper_weights_literal"
+    data = json.loads((src / "config.json").read_text())
+    run_ga(SensorGAConfig.from_json(data["config"]), data["seed"], out_dir=tmp_path)
+    for name in ("best_layout.json", "config.json", "history.csv"):
+        assert (tmp_path / name).read_bytes() == (src / name).read_bytes(), name
+
+
+def test_gp_smoke_run_reproduces_from_its_config(tmp_path: Path) -> None:
+    """A GP run rebuilt from its saved config.json writes the same controller, config and history."""
+    config, seed = load_config(GOLDEN / "gp_smoke")
+    run_evolution(config, seed, tmp_path / "run", backend="serial")
+    for name in ("best_controller.json", "config.json", "history.csv"):
+        assert (tmp_path / "run" / name).read_bytes() == (GOLDEN / "gp_smoke" / name).read_bytes(), name
+
+
+def test_evaluate_json_reproduces(capsys: pytest.CaptureFixture[str]) -> None:
+    """``mkalpha evaluate --json`` of the demo controller gives the same metrics and seeds."""
+    argv = ["-q", "evaluate", str(DEMO / "gp" / "best_controller.json"), "--arena", "box"]
+    assert main([*argv, "--runs", "2", "--steps", "50", "--backend", "serial", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    got.pop("timing")
+    assert got == json.loads((GOLDEN / "evaluate_demo_box.json").read_text())
+
+
+def test_demo_c_header_reproduces(tmp_path: Path) -> None:
+    """``mkalpha export-c`` of the demo controller writes the committed header byte for byte."""
+    assert main(["-q", "export-c", str(DEMO / "gp" / "best_controller.json"), "-o", str(tmp_path)]) == 0
+    header = "mkalpha_controller.h"
+    assert (tmp_path / header).read_bytes() == (DEMO / "firmware" / header).read_bytes()
