@@ -45,7 +45,7 @@ import numpy as np
 from mkalpha_mj.mjcf import step_decision
 from mkalpha_mj.planar import FIDELITIES
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.seeding import episode_seeds, tagged_rng
 
 __all__ = ["run"]
 
@@ -145,7 +145,7 @@ def fidelity_figures(
     * ``paper_gp_budget_minutes_<f>``: 50,000 evaluations at the best rate, the cache hit
       rate of a GP stream in that fidelity counted.
     """
-    rng = np.random.default_rng([seed, 12])
+    rng = tagged_rng(seed, 12)
     rounds = 2 if quick else 3
     runs = 2 if quick else PAPER_RUNS
     per_round = max(2, workers) if quick else 2 * workers

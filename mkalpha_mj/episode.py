@@ -45,6 +45,7 @@ import numpy as np
 
 from mkalpha_mj.arenas import Arena, EpisodePlacement, moving_positions, place_episode
 from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.seeding import check_seed
 
 __all__ = [
     "COMMANDS",
@@ -207,9 +208,7 @@ class EpisodeDraws:
 
 def draw_episode(arena: Arena, n_sensors: int, task: TaskConfig, seed: int) -> EpisodeDraws:
     """Draw one episode's placement and noise from its integer seed (fixed order)."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"episode seed must be a non-negative integer, got {seed!r}")
-    rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+    rng = np.random.default_rng(np.random.SeedSequence(check_seed(seed, "episode seed")))
     placement = place_episode(arena, rng)
     rows = task.decisions + 1
     weights = 1 << np.arange(n_sensors)

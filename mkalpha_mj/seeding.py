@@ -4,13 +4,31 @@ Each purpose gets its own child stream of :class:`numpy.random.SeedSequence`,
 and every episode's seed derives from (root, purpose, keys...), never from the
 worker that runs it, so serial, process-pool and Ray backends give identical
 results. The global ``random`` and ``np.random`` states are never used.
+
+Generators are split from a root seed the one way this module gives:
+:func:`split_streams` (the ``n`` children of ``SeedSequence(seed)``, e.g. the
+init, breed and select streams of an evolution), :func:`child_rng` and
+:func:`child_seed` (one child ``SeedSequence(seed, spawn_key=key)``, as a
+generator or an integer) and :func:`tagged_rng` (``SeedSequence([seed, tag])``,
+a stream of its own for one job, such as the benchmark's).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-__all__ = ["PURPOSES", "episode_seed", "episode_seeds"]
+__all__ = [
+    "PURPOSES",
+    "check_seed",
+    "child_rng",
+    "child_seed",
+    "episode_seed",
+    "episode_seeds",
+    "split_streams",
+    "tagged_rng",
+]
 
 PURPOSES = {
     "task": 1,  # episodes of a dm-control Explore task
@@ -43,3 +61,35 @@ def episode_seed(root: int, purpose: str, *keys: int) -> int:
 def episode_seeds(root: int, purpose: str, epoch: int, runs: int) -> tuple[int, ...]:
     """The seeds of ``runs`` episodes of one epoch: ``episode_seed(root, purpose, epoch, r)``."""
     return tuple(episode_seed(root, purpose, epoch, r) for r in range(runs))
+
+
+def check_seed(seed: Any, what: str = "seed") -> int:
+    """``seed`` as an int, or ``ValueError`` unless it is a non-negative integer (not a bool)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{what} must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def split_streams(seed: int, n: int) -> tuple[np.random.Generator, ...]:
+    """``n`` independent generators, the children ``SeedSequence(seed).spawn(n)`` in order.
+
+    Raises:
+        ValueError: Unless ``seed`` is a non-negative integer.
+    """
+    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(check_seed(seed)).spawn(n))
+
+
+def child_rng(seed: int, *key: int) -> np.random.Generator:
+    """The generator of child ``key`` of ``seed``: ``SeedSequence(seed, spawn_key=key)``."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+
+
+def child_seed(seed: int, *key: int) -> int:
+    """A 64-bit integer seed from child ``key`` of ``seed`` (``SeedSequence(seed, spawn_key=key)``)."""
+    lo, hi = np.random.SeedSequence(seed, spawn_key=key).generate_state(2, np.uint32)
+    return int(lo) | int(hi) << 32
+
+
+def tagged_rng(seed: int, tag: int) -> np.random.Generator:
+    """A generator of its own for one job: ``SeedSequence([seed, tag])``."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), tag]))

@@ -47,8 +47,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
 from mkalpha_mj.episode import TaskConfig
@@ -56,6 +54,7 @@ from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import Evaluator, Scene
 from mkalpha_mj.safe_io import read_json_file, short
+from mkalpha_mj.seeding import check_seed, split_streams
 
 __all__ = [
     "Climb",
@@ -224,9 +223,7 @@ class _Climber:
         self.batch_size = batch_size
         self.random_starts = random_starts
         self.n_entries = 1 << evaluator.scene.sensor_layout.n_sensors
-        order_ss, start_ss = np.random.SeedSequence(int(seed)).spawn(2)
-        self.order_rng = np.random.default_rng(order_ss)
-        self.start_rng = np.random.default_rng(start_ss)
+        self.order_rng, self.start_rng = split_streams(seed, 2)
         self.used = self.cached = self.simulated = 0
         self.next_start = self.n_random = 0
         self.best_table: tuple[int, ...] | None = None
@@ -448,8 +445,7 @@ def hill_climb(
 
     if evaluations < 1 or batch_size < 1:
         raise ValueError(f"evaluations and batch_size must be positive, got {evaluations} and {batch_size}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_seed(seed)
     n_sensors = evaluator.scene.sensor_layout.n_sensors
     queue = [(str(label), validate_table(t, n_sensors)) for label, t in starts]
     if not queue and not random_starts:
@@ -617,8 +613,9 @@ def run_climb(
     from mkalpha_mj import __version__
     from mkalpha_mj.controllers.files import Controller, save_controller
     from mkalpha_mj.controllers.table import table_text
-    from mkalpha_mj.evolve.steady_state import CheckpointError, atomic_write_text
+    from mkalpha_mj.evolve.steady_state import CheckpointError
     from mkalpha_mj.rollout import FitnessCache
+    from mkalpha_mj.safe_io import atomic_write_text
     from mkalpha_mj.seeding import episode_seeds
 
     out = Path(out_dir)

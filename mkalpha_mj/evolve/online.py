@@ -69,7 +69,7 @@ from mkalpha_mj.episode import CollisionTracker, EpisodeMetrics, TaskConfig, cel
 from mkalpha_mj.evolve.steady_state import atomic_write_text
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.mjcf import RobotConfig
-from mkalpha_mj.seeding import episode_seed
+from mkalpha_mj.seeding import episode_seed, split_streams
 
 __all__ = [
     "MINUTE_COLUMNS",
@@ -422,13 +422,6 @@ def fixed_life(table: Sequence[int], config: OnlineConfig | None = None, seed: i
     return life.finish(time.perf_counter() - start)
 
 
-def _streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    init, breed, select = np.random.SeedSequence(int(seed)).spawn(3)
-    return np.random.default_rng(init), np.random.default_rng(breed), np.random.default_rng(select)
-
-
 def _choose_best(population: Sequence[Member], min_evaluations: int) -> Member | None:
     for need in (min_evaluations, 1):
         scored = [m for m in population if m.evaluations >= need]
@@ -451,7 +444,7 @@ def run_online(
     ``best_controller.json`` (kind ``gp``), ``population.json`` (the final
     population, best first) and ``result.json`` (totals and wall-clock time).
     """
-    init_rng, breed_rng, select_rng = _streams(seed)
+    init_rng, breed_rng, select_rng = split_streams(seed, 3)
     n = parse_layout(config.layout).n_sensors
     gcfg = config.gp
 

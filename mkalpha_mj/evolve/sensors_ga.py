@@ -89,6 +89,7 @@ from mkalpha_mj.layout import (
     SensorLayout,
     n_slots,
 )
+from mkalpha_mj.seeding import check_seed, child_rng, child_seed, split_streams
 
 __all__ = [
     "BUDGETS",
@@ -420,13 +421,11 @@ def run_masks(
         raise ValueError(
             "run_masks covers batch_size=1, two or more parents, no reseeding; use steady_state.run"
         )
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_seed(seed)
     model = problem.model
     n = model.n_slots
     pop_size, budget, every = config.population_size, config.evaluations, config.log_every
-    init_ss, breed_ss, select_ss = np.random.SeedSequence(int(seed)).spawn(3)  # as steady_state
-    init_rng, breed_rng, select_rng = (np.random.default_rng(s) for s in (init_ss, breed_ss, select_ss))
+    init_rng, breed_rng, select_rng = split_streams(seed, 3)  # as steady_state
 
     population = [problem.random_individual(init_rng, i) for i in range(pop_size)]
     first = np.array([_clean(r.fitness) for r in problem.evaluate(population, 0)], dtype=float)
@@ -579,18 +578,6 @@ class SensorGAResult:
         raise ValueError(f"variant {variant!r} was not run")
 
 
-def _child_seed(seed: int, *key: int) -> int:
-    """An integer seed for one purpose, from ``SeedSequence(seed, spawn_key=key)``."""
-    lo, hi = np.random.SeedSequence(seed, spawn_key=key).generate_state(2, np.uint32)
-    return int(lo) | int(hi) << 32
-
-
-def _check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    return int(seed)
-
-
 def run_ga(
     config: SensorGAConfig,
     seed: int = 0,
@@ -616,11 +603,11 @@ def run_ga(
     Returns:
         The per-variant results.
     """
-    seed = _check_seed(seed)
+    seed = check_seed(seed)
     strings = draw_strings(
         config.region_weights,
         config.n_strings,
-        np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0,))),
+        child_rng(seed, 0),
     )
     loop = SteadyStateConfig(
         population_size=config.population_size,
@@ -645,7 +632,7 @@ def run_ga(
                 )
 
         t0 = time.perf_counter()
-        out = run_masks(problem, loop, _child_seed(seed, 1, VARIANTS.index(variant)), history_fn=report)
+        out = run_masks(problem, loop, child_seed(seed, 1, VARIANTS.index(variant)), history_fn=report)
         seconds = time.perf_counter() - t0
         best = genome_text(out.best)
         fit = float(model.fitness(genome_array(best))[0])
@@ -724,7 +711,7 @@ def optimal_share(
     _int_in("draws", draws, 1, None)
     hits = 0
     for d in range(draws):
-        rng = np.random.default_rng(np.random.SeedSequence(_check_seed(seed), spawn_key=(2, d)))
+        rng = child_rng(check_seed(seed), 2, d)
         strings = draw_strings(config.region_weights, config.n_strings, rng)
         hits += genome in exact_optimum(build_model(config, variant, strings))
     return hits / draws

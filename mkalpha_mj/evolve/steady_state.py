@@ -64,6 +64,7 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short  # atomic_write_text: re-exported
+from mkalpha_mj.seeding import split_streams
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -399,21 +400,8 @@ def run(
     )
 
 
-def _streams(
-    seed: int,
-) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    init_ss, breed_ss, select_ss = np.random.SeedSequence(int(seed)).spawn(3)
-    return (
-        np.random.default_rng(init_ss),
-        np.random.default_rng(breed_ss),
-        np.random.default_rng(select_ss),
-    )
-
-
 def _initial_state(problem: Problem[G], config: SteadyStateConfig, seed: int) -> _State[G]:
-    init_rng, breed_rng, select_rng = _streams(seed)
+    init_rng, breed_rng, select_rng = split_streams(seed, 3)
     population: list[G] = []
     for i in range(config.population_size):
         population.append(_new_random(problem, config, init_rng, i, population))
