@@ -23,9 +23,9 @@ import numpy as np
 
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import ARENA_NAMES, build_arena
-from mkalpha_mj.evolve.steady_state import atomic_write_text
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.safe_io import atomic_write_text
 
 __all__ = ["generate", "write_models"]
 

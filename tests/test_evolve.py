@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.controller_run import EvolutionConfig, read_history, run_evolution
-from mkalpha_mj.evolve.steady_state import CheckpointError
 
 CLI = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evolve"]
 

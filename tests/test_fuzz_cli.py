@@ -35,8 +35,8 @@ from hypothesis import strategies as st
 from mkalpha_mj import cli
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import controller_from_json
+from mkalpha_mj.evolve.checkpoints import content_digest
 from mkalpha_mj.evolve.controller_run import load_config
-from mkalpha_mj.evolve.steady_state import _content_digest
 
 PAPER = "101000010000010"
 TABLE_CONTROLLER = {"kind": "table", "layout": PAPER, "table": [0, 1, 2, 3] * 4, "provenance": {}}
@@ -418,7 +418,7 @@ def _damage(run: Path, draw: st.DrawFn) -> None:
         data = json.loads(ckpt.read_text())
         key, value = draw(st.sampled_from(RESIGNED))
         data[key] = value
-        data["content_sha256"] = _content_digest(data)
+        data["content_sha256"] = content_digest(data)
         ckpt.write_text(json.dumps(data))
     elif target == "config":
         path = run / "config.json"

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from mkalpha_mj import cli, safe_io
-from mkalpha_mj.evolve.steady_state import _content_digest
+from mkalpha_mj.evolve.checkpoints import content_digest
 from mkalpha_mj.lifecycle import lock_directory
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -201,7 +201,7 @@ def test_resigned_damage_is_refused(
     ckpt = run / "checkpoint" / "checkpoint.json"
     data = json.loads(ckpt.read_text())
     data[key] = value
-    data["content_sha256"] = _content_digest(data)
+    data["content_sha256"] = content_digest(data)
     ckpt.write_text(json.dumps(data))
     rc, err = run_cli(["-q", "evolve", "gp", "--resume", str(run), "--backend", "serial"])
     assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err

@@ -157,7 +157,7 @@ def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
     """A climb killed after its first checkpoint past 40 evaluations (mid-climb) and resumed
     returns the same best, history, climbs and cache counts as one that ran through; a
     checkpoint made under another budget is refused."""
-    from mkalpha_mj.evolve.steady_state import CheckpointError
+    from mkalpha_mj.evolve.checkpoints import CheckpointError
     from mkalpha_mj.rollout import FitnessCache
 
     def climb(ev: Evaluator, **kw: object):  # type: ignore[no-untyped-def]

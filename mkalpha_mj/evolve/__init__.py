@@ -1,7 +1,7 @@
 """Evolutionary searches of the paper: the shared steady-state loop and its problems."""
 
+from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.steady_state import (
-    CheckpointError,
     Evaluation,
     Problem,
     Progress,

@@ -53,22 +53,15 @@ from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
-from mkalpha_mj.evolve.steady_state import (
-    CHECKPOINT_MAX_BYTES,
-    CheckpointError,
-    Progress,
-    RunResult,
-    SteadyStateConfig,
-    atomic_write_text,
-    run,
-)
+from mkalpha_mj.evolve.steady_state import Progress, RunResult, SteadyStateConfig, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
-from mkalpha_mj.safe_io import clean_leftover_temporaries, read_json_file, short
+from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [

@@ -37,7 +37,6 @@ uninterrupted one.
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import json
 import math
@@ -50,10 +49,11 @@ from typing import Any
 from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
 from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evolve.checkpoints import CheckpointError, fingerprint_digest
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.rollout import Evaluator, Scene
-from mkalpha_mj.safe_io import read_json_file, short
+from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 from mkalpha_mj.seeding import check_seed, split_streams
 
 __all__ = [
@@ -441,7 +441,6 @@ def hill_climb(
         ValueError: On a bad table, budget or batch size.
         CheckpointError: On resuming from a missing, corrupt or foreign checkpoint.
     """
-    from mkalpha_mj.evolve.steady_state import CheckpointError, atomic_write_text
 
     if evaluations < 1 or batch_size < 1:
         raise ValueError(f"evaluations and batch_size must be positive, got {evaluations} and {batch_size}")
@@ -462,7 +461,7 @@ def hill_climb(
         "scene": evaluator.scene.key,
         "run": fingerprint or {},
     }
-    digest = hashlib.sha256(json.dumps(material, sort_keys=True, default=str).encode()).hexdigest()
+    digest = fingerprint_digest(material)
     ckpt = Path(checkpoint_dir) / "checkpoint.json" if checkpoint_dir is not None else None
     cache = evaluator.cache
 
@@ -522,7 +521,6 @@ CLIMB_COLUMNS = (
 
 def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[tuple[str, tuple[int, ...]]]]:
     """The config, seed and starts of an existing climb directory (for ``--resume``)."""
-    from mkalpha_mj.evolve.steady_state import CheckpointError
 
     path = Path(out_dir) / "config.json"
     if not path.is_file():
@@ -613,9 +611,7 @@ def run_climb(
     from mkalpha_mj import __version__
     from mkalpha_mj.controllers.files import Controller, save_controller
     from mkalpha_mj.controllers.table import table_text
-    from mkalpha_mj.evolve.steady_state import CheckpointError
     from mkalpha_mj.rollout import FitnessCache
-    from mkalpha_mj.safe_io import atomic_write_text
     from mkalpha_mj.seeding import episode_seeds
 
     out = Path(out_dir)

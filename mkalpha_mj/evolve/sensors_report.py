@@ -39,8 +39,8 @@ from mkalpha_mj.evolve.sensors_ga import (
     VariantResult,
     build_model,
 )
-from mkalpha_mj.evolve.steady_state import atomic_write_text
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout, slot_angle_deg
+from mkalpha_mj.safe_io import atomic_write_text
 
 __all__ = ["HISTORY_COLUMNS", "best_layout_rows", "write_outputs"]
 

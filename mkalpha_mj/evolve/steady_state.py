@@ -47,13 +47,12 @@ Randomness comes from one root seed split with :class:`numpy.random.SeedSequence
 into independent streams (initialisation and reseeding, breeding, tournament
 selection); the problem derives its own evaluation seeds. Checkpoints hold
 the whole state, generator states included, so a resumed run continues exactly
-as an uninterrupted one.
+as an uninterrupted one; their file format and digests are
+:mod:`mkalpha_mj.evolve.checkpoints`.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -63,12 +62,22 @@ from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
-from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short  # atomic_write_text: re-exported
+from mkalpha_mj.evolve.checkpoints import (
+    CHECKPOINT_FILE,
+    CHECKPOINT_FORMAT,
+    DECODE_ERRORS,
+    CheckpointError,
+    count_field,
+    fingerprint_digest,
+    fitness_value,
+    json_float,
+    read_checkpoint,
+    write_checkpoint,
+)
+from mkalpha_mj.safe_io import short
 from mkalpha_mj.seeding import split_streams
 
 __all__ = [
-    "CHECKPOINT_FORMAT",
-    "CheckpointError",
     "Evaluation",
     "Problem",
     "Progress",
@@ -79,21 +88,11 @@ __all__ = [
 
 G = TypeVar("G")
 
-CHECKPOINT_FORMAT = "mkalpha-checkpoint/3"
-"""Version 2 added the tournament-selection stream (``select``); version 3 the
-``content_sha256`` digest over the rest, so that an edited checkpoint is refused."""
-CHECKPOINT_MAX_BYTES = 1 << 30
-"""Largest checkpoint file read on resume."""
-CHECKPOINT_FILE = "checkpoint.json"
 WORST_FITNESS = -math.inf
 SELECT_BLOCK = 4096
 """Tournament contestants drawn per numpy call (a constant: results depend on it)."""
 UNIQUE_TRIES = 20
 """Re-breeds (or redraws) of an individual whose phenotype repeats a member's (``unique_phenotypes``)."""
-
-
-class CheckpointError(ValueError):
-    """A checkpoint that is missing, corrupt, or made by another run's config."""
 
 
 @dataclass(frozen=True)
@@ -595,9 +594,7 @@ def _fingerprint_digest(config: SteadyStateConfig, seed: int, fingerprint: Mappi
     loop.pop("checkpoint_every", None)
     if not loop.get("unique_phenotypes"):  # a setting added later: absent = off, old digests hold
         loop.pop("unique_phenotypes", None)
-    material = {"loop": loop, "seed": int(seed), "problem": fingerprint or {}}
-    blob = json.dumps(material, sort_keys=True, default=str).encode()
-    return hashlib.sha256(blob).hexdigest()
+    return fingerprint_digest({"loop": loop, "seed": int(seed), "problem": fingerprint or {}})
 
 
 def _maybe_checkpoint(
@@ -620,24 +617,16 @@ def _maybe_checkpoint(
     return True
 
 
-def _json_float(x: float) -> float | str:
-    return x if math.isfinite(x) else repr(x)
-
-
-def _parse_float(x: float | str) -> float:
-    return float(x)
-
-
 def _write_checkpoint(path: Path, state: _State[G], digest: str, problem: Problem[G]) -> None:
-    payload = {
+    payload: dict[str, Any] = {
         "format": CHECKPOINT_FORMAT,
         "fingerprint": digest,
         "evaluations": state.evaluations,
         "population": [problem.encode(g) for g in state.population],
-        "fitness": [_json_float(float(f)) for f in state.fitness],
+        "fitness": [json_float(float(f)) for f in state.fitness],
         "extras": state.extras,
         "best": problem.encode(state.best),
-        "best_fitness": _json_float(state.best_fitness),
+        "best_fitness": json_float(state.best_fitness),
         "best_extras": state.best_extras,
         "since_improvement": state.since_improvement,
         "reseeds": state.reseeds,
@@ -650,46 +639,7 @@ def _write_checkpoint(path: Path, state: _State[G], digest: str, problem: Proble
     saver = getattr(problem, "checkpoint_state", None)
     if saver is not None:  # e.g. the fitness cache's journal length
         payload["problem_state"] = saver(path.parent)
-    payload["content_sha256"] = _content_digest(payload)
-    atomic_write_text(path, json.dumps(payload, default=_json_default))
-
-
-def _content_digest(payload: Mapping[str, Any]) -> str:
-    """sha256 over a checkpoint's content (all but the digest itself), in a canonical
-    JSON form that a load reproduces exactly (floats print as their shortest repr)."""
-    body = {k: v for k, v in payload.items() if k != "content_sha256"}
-    blob = json.dumps(body, sort_keys=True, separators=(",", ":"), default=_json_default)
-    return hashlib.sha256(blob.encode()).hexdigest()
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-_DECODE_ERRORS = (KeyError, TypeError, ValueError, OverflowError, RecursionError, IndexError, AttributeError)
-
-
-def _count_field(payload: Mapping[str, Any], key: str, lo: int, hi: int) -> int:
-    value = payload[key]
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{key} = {short(value)} is outside {lo}..{hi}")
-    return value
-
-
-def _fitness_value(x: Any, what: str) -> float:
-    """A saved fitness: a finite number or the worst fitness (``-inf``), nothing else."""
-    if isinstance(x, bool) or not isinstance(x, (int, float, str)):
-        raise ValueError(f"{what} {short(x)} is not a number")
-    value = _parse_float(x)
-    if math.isnan(value) or value == math.inf:
-        raise ValueError(f"{what} {short(x)} is not a fitness")
-    return value
+    write_checkpoint(path, payload)
 
 
 def _load_checkpoint(
@@ -699,32 +649,13 @@ def _load_checkpoint(
     fingerprint, the content digest, then every count and length against ``config``.
     The problem's own state (the fitness cache's journal) is restored last, once all
     else is known good, so a refused checkpoint changes no file."""
-    if not path.exists():
-        raise CheckpointError(f"no checkpoint to resume at {path}")
-    try:
-        payload = read_json_file(path, CHECKPOINT_MAX_BYTES, "checkpoint")
-    except ValueError as exc:
-        raise CheckpointError(str(exc)) from None
-    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path} is not a {CHECKPOINT_FORMAT} checkpoint")
-    if payload.get("fingerprint") != digest:
-        raise CheckpointError(
-            f"checkpoint {path} was made by a run with another config or seed; "
-            "resume with the same options or start a new --out directory"
-        )
-    edited = CheckpointError(f"checkpoint {path} was edited or damaged (its content digest differs)")
-    try:
-        same = payload.get("content_sha256") == _content_digest(payload)
-    except (TypeError, ValueError, RecursionError):
-        same = False
-    if not same:
-        raise edited
+    payload = read_checkpoint(path, digest)
     try:
         n = config.population_size if config is not None else len(payload["population"])
         budget = config.evaluations if config is not None else 2**62
-        evaluations = _count_field(payload, "evaluations", n, budget)
-        since_improvement = _count_field(payload, "since_improvement", 0, evaluations)
-        reseeds = _count_field(payload, "reseeds", 0, evaluations)
+        evaluations = count_field(payload, "evaluations", n, budget)
+        since_improvement = count_field(payload, "since_improvement", 0, evaluations)
+        reseeds = count_field(payload, "reseeds", 0, evaluations)
         for key in ("population", "fitness", "extras", "history"):
             if not isinstance(payload[key], list):
                 raise ValueError(f"{key} is not a list")
@@ -737,8 +668,8 @@ def _load_checkpoint(
         breed_rng = np.random.default_rng()
         breed_rng.bit_generator.state = payload["breed_rng"]
         population = [problem.decode(g) for g in payload["population"]]
-        fitness = np.array([_fitness_value(f, "fitness") for f in payload["fitness"]], dtype=float)
-        best_fitness = _fitness_value(payload["best_fitness"], "best_fitness")
+        fitness = np.array([fitness_value(f, "fitness") for f in payload["fitness"]], dtype=float)
+        best_fitness = fitness_value(payload["best_fitness"], "best_fitness")
         if best_fitness < float(fitness.max()):
             raise ValueError(f"best_fitness {best_fitness!r} is below the population's best")
         contestants = _Contestants.from_json(payload["select"], len(population))
@@ -758,12 +689,12 @@ def _load_checkpoint(
             breed_rng=breed_rng,
             contestants=contestants,
         )
-    except _DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
+    except DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
         raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 160)}") from None
     loader = getattr(problem, "restore_state", None)
     if loader is not None:
         try:
             loader(path.parent, payload.get("problem_state"))
-        except _DECODE_ERRORS as exc:  # the journal names itself and its bad line
+        except DECODE_ERRORS as exc:  # the journal names itself and its bad line
             raise CheckpointError(str(exc)) from None
     return state
