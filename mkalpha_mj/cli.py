@@ -622,6 +622,12 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     )
     if args.no_relational:
         config = replace(config, gp=replace(config.gp, relational=False))
+    live = _live(args, args.record)
+    observers = []
+    if args.record is not None:
+        from mkalpha_mj import recording
+
+        observers.append(recording.RunRecording(args.record, name=f"evolve {args.kind}", live=live))
     result = run_evolution(
         config,
         args.seed,
@@ -631,8 +637,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         workers=args.workers,
         address=args.address,
         progress=_progress(not args.quiet),
-        record=args.record,
-        live=_live(args, args.record),
+        observers=observers,
     )
     _close_printers()
     print(

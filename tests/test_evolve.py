@@ -155,7 +155,13 @@ def test_record_writes_the_curves_and_the_best_episode(tmp_path: Path) -> None:
 
     rrd = tmp_path / "run.rrd"
     config = EvolutionConfig.preset("gp", "smoke")
-    run_evolution(config, 0, tmp_path / "run", backend="serial", record=rrd)
+    run_evolution(
+        config,
+        0,
+        tmp_path / "run",
+        backend="serial",
+        observers=[recording.RunRecording(rrd, name="evolve gp")],
+    )
     recording.verify_rrd(rrd)
     text = subprocess.run(
         [str(Path(sys.executable).parent / "rerun"), "rrd", "print", str(rrd)],

@@ -354,7 +354,7 @@ def test_live_stream_reaches_a_running_viewer_while_the_file_is_written(
     the recorder is closed), and the file holds everything, its blueprint included."""
     import time
 
-    port = recording._free_port()
+    port = recording.viewer.free_port()
     received = tmp_path / "received.rrd"
     server = _rrd_receiver(port, received)
     try:

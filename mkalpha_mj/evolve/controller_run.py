@@ -46,7 +46,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj import __version__
 from mkalpha_mj.arenas import ArenaConfig
@@ -55,6 +55,7 @@ from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
+from mkalpha_mj.evolve.observers import EvolutionObserver
 from mkalpha_mj.evolve.steady_state import Progress, RunResult, SteadyStateConfig, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
@@ -63,6 +64,9 @@ from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
 from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
+
+if TYPE_CHECKING:
+    from mkalpha_mj.trace import EpisodeTrace
 
 __all__ = [
     "BUDGETS",
@@ -430,21 +434,19 @@ def read_history(path: str | os.PathLike[str]) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def _record_best(rec: Any, config: EvolutionConfig, seed: int, best: Controller) -> None:
-    """Log an episode of the run's best controller to its open ``EvolutionRecorder``."""
+def _best_episode(config: EvolutionConfig, seed: int, best: Controller) -> EpisodeTrace:
+    """The recorded episode of the run's best controller (``trace.trace_recorded_episode``)."""
     from mkalpha_mj import trace
 
-    rec.log_best_episode(
-        trace.trace_recorded_episode(
-            best.table,
-            best.layout,
-            config.arena,
-            arena_seed=config.arena_seed,
-            seed=seed,
-            steps=config.steps,
-            task_config=config.task,
-            robot_config=config.robot,
-        )
+    return trace.trace_recorded_episode(
+        best.table,
+        best.layout,
+        config.arena,
+        arena_seed=config.arena_seed,
+        seed=seed,
+        steps=config.steps,
+        task_config=config.task,
+        robot_config=config.robot,
     )
 
 
@@ -458,9 +460,7 @@ def run_evolution(
     workers: int | None = None,
     address: str | None = None,
     progress: Callable[[str], None] | None = None,
-    generation_fn: Callable[[dict[str, Any]], Any] | None = None,
-    record: str | Path | None = None,
-    live: str | None = None,
+    observers: Sequence[EvolutionObserver] = (),
 ) -> EvolutionResult:
     """Evolve a GP or NN controller and write the run's files.
 
@@ -476,22 +476,14 @@ def run_evolution(
         workers: Worker count for the backend.
         address: Ray cluster address.
         progress: Called with a one-line status after each batch.
-        generation_fn: Called with each new history row.
-        record: A rerun ``.rrd`` file for the fitness curves (every history row, logged as
-            it is made; on resume the checkpoint's rows first) and, at the end, an episode of
-            the best controller (``recording.EvolutionRecorder``).
-        live: A rerun gRPC url (``recording.live_url``) that receives the recording too, as
-            it is written (needs ``record``).
+        observers: Subscribers of the run (:class:`~mkalpha_mj.evolve.observers.EvolutionObserver`):
+            each new history row (on resume the checkpoint's rows first, in ``on_start``) and,
+            at the end, the best controller; ``--record`` subscribes a
+            :class:`mkalpha_mj.recording.RunRecording`.
     """
     out = Path(out_dir)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    if live is not None and record is None:
-        raise ValueError("a live viewer needs a recording file (--record FILE.rrd)")
-    if record is not None:
-        from mkalpha_mj import recording
-
-        recording.check_output(record)
     if resume:
         config, seed = load_config(out)
     elif (out / "checkpoint" / "checkpoint.json").exists():
@@ -505,7 +497,7 @@ def run_evolution(
     ev = Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
     out.mkdir(parents=True, exist_ok=True)
     with lock_directory(out), ev:
-        return _evolve(config, int(seed), out, resume, ev, progress, generation_fn, record, live)
+        return _evolve(config, int(seed), out, resume, ev, progress, observers)
 
 
 def _evolve(
@@ -515,9 +507,7 @@ def _evolve(
     resume: bool,
     ev: Evaluator,
     progress: Callable[[str], None] | None,
-    generation_fn: Callable[[dict[str, Any]], Any] | None,
-    record: str | Path | None,
-    live: str | None,
+    observers: Sequence[EvolutionObserver],
 ) -> EvolutionResult:
     import time
 
@@ -557,16 +547,14 @@ def _evolve(
         problem = NNProblem(config.nn, ev, seeds, layout.n_sensors, resampling)
     if not resume:
         problem.start_journal(ckpt_dir)
-    rec: Any = None
-    if record is not None:
-        from mkalpha_mj import recording
-
-        rec = recording.EvolutionRecorder(record, name=f"evolve {config.kind}", live=live)
     try:
-        if rec is not None and resume:
-            saved = read_json_file(ckpt_dir / "checkpoint.json", CHECKPOINT_MAX_BYTES, "checkpoint")
-            for row in saved.get("history", []) if isinstance(saved, dict) else []:
-                rec.log_generation(row)
+        if observers:
+            earlier: list[Any] = []
+            if resume:
+                saved = read_json_file(ckpt_dir / "checkpoint.json", CHECKPOINT_MAX_BYTES, "checkpoint")
+                earlier = saved.get("history", []) if isinstance(saved, dict) else []
+            for obs in observers:
+                obs.on_start(earlier)
 
         def report(p: Progress) -> None:
             if progress is not None:
@@ -577,10 +565,8 @@ def _evolve(
                 )
 
         def on_row(row: dict[str, Any]) -> None:
-            if rec is not None:
-                rec.log_generation(row)
-            if generation_fn is not None:
-                generation_fn(row)
+            for obs in observers:
+                obs.on_generation(row)
 
         result: RunResult[Any] = run(
             problem,
@@ -633,11 +619,11 @@ def _evolve(
         else:
             controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
         save_controller(controller, out / "best_controller.json")
-        if rec is not None:
-            _record_best(rec, config, int(seed), controller)
+        for obs in observers:
+            obs.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:
-        if rec is not None:
-            rec.close()
+        for obs in observers:
+            obs.close()
     return EvolutionResult(
         controller=controller,
         fitness=best_fitness,
