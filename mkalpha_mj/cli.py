@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
 
 __all__ = ["main"]
@@ -105,6 +106,31 @@ def _common(p: argparse.ArgumentParser, *, out: str | None = None, seed_max: int
     )
     if out is not None:
         p.add_argument("--out", "-o", default=out, help=f"output path (default {out})")
+
+
+# ------------------------------------------------------------- option groups
+def _add_layout(
+    p: argparse.ArgumentParser,
+    *,
+    default: str | None = PAPER_GENOME,
+    help: str = "genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
+) -> None:
+    """``--layout``: the sensor layout as text (:func:`mkalpha_mj.layout.parse_layout`)."""
+    p.add_argument("--layout", default=default, help=help)
+
+
+def _add_arena(p: argparse.ArgumentParser, *, default: str = "maze", arena_seed: bool = True) -> None:
+    """``--arena`` and (unless the command's ``--seed`` picks the maze) ``--arena-seed``."""
+    p.add_argument("--arena", type=_arena, default=default, help=f"maze, box or complex (default {default})")
+    if arena_seed:
+        p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (the maze; default 0)")
+
+
+def _add_backend(p: argparse.ArgumentParser) -> None:
+    """``--backend``, ``--workers``, ``--address``: where episodes run (results do not depend on it)."""
+    p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
+    p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
 
 
 _PRINTERS: list[Any] = []
@@ -250,11 +276,11 @@ def _add_export_c(sub: Any) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("controller", nargs="?", metavar="CONTROLLER.json", help="controller file")
     src.add_argument("--expr", metavar="EXPR", help="a GP expression, e.g. '(([0] ^ [1]) + 1)'")
-    p.add_argument(
-        "--layout",
+    _add_layout(
+        p,
         default=None,
         help="sensor layout of --expr (genome, 'uniform' or 'angles:...'; "
-        "default the paper's 101000010000010)",
+        f"default the paper's {PAPER_GENOME})",
     )
     p.set_defaults(handler=_cmd_export_c)
 
@@ -379,12 +405,8 @@ def _add_mjcf(sub: Any) -> None:
         "opens it. --robot-only writes the robot alone, to attach to other models.",
     )
     _common(p, seed_max=MAZE_SEED_MAX)
-    p.add_argument(
-        "--layout",
-        default="101000010000010",
-        help="genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
-    )
-    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
+    _add_layout(p)
+    _add_arena(p, arena_seed=False)  # --seed picks the maze
     p.add_argument(
         "--robot-only",
         action="store_true",
@@ -417,8 +439,7 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
 
 
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (the maze; default 0)")
+    _add_arena(p)
     _add_fidelity(p)
 
 
@@ -449,9 +470,7 @@ def _add_evaluate(sub: Any) -> None:
     p.add_argument(
         "--steps", type=bounded_int(1, 100_000), default=600, help="decisions per episode (default 600)"
     )
-    p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
-    p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+    _add_backend(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_cmd_evaluate)
 
@@ -539,11 +558,7 @@ def _add_evolve(sub: Any) -> None:
     )
     _common(p)
     p.add_argument("--out", "-o", default=None, help="run directory (default logs/evolve_<kind>)")
-    p.add_argument(
-        "--layout",
-        default="101000010000010",
-        help="genome string, 'uniform' or 'angles:..' (default the paper's)",
-    )
+    _add_layout(p)
     p.add_argument(
         "--budget",
         choices=["smoke", "quick", "scale", "paper"],
@@ -560,9 +575,7 @@ def _add_evolve(sub: Any) -> None:
         help="evaluations between checkpoints",
     )
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
-    p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
-    p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+    _add_backend(p)
     p.add_argument(
         "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
     )
@@ -728,8 +741,7 @@ def _add_online(sub: Any) -> None:
         "and result.json under --out.",
     )
     _common(p, out="logs/online")
-    p.add_argument("--arena", type=_arena, default="complex", help="maze, box or complex (default complex)")
-    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (default 0)")
+    _add_arena(p, default="complex")
     p.add_argument(
         "--minutes", type=bounded_int(1, 10_000), default=60, help="simulated minutes, 1..10000 (default 60)"
     )
@@ -739,11 +751,7 @@ def _add_online(sub: Any) -> None:
     p.add_argument(
         "--slice", type=bounded_int(1, 10_000), default=5, help="decisions per time slice (default 5)"
     )
-    p.add_argument(
-        "--layout",
-        default="101000010000010",
-        help="genome string, 'uniform' or 'angles:..' (default the paper's)",
-    )
+    _add_layout(p)
     p.add_argument(
         "--record",
         default=None,
@@ -813,8 +821,7 @@ def _add_record(sub: Any) -> None:
     )
     _common(p)
     p.add_argument("controller", metavar="CONTROLLER.json", help="controller file")
-    p.add_argument("--arena", type=_arena, default="maze", help="maze, box or complex (default maze)")
-    p.add_argument("--arena-seed", type=ARENA_SEED, default=0, help="arena seed (the maze; default 0)")
+    _add_arena(p)
     p.add_argument(
         "--steps", type=bounded_int(1, 20_000), default=600, help="decisions, 1..20000 (default 600)"
     )
