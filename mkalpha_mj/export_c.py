@@ -25,6 +25,11 @@ no narrowing of out-of-range values); negation is ``0u - x``; shift counts are
 masked to 0..15; ``>>`` is an arithmetic shift built from unsigned shifts;
 relational operators give 1 or 0.
 
+The C text is in ``mkalpha_mj/templates`` (package data): the header
+(``mkalpha_controller.h.in``), the expression form (``mkalpha_expression.h.in``)
+and the helpers (``mkalpha_int16_helpers.h``); :func:`render_header` fills in the
+controller's parts.
+
 Text that reaches the header's comment (layout, the printed expression,
 provenance) is sanitised by :func:`comment_safe`: printable ASCII only, no
 ``*/``, ``/*``, backslash or trigraph, so no input can end the comment early.
@@ -46,7 +51,9 @@ import subprocess
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from string import Template
 from typing import Any
 
 from mkalpha_mj import __version__
@@ -201,51 +208,14 @@ def controller_from_file(path: str | os.PathLike[str]) -> CController:
 
 
 # -------------------------------------------------------------------- C text
-C_HELPERS = """\
-/* int16 helpers: the GP semantics (paper section 4) without undefined or
- * implementation-defined behaviour, for a 16-bit int (AVR) and a 32-bit
- * int (host) alike. Each step is done in unsigned arithmetic (which wraps),
- * and its low 16 bits are read back as two's-complement int16. */
-#ifndef MKALPHA_INT16_HELPERS
-#define MKALPHA_INT16_HELPERS 1
-static inline int16_t mkalpha_i16(uint16_t u)
-{ return (u < 0x8000u) ? (int16_t)u : (int16_t)(-(int)(0xFFFFu - u) - 1); }
-static inline unsigned mkalpha_u(int16_t a) { return (unsigned)(uint16_t)a; }
-static inline int16_t mkalpha_in(uint8_t percepts, unsigned k)
-{ return (int16_t)(((unsigned)percepts >> k) & 1u); }
-static inline int16_t mkalpha_neg(int16_t a) { return mkalpha_i16((uint16_t)(0u - mkalpha_u(a))); }
-static inline int16_t mkalpha_not(int16_t a) { return mkalpha_i16((uint16_t)~mkalpha_u(a)); }
-static inline int16_t mkalpha_add(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) + mkalpha_u(b))); }
-static inline int16_t mkalpha_sub(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) - mkalpha_u(b))); }
-static inline int16_t mkalpha_mul(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) * mkalpha_u(b))); }
-static inline int16_t mkalpha_and(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) & mkalpha_u(b))); }
-static inline int16_t mkalpha_or(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) | mkalpha_u(b))); }
-static inline int16_t mkalpha_xor(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) ^ mkalpha_u(b))); }
-static inline int16_t mkalpha_shl(int16_t a, int16_t b)
-{ return mkalpha_i16((uint16_t)(mkalpha_u(a) << (mkalpha_u(b) & 15u))); }
-static inline int16_t mkalpha_shr(int16_t a, int16_t b)
-{
-    const unsigned s = mkalpha_u(b) & 15u;
-    const uint16_t u = (uint16_t)mkalpha_u(a);
-    uint16_t r = (uint16_t)(u >> s);
-    if (a < 0) r = (uint16_t)~(uint16_t)((uint16_t)~u >> s); /* arithmetic: sign bits in */
-    return mkalpha_i16(r);
-}
-static inline int16_t mkalpha_lt(int16_t a, int16_t b) { return (int16_t)(a < b ? 1 : 0); }
-static inline int16_t mkalpha_gt(int16_t a, int16_t b) { return (int16_t)(a > b ? 1 : 0); }
-static inline int16_t mkalpha_eq(int16_t a, int16_t b) { return (int16_t)(a == b ? 1 : 0); }
-static inline int16_t mkalpha_lte(int16_t a, int16_t b) { return (int16_t)(a <= b ? 1 : 0); }
-static inline int16_t mkalpha_gte(int16_t a, int16_t b) { return (int16_t)(a >= b ? 1 : 0); }
-static inline int16_t mkalpha_neq(int16_t a, int16_t b) { return (int16_t)(a != b ? 1 : 0); }
-#endif /* MKALPHA_INT16_HELPERS */
-"""
-"""The int16-safe C helpers, one per GP operator (names ``mkalpha_<op>``)."""
+def _template(name: str) -> str:
+    """A file of ``mkalpha_mj/templates`` (package data), as text."""
+    return (resources.files("mkalpha_mj") / "templates" / name).read_text(encoding="ascii")
+
+
+C_HELPERS = _template("mkalpha_int16_helpers.h")
+"""The int16-safe C helpers, one per GP operator (names ``mkalpha_<op>``;
+``templates/mkalpha_int16_helpers.h``)."""
 
 _C_FUNCTION: dict[str, str] = {
     "NEG": "mkalpha_neg",
@@ -389,6 +359,12 @@ def _table_lines(table: Sequence[int]) -> list[str]:
     return lines
 
 
+_HEADER = Template(_template("mkalpha_controller.h.in"))
+"""The header (``templates/mkalpha_controller.h.in``); :func:`render_header` fills it."""
+_EXPRESSION = Template(_template("mkalpha_expression.h.in"))
+"""The expression form of a GP tree (``templates/mkalpha_expression.h.in``)."""
+
+
 def _c_table_rows(table: Sequence[int]) -> list[str]:
     items = [str(int(c)) for c in table]
     return ["    " + ", ".join(items[i : i + 16]) + "," for i in range(0, len(items), 16)]
@@ -411,116 +387,42 @@ def render_header(ctl: CController) -> str:
     the include. To put several controllers into one program, define a
     different ``MKALPHA_DECIDE`` and ``#undef MKALPHA_CONTROLLER_H`` before
     each include (the helpers have their own guard).
+
+    The text is ``templates/mkalpha_controller.h.in`` with the comment, the table rows
+    and, for GP trees, ``templates/mkalpha_expression.h.in`` filled in.
     """
     n = ctl.n_sensors
     size = 1 << n
     expr_text = gp.to_text(ctl.tree) if ctl.tree is not None else None
-    head = [
-        f"/* {HEADER_NAME}: an MKalpha obstacle-avoidance controller (generated).",
-        " *",
-        f" * Written by `mkalpha export-c` (mkalpha_mj {__version__}); do not edit by hand.",
-        " * Paper: Chandrasekaran, Nadig, Rasheed, sections 2 (robot) and 4 (GP).",
-        " *",
-        " * uint8_t mkalpha_decide(uint8_t percepts)",
-        f" *   bit k of percepts is sensor k (1 = something at 2..10 cm); bits >= {n} are",
-        " *   ignored. Returns the command: 0 forward, 1 turn right, 2 turn left,",
-        " *   3 backward.",
-        f" * Forms: the {size}-entry table (default; PROGMEM on AVR), or, with",
-        " *   #define MKALPHA_USE_EXPRESSION, the equation tree in int16-safe C",
-        " *   (GP trees only; this one: "
-        + ("has it)." if expr_text is not None else f"kind {ctl.kind}, table only)."),
-    ]
-    head.append(" *")
-    head += _layout_lines(ctl.layout)
-    head.append(f" * Kind: {ctl.kind}")
+    description = _layout_lines(ctl.layout)
+    description.append(f" * Kind: {ctl.kind}")
     if expr_text is not None:
-        head += _comment_lines("Expression", expr_text)
-    head += _table_lines(ctl.table)
-    head += _comment_lines("Provenance", ctl.provenance or "not given", _MAX_PROVENANCE_CHARS)
-    head.append(" */")
-
-    body = [
-        "#ifndef MKALPHA_CONTROLLER_H",
-        "#define MKALPHA_CONTROLLER_H 1",
-        "",
-        "#include <stdint.h>",
-        "",
-        "#undef MKALPHA_N_SENSORS",
-        "#undef MKALPHA_N_PERCEPTS",
-        "#undef MKALPHA_HAS_EXPRESSION",
-        f"#define MKALPHA_N_SENSORS {n}",
-        f"#define MKALPHA_N_PERCEPTS {size}",
-        f"#define MKALPHA_HAS_EXPRESSION {1 if expr_text is not None else 0}",
-        "",
-        "#ifndef MKALPHA_DECIDE",
-        "#define MKALPHA_DECIDE mkalpha_decide",
-        "#endif",
-        "#ifndef MKALPHA_CAT",
-        "#define MKALPHA_CAT_(a, b) a##b",
-        "#define MKALPHA_CAT(a, b) MKALPHA_CAT_(a, b)",
-        "#endif",
-        "",
-        "#ifndef MKALPHA_ROM",
-        "#if defined(__AVR__)",
-        "#include <avr/pgmspace.h>",
-        "#define MKALPHA_ROM PROGMEM",
-        "#define MKALPHA_ROM_BYTE(addr) pgm_read_byte(addr)",
-        "#else",
-        "#define MKALPHA_ROM",
-        "#define MKALPHA_ROM_BYTE(addr) (*(addr))",
-        "#endif",
-        "#endif",
-        "",
-        f"static const uint8_t MKALPHA_CAT(MKALPHA_DECIDE, _table)[{size}] MKALPHA_ROM = {{",
-        *_c_table_rows(ctl.table),
-        "};",
-        "",
-        "static inline uint8_t MKALPHA_CAT(MKALPHA_DECIDE, _from_table)(uint8_t percepts)",
-        "{",
-        f"    return (uint8_t)(MKALPHA_ROM_BYTE(&MKALPHA_CAT(MKALPHA_DECIDE, _table)"
-        f"[percepts & {size - 1}u]) & 3u);",
-        "}",
-        "",
-    ]
+        description += _comment_lines("Expression", expr_text)
+    description += _table_lines(ctl.table)
+    description += _comment_lines("Provenance", ctl.provenance or "not given", _MAX_PROVENANCE_CHARS)
+    expression = ""
+    choice = f'#error "MKALPHA_USE_EXPRESSION: this controller (kind {ctl.kind}) has only the table"'
     if ctl.tree is not None:
         statements, result = c_statements(ctl.tree)
         uses_input = any("percepts" in line for line in [*statements, result])
-        body += [
-            C_HELPERS,
-            "/* The equation tree, one int16-safe step per operator (see Expression). */",
-            "static inline int16_t MKALPHA_CAT(MKALPHA_DECIDE, _value)(uint8_t percepts)",
-            "{",
-            *([] if uses_input else ["    (void)percepts;"]),
-            *(f"    {line}" for line in statements),
-            f"    return {result};",
-            "}",
-            "",
-            "static inline uint8_t MKALPHA_CAT(MKALPHA_DECIDE, _from_expression)(uint8_t percepts)",
-            "{",
-            "    return (uint8_t)((uint16_t)MKALPHA_CAT(MKALPHA_DECIDE, _value)(percepts) & 3u);",
-            "}",
-            "",
-        ]
-    body += [
-        "/* The command for a percept number: 0 forward, 1 right, 2 left, 3 backward. */",
-        "static inline uint8_t MKALPHA_DECIDE(uint8_t percepts)",
-        "{",
-        "#if defined(MKALPHA_USE_EXPRESSION)",
-    ]
-    if ctl.tree is not None:
-        body.append("    return MKALPHA_CAT(MKALPHA_DECIDE, _from_expression)(percepts);")
-    else:
-        body.append(f'#error "MKALPHA_USE_EXPRESSION: this controller (kind {ctl.kind}) has only the table"')
-    body += [
-        "#else",
-        "    return MKALPHA_CAT(MKALPHA_DECIDE, _from_table)(percepts);",
-        "#endif",
-        "}",
-        "",
-        "#endif /* MKALPHA_CONTROLLER_H */",
-        "",
-    ]
-    return "\n".join(head) + "\n\n" + "\n".join(body)
+        body = [*([] if uses_input else ["(void)percepts;"]), *statements, f"return {result};"]
+        expression = _EXPRESSION.substitute(
+            helpers=C_HELPERS, statements="\n".join(f"    {line}" for line in body)
+        )
+        choice = "    return MKALPHA_CAT(MKALPHA_DECIDE, _from_expression)(percepts);"
+    return _HEADER.substitute(
+        header_name=HEADER_NAME,
+        version=__version__,
+        n_sensors=n,
+        n_percepts=size,
+        percept_mask=size - 1,
+        forms="has it" if expr_text is not None else f"kind {ctl.kind}, table only",
+        description="\n".join(description),
+        has_expression=1 if expr_text is not None else 0,
+        table_rows="\n".join(_c_table_rows(ctl.table)),
+        expression=expression,
+        expression_choice=choice,
+    )
 
 
 # --------------------------------------------------------------------- output
