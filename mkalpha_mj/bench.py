@@ -27,7 +27,7 @@ quoted from the medians of the rounds:
   ``batch_over_process``, ``paper_gp_budget_minutes_<fidelity>``: see
   :func:`fidelity_figures`;
 * ``ga_evals_per_s``, ``ga_vs_deap``: the sensor-placement GA against the
-  same GA written with DEAP (:func:`mkalpha_mj.evolve.sensors_ga.benchmark`).
+  same GA written with DEAP (:func:`mkalpha_mj.evolve.ga_deap.benchmark`).
 """
 
 from __future__ import annotations
@@ -197,7 +197,7 @@ def fidelity_figures(
 def ga_figures(quick: bool, say: Callable[[str], None]) -> dict[str, float | None]:
     """``ga_evals_per_s`` and ``ga_vs_deap``; without DEAP (only in the ``test`` extra) a
     one-line note on stderr and ``ga_vs_deap`` None."""
-    from mkalpha_mj.evolve import sensors_ga
+    from mkalpha_mj.evolve import ga_deap
 
     try:
         import deap  # noqa: F401
@@ -207,7 +207,7 @@ def ga_figures(quick: bool, say: Callable[[str], None]) -> dict[str, float | Non
     else:
         with_deap = True
         say("bench: sensor GA against DEAP")
-    return sensors_ga.benchmark(
+    return ga_deap.benchmark(
         evaluations=5000 if quick else 20000, rounds=2 if quick else 5, with_deap=with_deap
     )
 

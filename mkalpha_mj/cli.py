@@ -357,11 +357,11 @@ def _add_ga(sub: Any) -> None:
 
 
 def _cmd_ga(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve import sensors_ga
+    from mkalpha_mj.evolve import sensors_config, sensors_ga
 
-    config = sensors_ga.SensorGAConfig.preset(
+    config = sensors_config.SensorGAConfig.preset(
         args.budget,
-        region_weights=sensors_ga.parse_region_weights(args.weights) if args.weights else None,
+        region_weights=sensors_config.parse_region_weights(args.weights) if args.weights else None,
         max_sensors=args.max_sensors,
         population_size=args.population,
         evaluations=args.evaluations,

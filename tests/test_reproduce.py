@@ -17,7 +17,8 @@ import pytest
 
 from mkalpha_mj.cli import main
 from mkalpha_mj.evolve.controller_run import load_config, run_evolution
-from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, run_ga
+from mkalpha_mj.evolve.sensors_config import SensorGAConfig
+from mkalpha_mj.evolve.sensors_ga import run_ga
 
 REPO = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).resolve().parent / "golden"

@@ -11,7 +11,7 @@ import pytest
 
 from mkalpha_mj import cli
 from mkalpha_mj.evolve import bit_operators as ops
-from mkalpha_mj.evolve.ga_deap import run_deap_ga
+from mkalpha_mj.evolve.ga_deap import benchmark, run_deap_ga
 from mkalpha_mj.evolve.sensor_fitness import (
     VARIANTS,
     FitnessModel,
@@ -22,15 +22,13 @@ from mkalpha_mj.evolve.sensor_fitness import (
     slot_regions,
     weights_making_optimal,
 )
-from mkalpha_mj.evolve.sensors_ga import (
+from mkalpha_mj.evolve.sensors_config import (
     DEFAULT_REGION_WEIGHTS,
     SensorGAConfig,
-    SensorLayoutProblem,
-    benchmark,
     build_model,
     parse_region_weights,
-    run_ga,
 )
+from mkalpha_mj.evolve.sensors_ga import SensorLayoutProblem, run_ga
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
 
 # Four hand-made desirability strings (regions 0..7, forward first):

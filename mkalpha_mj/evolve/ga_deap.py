@@ -1,4 +1,4 @@
-"""The sensor-placement GA of paper §3 written with DEAP: the benchmark's comparison only.
+"""The sensor-placement GA of paper §3 written with DEAP, and the benchmark against it.
 
 The same algorithm as :mod:`mkalpha_mj.evolve.sensors_ga` in DEAP's idiom:
 ``creator`` classes, a ``Toolbox``, ``tools.selTournament`` (size 3, two
@@ -10,18 +10,26 @@ the same fitness terms (:meth:`FitnessModel.fitness_one`). It serves
 DEAP draws from the global :mod:`random` module; :func:`run_deap_ga` seeds it
 and puts the previous state back afterwards, so nothing else in the process
 sees a change. DEAP is imported lazily (it is in the ``test`` extra only).
+
+:func:`benchmark` times this project's GA, and its speed against this twin.
 """
 
 from __future__ import annotations
 
 import random
+import statistics
+import time
 from operator import attrgetter
 from typing import Any
 
-from mkalpha_mj.evolve.sensor_fitness import FitnessModel
-from mkalpha_mj.evolve.sensors_ga import SensorGAConfig
+import numpy as np
 
-__all__ = ["run_deap_ga"]
+from mkalpha_mj.evolve.sensor_fitness import FitnessModel, draw_strings
+from mkalpha_mj.evolve.sensors_config import SensorGAConfig, build_model
+from mkalpha_mj.evolve.sensors_ga import SensorLayoutProblem, run_masks
+from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+
+__all__ = ["benchmark", "run_deap_ga"]
 
 
 def _creator() -> tuple[Any, Any]:
@@ -146,3 +154,49 @@ def _run(
         if child.fitness > best.fitness:
             best = toolbox.clone(child)
     return "".join(str(g) for g in best), float(best.fitness.values[0])
+
+
+# ------------------------------------------------------------------------ benchmark
+def benchmark(
+    evaluations: int = 20_000, rounds: int = 3, seed: int = 0, with_deap: bool = True
+) -> dict[str, float | None]:
+    """GA speed, and its speed against the same GA written with DEAP (paper §3 settings).
+
+    Both run the ``literal`` variant with population 200, tournament 3 and the
+    paper's operators, on the same fitness terms, ``rounds`` times each,
+    interleaved in this process; the ratio is the median of the per-round
+    ratios (robust to load from other processes). Ours is :func:`~mkalpha_mj.evolve.sensors_ga.run_masks`
+    (what :func:`~mkalpha_mj.evolve.sensors_ga.run_ga` runs: bit masks, each child evaluated through a memo
+    of ``fitness_one``); the DEAP twin calls ``fitness_one`` for every child,
+    as a DEAP user would. Without ``with_deap`` (DEAP is only in the ``test``
+    extra) only this project's GA is timed.
+
+    Returns:
+        ``{"ga_evals_per_s": ..., "ga_vs_deap": ...}`` (``ga_vs_deap`` None without DEAP).
+    """
+    config = SensorGAConfig(evaluations=evaluations, budget="custom")
+    strings = draw_strings(config.region_weights, config.n_strings, np.random.default_rng(seed))
+    model = build_model(config, "literal", strings)
+    loop = SteadyStateConfig(
+        population_size=config.population_size,
+        tournament_size=config.tournament_size,
+        evaluations=evaluations,
+        batch_size=1,
+        log_every=config.log_every,
+    )
+    ours: list[float] = []
+    ratios: list[float] = []
+    for r in range(rounds):
+        t0 = time.perf_counter()
+        run_masks(SensorLayoutProblem(model, config), loop, seed + r)
+        rate = evaluations / (time.perf_counter() - t0)
+        ours.append(rate)
+        if with_deap:
+            t0 = time.perf_counter()
+            run_deap_ga(model, config, seed=seed + r)
+            deap_rate = evaluations / (time.perf_counter() - t0)
+            ratios.append(rate / deap_rate)
+    return {
+        "ga_evals_per_s": statistics.median(ours),
+        "ga_vs_deap": statistics.median(ratios) if ratios else None,
+    }

@@ -26,22 +26,19 @@ best-so-far are not fooled by a lucky draw, the GA's best can be compared with
 the exact optimum by enumeration, and the fitness reduces to per-slot terms
 computed once (:mod:`mkalpha_mj.evolve.sensor_fitness`).
 
-Only the forward weight (0.7) is in the paper's text. The other seven
-(:data:`DEFAULT_REGION_WEIGHTS`) are our assumption: desirability falling
-linearly with the angle from forward, 0.15 per region, to 0.1 straight behind,
-symmetric left and right. They are a config value, stated in every run's
-``config.json`` and ``summary.md``; nothing was tuned to produce the paper's
-genome.
+The settings (:class:`~mkalpha_mj.evolve.sensors_config.SensorGAConfig`, with the
+region weights we assume), a variant's fitness model and the result records are
+:mod:`mkalpha_mj.evolve.sensors_config`; the run's files and figures
+:mod:`mkalpha_mj.evolve.sensors_report`; the DEAP twin and the benchmark
+:mod:`mkalpha_mj.evolve.ga_deap`. Imports go one way: config <- report <- GA <- DEAP twin.
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -50,7 +47,6 @@ import numpy as np
 
 from mkalpha_mj.evolve.bit_operators import (
     MUTATION_CODES,
-    MUTATIONS,
     Genome,
     breed,
     breed_mask,
@@ -60,20 +56,24 @@ from mkalpha_mj.evolve.bit_operators import (
 )
 from mkalpha_mj.evolve.sensor_fitness import (
     FIXED_COUNT_VARIANTS,
-    N_REGIONS,
     OPTIMUM_TOL,
-    PAPER_POINTS,
     VARIANTS,
     FitnessModel,
-    Optimum,
     WeightsForGenome,
     draw_strings,
     exact_optimum,
     genome_array,
     genome_text,
-    slot_regions,
     weights_making_optimal,
 )
+from mkalpha_mj.evolve.sensors_config import (
+    SensorGAConfig,
+    SensorGAResult,
+    VariantResult,
+    build_model,
+    int_in,
+)
+from mkalpha_mj.evolve.sensors_report import write_outputs
 from mkalpha_mj.evolve.steady_state import (
     SELECT_BLOCK,
     WORST_FITNESS,
@@ -83,248 +83,28 @@ from mkalpha_mj.evolve.steady_state import (
 )
 from mkalpha_mj.layout import (
     PAPER_GENOME,
-    ROBOT_DIAMETER_M,
-    ROBOT_SENSORS,
-    SENSOR_UNIT_M,
     SensorLayout,
-    n_slots,
 )
 from mkalpha_mj.seeding import check_seed, child_rng, child_seed, split_streams
 
 __all__ = [
-    "BUDGETS",
-    "DEFAULT_REGION_WEIGHTS",
-    "VARIANTS",
-    "SensorGAConfig",
-    "SensorGAResult",
     "SensorLayoutProblem",
-    "VariantResult",
-    "benchmark",
-    "build_model",
     "optimal_share",
-    "parse_region_weights",
     "run_ga",
     "run_masks",
 ]
 
-DEFAULT_REGION_WEIGHTS = (0.7, 0.55, 0.4, 0.25, 0.1, 0.25, 0.4, 0.55)
-"""Desirability of regions 0..7 (forward, then counter-clockwise: front-left,
-left, back-left, back, back-right, right, front-right). 0.7 forward is the
-paper's (§3); the rest is our stated assumption (see the module docstring)."""
-
-BUDGETS: Mapping[str, int] = MappingProxyType({"smoke": 4_000, "quick": 20_000, "paper": 200_000})
-"""Fitness evaluations per variant for each budget preset (paper: Table 1)."""
-
 FINE_LOG_EVERY = 100
 """The loop logs this often (for the convergence figure); with one child per
 batch the rows at multiples of ``log_every`` are the same either way."""
+
 
 _NO_EXTRAS: Mapping[str, float | int | str] = MappingProxyType({})
 _BATCH_VECTORISE = 8  # batches at least this long are scored with numpy
 _UNIFORM_BLOCK = 2048  # children whose breeding uniforms are drawn per numpy call
 
 
-@dataclass(frozen=True)
-class SensorGAConfig:
-    """Everything that defines a sensor-GA run; defaults are the paper's (§3, Table 1).
-
-    Attributes:
-        max_sensors: Sensors available (4, §2); fixed-count variants use exactly this many.
-        robot_diameter_m: Robot diameter ``d`` (10 cm).
-        sensor_size_m: Sensor unit width ``l`` (2 cm); slots = floor(pi d / l) = 15.
-        region_weights: Desirability of the 8 regions, forward first, CCW.
-        region_start_deg: Start of region 0 (forward); -22.5 centres it on forward.
-        n_strings: Random desirability strings per run (100).
-        points: Rubric (sensor & desired, sensor & not, no sensor & desired, neither).
-        population_size: 200.
-        tournament_size: 3.
-        evaluations: Fitness evaluations per variant (200,000 for ``paper``).
-        crossover_prob: 1-point crossover probability (paper: 0.8 to 1.0).
-        mutation_prob: Probability of one mutation per child (0.9).
-        mutation_ops: Mutations drawn from, uniformly.
-        variants: Fitness variants to run (see :mod:`~mkalpha_mj.evolve.sensor_fitness`).
-        sensor_cost: Points charged per sensor by ``sensor_cost`` (assumed 0.5, the
-            size of the rubric's -0.5).
-        redundancy_penalty: Points charged per neighbouring pair by ``redundancy``
-            (assumed 1.0, half a hit).
-        redundancy_within_deg: Sensors closer than this are neighbouring (45, one
-            region: adjacent slots, 24 deg apart, are; slots 48 deg apart are not).
-        log_every: Evaluations per history row (1000).
-        budget: Name of the preset the run came from (``custom`` when overridden).
-    """
-
-    max_sensors: int = ROBOT_SENSORS
-    robot_diameter_m: float = ROBOT_DIAMETER_M
-    sensor_size_m: float = SENSOR_UNIT_M
-    region_weights: tuple[float, ...] = DEFAULT_REGION_WEIGHTS
-    region_start_deg: float = -22.5
-    n_strings: int = 100
-    points: tuple[float, float, float, float] = PAPER_POINTS
-    population_size: int = 200
-    tournament_size: int = 3
-    evaluations: int = BUDGETS["paper"]
-    crossover_prob: float = 0.9
-    mutation_prob: float = 0.9
-    mutation_ops: tuple[str, ...] = tuple(MUTATIONS)
-    variants: tuple[str, ...] = VARIANTS
-    sensor_cost: float = 0.5
-    redundancy_penalty: float = 1.0
-    redundancy_within_deg: float = 45.0
-    log_every: int = 1000
-    budget: str = "paper"
-
-    def __post_init__(self) -> None:
-        weights = _number_tuple(self.region_weights, "region_weights")
-        if len(weights) != N_REGIONS:
-            raise ValueError(
-                f"region_weights must be {N_REGIONS} numbers (one per 45-degree region), "
-                f"got {len(weights)}: {_fmt(weights)}"
-            )
-        for r, w in enumerate(weights):
-            if not 0.0 <= w <= 1.0:
-                raise ValueError(f"region weight {w:g} (region {r}) is outside [0, 1]")
-        object.__setattr__(self, "region_weights", weights)
-        points = _number_tuple(self.points, "points")
-        if len(points) != 4:
-            raise ValueError(f"points must be 4 numbers, got {len(points)}: {_fmt(points)}")
-        object.__setattr__(self, "points", points)
-        object.__setattr__(self, "mutation_ops", tuple(self.mutation_ops))
-        object.__setattr__(self, "variants", tuple(self.variants))
-        slots = n_slots(self.robot_diameter_m, self.sensor_size_m)
-        if slots < 2:
-            raise ValueError(f"the GA needs at least 2 slots, the robot has {slots}")
-        _int_in("max_sensors", self.max_sensors, 1, slots)
-        _int_in("n_strings", self.n_strings, 1, None)
-        _int_in("population_size", self.population_size, 2, None)
-        _int_in("tournament_size", self.tournament_size, 1, self.population_size)
-        _int_in("evaluations", self.evaluations, 1, None)
-        _int_in("log_every", self.log_every, 1, None)
-        if self.evaluations < self.population_size:
-            raise ValueError(
-                f"budget of {self.evaluations} evaluations is smaller than the population "
-                f"({self.population_size})"
-            )
-        for name in ("crossover_prob", "mutation_prob"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"{name}={value!r} is outside [0, 1]")
-        for name in ("sensor_cost", "redundancy_penalty"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name}={value!r} must be a non-negative number")
-        if not 0.0 <= self.redundancy_within_deg <= 180.0:
-            raise ValueError(f"redundancy_within_deg={self.redundancy_within_deg!r} is outside [0, 180]")
-        if not math.isfinite(self.region_start_deg):
-            raise ValueError(f"region_start_deg={self.region_start_deg!r} is not a number")
-        _names_from("mutation_ops", self.mutation_ops, tuple(MUTATIONS))
-        _names_from("variants", self.variants, VARIANTS)
-        if self.budget not in (*BUDGETS, "custom"):
-            raise ValueError(f"budget {self.budget!r} is not one of {', '.join(BUDGETS)}, custom")
-
-    @classmethod
-    def preset(cls, budget: str = "quick", **overrides: Any) -> SensorGAConfig:
-        """The config of a budget preset (``smoke``, ``quick``, ``paper``), with overrides.
-
-        Overriding ``evaluations`` or ``population_size`` makes the budget ``custom``.
-        """
-        if budget not in BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose from {', '.join(BUDGETS)}")
-        base = cls(evaluations=BUDGETS[budget], budget=budget)
-        changes = {k: v for k, v in overrides.items() if v is not None}
-        if {"evaluations", "population_size"} & changes.keys():
-            changes.setdefault("budget", "custom")
-        return replace(base, **changes)
-
-    @property
-    def n_slots(self) -> int:
-        """Genes per genome, floor(pi d / l) (15 for the paper's robot)."""
-        return n_slots(self.robot_diameter_m, self.sensor_size_m)
-
-    def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> SensorGAConfig:
-        """The inverse of :meth:`to_json`, validated."""
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown sensor-GA config keys: {', '.join(unknown)}")
-        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-        return cls(**values)
-
-
-def parse_region_weights(text: str) -> tuple[float, ...]:
-    """Region weights from text, ``"0.7,0.55,0.4,0.25,0.1,0.25,0.4,0.55"`` (forward first, CCW).
-
-    Only the syntax is checked here; :class:`SensorGAConfig` checks count and range.
-
-    Raises:
-        ValueError: Naming the part that is not a number.
-    """
-    parts = [part.strip() for part in str(text).split(",")]
-    out = []
-    for part in parts:
-        try:
-            out.append(float(part))
-        except ValueError:
-            raise ValueError(f"region weight {part!r} in {text!r} is not a number") from None
-    return tuple(out)
-
-
-def _number_tuple(values: Any, name: str) -> tuple[float, ...]:
-    try:
-        items = list(values)
-    except TypeError:
-        raise ValueError(f"{name} must be a list of numbers, got {values!r}") from None
-    out = []
-    for v in items:
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-            raise ValueError(f"{name} must be numbers, got {v!r}")
-        if not math.isfinite(float(v)):
-            raise ValueError(f"{name} must be finite numbers, got {v!r}")
-        out.append(float(v))
-    return tuple(out)
-
-
-def _int_in(name: str, value: Any, low: int, high: int | None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if value < low or (high is not None and value > high):
-        bound = f"{low}..{high}" if high is not None else f">= {low}"
-        raise ValueError(f"{name}={value} is outside {bound}")
-
-
-def _names_from(name: str, values: Sequence[str], allowed: Sequence[str]) -> None:
-    if not values:
-        raise ValueError(f"{name} must name at least one of {', '.join(allowed)}")
-    for v in values:
-        if v not in allowed:
-            raise ValueError(f"unknown {name[:-1]} {v!r}; choose from {', '.join(allowed)}")
-    if len(set(values)) != len(values):
-        raise ValueError(f"{name} repeats a name: {', '.join(values)}")
-
-
-def _fmt(values: Sequence[float]) -> str:
-    return ",".join(f"{v:g}" for v in values)
-
-
 # ------------------------------------------------------------------------ problem
-def build_model(config: SensorGAConfig, variant: str, strings: np.ndarray) -> FitnessModel:
-    """The fitness model of one variant for one run's desirability strings."""
-    return FitnessModel.from_strings(
-        variant,
-        strings,
-        slot_regions(config.n_slots, config.region_start_deg),
-        config.max_sensors,
-        points=config.points,
-        sensor_cost=config.sensor_cost,
-        redundancy_penalty=config.redundancy_penalty,
-        redundancy_within_deg=config.redundancy_within_deg,
-    )
-
-
 class SensorLayoutProblem:
     """The sensor GA as a :class:`~mkalpha_mj.evolve.steady_state.Problem` (paper §3).
 
@@ -394,7 +174,7 @@ def run_masks(
     The same loop, the same random streams and the same result (best, history
     rows, final population and fitness, bit for bit; the tests compare the two
     on every variant), for ``batch_size=1`` without reseeding or checkpoints,
-    which is how :func:`run_ga` and :func:`benchmark` run it. What differs is
+    which is how :func:`run_ga` and :func:`~mkalpha_mj.evolve.ga_deap.benchmark` run it. What differs is
     only how the work is done:
 
     * genomes are bit masks (gene ``i`` in bit ``i``) bred by
@@ -522,62 +302,6 @@ def _clean(value: float) -> float:
     return WORST_FITNESS if math.isnan(value) else value
 
 
-# ------------------------------------------------------------------------ results
-@dataclass(frozen=True)
-class VariantResult:
-    """One variant's GA run and its exact optimum.
-
-    Attributes:
-        variant: The fitness variant.
-        genome: The GA's best genome string.
-        layout: The same as a :class:`SensorLayout`.
-        fitness: Its fitness (vectorised formula).
-        optimum: The exact optimum by enumeration (all genomes with 1..max sensors).
-        reached_optimum: Whether the GA's best ties the optimum (within 1e-9).
-        paper_fitness: Fitness of the paper's genome under this variant.
-        paper_optimal: Whether the paper's genome is among the optima.
-        weights_for_paper: The nearest weights making the paper's genome optimal.
-        history: The loop's history rows, every ``FINE_LOG_EVERY`` evaluations (or
-            ``log_every`` when that does not divide it); ``history.csv`` keeps every
-            ``log_every``-th.
-        evaluations_to_optimum: The first logged evaluation count at which the best
-            so far ties the exact optimum (``None`` if never).
-        evaluations: Evaluations spent.
-        seconds: Wall time of the GA run.
-    """
-
-    variant: str
-    genome: str
-    layout: SensorLayout
-    fitness: float
-    optimum: Optimum
-    reached_optimum: bool
-    paper_fitness: float
-    paper_optimal: bool
-    weights_for_paper: WeightsForGenome
-    history: list[dict[str, Any]] = field(repr=False)
-    evaluations_to_optimum: int | None
-    evaluations: int
-    seconds: float
-
-
-@dataclass(frozen=True)
-class SensorGAResult:
-    """A whole run: the config, the run's strings and one result per variant."""
-
-    config: SensorGAConfig
-    seed: int
-    strings: np.ndarray = field(repr=False)
-    variants: tuple[VariantResult, ...]
-
-    def by_variant(self, variant: str) -> VariantResult:
-        """The result of one variant."""
-        for v in self.variants:
-            if v.variant == variant:
-                return v
-        raise ValueError(f"variant {variant!r} was not run")
-
-
 def run_ga(
     config: SensorGAConfig,
     seed: int = 0,
@@ -665,8 +389,6 @@ def run_ga(
         )
     result = SensorGAResult(config, seed, strings, tuple(results))
     if out_dir is not None:
-        from mkalpha_mj.evolve.sensors_report import write_outputs
-
         write_outputs(result, Path(out_dir), figure_format)
     return result
 
@@ -708,59 +430,10 @@ def optimal_share(
     100 random strings break the tie by chance: this measures how often in its
     favour.
     """
-    _int_in("draws", draws, 1, None)
+    int_in("draws", draws, 1, None)
     hits = 0
     for d in range(draws):
         rng = child_rng(check_seed(seed), 2, d)
         strings = draw_strings(config.region_weights, config.n_strings, rng)
         hits += genome in exact_optimum(build_model(config, variant, strings))
     return hits / draws
-
-
-# ------------------------------------------------------------------------ benchmark
-def benchmark(
-    evaluations: int = 20_000, rounds: int = 3, seed: int = 0, with_deap: bool = True
-) -> dict[str, float | None]:
-    """GA speed, and its speed against the same GA written with DEAP (paper §3 settings).
-
-    Both run the ``literal`` variant with population 200, tournament 3 and the
-    paper's operators, on the same fitness terms, ``rounds`` times each,
-    interleaved in this process; the ratio is the median of the per-round
-    ratios (robust to load from other processes). Ours is :func:`run_masks`
-    (what :func:`run_ga` runs: bit masks, each child evaluated through a memo
-    of ``fitness_one``); the DEAP twin calls ``fitness_one`` for every child,
-    as a DEAP user would. Without ``with_deap`` (DEAP is only in the ``test``
-    extra) only this project's GA is timed.
-
-    Returns:
-        ``{"ga_evals_per_s": ..., "ga_vs_deap": ...}`` (``ga_vs_deap`` None without DEAP).
-    """
-    if with_deap:
-        from mkalpha_mj.evolve.ga_deap import run_deap_ga
-
-    config = SensorGAConfig(evaluations=evaluations, budget="custom")
-    strings = draw_strings(config.region_weights, config.n_strings, np.random.default_rng(seed))
-    model = build_model(config, "literal", strings)
-    loop = SteadyStateConfig(
-        population_size=config.population_size,
-        tournament_size=config.tournament_size,
-        evaluations=evaluations,
-        batch_size=1,
-        log_every=config.log_every,
-    )
-    ours: list[float] = []
-    ratios: list[float] = []
-    for r in range(rounds):
-        t0 = time.perf_counter()
-        run_masks(SensorLayoutProblem(model, config), loop, seed + r)
-        rate = evaluations / (time.perf_counter() - t0)
-        ours.append(rate)
-        if with_deap:
-            t0 = time.perf_counter()
-            run_deap_ga(model, config, seed=seed + r)
-            deap_rate = evaluations / (time.perf_counter() - t0)
-            ratios.append(rate / deap_rate)
-    return {
-        "ga_evals_per_s": statistics.median(ours),
-        "ga_vs_deap": statistics.median(ratios) if ratios else None,
-    }

@@ -33,7 +33,7 @@ from mkalpha_mj.evolve.sensor_fitness import (
     WeightsForGenome,
     slot_regions,
 )
-from mkalpha_mj.evolve.sensors_ga import (
+from mkalpha_mj.evolve.sensors_config import (
     DEFAULT_REGION_WEIGHTS,
     SensorGAResult,
     VariantResult,
