@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mkalpha_mj.arenas import Arena, EpisodePlacement, moving_positions, place_episode
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import check_seed
 
 __all__ = [

@@ -28,7 +28,7 @@ from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evaluator import BACKENDS, Evaluator, Timing, run_chunk
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import METRIC_COLUMNS, EpisodeResult, Scene, Simulator
 

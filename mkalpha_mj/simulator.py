@@ -41,8 +41,9 @@ from mkalpha_mj.episode import (
     wheel_increments,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import RobotConfig, apply_placement, build_model, step_decision
+from mkalpha_mj.mjcf import apply_placement, build_model, step_decision
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
+from mkalpha_mj.robot_config import RobotConfig
 
 __all__ = ["METRIC_COLUMNS", "EpisodeResult", "Scene", "Simulator"]
 

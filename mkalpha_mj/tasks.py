@@ -70,13 +70,13 @@ from mkalpha_mj.episode import (
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import (
-    RobotConfig,
     SceneIndex,
     apply_placement,
     build_model,
     step_decision,
 )
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load"]

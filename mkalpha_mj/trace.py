@@ -32,7 +32,7 @@ from mkalpha_mj import tasks
 from mkalpha_mj.arenas import Arena
 from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, cell_of
 from mkalpha_mj.layout import SensorLayout
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["EpisodeTrace", "trace_episode", "trace_recorded_episode"]

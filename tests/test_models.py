@@ -16,6 +16,7 @@ from mkalpha_mj import mjcf, models_dir
 from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, EpisodePlacement, Wall, build_arena
 from mkalpha_mj.episode import percept_number
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
+from mkalpha_mj.robot_config import RobotConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYOUTS = [PAPER_GENOME, "uniform", "100000000000000", "angles:10,100,200"]
@@ -58,7 +59,7 @@ def test_rangefinder_sites_sit_on_the_rim_at_the_layout_angles(layout: str) -> N
     """Read from the compiled model: each site is on the rim at its angle, pointing outward."""
     lay = _layout(layout)
     model, index = mjcf.build_model(lay, build_arena("box"))
-    cfg = mjcf.RobotConfig()
+    cfg = RobotConfig()
     assert len(index.site_ids) == lay.n_sensors
     for k, site in enumerate(index.site_ids):
         angle = math.radians(lay.angles_deg[k])
@@ -295,8 +296,8 @@ def test_mjcf_command_bad_input_is_one_line(args: list[str], match: str, tmp_pat
 def test_robot_config_validation() -> None:
     """Impossible robots are refused with the bad value named."""
     with pytest.raises(ValueError, match="stick out"):
-        mjcf.RobotConfig(wheel_track_m=0.09)
+        RobotConfig(wheel_track_m=0.09)
     with pytest.raises(ValueError, match="timestep_s"):
-        mjcf.RobotConfig(timestep_s=0.05)
+        RobotConfig(timestep_s=0.05)
     with pytest.raises(ValueError, match="mass_kg"):
-        mjcf.RobotConfig(mass_kg=-1.0)
+        RobotConfig(mass_kg=-1.0)

@@ -14,6 +14,7 @@ from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import build_arena
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.simulator import Scene, Simulator
 
 _EXACT_BITS = int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE | mujoco.mjtDisableBit.mjDSBL_ISLAND)
@@ -55,7 +56,7 @@ def test_option_fields_reach_the_model_and_its_xml() -> None:
     layout, arena = parse_layout("101000010000010"), build_arena("box", 0)
     default_xml = mjcf.scene_spec(layout, arena).to_xml()
     assert "warmstart" not in default_xml and "sleep=" not in default_xml
-    cfg = mjcf.RobotConfig(solver_warmstart=False, sleep=True)
+    cfg = RobotConfig(solver_warmstart=False, sleep=True)
     model, _ = mjcf.build_model(layout, arena, cfg)
     assert model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
     assert model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
@@ -69,7 +70,7 @@ def test_option_fields_refuse_non_booleans(value: object) -> None:
     """The option fields take true or false only, naming the field."""
     for name in ("solver_warmstart", "sleep"):
         with pytest.raises(ValueError, match=f"RobotConfig.{name} must be true or false"):
-            mjcf.RobotConfig(**{name: value})  # type: ignore[arg-type]
+            RobotConfig(**{name: value})  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
@@ -81,8 +82,8 @@ def test_options_keep_the_readme_motion_figures_warning_free(overrides: dict[str
     degrees, the middle 90% of 300 random steps within 1.81-2.03 cm and of turn errors
     within -0.85..+0.55 degrees, wall penetration no deeper than today's, no warning."""
     study = load_study("wheeled_profile")
-    today = study.accuracy(study.Variant("today", mjcf.RobotConfig(), ""))
-    acc = study.accuracy(study.Variant("option", replace(mjcf.RobotConfig(), **overrides), ""))
+    today = study.accuracy(study.Variant("today", RobotConfig(), ""))
+    acc = study.accuracy(study.Variant("option", replace(RobotConfig(), **overrides), ""))
     assert 1.9 <= acc["step_rest_cm"] <= 2.0
     assert acc["turn_rest_err_deg"] <= 0.3
     assert acc["step_p5_cm"] >= 1.81 and acc["step_p95_cm"] <= 2.03 + 1e-3
@@ -94,7 +95,7 @@ def test_options_keep_the_readme_motion_figures_warning_free(overrides: dict[str
 @pytest.mark.parametrize("arena", ["maze", "box", "complex"])
 def test_options_step_every_scene_warning_free(arena: str) -> None:
     """Episodes with both options on finish without a MuJoCo warning or a failed episode."""
-    robot = mjcf.RobotConfig(solver_warmstart=False, sleep=True)
+    robot = RobotConfig(solver_warmstart=False, sleep=True)
     sim = Simulator(Scene(arena=arena, task=TaskConfig(decisions=120), robot=robot))
     for table in TABLES:
         result = sim.run(table, 3)

@@ -15,7 +15,7 @@ import pytest
 from mkalpha_mj import tasks
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig, failed_fitness
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator, evaluate
 from mkalpha_mj.seeding import episode_seed, episode_seeds
 

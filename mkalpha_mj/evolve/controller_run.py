@@ -59,8 +59,8 @@ from mkalpha_mj.evolve.observers import EvolutionObserver
 from mkalpha_mj.evolve.steady_state import Progress, RunResult, SteadyStateConfig, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
 from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds

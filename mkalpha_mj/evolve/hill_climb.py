@@ -51,7 +51,7 @@ from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.checkpoints import CheckpointError, fingerprint_digest
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Evaluator, Scene
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 from mkalpha_mj.seeding import check_seed, split_streams

@@ -67,7 +67,7 @@ from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.episode import CollisionTracker, EpisodeMetrics, TaskConfig, cell_of
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.mjcf import RobotConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seed, split_streams
 
