@@ -224,3 +224,39 @@ def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
     assert generations(rrd) == generations(received) == list(range(len(history)))
     assert any(c.entity_path == "/world/robot" for c in RrdReader(received).stream())
     assert cli.main([*args[:-1], str(tmp_path / "other"), "--connect"]) == 2
+
+
+class _Log:
+    """An observer that notes every call (evolve/observers.EvolutionObserver)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, object]] = []
+
+    def on_start(self, history: object) -> None:
+        self.calls.append(("start", list(history)))  # type: ignore[call-overload]
+
+    def on_generation(self, row: object) -> None:
+        self.calls.append(("generation", dict(row)))  # type: ignore[call-overload]
+
+    def on_finish(self, best: object, best_episode: object) -> None:
+        self.calls.append(("finish", best))
+
+    def close(self) -> None:
+        self.calls.append(("close", None))
+
+
+def test_observers_get_start_every_row_finish_and_close(tmp_path: Path) -> None:
+    """A run tells each observer: on_start (no rows on a fresh run), on_generation for every
+    history row in order, on_finish with the saved best controller, then close; the files
+    are those of a run without observers."""
+    log = _Log()
+    config = EvolutionConfig.preset("gp", "smoke")
+    result = run_evolution(config, 0, tmp_path / "a", backend="serial", observers=[log])
+    run_evolution(config, 0, tmp_path / "b", backend="serial")
+    kinds = [k for k, _ in log.calls]
+    assert kinds == ["start", *["generation"] * len(result.history), "finish", "close"]
+    assert log.calls[0][1] == []
+    assert [v for k, v in log.calls if k == "generation"] == result.history
+    assert log.calls[-2][1] == load_controller(tmp_path / "a" / "best_controller.json")
+    for name in ("history.csv", "best_controller.json", "config.json"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
