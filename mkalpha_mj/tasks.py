@@ -70,27 +70,19 @@ from mkalpha_mj.episode import (
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import (
-    RobotConfig,
     SceneIndex,
     apply_placement,
     build_model,
-    scene_spec,
     step_decision,
 )
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
 
-__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "get_model", "load"]
+__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load"]
 
 DOMAIN = "mkalpha"
 SUITE = containers.TaggedTasks()
-
-
-def get_model(
-    layout: SensorLayout, arena: Arena, robot: RobotConfig | None = None
-) -> tuple[str, dict[str, bytes]]:
-    """The scene's MJCF text and its assets (none: meshes are inline)."""
-    return scene_spec(layout, arena, robot).to_xml(), {}
 
 
 class Physics(engine.Physics):
@@ -432,9 +424,8 @@ def _suite_task(arena: str, noisy: bool) -> Any:
 
     name = "explore" + ("" if arena == "maze" else f"_{arena}") + ("" if noisy else "_noiseless")
     factory.__name__ = factory.__qualname__ = name
-    factory.__doc__ = (
-        f"The explore task in the {arena} arena"
-        + (" with the paper's noise." if noisy else " without noise (percepts and commands exact).")
+    factory.__doc__ = f"The explore task in the {arena} arena" + (
+        " with the paper's noise." if noisy else " without noise (percepts and commands exact)."
     )
     return factory
 
