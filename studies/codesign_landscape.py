@@ -39,7 +39,7 @@ Future-work variants of the paper (§8), as options:
 * ``--sensor-counts 1,2,3,4``: the layouts of each other count screened as the
   4-sensor ones (all C(15, N) at ``full``): ``counts.csv``, what each extra
   sensor buys. 5 and 6 sensors need the scene's 4-sensor limit
-  (``layout.MAX_SENSORS`` through ``Scene``) lifted: not done;
+  (``layout.ROBOT_SENSORS`` through ``Scene``) lifted: not done;
 * evolved motion (step length and turn range as genes): not done, since the
   planar fidelity was calibrated at the 2 cm step and 10-20 degree turns only.
 
@@ -99,7 +99,8 @@ from mkalpha_mj.evolve.codesign import CodesignConfig, run_codesign
 from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
 from mkalpha_mj.evolve.hill_climb import hill_climb
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_regions
-from mkalpha_mj.evolve.sensors_ga import DEFAULT_REGION_WEIGHTS, SensorGAConfig, run_ga
+from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS, SensorGAConfig
+from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
 from mkalpha_mj.safe_io import atomic_write_text

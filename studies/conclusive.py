@@ -44,7 +44,8 @@ from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
 from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
-from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, run_ga
+from mkalpha_mj.evolve.sensors_config import SensorGAConfig
+from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.motion_scores import score_motion
 from mkalpha_mj.simulator import Scene

@@ -73,15 +73,14 @@ from mkalpha_mj.evolve.steady_state import (
     Evaluation,
     Progress,
     SteadyStateConfig,
-    atomic_write_text,
     run,
 )
-from mkalpha_mj.layout import MAX_SENSORS, n_slots
+from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
 from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.mjcf import RobotConfig
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
-from mkalpha_mj.safe_io import clean_leftover_temporaries, read_json_file, short
+from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [
@@ -144,8 +143,8 @@ class CodesignConfig:
 
     budget: str = "quick"
     controller: str = "table"
-    min_sensors: int = MAX_SENSORS
-    max_sensors: int = MAX_SENSORS
+    min_sensors: int = ROBOT_SENSORS
+    max_sensors: int = ROBOT_SENSORS
     evaluations: int = 1000
     runs: int = 10
     steps: int = 600
@@ -172,9 +171,10 @@ class CodesignConfig:
             raise ValueError(f"unknown controller {self.controller!r}; choose {' or '.join(CONTROLLERS)}")
         if self.fidelity not in FIDELITIES:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose {' or '.join(FIDELITIES)}")
-        if not 1 <= self.min_sensors <= self.max_sensors <= MAX_SENSORS:
+        if not 1 <= self.min_sensors <= self.max_sensors <= ROBOT_SENSORS:
             raise ValueError(
-                f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within 1..{MAX_SENSORS}"
+                f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
+                f"1..{ROBOT_SENSORS}"
             )
         if min(self.runs, self.steps, self.batch_size, self.checkpoint_every, self.reseed_after) < 1:
             raise ValueError(
@@ -264,8 +264,8 @@ def parse_sensors(text: str) -> tuple[int, int]:
     if len(parts) not in (1, 2) or not all(p.isascii() and p.isdigit() and len(p) <= 2 for p in parts):
         raise ValueError(f"--sensors {short(text)}: give a count N or a range MIN-MAX, e.g. 4 or 2-4")
     lo, hi = int(parts[0]), int(parts[-1])
-    if not 1 <= lo <= hi <= MAX_SENSORS:
-        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{MAX_SENSORS}")
+    if not 1 <= lo <= hi <= ROBOT_SENSORS:
+        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{ROBOT_SENSORS}")
     return lo, hi
 
 
