@@ -55,6 +55,7 @@ from mkalpha_mj.studies_common import (
     RunRecord,
     add_figure_format,
     ensure_run,
+    load_run,
     md_table,
     open_settings,
     provenance_md,
@@ -128,18 +129,21 @@ def run_jobs(
     workers: int | None = None,
     deadline: float | None = None,
 ) -> list[RunRecord]:
-    """Run (or reuse, or resume) each job; stop starting new ones after ``deadline`` (``time.time()``)."""
+    """Run (or reuse, or resume) each job; after ``deadline`` (``time.time()``) start none, and keep
+    only the finished runs found on disk (so ``--hours 0`` analyses what is there)."""
     records = []
     for job in jobs:
+        out = run_dir(runs, job.budget, job.arm, job.seed)
         if deadline is not None and time.time() > deadline:
-            print(f"conclusive: deadline passed, {job} not started", file=sys.stderr)
-            break
+            if (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+                records.append(load_run(out, job.arm))  # past the deadline: finished runs only
+            continue
         t0 = time.perf_counter()
         rec = ensure_run(
             job.arm,
             job.config(fidelity),
             job.seed,
-            run_dir(runs, job.budget, job.arm, job.seed),
+            out,
             backend=backend,
             workers=workers,
         )
