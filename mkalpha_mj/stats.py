@@ -51,6 +51,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from mkalpha_mj.seeding import tagged_rng
+
 __all__ = [
     "ALPHA",
     "LEVEL",
@@ -75,6 +77,8 @@ __all__ = [
     "wilcoxon",
 ]
 
+BOOTSTRAP_TAG = 0xB007
+"""The bootstrap's stream tag (:func:`mkalpha_mj.seeding.tagged_rng`)."""
 RESAMPLES = 10_000
 """Bootstrap resamples of every interval unless a caller says otherwise."""
 LEVEL = 0.95
@@ -418,7 +422,7 @@ def bootstrap_ci(
     n = min(x.size, y.size)
     if n < 2:
         return Interval(None, None, level, resamples, method, seed, _few(n))
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0xB007]))
+    rng = tagged_rng(seed, BOOTSTRAP_TAG)
     if paired:
         d = x - y
         means = d[rng.integers(0, d.size, size=(resamples, d.size))].mean(axis=1)

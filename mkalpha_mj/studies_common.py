@@ -31,13 +31,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.controllers.table import reactive_table
 from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
 from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.seeding import tagged_rng
 
 __all__ = [
     "ARMS",
@@ -79,6 +79,9 @@ ARM_TITLES: dict[str, str] = {
     "uniform": "uniform layout (0, 90, 180, 270 deg)",
     "our_ga": "our GA's fixed_count best 110000000000011 (0, 24, 312, 336 deg)",
 }
+
+RANDOM_TABLES_TAG = 0x5EED
+"""The stream tag of :func:`reference_tables`' random tables (:func:`mkalpha_mj.seeding.tagged_rng`)."""
 
 PAPER_AREA = 254
 """The best GP individual's area in 600 decisions (§7); the paper gives no unit."""
@@ -250,7 +253,7 @@ def reference_tables(
     """
     lay = parse_layout(layout)
     n = 1 << lay.n_sensors
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
+    rng = tagged_rng(seed, RANDOM_TABLES_TAG)
     randoms = [tuple(int(c) for c in rng.integers(0, 4, size=n)) for _ in range(random_tables)]
     reactive = reactive_table(lay.angles_deg)
     return {"always_forward": [(0,) * n], "random_table": randoms, "hand_reactive": [reactive]}
