@@ -73,6 +73,7 @@ def _trees_under_test() -> list[gp.Tree]:
 
 
 # ----------------------------------------------------------------- 1. host equality
+@pytest.mark.slow
 def test_host_c_equals_python_on_paper_edge_and_random_trees(tmp_path: Path) -> None:
     """Invariant (check 1): for the paper's two trees, 20 edge cases and 1,200 random trees,
     the header built by gcc -O0 and -O2 with UBSan gives gp.evaluate's int16 value, and the
