@@ -181,3 +181,22 @@ def test_mjcf_cli_writes_a_planar_scene_the_viewer_loads(tmp_path: Path) -> None
     robot = tmp_path / "robot.xml"
     assert cli.main(["mjcf", "--fidelity", "planar", "--robot-only", "-o", str(robot)]) == 0
     assert mujoco.MjModel.from_xml_path(str(robot)).njnt == 3
+
+
+def test_a_planar_runs_recorded_best_episode_is_planar() -> None:
+    """``evolve --record`` records the best controller in the run's own fidelity (it was traced in
+    the wheeled model whatever the run's fidelity)."""
+    from mkalpha_mj import trace
+    from mkalpha_mj.controllers.files import Controller
+    from mkalpha_mj.evolve.controller_run import EvolutionConfig, _best_episode
+    from mkalpha_mj.studies_common import reference_tables
+
+    config = EvolutionConfig.preset("gp", "smoke", fidelity="planar")
+    table = reference_tables(config.layout)["hand_reactive"][0]
+    best = Controller.from_table(table, config.layout)
+    got = _best_episode(config, 3, best)
+    kw = {"arena_seed": config.arena_seed, "seed": 3, "steps": config.steps, "task_config": config.task}
+    want = trace.trace_recorded_episode(table, config.layout, config.arena, fidelity="planar", **kw)
+    np.testing.assert_array_equal(got.metrics.trajectory, want.metrics.trajectory)
+    wheeled = trace.trace_recorded_episode(table, config.layout, config.arena, **kw)
+    assert not np.array_equal(got.metrics.trajectory, wheeled.metrics.trajectory)

@@ -447,6 +447,7 @@ def _best_episode(config: EvolutionConfig, seed: int, best: Controller) -> Episo
         steps=config.steps,
         task_config=config.task,
         robot_config=config.robot,
+        fidelity=config.fidelity,
     )
 
 
