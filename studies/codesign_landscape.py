@@ -107,6 +107,7 @@ from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
     ARMS,
+    HelpFormatter,
     add_figure_format,
     md_table,
     provenance_md,
@@ -436,7 +437,7 @@ def slot_effects(frame: pd.DataFrame) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- main
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument("--budget", choices=list(BUDGETS), default="quick", help="smoke, quick or full")
     ap.add_argument("--seed", type=int, default=0, help="root seed of the training episodes and climbs")
     ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the held-out episodes")

@@ -52,6 +52,7 @@ from mkalpha_mj.simulator import Scene
 from mkalpha_mj.studies_common import (
     ARMS,
     PAPER_AREA,
+    HelpFormatter,
     RunRecord,
     add_figure_format,
     ensure_run,
@@ -873,7 +874,7 @@ def summary(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument("--phase", choices=["runs", "all"], default="all", help="runs only, or runs and analysis")
     ap.add_argument("--budget", choices=["smoke", "full"], default="full", help="smoke: 2 seeds, smoke size")
     ap.add_argument("--runs", type=Path, default=None, help="where the runs live (default <out>/runs)")

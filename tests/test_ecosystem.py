@@ -131,6 +131,8 @@ STUDY_SCRIPTS = [
     "gp_exploration",
     "gp_layout_vs_uniform",
     "gp_robustness",
+    "conclusive",
+    "codesign_landscape",
 ]
 
 
