@@ -686,6 +686,16 @@ def summary(
                 for a, g in sub.groupby("arm", sort=False)
             ],
         )
+        lines += ["", "Does each claim's verdict hold when its bests are re-scored in the wheeled model?", ""]
+        for key, col, _, c in comps.get(budget, []):
+            if col != "wheeled_fitness":
+                continue
+            planar = next(x for k, m, _, x in comps[budget] if k == key and m == "test_fitness")
+            same = "holds" if planar.verdict == c.verdict else "does **not** hold"
+            lines.append(
+                f"- `{key}`: planar **{planar.verdict}** ({_f(planar.difference)}), wheeled **{c.verdict}** "
+                f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the planar verdict {same}."
+            )
         lines.append("")
     lines += ["## How the bests move (test episodes, planar; mean over seeds)", ""]
     mcols = [
