@@ -859,7 +859,8 @@ def summary(
         "## Runs",
         "",
         f"{len(final)} finished runs; wall time per run {_f(walls.mean(), 0)} s on average, "
-        f"{_f(walls.sum() / 3600, 2)} h in all (2 workers, this machine)."
+        f"{_f(walls.sum() / 3600, 2)} h in all on this 2-core machine, shared with other work (each "
+        "run's backend and workers are in its run_info.json)."
         if len(walls)
         else f"{len(final)} finished runs.",
         "",
