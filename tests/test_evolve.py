@@ -208,7 +208,7 @@ def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
         time.sleep(2.0)
     finally:
         os.killpg(server.pid, signal.SIGINT)
-        server.wait(timeout=20)
+        server.wait(timeout=90)  # the viewer flushes its --save file on SIGINT; slow under load
     recording.verify_rrd(rrd)
     history = list(csv.DictReader((tmp_path / "run" / "history.csv").open()))
 
