@@ -39,17 +39,6 @@ MOTION_COLUMNS: tuple[str, ...] = (
     "collisions_per_100_cells",
     "collisions_per_m",
 )
-SCALAR_COLUMNS: tuple[str, ...] = (
-    "seed",
-    "area_cells",
-    "area_m2",
-    "collisions",
-    "critical_decisions",
-    "encountered_cases",
-    "decisions",
-    "fitness",
-    "failed",
-)
 
 _SIMULATORS: dict[str, Simulator] = {}
 
