@@ -173,6 +173,21 @@ def test_record_writes_the_curves_and_the_best_episode(tmp_path: Path) -> None:
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the receiver is stopped, not closed
+def _stop_viewer(server: subprocess.Popen[bytes]) -> None:
+    """End the receiving viewer: SIGINT, then SIGKILL if it has not exited within 30 s.
+
+    The viewer streams what it receives into its ``--save`` file as it arrives (a
+    SIGKILLed viewer's file reads back whole), and under load it has been seen to hang
+    on SIGINT for over 10 minutes, so the test never waits on its shutdown.
+    """
+    os.killpg(server.pid, signal.SIGINT)
+    try:
+        server.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(server.pid, signal.SIGKILL)
+        server.wait(timeout=30)
+
+
 def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
     """`evolve --record FILE.rrd --connect PORT` writes the file and streams every generation
     row and the best episode to a gRPC receiver on 127.0.0.1:PORT (a viewer's place); the
@@ -207,8 +222,7 @@ def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
         assert cli.main([*args, "--record", str(rrd), "--connect", str(port)]) == 0
         time.sleep(2.0)
     finally:
-        os.killpg(server.pid, signal.SIGINT)
-        server.wait(timeout=90)  # the viewer flushes its --save file on SIGINT; slow under load
+        _stop_viewer(server)
     recording.verify_rrd(rrd)
     history = list(csv.DictReader((tmp_path / "run" / "history.csv").open()))
 
