@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -24,12 +26,16 @@ from mkalpha_mj.mjcf import apply_placement
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.simulator import Scene, Simulator
 
-__all__ = ["CHAIN", "TURN_DEG", "calibrated", "chain"]
+__all__ = ["CHAIN", "TURN_DEG", "WALL_ANGLES_DEG", "WallSlide", "calibrated", "chain", "wall_slide"]
 
 CHAIN = 3
 """Commands in a calibration chain."""
 TURN_DEG = 15.0
 """The drawn angle of each calibration turn (the middle of the paper's 10-20 degrees)."""
+WALL_ANGLES_DEG: tuple[float, ...] = (10.0, 20.0, 30.0, 45.0, 60.0, 75.0)
+"""Headings, from a wall's normal, at which :func:`wall_slide` drives into it."""
+WALL_STEPS = 12
+"""Forward steps of a wall-slide primitive."""
 
 
 def chain(
@@ -39,42 +45,86 @@ def chain(
     2 turn left) from rest in the middle of the box, through the scene's own drive."""
     if command not in (0, 2):
         raise ValueError(f"a calibration chain is of forward (0) or turn-left (2) commands, got {command}")
+    sim = _start(scene, lambda b: ((b[0] + b[2]) / 2, (b[1] + b[3]) / 2), 0.0)
+    x0, y0, th0 = _pose(sim)
+    for _ in range(decisions):
+        _drive(sim, scene, command, turn_deg)
+    x, y, th = _pose(sim)
+    return math.hypot(x - x0, y - y0), math.degrees(th - th0)
+
+
+@dataclass(frozen=True)
+class WallSlide:
+    """Where a robot ends after driving forward into a wall at an angle (:func:`wall_slide`).
+
+    Attributes:
+        slide_mm: Displacement of the centre along the wall.
+        push_mm: Displacement towards the wall (the gap closed, plus any sinking in).
+        yaw_deg: Heading change (negative: turned towards the wall's normal).
+    """
+
+    slide_mm: float
+    push_mm: float
+    yaw_deg: float
+
+
+def _start(scene: Scene, xy_of: Callable[[tuple[float, ...]], tuple[float, float]], yaw: float) -> Simulator:
+    """A simulator of ``scene`` in the open box, the robot at rest at ``xy_of(bounds)`` heading ``yaw``."""
     sim = Simulator(dataclasses.replace(scene, arena="box"))
     m, d, idx = sim.model, sim.data, sim.index
-    xmin, ymin, xmax, ymax = sim.arena.bounds
-    start = dataclasses.replace(
-        sim.draws(1).placement, robot_xy=np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), robot_yaw=0.0
-    )
+    xy = np.array(xy_of(sim.arena.bounds))
+    start = dataclasses.replace(sim.draws(1).placement, robot_xy=xy, robot_yaw=yaw)
     apply_placement(m, d, idx, sim.arena, start)
     mujoco.mj_forward(m, d)
-    a = idx.qpos_adr
+    return sim
 
-    def pose() -> tuple[float, float, float]:
-        if idx.planar:
-            return float(d.qpos[a]), float(d.qpos[a + 1]), float(d.qpos[a + 2])
-        w, z = float(d.qpos[a + 3]), float(d.qpos[a + 6])
-        return float(d.qpos[a]), float(d.qpos[a + 1]), 2 * math.atan2(z, w)
 
-    x0, y0, th0 = pose()
+def _pose(sim: Simulator) -> tuple[float, float, float]:
+    d, idx, a = sim.data, sim.index, sim.index.qpos_adr
+    if idx.planar:
+        return float(d.qpos[a]), float(d.qpos[a + 1]), float(d.qpos[a + 2])
+    w, z = float(d.qpos[a + 3]), float(d.qpos[a + 6])
+    return float(d.qpos[a]), float(d.qpos[a + 1]), 2 * math.atan2(z, w)
+
+
+def _drive(sim: Simulator, scene: Scene, command: int, turn_deg: float = TURN_DEG) -> None:
+    """One forward (0) or turn-left (2) decision through the scene's own drive, as the engine drives it."""
+    d, idx = sim.data, sim.index
+    x, y, th = _pose(sim)
     planar = scene.planar_config
-    for _ in range(decisions):
-        x, y, th = pose()
-        if planar is not None:
-            ax, ay, ath = idx.planar_actuators
-            if command == 0:
-                s = planar.step_scale * scene.task.step_m
-                d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x + s * math.cos(th), y + s * math.sin(th), th
-            else:
-                d.ctrl[ax], d.ctrl[ay] = x, y
-                d.ctrl[ath] = th + math.radians(turn_deg) * planar.turn_scale
+    if planar is not None:
+        ax, ay, ath = idx.planar_actuators
+        if command == 0:
+            s = planar.step_scale * scene.task.step_m
+            d.ctrl[ax], d.ctrl[ay], d.ctrl[ath] = x + s * math.cos(th), y + s * math.sin(th), th
         else:
-            step, per_deg = wheel_increments(scene.task, scene.robot)
-            (wl, wr), (al, ar) = idx.wheel_qpos_adr, idx.wheel_actuators
-            left, right = (step, step) if command == 0 else (-turn_deg * per_deg, turn_deg * per_deg)
-            d.ctrl[al], d.ctrl[ar] = d.qpos[wl] + left, d.qpos[wr] + right
-        mujoco.mj_step(m, d, sim.n_sub)
-    x, y, th = pose()
-    return math.hypot(x - x0, y - y0), math.degrees(th - th0)
+            d.ctrl[ax], d.ctrl[ay] = x, y
+            d.ctrl[ath] = th + math.radians(turn_deg) * planar.turn_scale
+    else:
+        step, per_deg = wheel_increments(scene.task, scene.robot)
+        (wl, wr), (al, ar) = idx.wheel_qpos_adr, idx.wheel_actuators
+        left, right = (step, step) if command == 0 else (-turn_deg * per_deg, turn_deg * per_deg)
+        d.ctrl[al], d.ctrl[ar] = d.qpos[wl] + left, d.qpos[wr] + right
+    mujoco.mj_step(sim.model, d, sim.n_sub)
+
+
+def wall_slide(scene: Scene, angle_deg: float, steps: int = WALL_STEPS, gap_m: float = 0.01) -> WallSlide:
+    """Drive ``steps`` forward steps into the box's east wall, heading ``angle_deg`` from its normal.
+
+    The robot starts at rest ``gap_m`` from the wall, its heading turned ``angle_deg``
+    towards +y; every step is the scene's own forward primitive (wheel targets for
+    ``wheeled``, chassis targets for ``planar``). This is how far each fidelity lets
+    a robot that keeps pushing slide along a wall, the motion that the planar
+    chassis, free in the plane, may get more of than a robot on two wheels that
+    cannot slip sideways without overcoming the tyres' grip.
+    """
+    radius = scene.robot.diameter_m / 2
+    sim = _start(scene, lambda b: (b[2] - radius - gap_m, (b[1] + b[3]) / 2), math.radians(angle_deg))
+    x0, y0, th0 = _pose(sim)
+    for _ in range(steps):
+        _drive(sim, scene, 0)
+    x, y, th = _pose(sim)
+    return WallSlide(1000 * (y - y0), 1000 * (x - x0), math.degrees(th - th0))
 
 
 def calibrated(planar: PlanarConfig, wheeled: Scene | None = None) -> PlanarConfig:

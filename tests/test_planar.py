@@ -200,3 +200,20 @@ def test_a_planar_runs_recorded_best_episode_is_planar() -> None:
     np.testing.assert_array_equal(got.metrics.trajectory, want.metrics.trajectory)
     wheeled = trace.trace_recorded_episode(table, config.layout, config.arena, **kw)
     assert not np.array_equal(got.metrics.trajectory, wheeled.metrics.trajectory)
+
+
+def test_planar_chassis_slides_further_along_a_wall_than_wheels_and_grip_holds_it() -> None:
+    """The wall-slide primitive (issue 13, studies/planar_walls.py): 12 forward steps into a wall
+    at 10 degrees from its normal. The wheeled robot slides about 6 mm along it, the default
+    planar chassis (free in the plane) about twice as far; a sideways grip of 150 N s/m brings
+    the planar slide back near the wheeled one. Both push up to the wall and stay out of it."""
+    from mkalpha_mj.planar_calibration import wall_slide
+
+    wheeled = wall_slide(Scene(), 10.0)
+    free = wall_slide(Scene(fidelity="planar"), 10.0)
+    grip = wall_slide(Scene(fidelity="planar", planar=PlanarConfig(lateral_damping=150.0)), 10.0)
+    assert 3.0 < wheeled.slide_mm < 9.0
+    assert free.slide_mm > 1.5 * wheeled.slide_mm
+    assert abs(grip.slide_mm - wheeled.slide_mm) < 0.5 * (free.slide_mm - wheeled.slide_mm)
+    for w in (wheeled, free, grip):
+        assert 5.0 < w.push_mm < 12.0  # the 1 cm gap closed, at most a millimetre or two into the wall
