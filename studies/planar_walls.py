@@ -24,7 +24,7 @@ there, in three parts:
    displacement and heading change of a decision, split by command and by
    whether the bumper was in contact when it began, per fidelity.
 
-Output ``logs/fidelity/walls/``: ``wall_slide.csv``, ``evolved.csv``,
+Output ``logs/planar_walls/``: ``wall_slide.csv``, ``evolved.csv``,
 ``contact_motion.csv``, ``walls.png``, ``summary.md``, ``config.json``.
 """
 
@@ -61,7 +61,7 @@ from mkalpha_mj.studies_common import (
     write_study_config,
 )
 
-OUT = Path("logs/fidelity/walls")
+OUT = Path("logs/planar_walls")
 RUNS = Path("logs/conclusive/runs")
 DAMPINGS: tuple[float, ...] = (0.0, 25.0, 50.0, 100.0, 150.0, 200.0, 300.0)
 """Lateral damping grid (N s/m) of the wall-slide primitive; 0 is the default planar chassis."""

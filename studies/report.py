@@ -121,6 +121,14 @@ STUDIES: tuple[Study, ...] = (
         "on the same episodes, with the wheeled retest on other episodes as the ceiling.",
         ("fidelity.png",),
     ),
+    Study(
+        "planar_walls",
+        "Planar against wheeled at walls: why planar-evolved bests lose when re-scored (ours, issue 13)",
+        "(Not in the paper.) The planar fidelity validated on random and committed controllers should also "
+        "rank the controllers evolved in it as the wheeled model does; where it does not, the wall-slide "
+        "primitive shows where the two models part.",
+        ("walls.png",),
+    ),
 )
 
 BENCH_CLAIM = (
