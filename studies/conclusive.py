@@ -696,7 +696,16 @@ def summary(
                 f"- `{key}`: planar **{planar.verdict}** ({_f(planar.difference)}), wheeled **{c.verdict}** "
                 f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the planar verdict {same}."
             )
-        lines.append("")
+        lines += [
+            "",
+            "Where the two models part is measured in `logs/planar_walls/` "
+            "(`python studies/planar_walls.py`): the planar chassis, free in the plane, slides further "
+            "along a wall it pushes against than the robot on two wheels, and the bests evolved in it push "
+            "into walls for most of their decisions. The primary verdicts above stay as declared (planar "
+            "test fitness); where the wheeled re-score does not confirm one, that verdict is a property of "
+            "the planar model, not evidence about the robot.",
+            "",
+        ]
     lines += ["## How the bests move (test episodes, planar; mean over seeds)", ""]
     mcols = [
         "test_fitness",
