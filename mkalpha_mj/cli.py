@@ -15,13 +15,14 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NoReturn, TypeVar
 
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
 
 __all__ = ["main"]
 
+T = TypeVar("T")
 EXIT_BAD_INPUT = 2
 EXIT_TERMINATED = 143
 WORKERS = bounded_int(1, 256)
@@ -131,6 +132,71 @@ def _add_backend(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", default="process", help="serial, process, ray or batch (default process)")
     p.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+
+
+def _add_config_options(p: argparse.ArgumentParser) -> None:
+    """``--config FILE`` and ``--set KEY=VALUE``: the run's config tree from a file, and dotted
+    overrides (:mod:`mkalpha_mj.config_override`); applied after the command's own options."""
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="the run's settings from a TOML or JSON file: a (partial) tree of its config, or a "
+        "run's own config.json (whose seed it also takes unless --seed is given); unknown keys "
+        "are an error",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one setting by its dotted key in that tree, e.g. task.collision_penalty=20 "
+        "or evaluations=2000 (repeatable). Order: the command's options and --budget preset, "
+        "then --config, then each --set",
+    )
+
+
+def _overridden(args: argparse.Namespace, config: T, seed: int) -> tuple[T, int]:
+    """``config`` with ``--config`` then ``--set`` applied, and the run's seed: a run's
+    ``config.json`` gives its own seed unless ``--seed`` was given."""
+    from mkalpha_mj import config_override
+
+    if args.config is not None:
+        tree, file_seed = config_override.read_tree(args.config)
+        config = config_override.apply_tree(config, tree, f"--config {args.config}")
+        if file_seed is not None and "seed" not in getattr(args, "given_options", set()):
+            seed = file_seed
+    return config_override.apply_sets(config, args.overrides), seed
+
+
+def _check_resume_overrides(
+    args: argparse.Namespace, out: Path, load: Callable[[Path], tuple[Any, int]]
+) -> None:
+    """Refuse ``--config``/``--set`` on ``--resume`` that change the saved config or seed (one
+    line); ones that restate it are accepted (the saved config is what runs)."""
+    from mkalpha_mj.config_override import first_difference
+    from mkalpha_mj.safe_io import short
+
+    if args.config is None and not args.overrides:
+        return
+    saved, saved_seed = load(out)
+    config, seed = _overridden(args, saved, saved_seed)
+    given = (
+        "--config/--set"
+        if args.config is not None and args.overrides
+        else ("--config" if args.config is not None else "--set")
+    )
+    where = f"--resume {short(str(out), 80)}"
+    found = first_difference(saved, config)
+    if found is not None:
+        key, old, new = found
+        raise CliError(
+            f"{where}: {given} changes {key} from the saved {short(old)} to {short(new)}; "
+            "a resumed run keeps its saved config"
+        )
+    if seed != saved_seed:
+        raise CliError(f"{where}: --config gives seed {seed}, the saved run's is {saved_seed}")
 
 
 _PRINTERS: list[Any] = []
@@ -313,6 +379,7 @@ def _add_ga(sub: Any) -> None:
         "fitness variant, compare each best with the exact optimum by enumeration, and write "
         "config.json, history.csv, best_layout.json, summary.md and figures under --out.",
     )
+    _track_given(p)  # a config.json's seed applies unless --seed is given
     _common(p, out="logs/ga")
     p.add_argument(
         "--budget",
@@ -352,6 +419,7 @@ def _add_ga(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log each variant's best and mean fitness curves for rerun (a layout GA has no episode)",
     )
+    _add_config_options(p)
     _add_live_options(p)
     p.set_defaults(handler=_cmd_ga)
 
@@ -367,13 +435,14 @@ def _cmd_ga(args: argparse.Namespace) -> int:
         evaluations=args.evaluations,
         variants=tuple(args.variant) if args.variant else None,
     )
+    config, seed = _overridden(args, config, args.seed)
     out = _out_path(args.out)
     live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
         recording.check_output(args.record)
-    result = sensors_ga.run_ga(config, args.seed, out, progress=_progress(not args.quiet))
+    result = sensors_ga.run_ga(config, seed, out, progress=_progress(not args.quiet))
     _close_printers()
     if args.record:
         import pandas as pd
@@ -614,6 +683,7 @@ def _add_evolve(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log fitness curves (each generation as it ends) and the best's episode for rerun",
     )
+    _add_config_options(p)
     _add_live_options(p)
     p.set_defaults(handler=_cmd_evolve)
 
@@ -621,7 +691,7 @@ def _add_evolve(sub: Any) -> None:
 def _cmd_evolve(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
+    from mkalpha_mj.evolve.controller_run import EvolutionConfig, load_config, run_evolution
 
     if args.kind == "climb":
         return _cmd_climb(args)
@@ -630,6 +700,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     out = _out_path(args.resume or args.out or f"logs/evolve_{args.kind}")
     if args.resume is not None:
         _check_resume(args, out)
+        _check_resume_overrides(args, out, load_config)
     config = EvolutionConfig.preset(
         args.kind,
         args.budget,
@@ -642,6 +713,13 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     )
     if args.no_relational:
         config = replace(config, gp=replace(config.gp, relational=False))
+    seed = args.seed
+    if args.resume is None:  # a resumed run keeps its saved config (checked above)
+        config, seed = _overridden(args, config, seed)
+        if config.kind != args.kind:
+            raise CliError(
+                f"--config/--set: kind {config.kind} conflicts with the command's evolve {args.kind}"
+            )
     live = _live(args, args.record)
     observers = []
     if args.record is not None:
@@ -650,7 +728,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         observers.append(recording.RunRecording(args.record, name=f"evolve {args.kind}", live=live))
     result = run_evolution(
         config,
-        args.seed,
+        seed,
         out,
         resume=args.resume is not None,
         backend=args.backend,
@@ -672,7 +750,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
 
 
 def _cmd_climb(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
+    from mkalpha_mj.evolve.hill_climb import ClimbConfig, load_climb, run_climb
 
     out = _out_path(args.resume or args.out or "logs/evolve_climb")
     config = ClimbConfig.preset(
@@ -683,9 +761,14 @@ def _cmd_climb(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         fidelity=args.fidelity,
     )
+    seed = args.seed
+    if args.resume is not None:
+        _check_resume_overrides(args, out, lambda d: load_climb(d)[:2])
+    else:
+        config, seed = _overridden(args, config, seed)
     result = run_climb(
         config,
-        args.seed,
+        seed,
         out,
         start_files=args.start,
         hand=not args.no_hand,
@@ -708,7 +791,13 @@ def _cmd_climb(args: argparse.Namespace) -> int:
 
 
 def _cmd_codesign(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.codesign import CodesignConfig, check_resume_options, parse_sensors, run_codesign
+    from mkalpha_mj.evolve.codesign import (
+        CodesignConfig,
+        check_resume_options,
+        load_codesign,
+        parse_sensors,
+        run_codesign,
+    )
 
     out = _out_path(args.resume or args.out or "logs/evolve_codesign")
     given: set[str] = getattr(args, "given_options", set())
@@ -720,7 +809,9 @@ def _cmd_codesign(args: argparse.Namespace) -> int:
         check_resume_options(out, {k: getattr(args, k) for k in sorted(given) if k in _CODESIGN_RUN_OPTIONS})
         if "out" in given and Path(args.out) != Path(args.resume):
             raise CliError("--out and --resume name different directories; --resume DIR continues DIR")
+        _check_resume_overrides(args, out, load_codesign)
         config = None
+        seed = args.seed
     else:
         low, high = parse_sensors(args.sensors)
         config = CodesignConfig.preset(
@@ -732,9 +823,10 @@ def _cmd_codesign(args: argparse.Namespace) -> int:
             checkpoint_every=args.checkpoint_every,
             fidelity=args.fidelity,
         )
+        config, seed = _overridden(args, config, args.seed)
     result = run_codesign(
         config or CodesignConfig(),
-        args.seed,
+        seed,
         out,
         resume=args.resume is not None,
         backend=args.backend,
@@ -804,6 +896,7 @@ def _add_online(sub: Any) -> None:
         "Writes config.json, collisions_per_minute.csv, best_controller.json, population.json "
         "and result.json under --out.",
     )
+    _track_given(p)  # a config.json's seed applies unless --seed is given
     _common(p, out="logs/online")
     _add_arena(p, default="complex")
     p.add_argument(
@@ -822,6 +915,7 @@ def _add_online(sub: Any) -> None:
         metavar="FILE.rrd",
         help="log the per-minute curves and, at the end, an episode of the final best for rerun",
     )
+    _add_config_options(p)
     _add_live_options(p)
     p.set_defaults(handler=_cmd_online)
 
@@ -837,13 +931,14 @@ def _cmd_online(args: argparse.Namespace) -> int:
         population=args.population,
         slice_decisions=args.slice,
     )
+    config, seed = _overridden(args, config, args.seed)
     out = _out_path(args.out)
     live = _live(args, args.record)
     if args.record:
         from mkalpha_mj import recording
 
         recording.check_output(args.record)
-    result = run_online(config, args.seed, out, progress=_progress(not args.quiet))
+    result = run_online(config, seed, out, progress=_progress(not args.quiet))
     _close_printers()
     if args.record:
         from mkalpha_mj import trace
@@ -855,7 +950,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
                 result.controller.layout,
                 config.arena,
                 arena_seed=config.arena_seed,
-                seed=args.seed,
+                seed=seed,
             )
         rows = result.minutes.to_dict(orient="records")
         recording.record_curves(args.record, rows, name="on-line evolution", best=best, live=live)
