@@ -1,0 +1,292 @@
+"""``--config FILE`` and ``--set KEY=VALUE`` (mkalpha_mj/config_override.py, issue 11).
+
+The invariants: a file's tree and each ``--set`` reach the run's ``config.json`` in the
+stated order (options and preset, then ``--config``, then ``--set``); a run's own
+``config.json`` given back as ``--config`` reproduces the run byte for byte; every bad key,
+value or file is exit 2 with one stderr line naming it, before any file is written; a
+resume refuses overrides that change its saved config. All through ``cli.main`` in-process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from mkalpha_mj import cli
+from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
+from mkalpha_mj.evolve import codesign, controller_run, hill_climb
+from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.online import OnlineConfig
+from mkalpha_mj.evolve.sensors_config import SensorGAConfig
+
+ROOT = Path(__file__).resolve().parent.parent
+SMOKE_GP = ["-q", "evolve", "gp", "--budget", "smoke", "--backend", "serial"]
+
+
+def _quiet_main(argv: list[str]) -> int:
+    with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+        return cli.main(argv)
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished smoke GP run (seed 3, serial backend)."""
+    out = tmp_path_factory.mktemp("override") / "base"
+    assert _quiet_main([*SMOKE_GP, "--seed", "3", "-o", str(out)]) == 0
+    return out
+
+
+def _saved(out: Path) -> dict:
+    return json.loads((out / "config.json").read_text())
+
+
+# ------------------------------------------------------------------------ reaching the run
+def test_file_then_set_reach_the_run_in_order(tmp_path: Path) -> None:
+    """A partial TOML tree overrides the command's options and preset, and --set overrides
+    the file: each value lands in config.json with its field's type (20 -> 20.0)."""
+    toml = tmp_path / "run.toml"
+    toml.write_text(
+        "evaluations = 100  # beats --evaluations 150\n"
+        "[task]\ncollision_penalty = 15\narea_weight = 2\n"
+        "[planar]\nlateral_damping = 150\n"
+    )
+    out = tmp_path / "run"
+    argv = [*SMOKE_GP, "--fidelity", "planar", "--evaluations", "150", "--config", str(toml)]
+    argv += ["--set", "task.collision_penalty=20", "--set", "gp.relational=false", "-o", str(out)]
+    assert _quiet_main(argv) == 0
+    saved = _saved(out)
+    config = saved["config"]
+    assert config["evaluations"] == 100 and config["budget"] == "smoke" and saved["seed"] == 0
+    assert config["task"]["collision_penalty"] == 20.0 and isinstance(
+        config["task"]["collision_penalty"], float
+    )
+    assert config["task"]["area_weight"] == 2.0 and config["gp"]["relational"] is False
+    assert config["planar"]["lateral_damping"] == 150.0
+    assert controller_run.load_config(out)[0].task.collision_penalty == 20.0
+
+
+def test_a_runs_config_json_reruns_it(smoke_run: Path, tmp_path: Path) -> None:
+    """`evolve gp --config RUN/config.json -o NEW` (default budget quick) re-runs the saved
+    config with its seed: config.json, history.csv and best_controller.json byte-identical."""
+    again = tmp_path / "again"
+    saved = str(smoke_run / "config.json")
+    assert (
+        _quiet_main(["-q", "evolve", "gp", "--backend", "serial", "--config", saved, "-o", str(again)]) == 0
+    )
+    for name in ("config.json", "history.csv", "best_controller.json"):
+        assert (again / name).read_bytes() == (smoke_run / name).read_bytes(), name
+
+
+def test_seed_given_beats_the_files_seed(tmp_path: Path) -> None:
+    """A run's config.json gives its seed unless --seed is given (sensor GA, JSON wrapper)."""
+    first, second = tmp_path / "a", tmp_path / "b"
+    ga = ["-q", "ga", "--budget", "smoke", "--variant", "literal", "--evaluations", "1000"]
+    assert _quiet_main([*ga, "--seed", "4", "-o", str(first)]) == 0
+    again = ["-q", "ga", "--config", str(first / "config.json"), "--seed", "5", "-o", str(second)]
+    assert _quiet_main(again) == 0
+    a, b = _saved(first), _saved(second)
+    assert a["seed"] == 4 and b["seed"] == 5 and a["config"] == b["config"]
+    assert a["config"]["variants"] == ["literal"] and a["config"]["evaluations"] == 1000
+
+
+def test_online_and_codesign_take_sets(tmp_path: Path) -> None:
+    """`online` and `evolve codesign` apply --set to their own configs; the --set values are
+    validated together (20 evaluations with a population of 10)."""
+    online = tmp_path / "online"
+    assert _quiet_main(["-q", "online", "--set", "minutes=1", "--set", "arena=box", "-o", str(online)]) == 0
+    assert _saved(online)["config"]["minutes"] == 1 and _saved(online)["config"]["arena"] == "box"
+    design = tmp_path / "design"
+    argv = ["-q", "evolve", "codesign", "--budget", "smoke", "--backend", "serial", "--set", "evaluations=20"]
+    argv += ["--set", "gp.population_size=10", "--set", "runs=1", "--set", "steps=10"]
+    argv += ["--set", "controller=gp", "-o", str(design)]
+    assert _quiet_main(argv) == 0
+    config = codesign.load_codesign(design)[0]
+    assert (config.runs, config.steps, config.task.decisions, config.controller) == (1, 10, 10, "gp")
+    assert config.gp.population_size == 10
+
+
+def _config_class(meta: dict) -> type:
+    if meta.get("kind") == "codesign":
+        return codesign.CodesignConfig
+    if "starts" in meta:
+        return hill_climb.ClimbConfig
+    if "life_seed" in meta:
+        return OnlineConfig
+    if "derived" in meta:
+        return SensorGAConfig
+    return EvolutionConfig
+
+
+def test_every_committed_config_json_reads_back_equal() -> None:
+    """Every run's config.json under logs/, read as --config over the defaults, gives the
+    config its own loader gives, which writes the same "config" back (no key unknown,
+    no type changed)."""
+    files = [p for p in sorted((ROOT / "logs").rglob("config.json")) if "config" in json.loads(p.read_text())]
+    assert len(files) > 50
+    for path in files:
+        meta = json.loads(path.read_text())
+        cls = _config_class(meta)
+        tree, seed = read_tree(path)
+        config = apply_tree(cls(), tree, f"--config {path}")
+        assert seed == meta["seed"], path
+        assert json.loads(json.dumps(config.to_json())) == meta["config"], path
+        if cls is EvolutionConfig:
+            assert config == controller_run.load_config(path.parent)[0], path
+        elif cls is hill_climb.ClimbConfig:
+            assert config == hill_climb.load_climb(path.parent)[0], path
+        elif cls is SensorGAConfig:
+            assert config == SensorGAConfig.from_json(meta["config"]), path
+
+
+# ------------------------------------------------------------------------------ bad input
+def _write(tmp_path: Path, name: str, text: str) -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+BAD = [
+    (
+        ["--set", "task.collison_penalty=20"],
+        "--set task.collison_penalty=20: unknown key 'collison_penalty' in task "
+        "(did you mean 'collision_penalty'?)",
+    ),
+    (["--set", "zzz=1"], "unknown key 'zzz' in the config (choose from kind, budget, layout,"),
+    (["--set", "runs=ten"], "--set runs=ten: runs must be an integer, got 'ten'"),
+    (["--set", "runs=1_000"], "runs must be an integer, got '1_000'"),
+    (["--set", "gp.relational=yes"], "gp.relational must be true or false, got 'yes'"),
+    (["--set", "task.collision_penalty=nan"], "task.collision_penalty must be a number, got 'nan'"),
+    (["--set", "task=3"], "task is a group of settings; set one of its keys (decisions,"),
+    (["--set", "runs.x=1"], "runs is a single setting, it has no key 'x'"),
+    (["--set", "runs"], "--set runs: give KEY=VALUE"),
+    (["--set", "task.decisions=30"], "task.decisions is set from other settings (it is 60 here)"),
+    (
+        ["--set", "task.collision_penalty=-1"],
+        "--set task.collision_penalty=-1: collision_penalty must be a non-negative",
+    ),
+    (["--set", "evaluations=10"], "smaller than the population"),
+    (["--set", "kind=nn"], "kind nn conflicts with the command's evolve gp"),
+    (["--config", "{tmp}/missing.toml"], "--config file {tmp}/missing.toml does not exist"),
+    (["--config", "{tmp}/x.yaml"], "x.yaml: give a .toml or .json file"),
+    (["--config", "{tmp}/syntax.toml"], "syntax.toml: line 3, column 21: Invalid value"),
+    (["--config", "{tmp}/syntax.json"], "syntax.json: line 2, column 32: Expecting value"),
+    (["--config", "{tmp}/list.json"], "list.json: the file must hold a table of settings, got list"),
+    (["--config", "{tmp}/typed.toml"], "typed.toml: runs must be an integer, got '3'"),
+    (["--config", "{tmp}/unknown.toml"], "unknown.toml: unknown key 'collison_penalty' in task"),
+    (["--config", "{tmp}/group.json"], "group.json: task is a group of settings, got 3"),
+    (["--config", "{tmp}/seed.json"], "seed.json: seed -1 is not an integer in 0..4294967295"),
+]
+
+
+@pytest.mark.parametrize(("extra", "message"), BAD)
+def test_bad_overrides_are_one_line(
+    extra: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each bad key, value or file: exit 2, one stderr line naming it, nothing written."""
+    _write(tmp_path, "x.yaml", "runs: 3\n")
+    _write(tmp_path, "syntax.toml", "runs = 3\n[task]\ncollision_penalty = \n")
+    _write(tmp_path, "syntax.json", '{"runs": 3,\n "task": {"collision_penalty": }}')
+    _write(tmp_path, "list.json", "[1, 2]")
+    _write(tmp_path, "typed.toml", 'runs = "3"\n')
+    _write(tmp_path, "unknown.toml", "[task]\ncollison_penalty = 20\n")
+    _write(tmp_path, "group.json", '{"task": 3}')
+    _write(tmp_path, "seed.json", '{"config": {"runs": 3}, "seed": -1}')
+    extra = [a.replace("{tmp}", str(tmp_path)) for a in extra]
+    out = tmp_path / "out"
+    assert cli.main([*SMOKE_GP, *extra, "-o", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and captured.out == ""
+    assert captured.err.startswith("mkalpha evolve: error: ")
+    assert message.replace("{tmp}", str(tmp_path)) in captured.err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["ga", "--budget", "smoke", "--set", "points=1,2,3"], "points must be 4 numbers, got '1,2,3'"),
+        (["ga", "--budget", "smoke", "--set", "variants=literal,nope"], "unknown variant 'nope'"),
+        (["online", "--set", "gp.population_size=40"], "gp.population_size is set from other settings"),
+        (["online", "--set", "arena=kitchen"], "unknown arena 'kitchen'"),
+        (["evolve", "codesign", "--set", "layout=uniform"], "unknown key 'layout' in the config"),
+        (["evolve", "climb", "--set", "random_starts=no"], "random_starts must be true or false"),
+        (["evolve", "nn", "--set", "nn.hidden=0"], "hidden must be at least 1"),
+    ],
+)
+def test_every_run_command_checks_its_overrides(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """ga, online, evolve codesign|climb|nn read --set against their own configs."""
+    out = tmp_path / "out"
+    full = ["-q", *argv, "-o", str(out)] + (["--backend", "serial"] if argv[0] == "evolve" else [])
+    assert cli.main(full) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and message in captured.err, captured.err
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------------- resume
+def test_resume_refuses_overrides_that_change_the_run(
+    smoke_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--resume with --set or --config changing the saved config or seed is one line and
+    changes nothing; one restating the saved config (its own config.json) is accepted."""
+    before = {p: p.read_bytes() for p in smoke_run.rglob("*") if p.is_file()}
+    resume = ["-q", "evolve", "gp", "--backend", "serial", "--resume", str(smoke_run)]
+    seed_file = _write(tmp_path, "seed.json", '{"config": {"runs": 2}, "seed": 9}')
+    for extra, message in [
+        (
+            ["--set", "task.collision_penalty=20"],
+            "--set changes task.collision_penalty from the saved 10.0 to 20.0",
+        ),
+        (["--set", "kind=nn"], "--set changes kind from the saved gp to nn"),
+        (["--config", seed_file], "--config gives seed 9, the saved run's is 3"),
+    ]:
+        assert cli.main([*resume, *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, err
+    assert {p: p.read_bytes() for p in smoke_run.rglob("*") if p.is_file()} == before
+    assert cli.main([*resume, "--config", str(smoke_run / "config.json"), "--set", "runs=2"]) == 0
+    assert (smoke_run / "best_controller.json").read_bytes() == before[smoke_run / "best_controller.json"]
+
+
+# ------------------------------------------------------------------------ the module alone
+@dataclass(frozen=True)
+class _Inner:
+    rate: float = 0.5
+    on: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.rate <= 1:
+            raise ValueError(f"rate must be in [0, 1], got {self.rate}")
+
+
+@dataclass(frozen=True)
+class _Outer:
+    name: str = "a"
+    count: int = 1
+    weights: tuple[float, ...] = (1.0,)
+    inner: _Inner = field(default_factory=_Inner)
+
+
+def test_any_frozen_dataclass_tree() -> None:
+    """Generic over dataclasses: typed parsing, nested replace, the nested __post_init__ run,
+    later --set winning, and first_difference naming the dotted key."""
+    got = apply_sets(_Outer(), ["inner.rate=0.25", "weights=1,2.5", "name=b,c", "count=2", "count=3"])
+    assert got == _Outer(name="b,c", count=3, weights=(1.0, 2.5), inner=_Inner(rate=0.25))
+    assert apply_sets(_Outer(), ["weights="]).weights == ()
+    assert apply_tree(_Outer(), {"inner": {"on": False, "rate": 1}}, "t").inner == _Inner(1.0, False)
+    with pytest.raises(ValueError, match=r"^--set inner.rate=2: rate must be in \[0, 1\], got 2.0$"):
+        apply_sets(_Outer(), ["inner.rate=2"])
+    with pytest.raises(ValueError, match="weights must be a list of numbers, got 'x'"):
+        apply_sets(_Outer(), ["weights=x"])
+    with pytest.raises(ValueError, match=r"t: count must be an integer, got True"):
+        apply_tree(_Outer(), {"count": True}, "t")
+    assert first_difference(_Outer(), got) == ("name", "a", "b,c")
+    assert first_difference(_Outer(), _Outer(inner=_Inner(on=False))) == ("inner.on", True, False)
+    assert first_difference(got, got) is None
