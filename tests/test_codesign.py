@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mkalpha_mj import cli
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.codesign import CodesignConfig, CodesignProblem, run_codesign
@@ -252,25 +253,24 @@ def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> N
         (["--layout", "101000010000010"], "not an option of evolve codesign"),
     ],
 )
-def test_bad_codesign_options_are_one_line(args: list[str], match: str, tmp_path: Path) -> None:
+def test_bad_codesign_options_are_one_line(
+    args: list[str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """Impossible sensor ranges, controllers, budgets, resumes and backends: exit 2, one stderr line."""
-    proc = subprocess.run(
-        [*CLI, *args, "--out", str(tmp_path / "x")], capture_output=True, text=True, check=False
-    )
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and match in lines[0], proc.stderr
+    assert cli.main(["-q", "evolve", "codesign", *args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], err
     assert not (tmp_path / "x" / "config.json").exists()
 
 
-def test_resume_refuses_a_conflicting_option(tmp_path: Path) -> None:
+def test_resume_refuses_a_conflicting_option(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """--resume with a run option that differs from the saved run's is one line, and changes nothing."""
     out = tmp_path / "r"
     run_codesign(_config(evaluations=50), 0, out, backend="serial")
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
-    proc = subprocess.run(
-        [*CLI, "--resume", str(out), "--controller", "gp"], capture_output=True, text=True, check=False
-    )
-    assert proc.returncode == 2 and "conflicts with the saved run's" in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
+    capsys.readouterr()
+    assert cli.main(["-q", "evolve", "codesign", "--resume", str(out), "--controller", "gp"]) == 2
+    err = capsys.readouterr().err
+    assert "conflicts with the saved run's" in err and len(err.strip().splitlines()) == 1, err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from mkalpha_mj import cli
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.controller_run import EvolutionConfig, read_history, run_evolution
@@ -104,7 +105,9 @@ def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> N
         assert (cut / name).read_bytes() == (full / name).read_bytes(), name
 
 
-def test_foreign_or_corrupt_checkpoints_are_refused_and_nothing_is_overwritten(tmp_path: Path) -> None:
+def test_foreign_or_corrupt_checkpoints_are_refused_and_nothing_is_overwritten(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """Resuming from a corrupt checkpoint, from another run's checkpoint, or starting a new run
     over an old one are one-line errors that leave every file as it was."""
     _run("gp", 1, tmp_path / "a")
@@ -123,10 +126,10 @@ def test_foreign_or_corrupt_checkpoints_are_refused_and_nothing_is_overwritten(t
         _run("gp", 1, tmp_path / "a")
     after = {p: p.read_bytes() for p in (tmp_path / "a").rglob("*") if p.is_file()}
     assert after == before
-    proc = subprocess.run(
-        [*CLI, "gp", "--resume", str(tmp_path / "a")], capture_output=True, text=True, check=False
-    )
-    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    capsys.readouterr()
+    assert cli.main(["-q", "evolve", "gp", "--resume", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
 
 
 @pytest.mark.parametrize(
@@ -138,14 +141,14 @@ def test_foreign_or_corrupt_checkpoints_are_refused_and_nothing_is_overwritten(t
         (["gp", "--budget", "smoke", "--backend", "gpu"], "unknown backend"),
     ],
 )
-def test_bad_evolve_options_are_one_line(args: list[str], match: str, tmp_path: Path) -> None:
+def test_bad_evolve_options_are_one_line(
+    args: list[str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """Impossible budgets, layouts, resumes and backends: exit 2 with one stderr line."""
-    proc = subprocess.run(
-        [*CLI, *args, "--out", str(tmp_path / "x")], capture_output=True, text=True, check=False
-    )
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and match in lines[0], proc.stderr
+    assert cli.main(["-q", "evolve", *args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], err
 
 
 def test_record_writes_the_curves_and_the_best_episode(tmp_path: Path) -> None:

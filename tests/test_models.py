@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mkalpha_mj import mjcf, models_dir
+from mkalpha_mj import cli, mjcf, models_dir
 from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, EpisodePlacement, Wall, build_arena
 from mkalpha_mj.episode import percept_number
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
@@ -278,18 +278,14 @@ def test_mjcf_command_writes_a_standalone_scene(tmp_path: Path) -> None:
         (["--seed", "-2"], "seed"),
     ],
 )
-def test_mjcf_command_bad_input_is_one_line(args: list[str], match: str, tmp_path: Path) -> None:
+def test_mjcf_command_bad_input_is_one_line(
+    args: list[str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """Bad genome, arena or seed: exit status 2 and one line on stderr, no traceback."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "mkalpha_mj.cli", "mjcf", *args, "-o", str(tmp_path / "x.xml")],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "MUJOCO_GL": "egl"},
-        check=False,
-    )
-    assert proc.returncode == 2
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and match in lines[0], proc.stderr
+    assert cli.main(["mjcf", *args, "-o", str(tmp_path / "x.xml")]) == 2
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and match in lines[0], err
     assert not (tmp_path / "x.xml").exists()
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mkalpha_mj import tasks
+from mkalpha_mj import cli, tasks
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig, failed_fitness
 from mkalpha_mj.robot_config import RobotConfig
@@ -212,19 +212,14 @@ def test_bad_tables_are_refused() -> None:
         evaluate([(0, 0, 0, 7) + (0,) * 12], runs=1, steps=10, backend="serial")
 
 
-def test_evaluate_cli_bad_file_is_one_line(tmp_path: Path) -> None:
+def test_evaluate_cli_bad_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A missing or corrupt controller file: exit 2, one stderr line."""
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     for path in (tmp_path / "missing.json", bad):
-        proc = subprocess.run(
-            [sys.executable, "-m", "mkalpha_mj.cli", "evaluate", str(path)],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        assert proc.returncode == 2
-        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert cli.main(["evaluate", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1, err
 
 
 class _PoisonScene(Scene):
