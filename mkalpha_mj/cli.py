@@ -161,10 +161,11 @@ def _overridden(args: argparse.Namespace, config: T, seed: int) -> tuple[T, int]
     """``config`` with ``--config`` then ``--set`` applied, and the run's seed: a run's
     ``config.json`` gives its own seed unless ``--seed`` was given."""
     from mkalpha_mj import config_override
+    from mkalpha_mj.safe_io import short
 
     if args.config is not None:
         tree, file_seed = config_override.read_tree(args.config)
-        config = config_override.apply_tree(config, tree, f"--config {args.config}")
+        config = config_override.apply_tree(config, tree, f"--config {short(args.config, 80)}")
         if file_seed is not None and "seed" not in getattr(args, "given_options", set()):
             seed = file_seed
     return config_override.apply_sets(config, args.overrides), seed

@@ -67,13 +67,17 @@ def read_tree(path: str | os.PathLike[str]) -> tuple[dict[str, Any], int | None]
             raise ValueError(f"{where}: {detail}") from None
         except RecursionError:
             raise ValueError(f"{where}: nested too deeply") from None
+        except (ValueError, OverflowError) as exc:  # an integer past Python's digit limit
+            raise ValueError(f"{where}: not valid TOML ({short(str(exc), 60)})") from None
     elif suffix == ".json":
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ValueError(f"{where}: line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
-        except (RecursionError, ValueError, OverflowError) as exc:
-            raise ValueError(f"{where}: not valid JSON ({exc.__class__.__name__})") from None
+        except RecursionError:
+            raise ValueError(f"{where}: nested too deeply") from None
+        except (ValueError, OverflowError) as exc:  # an integer past Python's digit limit
+            raise ValueError(f"{where}: not valid JSON ({short(str(exc), 60)})") from None
     else:
         raise ValueError(f"{where}: give a .toml or .json file")
     if not isinstance(data, dict):

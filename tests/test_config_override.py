@@ -70,16 +70,16 @@ def test_file_then_set_reach_the_run_in_order(tmp_path: Path) -> None:
     assert controller_run.load_config(out)[0].task.collision_penalty == 20.0
 
 
-def test_a_runs_config_json_reruns_it(smoke_run: Path, tmp_path: Path) -> None:
+def test_a_runs_config_json_reruns_it(tmp_path: Path) -> None:
     """`evolve gp --config RUN/config.json -o NEW` (default budget quick) re-runs the saved
-    config with its seed: config.json, history.csv and best_controller.json byte-identical."""
+    config with its seed: the golden smoke run's (tests/golden/gp_smoke, issue 11's
+    reference) config.json, history.csv and best_controller.json come back byte for byte."""
+    golden = ROOT / "tests" / "golden" / "gp_smoke"
     again = tmp_path / "again"
-    saved = str(smoke_run / "config.json")
-    assert (
-        _quiet_main(["-q", "evolve", "gp", "--backend", "serial", "--config", saved, "-o", str(again)]) == 0
-    )
+    argv = ["-q", "evolve", "gp", "--backend", "serial", "--config", str(golden / "config.json")]
+    assert _quiet_main([*argv, "-o", str(again)]) == 0
     for name in ("config.json", "history.csv", "best_controller.json"):
-        assert (again / name).read_bytes() == (smoke_run / name).read_bytes(), name
+        assert (again / name).read_bytes() == (golden / name).read_bytes(), name
 
 
 def test_seed_given_beats_the_files_seed(tmp_path: Path) -> None:
@@ -180,6 +180,8 @@ BAD = [
     (["--config", "{tmp}/unknown.toml"], "unknown.toml: unknown key 'collison_penalty' in task"),
     (["--config", "{tmp}/group.json"], "group.json: task is a group of settings, got 3"),
     (["--config", "{tmp}/seed.json"], "seed.json: seed -1 is not an integer in 0..4294967295"),
+    (["--config", "{tmp}/huge.toml"], "huge.toml: not valid TOML (Exceeds the limit"),
+    (["--config", "{tmp}/deep.json"], "deep.json: nested too deeply"),
 ]
 
 
@@ -196,6 +198,8 @@ def test_bad_overrides_are_one_line(
     _write(tmp_path, "unknown.toml", "[task]\ncollison_penalty = 20\n")
     _write(tmp_path, "group.json", '{"task": 3}')
     _write(tmp_path, "seed.json", '{"config": {"runs": 3}, "seed": -1}')
+    _write(tmp_path, "huge.toml", "runs = " + "9" * 5000 + "\n")
+    _write(tmp_path, "deep.json", "[" * 100_000)
     extra = [a.replace("{tmp}", str(tmp_path)) for a in extra]
     out = tmp_path / "out"
     assert cli.main([*SMOKE_GP, *extra, "-o", str(out)]) == 2
