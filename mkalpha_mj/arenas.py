@@ -9,7 +9,7 @@
 * ``box``: the 60 x 80 cm rectangle, twice Nordin and Banzhaf's 30 x 40 cm (§6).
 * ``complex``: 140 x 180 cm with irregular borders (walls at several angles),
   two convex pillars that are not boxes (meshes, built with trimesh in
-  :mod:`mkalpha_mj.mjcf`) and loose objects the robot can push (§6).
+  :mod:`mkalpha_mj.mjcf_arena`) and loose objects the robot can push (§6).
 
 The environment is dynamic (§4): moving obstacles follow a triangle-wave path
 that is a pure function of time, and obstacles are re-placed between episodes

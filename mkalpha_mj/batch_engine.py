@@ -10,10 +10,10 @@ operations over all simulations at once.
 The results are byte-identical to the serial engine's (``tests/test_rollout.py``):
 
 * each episode starts from the state the serial engine reaches (the same
-  :func:`mkalpha_mj.mjcf.apply_placement` on a scratch ``MjData``, the same extra
+  :func:`mkalpha_mj.scene_runtime.apply_placement` on a scratch ``MjData``, the same extra
   ``mj_forward``), copied into its simulation as MuJoCo's full integration state;
 * a decision is ``nsub - 1`` steps with sensors disabled and one with them, as
-  :func:`mkalpha_mj.mjcf.step_decision`;
+  :func:`mkalpha_mj.scene_runtime.step_decision`;
 * every value that feeds the physics is computed with the same floating-point
   operations (elementwise ``+``, ``*``, comparisons are exact in numpy; the
   planar fidelity's ``cos``/``sin`` use :mod:`math`, as the serial loop does);
@@ -31,8 +31,8 @@ import mujoco.batch
 import numpy as np
 
 from mkalpha_mj.episode import wheel_increments
-from mkalpha_mj.mjcf import apply_placement
 from mkalpha_mj.planar import planar_increments
+from mkalpha_mj.scene_runtime import apply_placement
 from mkalpha_mj.simulator import EpisodeResult, Simulator
 
 __all__ = ["BatchRunner"]
@@ -220,7 +220,7 @@ class BatchRunner:
         """One decision of the live simulations (sensors on the last substep only); drop failures.
 
         The batch steps on its model (``batch.model``), so the sensor flag is set there,
-        as :func:`mkalpha_mj.mjcf.step_decision` sets it on the serial engine's model (a
+        as :func:`mkalpha_mj.scene_runtime.step_decision` sets it on the serial engine's model (a
         per-simulation ``expand("opt.disableflags")`` gives the same results at twice
         the cost of a step).
         """

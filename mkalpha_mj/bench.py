@@ -8,7 +8,7 @@ quoted from the medians of the rounds:
 * ``raw_steps_per_s``: bare ``mj_step`` on the maze scene model, wheel targets
   changed every decision as the closed loop does;
 * ``raw_decision_steps_per_s``, ``closed_loop_over_raw_decision``: the same with
-  :func:`mkalpha_mj.mjcf.step_decision` (sensors on a decision's last step only,
+  :func:`mkalpha_mj.scene_runtime.step_decision` (sensors on a decision's last step only,
   as the closed loop steps), so the second ratio is the closed loop's own
   overhead alone, while ``closed_loop_over_raw`` also counts that saving;
 * ``closed_loop_steps_per_s``, ``closed_loop_over_raw``: the fast engine's
@@ -42,9 +42,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mkalpha_mj.mjcf import step_decision
 from mkalpha_mj.planar import FIDELITIES
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator
+from mkalpha_mj.scene_runtime import step_decision
 from mkalpha_mj.seeding import episode_seeds, tagged_rng
 
 __all__ = ["run"]

@@ -29,22 +29,23 @@ Modelling choices, each one a measured fact of ``../shared/notes/mujoco.md``:
   reports contacts up to that distance without forces, which gives the
   collision counter its release hysteresis (:mod:`mkalpha_mj.episode`).
 
-Building a scene returns the model and a :class:`SceneIndex`, a map from the
-paper's parts (sensor k, wheels, bumper, obstacles) to MuJoCo ids and
-addresses, read from the compiled model by name.
+Building a scene returns the model and a
+:class:`~mkalpha_mj.scene_runtime.SceneIndex`, a map from the paper's parts
+(sensor k, wheels, bumper, obstacles) to MuJoCo ids and addresses, read from
+the compiled model by name (:mod:`mkalpha_mj.scene_runtime`, with the placement
+and the decision step); the arena's elements are :mod:`mkalpha_mj.mjcf_arena`'s.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, EpisodePlacement, ObstacleSpec, Prism, place_episode
+from mkalpha_mj.arenas import Arena, EpisodePlacement, place_episode
 from mkalpha_mj.layout import SensorLayout
+from mkalpha_mj.mjcf_arena import BIT_GROUND, BIT_OBSTACLE, add_arena, add_scene_dressing
 from mkalpha_mj.planar import (
     PLANAR_JOINTS,
     PlanarConfig,
@@ -53,84 +54,31 @@ from mkalpha_mj.planar import (
     tune_planar_servos,
 )
 from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.scene_runtime import (
+    BUMPER,
+    CONTACT_SENSOR,
+    ROBOT_BODY,
+    ROOT_JOINT,
+    WHEELS,
+    SceneIndex,
+    apply_placement,
+    exact_speedups,
+    index_model,
+    quat_z,
+    sensor_name,
+)
 
 __all__ = [
-    "SceneIndex",
     "build_model",
-    "exact_speedups",
-    "index_model",
     "robot_spec",
     "scene_spec",
-    "sensor_name",
 ]
-
-BIT_GROUND = 1
-BIT_OBSTACLE = 2
-ROBOT_BODY = "mkalpha"
-ROOT_JOINT = "root"
-BUMPER = "bumper"
-CONTACT_SENSOR = "bumper_contact"
-WHEELS = ("left_wheel", "right_wheel")
-
-
-@dataclass(frozen=True)
-class SceneIndex:
-    """Where the paper's parts live in a compiled model.
-
-    Attributes:
-        sensor_names: Rangefinder names in layout order (bit k of a percept).
-        site_ids: Their site ids.
-        range_adr: Their addresses in ``sensordata``.
-        contact_adr: Address of the bumper contact sensor (found, min distance).
-        chassis_body: Body id of the robot.
-        bumper_geom: Geom id of the collision sphere.
-        qpos_adr: Address of the robot's free joint in ``qpos`` (x, y, z, quaternion).
-        qvel_adr: Its address in ``qvel``.
-        wheel_actuators: Actuator ids of the left and right wheel.
-        wheel_qpos_adr: ``qpos`` addresses of the left and right wheel joints.
-        obstacle_names: Names of the placed obstacles, in ``Arena.obstacles`` order.
-        obstacle_mocap: Mocap index of each obstacle, or -1 for loose ones.
-        obstacle_qpos_adr: ``qpos`` address of each loose obstacle, or -1.
-        planar_actuators: The planar fidelity's x, y and yaw servos (empty for the
-            wheeled robot, whose ``qpos_adr`` is then its free joint's; a planar
-            robot's ``qpos_adr`` is that of x, followed by y and yaw, and its
-            ``wheel_*`` entries are -1).
-    """
-
-    sensor_names: tuple[str, ...]
-    site_ids: tuple[int, ...]
-    range_adr: tuple[int, ...]
-    contact_adr: int
-    chassis_body: int
-    bumper_geom: int
-    qpos_adr: int
-    qvel_adr: int
-    wheel_actuators: tuple[int, int]
-    wheel_qpos_adr: tuple[int, int]
-    obstacle_names: tuple[str, ...]
-    obstacle_mocap: tuple[int, ...]
-    obstacle_qpos_adr: tuple[int, ...]
-    planar_actuators: tuple[int, ...] = ()
-
-    @property
-    def planar(self) -> bool:
-        """Whether the robot is the planar fidelity's."""
-        return bool(self.planar_actuators)
-
-
-def sensor_name(k: int) -> str:
-    """Name of the k-th rangefinder (layout order)."""
-    return f"ir{k}"
-
-
-def _quat_z(angle: float) -> np.ndarray:
-    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
 
 def _outward_quat(angle: float) -> np.ndarray:
     """Orientation whose +z axis points along (cos a, sin a, 0): rangefinders cast along +z."""
     q = np.zeros(4)
-    mujoco.mju_mulQuat(q, _quat_z(angle), np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0]))
+    mujoco.mju_mulQuat(q, quat_z(angle), np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0]))
     return q
 
 
@@ -368,136 +316,6 @@ def robot_spec(
     return spec
 
 
-# --------------------------------------------------------------------------- arena
-def _add_scene_dressing(spec: mujoco.MjSpec, arena: Arena) -> None:
-    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]  # dimmer than MuJoCo's: the top view of
-    spec.visual.headlight.diffuse = [0.35, 0.35, 0.35]  # the light floor saturated (issue 15)
-    spec.add_texture(
-        name="skybox",
-        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-        rgb1=[0.3, 0.5, 0.7],
-        rgb2=[0.0, 0.0, 0.0],
-        width=512,
-        height=512,
-    )
-    spec.add_texture(
-        name="grid",
-        type=mujoco.mjtTexture.mjTEXTURE_2D,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-        rgb1=[0.82, 0.82, 0.8],
-        rgb2=[0.74, 0.74, 0.72],
-        width=300,
-        height=300,
-        mark=mujoco.mjtMark.mjMARK_EDGE,
-        markrgb=[0.6, 0.6, 0.6],
-    )
-    floor_mat = spec.add_material(name="floor")
-    floor_mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    floor_mat.texrepeat = [10.0, 10.0]
-    floor_mat.texuniform = True
-    floor_mat.specular = 0.05  # no glare spot under the top camera
-    spec.add_material(name="wall", rgba=[0.55, 0.45, 0.35, 1.0])
-    spec.add_material(name="obstacle", rgba=[0.2, 0.5, 0.8, 1.0])
-    spec.add_material(name="mover", rgba=[0.85, 0.6, 0.1, 1.0])
-    spec.add_material(name="loose", rgba=[0.3, 0.7, 0.3, 1.0])
-    xmin, ymin, xmax, ymax = arena.bounds
-    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    half = max(xmax - xmin, ymax - ymin) / 2 + 0.5
-    spec.worldbody.add_geom(
-        name="floor",
-        type=mujoco.mjtGeom.mjGEOM_PLANE,
-        size=[half, half, 0.05],
-        pos=[cx, cy, 0.0],
-        material="floor",
-        contype=BIT_GROUND,
-        conaffinity=BIT_GROUND,
-        condim=3,
-        friction=[1.0, 0.005, 0.0001],
-    )
-    spec.worldbody.add_light(name="sun", pos=[cx, cy, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.45, 0.45, 0.45])
-    height = max(xmax - xmin, ymax - ymin) * 1.25
-    spec.worldbody.add_camera(name="top", pos=[cx, cy, height], quat=[1.0, 0.0, 0.0, 0.0], fovy=50.0)
-
-
-def _add_arena(spec: mujoco.MjSpec, arena: Arena) -> None:
-    wall = spec.add_default("wall", spec.default)
-    wall.geom.type = mujoco.mjtGeom.mjGEOM_BOX
-    wall.geom.contype = 0
-    wall.geom.conaffinity = BIT_OBSTACLE
-    wall.geom.condim = 3
-    wall.geom.material = "wall"
-    obstacle = spec.add_default("obstacle", spec.default)
-    obstacle.geom.contype = 0
-    obstacle.geom.conaffinity = BIT_OBSTACLE
-    obstacle.geom.material = "obstacle"
-    loose = spec.add_default("loose", spec.default)
-    loose.geom.contype = BIT_GROUND | BIT_OBSTACLE
-    loose.geom.conaffinity = BIT_GROUND | BIT_OBSTACLE
-    loose.geom.condim = 3
-    loose.geom.material = "loose"
-    for w in arena.walls:
-        spec.worldbody.add_geom(
-            name=w.name,
-            default=wall,
-            size=[w.half_size[0], w.half_size[1], w.height / 2],
-            pos=[w.center[0], w.center[1], w.height / 2],
-            quat=_quat_z(w.yaw),
-        )
-    for prism in arena.prisms:
-        mesh = prism_mesh(prism)
-        spec.add_mesh(
-            name=f"{prism.name}_mesh",
-            uservert=mesh.vertices.ravel().tolist(),
-            userface=mesh.faces.ravel().tolist(),
-        )
-        spec.worldbody.add_geom(
-            name=prism.name,
-            default=wall,
-            type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname=f"{prism.name}_mesh",
-        )
-    for obs in arena.obstacles:
-        _add_obstacle(spec, obs)
-
-
-def prism_mesh(prism: Prism) -> Any:
-    """The prism as a watertight ``trimesh.Trimesh`` (convex hull of its corners)."""
-    import trimesh
-
-    base = np.array([[x, y, 0.0] for x, y in prism.vertices])
-    top = base + np.array([0.0, 0.0, prism.height])
-    return trimesh.convex.convex_hull(np.vstack([base, top]))
-
-
-def _add_obstacle(spec: mujoco.MjSpec, obs: ObstacleSpec) -> None:
-    geom_type = mujoco.mjtGeom.mjGEOM_CYLINDER if obs.shape == "cylinder" else mujoco.mjtGeom.mjGEOM_BOX
-    size = (
-        [obs.size[0], obs.height / 2, 0.0]
-        if obs.shape == "cylinder"
-        else [obs.size[0], obs.size[1], obs.height / 2]
-    )
-    if obs.motion == "loose":
-        body = spec.worldbody.add_body(name=obs.name, pos=[0.0, 0.0, obs.height / 2])
-        body.add_freejoint(name=f"{obs.name}_joint")
-        body.add_geom(
-            name=f"{obs.name}_geom",
-            default=spec.find_default("loose"),
-            type=geom_type,
-            size=size,
-            mass=obs.mass,
-        )
-    else:
-        body = spec.worldbody.add_body(name=obs.name, pos=[0.0, 0.0, obs.height / 2], mocap=True)
-        body.add_geom(
-            name=f"{obs.name}_geom",
-            default=spec.find_default("obstacle"),
-            type=geom_type,
-            size=size,
-            material="mover" if obs.motion == "moving" else "obstacle",
-        )
-
-
 def scene_spec(
     layout: SensorLayout,
     arena: Arena,
@@ -529,9 +347,9 @@ def scene_spec(
     _set_options(spec, cfg)
     if planar is not None:
         spec.option.timestep = planar.timestep_s
-    _add_scene_dressing(spec, arena)
+    add_scene_dressing(spec, arena)
     _add_robot(spec, layout, cfg, planar=planar)
-    _add_arena(spec, arena)
+    add_arena(spec, arena)
     if planar is not None:
         tune_planar_servos(spec, planar)
         set_contact_times(spec, planar, BUMPER)
@@ -566,12 +384,12 @@ def _place_bodies(spec: mujoco.MjSpec, arena: Arena, placement: EpisodePlacement
             spec.joint(name).ref = value
     else:
         robot.pos = [pose[0], pose[1], 0.0]
-        robot.quat = _quat_z(pose[2])
+        robot.quat = quat_z(pose[2])
     for i, obs in enumerate(arena.obstacles):
         body = spec.body(obs.name)
         x, y = placement.obstacle_xy[i]
         body.pos = [float(x), float(y), obs.height / 2]
-        body.quat = _quat_z(float(placement.obstacle_yaw[i]))
+        body.quat = quat_z(float(placement.obstacle_yaw[i]))
 
 
 def build_model(
@@ -582,138 +400,3 @@ def build_model(
     model = scene_spec(layout, arena, config, bodies_at_home=False, planar=planar).compile()
     exact_speedups(model)
     return model, index_model(model, layout, arena)
-
-
-def exact_speedups(model: mujoco.MjModel) -> None:
-    """Switch off work that cannot change a result here (issue 12; ``logs/bench_wheeled_profile.md``).
-
-    * ``mjDSBL_MIDPHASE``: the bounding-volume tree that prunes geom pairs costs
-      more than it saves for a handful of geoms per body; without it the same
-      contacts come out in the same order (bit-identical episodes, tested).
-    * ``mjDSBL_ISLAND`` where the model has a single kinematic tree with dofs
-      (the robot: maze and box; not the complex arena, whose loose objects are
-      trees of their own): one island either way, bit-identical, tested.
-
-    The scene files of ``models/`` do not carry these flags; loaded with them
-    or without, they give the same results.
-    """
-    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
-    if model.ntree <= 1:
-        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
-
-
-def index_model(model: mujoco.MjModel, layout: SensorLayout, arena: Arena) -> SceneIndex:
-    """Read the :class:`SceneIndex` of a compiled scene from its element names."""
-
-    def obj_id(kind: mujoco.mjtObj, name: str) -> int:
-        i = mujoco.mj_name2id(model, kind, name)
-        if i < 0:
-            raise ValueError(f"model has no {kind.name} named {name!r}")
-        return int(i)
-
-    names = tuple(sensor_name(k) for k in range(layout.n_sensors))
-    sensors = [obj_id(mujoco.mjtObj.mjOBJ_SENSOR, n) for n in names]
-    sites = [obj_id(mujoco.mjtObj.mjOBJ_SITE, f"{n}_site") for n in names]
-    contact = obj_id(mujoco.mjtObj.mjOBJ_SENSOR, CONTACT_SENSOR)
-    planar = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, ROOT_JOINT) < 0
-    root = obj_id(mujoco.mjtObj.mjOBJ_JOINT, PLANAR_JOINTS[0] if planar else ROOT_JOINT)
-    mocap, qadr = [], []
-    for obs in arena.obstacles:
-        body = obj_id(mujoco.mjtObj.mjOBJ_BODY, obs.name)
-        mocap.append(int(model.body_mocapid[body]))
-        if obs.motion == "loose":
-            qadr.append(int(model.jnt_qposadr[obj_id(mujoco.mjtObj.mjOBJ_JOINT, f"{obs.name}_joint")]))
-        else:
-            qadr.append(-1)
-    return SceneIndex(
-        sensor_names=names,
-        site_ids=tuple(sites),
-        range_adr=tuple(int(model.sensor_adr[s]) for s in sensors),
-        contact_adr=int(model.sensor_adr[contact]),
-        chassis_body=obj_id(mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY),
-        bumper_geom=obj_id(mujoco.mjtObj.mjOBJ_GEOM, BUMPER),
-        qpos_adr=int(model.jnt_qposadr[root]),
-        qvel_adr=int(model.jnt_dofadr[root]),
-        wheel_actuators=(-1, -1)
-        if planar
-        else (
-            obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{WHEELS[0]}_motor"),
-            obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{WHEELS[1]}_motor"),
-        ),
-        wheel_qpos_adr=(-1, -1)
-        if planar
-        else tuple(  # type: ignore[arg-type]
-            int(model.jnt_qposadr[obj_id(mujoco.mjtObj.mjOBJ_JOINT, f"{w}_joint")]) for w in WHEELS
-        ),
-        obstacle_names=tuple(o.name for o in arena.obstacles),
-        obstacle_mocap=tuple(mocap),
-        obstacle_qpos_adr=tuple(qadr),
-        planar_actuators=tuple(obj_id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{j}_servo") for j in PLANAR_JOINTS)
-        if planar
-        else (),
-    )
-
-
-_SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-
-
-def step_decision(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
-    """Advance one decision: ``nstep`` MuJoCo steps, sensors computed only on the last.
-
-    The percepts and the contact state are read only at the end of a decision,
-    and sensors do not feed back into the dynamics, so skipping them on the
-    other substeps changes no result (the fast engine and the dm-control task
-    both step through here) and saves about a tenth of the step time.
-    """
-    if nstep > 1:
-        flags = model.opt.disableflags
-        model.opt.disableflags = flags | _SENSOR_OFF
-        mujoco.mj_step(model, data, nstep - 1)
-        model.opt.disableflags = flags
-    mujoco.mj_step(model, data, 1)
-
-
-def apply_placement(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    index: SceneIndex,
-    arena: Arena,
-    placement: EpisodePlacement,
-    settle_s: float = 0.5,
-) -> None:
-    """Reset ``data``, put the robot and the obstacles where ``placement`` says, and let
-    them settle on the floor for ``settle_s`` with the wheels held (the robot is
-    placed touching the floor and sinks about half a millimetre into its soft
-    contacts; without settling, its first step would slip)."""
-    mujoco.mj_resetData(model, data)
-    a = index.qpos_adr
-    if index.planar:
-        data.qpos[a : a + 3] = [placement.robot_xy[0], placement.robot_xy[1], placement.robot_yaw]
-    else:
-        data.qpos[a : a + 3] = [placement.robot_xy[0], placement.robot_xy[1], 0.0]
-        data.qpos[a + 3 : a + 7] = _quat_z(placement.robot_yaw)
-    for i, obs in enumerate(arena.obstacles):
-        x, y = placement.obstacle_xy[i]
-        quat = _quat_z(float(placement.obstacle_yaw[i]))
-        if obs.motion == "loose":
-            q = index.obstacle_qpos_adr[i]
-            data.qpos[q : q + 3] = [x, y, obs.height / 2]
-            data.qpos[q + 3 : q + 7] = quat
-        else:
-            m = index.obstacle_mocap[i]
-            data.mocap_pos[m] = [x, y, obs.height / 2]
-            data.mocap_quat[m] = quat
-    mujoco.mj_forward(model, data)
-    steps = round(settle_s / model.opt.timestep)
-    if steps > 0:
-        if index.planar:  # hold the pose; a filtered servo's state starts at its target too
-            for i, act in enumerate(index.planar_actuators):
-                data.ctrl[act] = data.qpos[a + i]
-                if model.actuator_actadr[act] >= 0:
-                    data.act[model.actuator_actadr[act]] = data.qpos[a + i]
-        for act, adr in zip(index.wheel_actuators, index.wheel_qpos_adr, strict=True):
-            if act >= 0:
-                data.ctrl[act] = data.qpos[adr]
-        mujoco.mj_step(model, data, steps)
-        data.time = 0.0  # the episode starts once the robot rests
-        mujoco.mj_forward(model, data)

@@ -24,8 +24,10 @@ import numpy as np
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import ARENA_NAMES, build_arena
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
+from mkalpha_mj.mjcf_arena import add_arena, add_scene_dressing
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.safe_io import atomic_write_text
+from mkalpha_mj.scene_runtime import ROBOT_BODY
 
 __all__ = ["generate", "write_models"]
 
@@ -49,8 +51,8 @@ def _arena_xml(arena_name: str) -> str:
     arena = build_arena(arena_name, 0)
     spec = mujoco.MjSpec()
     spec.modelname = f"{arena_name}_arena"
-    mjcf._add_scene_dressing(spec, arena)
-    mjcf._add_arena(spec, arena)
+    add_scene_dressing(spec, arena)
+    add_arena(spec, arena)
     return str(spec.to_xml())
 
 
@@ -90,7 +92,7 @@ def write_pictures(root: str | Path = "models", width: int = 640, height: int = 
                 renderer.update_scene(data, camera=camera)
             else:
                 cam = mujoco.MjvCamera()
-                body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mjcf.ROBOT_BODY)
+                body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
                 cam.lookat[:] = data.xpos[body] + np.array([0.0, 0.0, 0.05])
                 cam.distance, cam.azimuth, cam.elevation = float(distance or 0.35), 135.0, -30.0
                 options = mujoco.MjvOption()

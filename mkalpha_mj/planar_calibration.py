@@ -22,8 +22,8 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.episode import wheel_increments
-from mkalpha_mj.mjcf import apply_placement
 from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.scene_runtime import apply_placement
 from mkalpha_mj.simulator import Scene, Simulator
 
 __all__ = ["CHAIN", "TURN_DEG", "WALL_ANGLES_DEG", "WallSlide", "calibrated", "chain", "wall_slide"]

@@ -2,7 +2,7 @@
 
 :class:`Simulator` executes the same episode as :class:`mkalpha_mj.tasks.Explore`
 under dm-control (same draws, same reset sequence, same
-:func:`mkalpha_mj.mjcf.step_decision` per decision, same percept, collision and
+:func:`mkalpha_mj.scene_runtime.step_decision` per decision, same percept, collision and
 coverage rules from :mod:`mkalpha_mj.episode`), written as one tight loop
 without dm-control's per-step overhead. ``tests/test_rollout.py`` runs both on
 the same seeds and requires identical metrics and trajectories.
@@ -42,9 +42,10 @@ from mkalpha_mj.episode import (
     wheel_increments,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import apply_placement, build_model, step_decision
+from mkalpha_mj.mjcf import build_model
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.scene_runtime import apply_placement, step_decision
 
 __all__ = ["METRIC_COLUMNS", "EpisodeResult", "Scene", "Simulator"]
 

@@ -69,14 +69,10 @@ from mkalpha_mj.episode import (
     yaw_of,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import (
-    SceneIndex,
-    apply_placement,
-    build_model,
-    step_decision,
-)
+from mkalpha_mj.mjcf import build_model
 from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load"]
@@ -88,7 +84,7 @@ SUITE = containers.TaggedTasks()
 class Physics(engine.Physics):
     """MKalpha physics with named read accessors.
 
-    ``legacy_step`` is off and ``step(n)`` is :func:`mkalpha_mj.mjcf.step_decision`,
+    ``legacy_step`` is off and ``step(n)`` is :func:`mkalpha_mj.scene_runtime.step_decision`,
     exactly the call the fast engine makes.
     """
 
@@ -96,7 +92,7 @@ class Physics(engine.Physics):
     index: SceneIndex
 
     def step(self, nstep: int = 1) -> None:
-        """One decision's worth of steps (``mjcf.step_decision``: sensors on the last only)."""
+        """One decision's worth of steps (``scene_runtime.step_decision``: sensors on the last only)."""
         with self.check_invalid_state():
             step_decision(self.model.ptr, self.data.ptr, nstep)
 

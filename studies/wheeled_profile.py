@@ -17,7 +17,7 @@ Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
   the deepest wall penetration while pushing into the box's walls, and MuJoCo
   warnings.
 
-A variant is a :class:`~mkalpha_mj.mjcf.RobotConfig`; today's is its default.
+A variant is a :class:`~mkalpha_mj.robot_config.RobotConfig`; today's is its default.
 Run: ``python studies/wheeled_profile.py`` (a few minutes on one core).
 """
 
@@ -38,7 +38,9 @@ import numpy as np
 from mkalpha_mj.arenas import Arena, build_arena, open_floor
 from mkalpha_mj.episode import TaskConfig, draw_episode, substeps, wheel_increments, yaw_of
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import RobotConfig, SceneIndex, apply_placement, build_model, step_decision
+from mkalpha_mj.mjcf import build_model
+from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator
 
@@ -68,7 +70,7 @@ class Variant:
     """One physics option to measure: a robot config and what it changes.
 
     ``exact_speedups=False`` builds the model as it was before this study (without
-    :func:`~mkalpha_mj.mjcf.exact_speedups`): the reference all ratios are taken against.
+    :func:`~mkalpha_mj.scene_runtime.exact_speedups`): the reference all ratios are taken against.
     ``opt`` sets ``model.opt`` fields and ``disable`` adds disable flags on the compiled
     model: options tried that no config field offers (they were rejected).
     """

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mkalpha_mj import mjcf, models_dir
+from mkalpha_mj import mjcf, models_dir, scene_runtime
 from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, EpisodePlacement, Wall, build_arena
 from mkalpha_mj.episode import percept_number
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
@@ -112,7 +112,7 @@ def test_a_wall_triggers_a_sensor_only_between_2_and_10_cm(distance: float, seen
         np.array([0.0, 0.0]),
         0.0,
     )
-    mjcf.apply_placement(model, data, index, arena, here)
+    scene_runtime.apply_placement(model, data, index, arena, here)
     ranges = data.sensordata[list(index.range_adr)]
     assert ranges[0] == pytest.approx(distance, abs=1e-6) or not seen
     bits = percept_number(ranges, 0.02, 0.10)
@@ -188,7 +188,9 @@ def test_simulation_model_keeps_bodies_at_the_origin_and_the_file_agrees() -> No
     states = []
     for model in (sim, written):
         data = mujoco.MjData(model)
-        mjcf.apply_placement(model, data, mjcf.index_model(model, layout, arena), arena, placement)
+        scene_runtime.apply_placement(
+            model, data, scene_runtime.index_model(model, layout, arena), arena, placement
+        )
         mujoco.mj_step(model, data, 40)
         states.append(np.concatenate([data.qpos, data.qvel, data.mocap_pos.ravel(), data.sensordata]))
     np.testing.assert_allclose(states[0], states[1], atol=1e-6)
@@ -226,7 +228,7 @@ def test_robot_xml_attaches_with_mjspec() -> None:
     parent.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
     child = mujoco.MjSpec.from_file(str(ROOT / "models" / "mkalpha" / "robot.xml"))
     frame = parent.worldbody.add_frame(pos=[0.1, 0.2, 0.0])
-    body = frame.attach_body(child.body(mjcf.ROBOT_BODY), "r1/", "")
+    body = frame.attach_body(child.body(scene_runtime.ROBOT_BODY), "r1/", "")
     body.add_freejoint(name="r1/root")
     model = parent.compile()
     data = mujoco.MjData(model)

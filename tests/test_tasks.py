@@ -144,7 +144,7 @@ def test_driving_into_a_wall_counts_exactly_one_collision() -> None:
         np.array([0.45, 0.40]),
         0.0,
     )
-    from mkalpha_mj.mjcf import apply_placement
+    from mkalpha_mj.scene_runtime import apply_placement
 
     apply_placement(env.physics.model.ptr, env.physics.data.ptr, env.physics.index, box, start)
     for _ in range(60):

@@ -66,7 +66,7 @@ import rerun as rr
 
 from mkalpha_mj.arenas import Arena, ObstacleSpec
 from mkalpha_mj.episode import COMMANDS
-from mkalpha_mj.mjcf import prism_mesh
+from mkalpha_mj.mjcf_arena import prism_mesh
 from mkalpha_mj.recording.blueprints import (
     COLLISIONS,
     DECISIONS,
