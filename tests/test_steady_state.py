@@ -106,7 +106,7 @@ def test_resume_from_checkpoint_gives_the_uninterrupted_result(tmp_path) -> None
 def test_resume_across_a_selection_block_gives_the_uninterrupted_result(tmp_path) -> None:
     """Tournament contestants are drawn in blocks of SELECT_BLOCK; a checkpoint taken after
     several blocks were used (and mid-block) still resumes exactly like an uninterrupted run."""
-    from mkalpha_mj.evolve.steady_state import SELECT_BLOCK
+    from mkalpha_mj.evolve.loop_state import SELECT_BLOCK
 
     cfg = SteadyStateConfig(
         population_size=20, tournament_size=3, evaluations=3000, checkpoint_every=1000, log_every=100

@@ -54,6 +54,7 @@ from mkalpha_mj.evolve.bit_operators import (
     mask_genome,
     random_genome,
 )
+from mkalpha_mj.evolve.loop_state import SELECT_BLOCK, WORST_FITNESS
 from mkalpha_mj.evolve.sensor_fitness import (
     FIXED_COUNT_VARIANTS,
     OPTIMUM_TOL,
@@ -75,8 +76,6 @@ from mkalpha_mj.evolve.sensors_config import (
 )
 from mkalpha_mj.evolve.sensors_report import write_outputs
 from mkalpha_mj.evolve.steady_state import (
-    SELECT_BLOCK,
-    WORST_FITNESS,
     Evaluation,
     RunResult,
     SteadyStateConfig,
@@ -217,7 +216,7 @@ def run_masks(
     heapq.heapify(heap)
     history: list[dict[str, Any]] = []
 
-    def emit(evaluations: int, flush: bool) -> None:  # steady_state._emit_rows, no extras
+    def emit(evaluations: int, flush: bool) -> None:  # loop_state.emit_rows, no extras
         rows_needed = evaluations // every - len(history) + (1 if flush and evaluations % every else 0)
         for _ in range(max(0, rows_needed)):
             arr = np.array(fit)
@@ -251,7 +250,7 @@ def run_masks(
     next_row = (len(history) + 1) * every
     heapreplace = heapq.heapreplace
     while evaluations < budget:
-        if pos + n_drawn > len(drawn):  # steady_state._Contestants: blocks of SELECT_BLOCK
+        if pos + n_drawn > len(drawn):  # loop_state.Contestants: blocks of SELECT_BLOCK
             drawn = drawn[pos:]
             pos = 0
             while len(drawn) < n_drawn:

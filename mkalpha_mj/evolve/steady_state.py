@@ -16,7 +16,7 @@ Details the paper leaves open, and what this loop does:
 * **Tournament.** ``tournament_size`` contestants drawn uniformly *with*
   replacement; the fittest wins, ties go to the contestant drawn first.
   Contestants come from their own random stream, drawn in fixed blocks of
-  ``SELECT_BLOCK`` indices (one numpy call per block rather than one per
+  :data:`~mkalpha_mj.evolve.loop_state.SELECT_BLOCK` indices (one numpy call per block rather than one per
   tournament: the loop's main cost for cheap problems such as the sensor GA);
   the block size is a constant, so results never depend on it changing.
 * **Batches.** ``batch_size`` children are bred from the same population
@@ -32,7 +32,8 @@ Details the paper leaves open, and what this loop does:
 * **Unique phenotypes** (off in the paper's configuration; issue 13): with
   ``unique_phenotypes`` the problem's ``phenotype(individual)`` (a controller's
   table) must differ from every member's: a bred child that repeats one is
-  bred again (new tournaments), up to ``UNIQUE_TRIES`` times; one still a
+  bred again (new tournaments), up to
+  :data:`~mkalpha_mj.evolve.loop_state.UNIQUE_TRIES` times; one still a
   repeat is evaluated (it counts) but refused entry. Random individuals
   (initial population, reseeds) are redrawn up to ``UNIQUE_TRIES`` times and
   then accepted, so the population stays full.
@@ -45,37 +46,34 @@ Details the paper leaves open, and what this loop does:
 
 Randomness comes from one root seed split with :class:`numpy.random.SeedSequence`
 into independent streams (initialisation and reseeding, breeding, tournament
-selection); the problem derives its own evaluation seeds. Checkpoints hold
-the whole state, generator states included, so a resumed run continues exactly
-as an uninterrupted one; their file format and digests are
-:mod:`mkalpha_mj.evolve.checkpoints`.
+selection); the problem derives its own evaluation seeds. This module holds the
+loop's settings, what it exchanges with a problem and :func:`run`; the state and
+the steps that change it are :mod:`mkalpha_mj.evolve.loop_state`. Checkpoints
+hold the whole state, generator states included, so a resumed run continues
+exactly as an uninterrupted one (:mod:`mkalpha_mj.evolve.loop_checkpoint`);
+their file format and digests are :mod:`mkalpha_mj.evolve.checkpoints`.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
-from mkalpha_mj.evolve.checkpoints import (
-    CHECKPOINT_FILE,
-    CHECKPOINT_FORMAT,
-    DECODE_ERRORS,
-    CheckpointError,
-    count_field,
-    fingerprint_digest,
-    fitness_value,
-    json_float,
-    read_checkpoint,
-    write_checkpoint,
+from mkalpha_mj.evolve.checkpoints import CHECKPOINT_FILE, CheckpointError
+from mkalpha_mj.evolve.loop_checkpoint import load_checkpoint, maybe_checkpoint, run_digest
+from mkalpha_mj.evolve.loop_state import (
+    WORST_FITNESS,
+    breed_batch,
+    emit_rows,
+    initial_state,
+    maybe_rescore,
+    reseed,
 )
-from mkalpha_mj.safe_io import short
-from mkalpha_mj.seeding import split_streams
 
 __all__ = [
     "Evaluation",
@@ -87,12 +85,6 @@ __all__ = [
 ]
 
 G = TypeVar("G")
-
-WORST_FITNESS = -math.inf
-SELECT_BLOCK = 4096
-"""Tournament contestants drawn per numpy call (a constant: results depend on it)."""
-UNIQUE_TRIES = 20
-"""Re-breeds (or redraws) of an individual whose phenotype repeats a member's (``unique_phenotypes``)."""
 
 
 @dataclass(frozen=True)
@@ -227,89 +219,6 @@ class RunResult(Generic[G]):
     resumed_from: int | None = None
 
 
-# --------------------------------------------------------------------------- state
-@dataclass
-class _State(Generic[G]):
-    population: list[G]
-    fitness: np.ndarray
-    extras: list[dict[str, Any]]
-    evaluations: int
-    best: G
-    best_fitness: float
-    best_extras: dict[str, Any]
-    since_improvement: int
-    reseeds: int
-    history: list[dict[str, Any]]
-    row_counts: dict[str, float]
-    init_rng: np.random.Generator
-    breed_rng: np.random.Generator
-    contestants: _Contestants
-
-
-class _Contestants:
-    """Tournament contestants: population indices drawn uniformly with replacement
-    from the selection stream, ``SELECT_BLOCK`` at a time.
-
-    For checkpoints it remembers the generator state from before its current
-    block and how far into the block it is, so a resumed run redraws the same
-    block and continues at the same place.
-    """
-
-    def __init__(self, rng: np.random.Generator, population_size: int) -> None:
-        self._rng = rng
-        self._n = population_size
-        self._block: list[int] = []
-        self._pos = 0
-        self._block_state: Mapping[str, Any] = rng.bit_generator.state
-
-    def take(self, m: int) -> list[int]:
-        """The next ``m`` contestant indices."""
-        end = self._pos + m
-        if end <= len(self._block):
-            out = self._block[self._pos : end]
-            self._pos = end
-            return out
-        out = self._block[self._pos :]
-        while len(out) < m:
-            self._refill()
-            chunk = self._block[: m - len(out)]
-            self._pos = len(chunk)
-            out += chunk
-        return out
-
-    def _refill(self) -> None:
-        self._block_state = self._rng.bit_generator.state
-        self._block = self._rng.integers(0, self._n, size=SELECT_BLOCK).tolist()
-        self._pos = 0
-
-    def to_json(self) -> dict[str, Any]:
-        """The state a checkpoint needs."""
-        return {"rng": self._block_state, "pos": self._pos, "drawn": bool(self._block)}
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any], population_size: int) -> _Contestants:
-        """Rebuild from :meth:`to_json`, redrawing the current block."""
-        rng = np.random.default_rng()
-        rng.bit_generator.state = data["rng"]
-        new = cls(rng, population_size)
-        if data["drawn"]:
-            new._refill()
-            new._pos = int(data["pos"])
-            if not 0 <= new._pos <= len(new._block):
-                raise ValueError(f"selection position {new._pos} is outside its block")
-        return new
-
-
-def _is_better(a: float, b: float) -> bool:
-    return a > b
-
-
-def _clean_fitness(value: float) -> float:
-    """NaN (a failed evaluation) counts as the worst possible fitness."""
-    value = float(value)
-    return WORST_FITNESS if math.isnan(value) else value
-
-
 def run(
     problem: Problem[G],
     config: SteadyStateConfig,
@@ -342,19 +251,19 @@ def run(
     Raises:
         CheckpointError: When resuming from a missing, corrupt or foreign checkpoint.
     """
-    digest = _fingerprint_digest(config, seed, fingerprint)
+    digest = run_digest(config, seed, fingerprint)
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_FILE if checkpoint_dir is not None else None
     resumed_from: int | None = None
     if resume:
         if ckpt_path is None:
             raise CheckpointError("resume needs a checkpoint directory")
-        state = _load_checkpoint(ckpt_path, problem, digest, config)
+        state = load_checkpoint(ckpt_path, problem, digest, config)
         resumed_from = state.evaluations
     else:
-        state = _initial_state(problem, config, seed)
-        _emit_rows(state, config, history_fn, flush=False)
-        _maybe_rescore(problem, config, state)
-        _maybe_checkpoint(state, config, ckpt_path, digest, problem, force=False, last=0)
+        state = initial_state(problem, config, seed)
+        emit_rows(state, config, history_fn, flush=False)
+        maybe_rescore(problem, config, state)
+        maybe_checkpoint(state, config, ckpt_path, digest, problem, force=False, last=0)
 
     last_ckpt = state.evaluations
     while state.evaluations < config.evaluations:
@@ -364,13 +273,13 @@ def run(
             config.log_every - state.evaluations % config.log_every,
         )
         if config.reseed_after is not None and state.since_improvement >= config.reseed_after:
-            _reseed(problem, config, state, room)
+            reseed(problem, config, state, room)
         else:
-            _breed_batch(problem, config, state, min(config.batch_size, room))
+            breed_batch(problem, config, state, min(config.batch_size, room))
         finished = state.evaluations >= config.evaluations
         if finished or state.evaluations // config.log_every > len(state.history):
-            _emit_rows(state, config, history_fn, flush=finished)
-            _maybe_rescore(problem, config, state)
+            emit_rows(state, config, history_fn, flush=finished)
+            maybe_rescore(problem, config, state)
         if progress_fn is not None:
             finite = state.fitness[np.isfinite(state.fitness)]
             progress_fn(
@@ -381,11 +290,11 @@ def run(
                     mean_fitness=float(finite.mean()) if finite.size else WORST_FITNESS,
                 )
             )
-        if ckpt_path is not None and _maybe_checkpoint(
+        if ckpt_path is not None and maybe_checkpoint(
             state, config, ckpt_path, digest, problem, force=False, last=last_ckpt
         ):
             last_ckpt = state.evaluations
-    _maybe_checkpoint(state, config, ckpt_path, digest, problem, force=True, last=last_ckpt)
+    maybe_checkpoint(state, config, ckpt_path, digest, problem, force=True, last=last_ckpt)
     return RunResult(
         best=state.best,
         best_fitness=state.best_fitness,
@@ -397,304 +306,3 @@ def run(
         reseeds=state.reseeds,
         resumed_from=resumed_from,
     )
-
-
-def _initial_state(problem: Problem[G], config: SteadyStateConfig, seed: int) -> _State[G]:
-    init_rng, breed_rng, select_rng = split_streams(seed, 3)
-    population: list[G] = []
-    for i in range(config.population_size):
-        population.append(_new_random(problem, config, init_rng, i, population))
-    results = problem.evaluate(population, 0)
-    fitness = np.array([_clean_fitness(r.fitness) for r in results], dtype=float)
-    extras = [dict(r.extras) for r in results]
-    best_i = int(np.argmax(fitness))
-    state = _State(
-        population=population,
-        fitness=fitness,
-        extras=extras,
-        evaluations=config.population_size,
-        best=population[best_i],
-        best_fitness=float(fitness[best_i]),
-        best_extras=dict(extras[best_i]),
-        since_improvement=0,
-        reseeds=0,
-        history=[],
-        row_counts={},
-        init_rng=init_rng,
-        breed_rng=breed_rng,
-        contestants=_Contestants(select_rng, config.population_size),
-    )
-    for r in extras:
-        _count(state, r)
-    return state
-
-
-def _breed_batch(problem: Problem[G], config: SteadyStateConfig, state: _State[G], k: int) -> None:
-    children: list[G] = []
-    size = config.tournament_size
-    n_drawn = size * config.n_parents
-    fitness = state.fitness
-    population = state.population
-    take = state.contestants.take
-    breed = problem.breed
-    rng = state.breed_rng
-    seen = _phenotypes(problem, population) if config.unique_phenotypes else None
-    for _ in range(k):
-        for _try in range(UNIQUE_TRIES + 1 if seen is not None else 1):
-            drawn = take(n_drawn)
-            parents: list[G] = []
-            pf: list[float] = []
-            for start in range(0, n_drawn, size):
-                # one tournament: the fittest contestant wins, a tie goes to the one drawn first
-                best = drawn[start]
-                best_fit = fitness[best]
-                for c in drawn[start + 1 : start + size]:
-                    f = fitness[c]
-                    if f > best_fit:
-                        best, best_fit = c, f
-                parents.append(population[best])
-                pf.append(float(best_fit))
-            child = breed(parents, pf, fitness, rng)
-            if seen is None or _phenotype(problem, child) not in seen:
-                break
-        if seen is not None:
-            seen.add(_phenotype(problem, child))
-        children.append(child)
-    results = problem.evaluate(children, state.evaluations)
-    for child, res in zip(children, results, strict=True):
-        _insert(state, child, res, problem if config.unique_phenotypes else None)
-
-
-def _insert(state: _State[G], child: G, res: Evaluation, unique: Problem[G] | None = None) -> None:
-    """Count the child and let it replace the worst (``unique``: refuse a repeated phenotype)."""
-    fit = _clean_fitness(res.fitness)
-    extras = dict(res.extras) if res.extras else {}
-    state.evaluations += 1
-    state.since_improvement += 1
-    if extras:
-        _count(state, extras)
-    if unique is not None and _phenotype(unique, child) in _phenotypes(unique, state.population):
-        state.row_counts["count_refused_repeats"] = state.row_counts.get("count_refused_repeats", 0) + 1
-        return
-    worst = int(state.fitness.argmin())
-    if fit >= state.fitness[worst]:
-        state.population[worst] = child
-        state.fitness[worst] = fit
-        state.extras[worst] = extras
-    if _is_better(fit, state.best_fitness):
-        state.best, state.best_fitness, state.best_extras = child, fit, extras
-        state.since_improvement = 0
-
-
-def _reseed(problem: Problem[G], config: SteadyStateConfig, state: _State[G], room: int) -> None:
-    n = max(1, min(room, round(config.reseed_fraction * config.population_size)))
-    order = np.argsort(state.fitness, kind="stable")  # worst first
-    slots = [int(i) for i in order[:n]]
-    keep = [g for i, g in enumerate(state.population) if i not in set(slots)]
-    newcomers: list[G] = []
-    for i in slots:
-        newcomers.append(_new_random(problem, config, state.init_rng, i, keep + newcomers))
-    results = problem.evaluate(newcomers, state.evaluations)
-    for slot, ind, res in zip(slots, newcomers, results, strict=True):
-        fit = _clean_fitness(res.fitness)
-        extras = dict(res.extras)
-        state.population[slot] = ind
-        state.fitness[slot] = fit
-        state.extras[slot] = extras
-        state.evaluations += 1
-        _count(state, extras)
-        if _is_better(fit, state.best_fitness):
-            state.best, state.best_fitness, state.best_extras = ind, fit, extras
-    state.since_improvement = 0
-    state.reseeds += 1
-
-
-def _phenotype(problem: Problem[G], individual: G) -> Any:
-    return problem.phenotype(individual)  # type: ignore[attr-defined]
-
-
-def _phenotypes(problem: Problem[G], population: Sequence[G]) -> set[Any]:
-    return {_phenotype(problem, g) for g in population}
-
-
-def _new_random(
-    problem: Problem[G], config: SteadyStateConfig, rng: np.random.Generator, index: int, others: Sequence[G]
-) -> G:
-    """A random individual; with ``unique_phenotypes`` redrawn while it repeats one of ``others``."""
-    ind = problem.random_individual(rng, index)
-    if config.unique_phenotypes:
-        seen = _phenotypes(problem, others)
-        for _ in range(UNIQUE_TRIES):
-            if _phenotype(problem, ind) not in seen:
-                break
-            ind = problem.random_individual(rng, index)
-    return ind
-
-
-def _maybe_rescore(problem: Problem[G], config: SteadyStateConfig, state: _State[G]) -> None:
-    """At a ``log_every`` boundary, let a problem with ``rescore`` re-score the population."""
-    rescore = getattr(problem, "rescore", None)
-    if rescore is None or state.evaluations % config.log_every or state.evaluations >= config.evaluations:
-        return
-    results = rescore(list(state.population), state.fitness.copy(), state.evaluations)
-    if results is None:
-        return
-    for i, res in enumerate(results):
-        state.fitness[i] = _clean_fitness(res.fitness)
-        state.extras[i] = dict(res.extras)
-        _count(state, state.extras[i])
-    best_i = int(np.argmax(state.fitness))
-    state.best = state.population[best_i]
-    state.best_fitness = float(state.fitness[best_i])
-    state.best_extras = dict(state.extras[best_i])
-
-
-def _count(state: _State[G], extras: Mapping[str, Any]) -> None:
-    for key, value in extras.items():
-        if key.startswith("count_") and isinstance(value, (int, float)):
-            state.row_counts[key] = state.row_counts.get(key, 0) + value
-
-
-def _emit_rows(
-    state: _State[G],
-    config: SteadyStateConfig,
-    history_fn: Callable[[dict[str, Any]], None] | None,
-    *,
-    flush: bool,
-) -> None:
-    """Append one history row per ``log_every`` evaluations crossed (and one at the end)."""
-    done = len(state.history)
-    due = state.evaluations // config.log_every
-    rows_needed = due - done + (1 if flush and state.evaluations % config.log_every else 0)
-    for _ in range(max(0, rows_needed)):
-        finite = state.fitness[np.isfinite(state.fitness)]
-        row: dict[str, Any] = {
-            "evaluations": state.evaluations,
-            "generation_equivalent": state.evaluations / config.log_every,
-            "best_fitness": state.best_fitness,
-            "mean_fitness": float(finite.mean()) if finite.size else WORST_FITNESS,
-            "population_best": float(state.fitness.max()),
-            "reseeds": state.reseeds,
-        }
-        for key, value in state.best_extras.items():
-            if not key.startswith("count_"):
-                row[f"best_{key}"] = value
-        for key, value in sorted(state.row_counts.items()):
-            row[key] = value
-        state.row_counts = {}
-        state.history.append(row)
-        if history_fn is not None:
-            history_fn(row)
-
-
-# ---------------------------------------------------------------------- checkpoints
-def _fingerprint_digest(config: SteadyStateConfig, seed: int, fingerprint: Mapping[str, Any] | None) -> str:
-    loop = asdict(config)
-    # checkpoint_every does not change results, so a run may resume with another value
-    loop.pop("checkpoint_every", None)
-    if not loop.get("unique_phenotypes"):  # a setting added later: absent = off, old digests hold
-        loop.pop("unique_phenotypes", None)
-    return fingerprint_digest({"loop": loop, "seed": int(seed), "problem": fingerprint or {}})
-
-
-def _maybe_checkpoint(
-    state: _State[G],
-    config: SteadyStateConfig,
-    path: Path | None,
-    digest: str,
-    problem: Problem[G],
-    *,
-    force: bool,
-    last: int,
-) -> bool:
-    """Write a checkpoint when one is due (or ``force``); say whether one was written."""
-    if path is None:
-        return False
-    every = config.checkpoint_every
-    if not force and (every is None or state.evaluations // every <= last // every):
-        return False
-    _write_checkpoint(path, state, digest, problem)
-    return True
-
-
-def _write_checkpoint(path: Path, state: _State[G], digest: str, problem: Problem[G]) -> None:
-    payload: dict[str, Any] = {
-        "format": CHECKPOINT_FORMAT,
-        "fingerprint": digest,
-        "evaluations": state.evaluations,
-        "population": [problem.encode(g) for g in state.population],
-        "fitness": [json_float(float(f)) for f in state.fitness],
-        "extras": state.extras,
-        "best": problem.encode(state.best),
-        "best_fitness": json_float(state.best_fitness),
-        "best_extras": state.best_extras,
-        "since_improvement": state.since_improvement,
-        "reseeds": state.reseeds,
-        "history": state.history,
-        "row_counts": state.row_counts,
-        "init_rng": state.init_rng.bit_generator.state,
-        "breed_rng": state.breed_rng.bit_generator.state,
-        "select": state.contestants.to_json(),
-    }
-    saver = getattr(problem, "checkpoint_state", None)
-    if saver is not None:  # e.g. the fitness cache's journal length
-        payload["problem_state"] = saver(path.parent)
-    write_checkpoint(path, payload)
-
-
-def _load_checkpoint(
-    path: Path, problem: Problem[G], digest: str, config: SteadyStateConfig | None = None
-) -> _State[G]:
-    """Read and validate a checkpoint as strictly as fresh input: its format, the run's
-    fingerprint, the content digest, then every count and length against ``config``.
-    The problem's own state (the fitness cache's journal) is restored last, once all
-    else is known good, so a refused checkpoint changes no file."""
-    payload = read_checkpoint(path, digest)
-    try:
-        n = config.population_size if config is not None else len(payload["population"])
-        budget = config.evaluations if config is not None else 2**62
-        evaluations = count_field(payload, "evaluations", n, budget)
-        since_improvement = count_field(payload, "since_improvement", 0, evaluations)
-        reseeds = count_field(payload, "reseeds", 0, evaluations)
-        for key in ("population", "fitness", "extras", "history"):
-            if not isinstance(payload[key], list):
-                raise ValueError(f"{key} is not a list")
-        if not len(payload["population"]) == len(payload["fitness"]) == len(payload["extras"]) == n:
-            raise ValueError(f"population, fitness and extras must each hold {n} entries")
-        if config is not None and len(payload["history"]) > evaluations // config.log_every + 1:
-            raise ValueError(f"{len(payload['history'])} history rows for {evaluations} evaluations")
-        init_rng = np.random.default_rng()
-        init_rng.bit_generator.state = payload["init_rng"]
-        breed_rng = np.random.default_rng()
-        breed_rng.bit_generator.state = payload["breed_rng"]
-        population = [problem.decode(g) for g in payload["population"]]
-        fitness = np.array([fitness_value(f, "fitness") for f in payload["fitness"]], dtype=float)
-        best_fitness = fitness_value(payload["best_fitness"], "best_fitness")
-        if best_fitness < float(fitness.max()):
-            raise ValueError(f"best_fitness {best_fitness!r} is below the population's best")
-        contestants = _Contestants.from_json(payload["select"], len(population))
-        state = _State(
-            population=population,
-            fitness=fitness,
-            extras=[dict(e) for e in payload["extras"]],
-            evaluations=evaluations,
-            best=problem.decode(payload["best"]),
-            best_fitness=best_fitness,
-            best_extras=dict(payload["best_extras"]),
-            since_improvement=since_improvement,
-            reseeds=reseeds,
-            history=[dict(r) for r in payload["history"]],
-            row_counts=dict(payload["row_counts"]),
-            init_rng=init_rng,
-            breed_rng=breed_rng,
-            contestants=contestants,
-        )
-    except DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
-        raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 160)}") from None
-    loader = getattr(problem, "restore_state", None)
-    if loader is not None:
-        try:
-            loader(path.parent, payload.get("problem_state"))
-        except DECODE_ERRORS as exc:  # the journal names itself and its bad line
-            raise CheckpointError(str(exc)) from None
-    return state
