@@ -43,7 +43,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, EpisodePlacement, moving_positions, place_episode
+from mkalpha_mj.arenas import Arena
+from mkalpha_mj.placement import EpisodePlacement, moving_positions, place_episode
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import check_seed
 

@@ -43,9 +43,10 @@ import math
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, EpisodePlacement, place_episode
+from mkalpha_mj.arenas import Arena
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf_arena import BIT_GROUND, BIT_OBSTACLE, add_arena, add_scene_dressing
+from mkalpha_mj.placement import EpisodePlacement, place_episode
 from mkalpha_mj.planar import (
     PLANAR_JOINTS,
     PlanarConfig,

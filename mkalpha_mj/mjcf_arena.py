@@ -16,7 +16,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, ObstacleSpec, Prism
+from mkalpha_mj.arena_geometry import ObstacleSpec, Prism
+from mkalpha_mj.arenas import Arena
 from mkalpha_mj.scene_runtime import quat_z
 
 __all__ = ["BIT_GROUND", "BIT_OBSTACLE", "add_arena", "add_scene_dressing", "prism_mesh"]

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, EpisodePlacement
+from mkalpha_mj.arenas import Arena
 from mkalpha_mj.layout import SensorLayout
+from mkalpha_mj.placement import EpisodePlacement
 from mkalpha_mj.planar import PLANAR_JOINTS
 
 __all__ = [

@@ -10,10 +10,8 @@ from mkalpha_mj.arenas import (
     ROBOT_RADIUS_M,
     ArenaConfig,
     build_arena,
-    clearance_map,
-    moving_positions,
-    place_episode,
 )
+from mkalpha_mj.placement import clearance_map, moving_positions, place_episode
 
 
 def test_outer_sizes_are_the_papers() -> None:

@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import mjcf, models_dir, scene_runtime
-from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, EpisodePlacement, Wall, build_arena
+from mkalpha_mj.arena_geometry import Wall
+from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, build_arena
 from mkalpha_mj.episode import percept_number
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
+from mkalpha_mj.placement import EpisodePlacement
 from mkalpha_mj.robot_config import RobotConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,7 +178,7 @@ def test_simulation_model_keeps_bodies_at_the_origin_and_the_file_agrees() -> No
     solver constants and hence all results are those of main; the written scene (bodies at
     home) gives the same maze state to 1e-6 after placing another pose (it differs only
     in constants MuJoCo computes at qpos0, in the 12th digit; loose objects amplify that)."""
-    from mkalpha_mj.arenas import place_episode
+    from mkalpha_mj.placement import place_episode
 
     layout = SensorLayout.from_genome(PAPER_GENOME)
     arena = build_arena("maze", 0)  # fixed and moving obstacles

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import tasks
-from mkalpha_mj.arenas import EpisodePlacement, open_floor
+from mkalpha_mj.arenas import open_floor
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.placement import EpisodePlacement
 
 SHORT = TaskConfig(decisions=40)
 

@@ -64,7 +64,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from mkalpha_mj.arenas import Arena, ObstacleSpec
+from mkalpha_mj.arena_geometry import ObstacleSpec
+from mkalpha_mj.arenas import Arena
 from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.mjcf_arena import prism_mesh
 from mkalpha_mj.recording.blueprints import (
