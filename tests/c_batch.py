@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mkalpha_mj import export_c
+from mkalpha_mj import c_header, export_c
 from mkalpha_mj.controllers import gp
 
 REPO = Path(__file__).resolve().parents[1]
@@ -104,7 +104,7 @@ def write_checklist(directory: Path, controllers: Sequence[export_c.CController]
         export_c.write_header(ctl, directory / f"c{i}")
         lines += [
             f"#define MKALPHA_DECIDE mkc_{i}",
-            f'#include "c{i}/{export_c.HEADER_NAME}"',
+            f'#include "c{i}/{c_header.HEADER_NAME}"',
             "#undef MKALPHA_DECIDE",
             "#undef MKALPHA_CONTROLLER_H",
         ]

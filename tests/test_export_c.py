@@ -31,7 +31,7 @@ from conftest import require_tool
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mkalpha_mj import export_c
+from mkalpha_mj import c_header, c_host, export_c
 from mkalpha_mj.cli import main
 from mkalpha_mj.controllers import files, gp, neural
 
@@ -131,7 +131,7 @@ def test_paper_trees_through_ctypes_both_forms(tmp_path: Path) -> None:
         tree = gp.parse(text, 4)
         header = export_c.write_header(export_c.from_tree(tree), tmp_path / str(len(text)))
         for expression in (False, True):
-            decide = export_c.load_host_controller(header, expression=expression, sanitize=True)
+            decide = c_host.load_host_controller(header, expression=expression, sanitize=True)
             assert tuple(decide(p) for p in range(16)) == gp.table(tree, 4)
     # by hand: percept 14 = [1],[2],[3] set: ((1+1)^(1|0)) + ((0^1)^(0+1)) = 3 + 0 = 3 (back)
     assert gp.table(gp.parse(PAPER_COMPLETE, 4), 4)[14] == 3
@@ -143,17 +143,17 @@ def test_host_loader_checks_its_input(tmp_path: Path) -> None:
     broken header is a ValueError, not a crash."""
     require_tool("gcc")
     header = export_c.write_header(export_c.from_table([3, 2, 1, 0], "angles:0,180"), tmp_path)
-    decide = export_c.load_host_controller(header)
+    decide = c_host.load_host_controller(header)
     assert [decide(p) for p in range(4)] == [3, 2, 1, 0]
     with pytest.raises(ValueError, match=r"outside 0\.\.3"):
         decide(4)
     with pytest.raises(ValueError, match="cannot read"):
-        export_c.load_host_controller(tmp_path / "missing.h")
-    broken = tmp_path / "broken" / export_c.HEADER_NAME
+        c_host.load_host_controller(tmp_path / "missing.h")
+    broken = tmp_path / "broken" / c_header.HEADER_NAME
     broken.parent.mkdir()
     broken.write_text("this is not C\n")
     with pytest.raises(ValueError, match="does not compile"):
-        export_c.load_host_controller(broken)
+        c_host.load_host_controller(broken)
 
 
 def test_header_is_also_valid_cpp(tmp_path: Path) -> None:
@@ -195,7 +195,7 @@ def test_deep_and_leaf_trees(tmp_path: Path) -> None:
     assert deep.n_function_nodes == 200
     for i, tree in enumerate((deep, gp.parse("[2]", 4), gp.parse("3", 4), gp.parse("-1", 4))):
         header = export_c.write_header(export_c.from_tree(tree), tmp_path / f"t{i}")
-        decide = export_c.load_host_controller(header, expression=True, sanitize=True)
+        decide = c_host.load_host_controller(header, expression=True, sanitize=True)
         assert tuple(decide(p) for p in range(16)) == gp.table(tree, 4)
 
 
@@ -212,8 +212,8 @@ def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path) -> Non
     header = export_c.write_header(export_c.from_tree(tree), tmp_path)
     drivers = {
         "python": lambda p: gp.command(tree, _bits(p)),
-        "c-expression": export_c.load_host_controller(header, expression=True),
-        "c-table": export_c.load_host_controller(header),
+        "c-expression": c_host.load_host_controller(header, expression=True),
+        "c-table": c_host.load_host_controller(header),
     }
     runs = {}
     for name, decide in drivers.items():
@@ -244,9 +244,9 @@ def test_expression_c_comes_from_the_nodes_not_the_text() -> None:
         export_c.from_expression(gp.to_text(tree)),
         export_c.from_tree(same),
     ]
-    texts = {export_c.render_header(v) for v in variants}
+    texts = {c_header.render_header(v) for v in variants}
     assert len(texts) == 1
-    statements, result = export_c.c_statements(tree)
+    statements, result = c_header.c_statements(tree)
     operand = r"(?:n\d+|mkalpha_in\(percepts, [0-7]u\)|\d+|\(-\d+\)|\(-32767-1\))"
     pattern = re.compile(rf"const int16_t n\d+ = mkalpha_[a-z]+\({operand}(?:, {operand})?\);")
     assert all(pattern.fullmatch(s) for s in statements), statements
@@ -257,7 +257,7 @@ def test_header_layout_table_and_provenance_are_documented() -> None:
     """Invariant: the comment header names the layout's sensors in bit order, the
     expression, the table and the provenance; the table in C is the Python table."""
     ctl = export_c.from_expression(PAPER_COMPLETE, provenance="seed 7, budget smoke")
-    text = export_c.render_header(ctl)
+    text = c_header.render_header(ctl)
     comment = text[: text.index("*/")]
     for line in (
         "bit 0 = sensor 0: slot 0, 0 deg",
@@ -296,7 +296,7 @@ def test_table_and_nn_kinds_export_only_the_table(tmp_path: Path) -> None:
         ctl = export_c.controller_from_mapping(data)
         assert ctl.kind == kind and list(ctl.table) == table
         header = export_c.write_header(ctl, tmp_path / kind)
-        assert [export_c.load_host_controller(header)(p) for p in range(16)] == table
+        assert [c_host.load_host_controller(header)(p) for p in range(16)] == table
         src = tmp_path / kind / "use.c"
         src.write_text('#include "mkalpha_controller.h"\nint main(void) { return 0; }\n')
         done = subprocess.run(
@@ -335,7 +335,7 @@ BREAKOUTS = (
 def test_comment_safe_never_leaves_a_comment(text: str) -> None:
     """Invariant (check 5): sanitised text is printable ASCII with no comment delimiter,
     backslash, trigraph start or newline, for any input."""
-    safe = export_c.comment_safe(text)
+    safe = c_header.comment_safe(text)
     assert all(0x20 <= ord(c) < 0x7F for c in safe)
     for bad in ("*/", "/*", "\\", "??", "\n", "\r"):
         assert bad not in safe
@@ -347,7 +347,7 @@ def test_breakout_attempts_stay_inside_the_comment(tmp_path: Path) -> None:
     C, the header compiles with -Werror, and the function is unchanged."""
     gcc = require_tool("gcc")
     tree = gp.parse(PAPER_COMPLETE, 4)
-    clean = export_c.render_header(export_c.from_tree(tree, provenance="x"))
+    clean = c_header.render_header(export_c.from_tree(tree, provenance="x"))
     clean_code = clean[clean.index("*/") :]
     for i, evil in enumerate((*BREAKOUTS, "".join(BREAKOUTS))):
         for ctl in (
@@ -361,20 +361,20 @@ def test_breakout_attempts_stay_inside_the_comment(tmp_path: Path) -> None:
                 }
             ),
         ):
-            text = export_c.render_header(ctl)
+            text = c_header.render_header(ctl)
             assert text.isascii() and "\r" not in text
             assert text.count("/*") == text.count("*/")
             assert text[text.index("*/") :] == clean_code  # code after the comment unchanged
             directory = export_c.write_header(ctl, tmp_path / f"e{i}").parent
             pre = subprocess.run(
                 [gcc, "-std=c99", "-E", "-P", f"-I{directory}", "-"],
-                input=f'#include "{export_c.HEADER_NAME}"\n',
+                input=f'#include "{c_header.HEADER_NAME}"\n',
                 capture_output=True,
                 text=True,
                 check=True,
             ).stdout
             assert "evil" not in pre and "breakout" not in pre
-    decide = export_c.load_host_controller(tmp_path / "e0" / export_c.HEADER_NAME)
+    decide = c_host.load_host_controller(tmp_path / "e0" / c_header.HEADER_NAME)
     assert tuple(decide(p) for p in range(16)) == gp.table(tree, 4)
     src = tmp_path / "e0" / "strict.c"
     src.write_text('#include "mkalpha_controller.h"\nint main(void) { return 0; }\n')
@@ -464,13 +464,13 @@ def test_bad_expression_one_line_old_header_kept(
     temporary file is left behind."""
     rc, _, _ = _cli(["export-c", "--expr", PAPER_COMPLETE, "-o", str(tmp_path)], capsys)
     assert rc == 0
-    header = tmp_path / export_c.HEADER_NAME
+    header = tmp_path / c_header.HEADER_NAME
     before = header.read_bytes()
     rc, out, err = _cli(["export-c", *argv, "-o", str(tmp_path)], capsys)
     assert rc == 2 and out == "" and len(err.splitlines()) == 1, err
     assert err.startswith("mkalpha export-c: error: ")
     assert header.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == [export_c.HEADER_NAME]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [c_header.HEADER_NAME]
 
 
 def test_cli_usage_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -520,7 +520,7 @@ def test_cli_exports_files_of_every_kind(tmp_path: Path, capsys: pytest.CaptureF
         path.write_text(json.dumps(data))
         rc, out, err = _cli(["export-c", str(path), "-o", str(tmp_path / kind)], capsys)
         assert rc == 0 and err == ""
-        header = tmp_path / kind / export_c.HEADER_NAME
+        header = tmp_path / kind / c_header.HEADER_NAME
         assert out.strip() == str(header)
         text = header.read_text()
         assert f"Kind: {kind}" in text

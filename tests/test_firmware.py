@@ -31,7 +31,7 @@ from c_batch import (
 )
 from conftest import require, require_tool
 
-from mkalpha_mj import export_c
+from mkalpha_mj import c_header, export_c
 from mkalpha_mj.controllers import gp
 
 ARDUINO_CORE = Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h")
@@ -151,7 +151,7 @@ def test_makefile_generates_the_header_from_an_expression(toolchain: Path, tmp_p
     """Invariant: without CONTROLLER_H the Makefile runs `mkalpha export-c` for EXPR and
     LAYOUT, and again when they change."""
     build = tmp_path / "build"
-    header = build / "gen" / export_c.HEADER_NAME
+    header = build / "gen" / c_header.HEADER_NAME
     _make(build, toolchain, "header", EXPR="([0] + [1])", LAYOUT="uniform")
     assert "Table (percept: command):\n *   0:0 1:1 2:1 3:2" in header.read_text()
     _make(build, toolchain, "header", EXPR="(~[0])", LAYOUT="uniform")
