@@ -3,10 +3,10 @@
 Each :class:`Claim` names the study that tests it, the paper's figure, its one
 primary metric, the two arms, the claimed direction and how the values pair;
 :func:`evaluate_claim` reads the study's own CSV (never re-simulating) and
-returns a :class:`mkalpha_mj.stats.Comparison`. The studies' summaries and
+returns a :class:`mkalpha_mj.comparisons.Comparison`. The studies' summaries and
 ``studies/report.py`` use the same definitions, so a claim's verdict is the
 same number wherever it is printed; the report adds Holm's correction across
-all of them (:func:`mkalpha_mj.stats.holm_family`).
+all of them (:func:`mkalpha_mj.comparisons.holm_family`).
 
 **Verdict rule** (:func:`mkalpha_mj.stats.verdict`): ``agrees`` when the
 bootstrap 95% interval of the mean difference (``a - b``, 10,000 resamples,
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import stats
+from mkalpha_mj import comparisons, stats
 
 __all__ = ["CLAIMS", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
 
@@ -83,7 +83,7 @@ def paired_by(
 
     Rows of arm ``a`` are those with ``frame[arm_col] == a``; several rows of one
     arm and ``on`` value (the pooled bests of one episode) are averaged; a value
-    missing on one side is NaN (and :func:`mkalpha_mj.stats.compare` drops the pair).
+    missing on one side is NaN (and :func:`mkalpha_mj.comparisons.compare` drops the pair).
     """
     sub = frame[frame[arm_col].isin([a, b])]
     table = sub.groupby([on, arm_col])[value].mean().unstack(arm_col)
@@ -295,7 +295,7 @@ def claims_of(study: str) -> list[Claim]:
 
 def evaluate_claim(
     claim: Claim, study_dir: Path, frame: pd.DataFrame | None = None
-) -> stats.Comparison | None:
+) -> comparisons.Comparison | None:
     """The claim's comparison from the study's CSV (``frame`` if given), or ``None`` when it is missing."""
     if frame is None:
         path = Path(study_dir) / claim.source
@@ -306,7 +306,7 @@ def evaluate_claim(
         a, b = claim.values(frame)
     except KeyError:
         return None
-    return stats.compare(
+    return comparisons.compare(
         a,
         b,
         paired=bool(claim.pairing),
@@ -316,7 +316,7 @@ def evaluate_claim(
     )
 
 
-def claim_lines(claim: Claim, comp: stats.Comparison | None) -> list[str]:
+def claim_lines(claim: Claim, comp: comparisons.Comparison | None) -> list[str]:
     """Markdown: the claim, its primary metric, ours with the interval, the tests, effect size and verdict."""
     head = f"**Claim `{claim.key}`** ({claim.text}). Primary metric: {claim.metric}."
     if comp is None:

@@ -2,7 +2,8 @@
 
 Every study that sets two arms against each other (a layout against another,
 GP against NN, offline against on-line) states one claim per comparison and
-judges it with :func:`compare`:
+judges it with :func:`mkalpha_mj.comparisons.compare`, which puts together
+what this module computes:
 
 * **Pairing.** Seeds pair when seed *s* of both arms trains on the same
   episodes with the same random streams (the studies' arms share seeds). Then
@@ -22,8 +23,8 @@ judges it with :func:`compare`:
   ``inconclusive`` otherwise. With ``require_p=True`` a verdict other than
   ``inconclusive`` also needs the (Holm-adjusted, where a family was given)
   p-value of the primary test below ``alpha``; the studies state which they use.
-* **Family.** :func:`holm` adjusts the primary tests' p-values of a family of
-  claims (Holm 1979, step-down); :func:`holm_family` applies it to comparisons.
+* **Family.** Holm's correction of a family of claims is
+  :mod:`mkalpha_mj.comparisons`' (:func:`~mkalpha_mj.comparisons.holm`).
 * **A12** (Vargha and Delaney 2000): P(a > b) + 0.5 P(a = b) over all pairs of
   one value of each arm (for paired data too: it describes the two samples).
 
@@ -46,7 +47,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -57,19 +58,16 @@ __all__ = [
     "ALPHA",
     "LEVEL",
     "RESAMPLES",
-    "Comparison",
     "Interval",
     "TestResult",
     "a12",
     "bootstrap_ci",
     "censored_median",
+    "clean_values",
     "cohen_d",
     "cohen_dz",
-    "compare",
     "fmt",
     "fmt_p",
-    "holm",
-    "holm_family",
     "mann_whitney",
     "paired_t",
     "verdict",
@@ -147,95 +145,6 @@ class Interval:
         return asdict(self)
 
 
-@dataclass(frozen=True)
-class Comparison:
-    """Arm ``a`` against arm ``b`` on one metric, and the verdict on a claim about them.
-
-    Attributes:
-        a: Name of arm ``a``.
-        b: Name of arm ``b``.
-        metric: The metric compared (the claim's primary metric).
-        direction: The claim: ``greater`` (``a`` above ``b``) or ``less``.
-        paired: Whether values pair (seed by seed).
-        n_a: Values of ``a`` used (after dropping NaN).
-        n_b: Values of ``b`` used.
-        mean_a: Mean of ``a`` (``None`` when it has no value).
-        mean_b: Mean of ``b``.
-        difference: ``mean_a - mean_b`` (for paired data the mean of the differences, the same number).
-        ci: Bootstrap interval of the difference.
-        test: The primary test (paired t, or Welch t when unpaired); its p-value is the one Holm adjusts.
-        rank_test: The rank test beside it (Wilcoxon signed-rank, or Mann-Whitney U).
-        effect: Cohen's dz (paired) or d (unpaired), ``None`` when undefined.
-        effect_name: ``dz`` or ``d``.
-        a12: Vargha-Delaney A12 of ``a`` over ``b`` (``None`` when an arm is empty).
-        p_holm: The primary test's Holm-adjusted p-value in its family, when one was applied.
-        alpha: Significance level used when ``require_p``.
-        require_p: Whether the verdict also needs the (adjusted) p-value below ``alpha``.
-        verdict: ``agrees``, ``disagrees`` or ``inconclusive`` (see :func:`verdict`).
-        note: Dropped values and degenerate cases, in words.
-    """
-
-    a: str
-    b: str
-    metric: str
-    direction: Direction
-    paired: bool
-    n_a: int
-    n_b: int
-    mean_a: float | None
-    mean_b: float | None
-    difference: float | None
-    ci: Interval
-    test: TestResult
-    rank_test: TestResult
-    effect: float | None
-    effect_name: str
-    a12: float | None
-    p_holm: float | None
-    alpha: float
-    require_p: bool
-    verdict: Verdict
-    note: str = ""
-
-    @property
-    def p_value(self) -> float | None:
-        """The p-value the verdict may require: Holm-adjusted when a family was applied, else raw."""
-        return self.p_holm if self.p_holm is not None else self.test.pvalue
-
-    def to_json(self) -> dict[str, Any]:
-        """A plain dict (JSON-ready; undefined figures are ``null``)."""
-        out = asdict(self)
-        out["ci"] = self.ci.to_json()
-        out["test"] = self.test.to_json()
-        out["rank_test"] = self.rank_test.to_json()
-        return out
-
-    def ci_text(self, digits: int = 1) -> str:
-        """``+12.3 [4.5, 20.1]``: the difference and its interval, or ``n/a (...)``."""
-        if self.difference is None or not self.ci.defined:
-            return fmt(None, digits, self.ci.note or self.note or "undefined")
-        return f"{self.difference:+.{digits}f} [{self.ci.low:+.{digits}f}, {self.ci.high:+.{digits}f}]"
-
-    def test_text(self) -> str:
-        """The primary and rank tests' p-values (and Holm's), in words."""
-        parts = [f"{self.test.name} p {_eq(fmt_p(self.test.pvalue, self.test.note))}"]
-        if self.p_holm is not None:
-            parts.append(f"Holm p {_eq(fmt_p(self.p_holm))}")
-        parts.append(f"{self.rank_test.name} p {_eq(fmt_p(self.rank_test.pvalue, self.rank_test.note))}")
-        return "; ".join(parts)
-
-    def effect_text(self) -> str:
-        """Cohen's dz / d and A12, in words."""
-        return (
-            f"{self.effect_name} = {fmt(self.effect, 2, 'zero variance' if self.n_a > 1 else '1 seed')}, "
-            f"A12 = {fmt(self.a12, 2, 'no data')}"
-        )
-
-
-def _eq(text: str) -> str:
-    return text if text.startswith("<") else f"= {text}"
-
-
 def fmt(value: float | None, digits: int = 1, reason: str = "undefined") -> str:
     """A number as text, or ``n/a (reason)`` when it is ``None`` or not finite (never ``nan``)."""
     if value is None or not math.isfinite(value):
@@ -251,7 +160,8 @@ def fmt_p(value: float | None, reason: str = "undefined") -> str:
 
 
 # --------------------------------------------------------------------- inputs
-def _clean(a: Values, b: Values, paired: bool) -> tuple[np.ndarray, np.ndarray, str]:
+def clean_values(a: Values, b: Values, paired: bool) -> tuple[np.ndarray, np.ndarray, str]:
+    """The finite values of both arms (a pair is dropped when either value is NaN), and a note."""
     x = np.asarray(a, dtype=float).ravel()
     y = np.asarray(b, dtype=float).ravel()
     if paired:
@@ -275,7 +185,7 @@ def paired_t(a: Values, b: Values) -> TestResult:
     """Paired t-test of ``a - b`` (two-sided; :func:`scipy.stats.ttest_rel`)."""
     from scipy import stats
 
-    x, y, note = _clean(a, b, paired=True)
+    x, y, note = clean_values(a, b, paired=True)
     d = x - y
     if d.size < 2:
         return TestResult("paired t", None, None, int(d.size), _few(d.size))
@@ -291,7 +201,7 @@ def wilcoxon(a: Values, b: Values) -> TestResult:
     """Wilcoxon signed-rank test of ``a - b`` (two-sided, zero differences dropped; exact when small)."""
     from scipy import stats
 
-    x, y, note = _clean(a, b, paired=True)
+    x, y, note = clean_values(a, b, paired=True)
     d = x - y
     if d.size < 2:
         return TestResult("Wilcoxon signed-rank", None, None, int(d.size), _few(d.size))
@@ -305,7 +215,7 @@ def welch(a: Values, b: Values) -> TestResult:
     """Welch's unequal-variance t-test (two-sided), for arms whose values do not pair."""
     from scipy import stats
 
-    x, y, note = _clean(a, b, paired=False)
+    x, y, note = clean_values(a, b, paired=False)
     n = int(min(x.size, y.size))
     if n < 2:
         return TestResult("Welch t", None, None, n, _few(n))
@@ -321,7 +231,7 @@ def mann_whitney(a: Values, b: Values) -> TestResult:
     """Mann-Whitney U test (two-sided), for arms whose values do not pair."""
     from scipy import stats
 
-    x, y, note = _clean(a, b, paired=False)
+    x, y, note = clean_values(a, b, paired=False)
     n = int(min(x.size, y.size))
     if n < 1 or x.size + y.size < 3:
         return TestResult("Mann-Whitney U", None, None, n, _few(n))
@@ -337,7 +247,7 @@ def cohen_dz(a: Values, b: Values) -> float | None:
 
     ``None`` with fewer than 2 pairs or a constant non-zero difference; 0 when every difference is 0.
     """
-    x, y, _ = _clean(a, b, paired=True)
+    x, y, _ = clean_values(a, b, paired=True)
     d = x - y
     if d.size < 2:
         return None
@@ -352,7 +262,7 @@ def cohen_d(a: Values, b: Values) -> float | None:
 
     ``None`` with fewer than 2 values in an arm or zero pooled sd with unequal means; 0 when equal.
     """
-    x, y, _ = _clean(a, b, paired=False)
+    x, y, _ = clean_values(a, b, paired=False)
     if x.size < 2 or y.size < 2:
         return None
     pooled = ((x.size - 1) * np.var(x, ddof=1) + (y.size - 1) * np.var(y, ddof=1)) / (x.size + y.size - 2)
@@ -367,7 +277,7 @@ def a12(a: Values, b: Values) -> float | None:
 
     0.5 means no tendency; 1 means every ``a`` beats every ``b``. ``None`` when an arm is empty.
     """
-    x, y, _ = _clean(a, b, paired=False)
+    x, y, _ = clean_values(a, b, paired=False)
     if x.size == 0 or y.size == 0:
         return None
     gt = (x[:, None] > y[None, :]).sum()
@@ -418,7 +328,7 @@ def bootstrap_ci(
     if not 0 < level < 1:
         raise ValueError(f"level must be in (0, 1), got {level}")
     method = "paired percentile bootstrap" if paired else "independent percentile bootstrap"
-    x, y, note = _clean(a, b, paired)
+    x, y, note = clean_values(a, b, paired)
     n = min(x.size, y.size)
     if n < 2:
         return Interval(None, None, level, resamples, method, seed, _few(n))
@@ -466,100 +376,3 @@ def verdict(
     if not (above or below):
         return "inconclusive"
     return "agrees" if above == (direction == "greater") else "disagrees"
-
-
-def compare(
-    a: Values,
-    b: Values,
-    *,
-    paired: bool,
-    direction: Direction = "greater",
-    names: tuple[str, str] = ("a", "b"),
-    metric: str = "",
-    resamples: int = RESAMPLES,
-    level: float = LEVEL,
-    seed: int = 0,
-    alpha: float = ALPHA,
-    require_p: bool = False,
-) -> Comparison:
-    """Everything about ``a`` against ``b`` on one metric, and the verdict on the claim ``direction``.
-
-    Args:
-        a: Arm ``a``'s values (one per seed).
-        b: Arm ``b``'s values; with ``paired``, ``b[i]`` pairs with ``a[i]``.
-        paired: Whether the values pair (same seed, same episodes, same random streams).
-        direction: The claim: ``greater`` (``a`` above ``b``) or ``less``.
-        names: The arms' names, for the text.
-        metric: The metric's name, for the text.
-        resamples: Bootstrap resamples.
-        level: Confidence level.
-        seed: Root seed of the bootstrap.
-        alpha: Significance level for ``require_p``.
-        require_p: Whether the verdict also needs the primary test's p-value below ``alpha``.
-    """
-    x, y, note = _clean(a, b, paired)
-    ci = bootstrap_ci(x, y, paired=paired, resamples=resamples, level=level, seed=seed)
-    if paired:
-        test, rank, effect, ename = paired_t(x, y), wilcoxon(x, y), cohen_dz(x, y), "dz"
-    else:
-        test, rank, effect, ename = welch(x, y), mann_whitney(x, y), cohen_d(x, y), "d"
-    mean_a = float(np.mean(x)) if x.size else None
-    mean_b = float(np.mean(y)) if y.size else None
-    diff = mean_a - mean_b if mean_a is not None and mean_b is not None else None
-    v = verdict(ci, direction, p_value=test.pvalue, alpha=alpha, require_p=require_p)
-    return Comparison(
-        names[0],
-        names[1],
-        metric,
-        direction,
-        paired,
-        int(x.size),
-        int(y.size),
-        mean_a,
-        mean_b,
-        diff,
-        ci,
-        test,
-        rank,
-        effect,
-        ename,
-        a12(x, y),
-        None,
-        alpha,
-        require_p,
-        v,
-        note,
-    )
-
-
-# -------------------------------------------------------------------- family
-def holm(pvalues: Sequence[float | None]) -> list[float | None]:
-    """Holm's step-down adjusted p-values (Holm 1979), in the input order.
-
-    The i-th smallest of the m defined p-values becomes
-    ``max_{j <= i} min(1, (m - j + 1) p_(j))``. ``None`` (an undefined test)
-    stays ``None`` and does not count in m.
-    """
-    idx = [i for i, p in enumerate(pvalues) if p is not None and math.isfinite(p)]
-    m = len(idx)
-    out: list[float | None] = [None] * len(pvalues)
-    running = 0.0
-    for rank, i in enumerate(sorted(idx, key=lambda k: float(pvalues[k]))):  # type: ignore[arg-type]
-        p = float(pvalues[i])  # type: ignore[arg-type]
-        running = max(running, min(1.0, (m - rank) * p))
-        out[i] = running
-    return out
-
-
-def holm_family(comparisons: Sequence[Comparison]) -> list[Comparison]:
-    """The comparisons with their primary tests' Holm-adjusted p-values set and verdicts recomputed.
-
-    A verdict changes only for comparisons made with ``require_p`` (the others
-    judge by the interval alone, and keep the adjusted p-value for the record).
-    """
-    adjusted = holm([c.test.pvalue for c in comparisons])
-    out = []
-    for c, p in zip(comparisons, adjusted, strict=True):
-        v = verdict(c.ci, c.direction, p_value=p, alpha=c.alpha, require_p=c.require_p)
-        out.append(replace(c, p_holm=p, verdict=v))
-    return out

@@ -40,6 +40,7 @@ import pandas as pd
 
 from mkalpha_mj import stats
 from mkalpha_mj.claims import CLAIMS, paired_by
+from mkalpha_mj.comparisons import Comparison, compare, holm
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
@@ -324,7 +325,7 @@ def _claims() -> list[Any]:
     return [c for c in CLAIMS if c.key in CLAIM_KEYS]
 
 
-def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, stats.Comparison]]:
+def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, Comparison]]:
     """Every claim's comparison at ``budget`` on its primary metric, then on each secondary metric."""
     out = []
     sub = final[final["budget"] == budget]
@@ -335,9 +336,7 @@ def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, s
                 c.key,
                 "test_fitness",
                 "primary",
-                stats.compare(
-                    a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="test_fitness"
-                ),
+                compare(a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="test_fitness"),
             )
         )
         for col, _, direction in SECONDARY:
@@ -347,7 +346,7 @@ def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, s
                     c.key,
                     col,
                     "secondary",
-                    stats.compare(a, b, paired=True, direction=direction, names=(c.a, c.b), metric=col),
+                    compare(a, b, paired=True, direction=direction, names=(c.a, c.b), metric=col),
                 )
             )
     return out
@@ -363,14 +362,12 @@ def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig) -> pd.DataFr
         per_run = best.groupby(["arm", "seed"])["fitness_w"].mean().reset_index()
         for c in _claims():
             a, b = paired_by(per_run, "fitness_w", "arm", c.a, c.b)
-            comp = stats.compare(
-                a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="fitness_w"
-            )
+            comp = compare(a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="fitness_w")
             rows.append({"collision_weight": w, "claim": c.key, **_comp_row(comp)})
     return pd.DataFrame(rows)
 
 
-def _comp_row(c: stats.Comparison) -> dict[str, Any]:
+def _comp_row(c: Comparison) -> dict[str, Any]:
     return {
         "a": c.a,
         "b": c.b,
@@ -565,7 +562,7 @@ def _f(v: Any, d: int = 1) -> str:
     return stats.fmt(None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v), d)
 
 
-def _comp_cells(c: stats.Comparison) -> list[str]:
+def _comp_cells(c: Comparison) -> list[str]:
     ci = f"[{_f(c.ci.low)}, {_f(c.ci.high)}]" if c.ci.defined else "n/a"
     return [
         f"{_f(c.mean_a)} vs {_f(c.mean_b)} (n = {c.n_a})",
@@ -583,7 +580,7 @@ def summary(
     *,
     final: pd.DataFrame,
     test: pd.DataFrame,
-    comps: dict[str, list[tuple[str, str, str, stats.Comparison]]],
+    comps: dict[str, list[tuple[str, str, str, Comparison]]],
     sweep: pd.DataFrame,
     cells: pd.DataFrame,
     ceiling: pd.DataFrame,
@@ -637,13 +634,13 @@ def summary(
         if not rows:
             continue
         prim = [r for r in rows if r[2] == "primary"]
-        holm = stats.holm([r[3].test.pvalue for r in prim])
+        adjusted = holm([r[3].test.pvalue for r in prim])
         lines += [f"## Claims at budget `{b}`", ""]
         lines += md_table(
             [*head[:-1], "p (Holm, 3 claims)", head[-1]],
             [
                 [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
-                for (key, col, _, c), p in zip(prim, holm, strict=True)
+                for (key, col, _, c), p in zip(prim, adjusted, strict=True)
             ],
         )
         lines += [

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import rollout, stats
+from mkalpha_mj import comparisons, rollout
 from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from mkalpha_mj.controllers.files import Controller
@@ -441,7 +441,7 @@ def _verdict(
         for c in cases:
             sub = episodes[(episodes["scenario"] == c.name) & (episodes["arm"] == arm)]
             x, y = paired_by(sub, "fitness", "group", gp_group, "hand_reactive", on="run")
-            counts[stats.compare(x, y, paired=True).verdict] += 1
+            counts[comparisons.compare(x, y, paired=True).verdict] += 1
         head += [
             f"The same rule in every test environment (`{gp_group}` above `hand_reactive`, fitness, "
             f"paired by episode): agrees in {counts['agrees']}, disagrees in {counts['disagrees']}, "

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import stats
+from mkalpha_mj import comparisons, stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_run import EvolutionConfig
@@ -372,7 +372,7 @@ def _verdict(last: pd.DataFrame, gp_wins: int, nn_wins: int, n: int, test: pd.Da
     (c,) = claims_of("gp_vs_nn")
     comp = evaluate_claim(c, Path("."), test)
     gp, nn = last.loc["gp", "best_fitness_mean"], last.loc["nn", "best_fitness_mean"]
-    train = stats.compare(
+    train = comparisons.compare(
         test.sort_values("seed").loc[lambda t: t["arm"] == "gp", "train_fitness"].to_numpy(),
         test.sort_values("seed").loc[lambda t: t["arm"] == "nn", "train_fitness"].to_numpy(),
         paired=True,

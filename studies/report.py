@@ -509,12 +509,12 @@ def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None
 
 def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[str]:
     """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all)."""
-    from mkalpha_mj import stats
+    from mkalpha_mj import comparisons, stats
     from mkalpha_mj.claims import CLAIMS, evaluate_claim
 
     done = [(c, evaluate_claim(c, logs / c.study)) for c in CLAIMS]
     have = [(c, r) for c, r in done if r is not None]
-    adjusted = stats.holm_family([r for _, r in have])
+    adjusted = comparisons.holm_family([r for _, r in have])
     by_key = {c.key: r for (c, _), r in zip(have, adjusted, strict=True)}
     lines = [
         "## Claims at a glance",

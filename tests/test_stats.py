@@ -1,15 +1,13 @@
-"""The statistics module (issue 13, item 5): tests against scipy, hand-computed effect sizes and
-Holm, the bootstrap interval's coverage, the verdict's symmetry and the degenerate inputs."""
+"""The statistics module (issue 13, item 5): tests against scipy, hand-computed effect sizes, the
+bootstrap interval's coverage, the verdict's symmetry and the censored median."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pytest
 from scipy import stats as sp
 
-from mkalpha_mj import stats
+from mkalpha_mj import comparisons, stats
 
 A = [12.0, 15.5, 9.0, 20.0, 14.0, 11.5, 17.0]
 B = [10.0, 13.0, 9.5, 16.0, 12.5, 8.0, 15.0]
@@ -31,16 +29,6 @@ def test_tests_match_scipy() -> None:
     assert (r.statistic, r.pvalue) == pytest.approx((ref.statistic, ref.pvalue))
 
 
-def test_compare_uses_paired_tests_for_paired_data_and_unpaired_ones_otherwise() -> None:
-    """Paired data get paired t + Wilcoxon + dz; unpaired get Welch + Mann-Whitney + d."""
-    p = stats.compare(A, B, paired=True)
-    u = stats.compare(A, B, paired=False)
-    assert (p.test.name, p.rank_test.name, p.effect_name) == ("paired t", "Wilcoxon signed-rank", "dz")
-    assert (u.test.name, u.rank_test.name, u.effect_name) == ("Welch t", "Mann-Whitney U", "d")
-    assert p.difference == pytest.approx(np.mean(A) - np.mean(B))
-    assert p.ci.method.startswith("paired") and u.ci.method.startswith("independent")
-
-
 def test_effect_sizes_by_hand() -> None:
     """dz: differences 2, 3, 4 have mean 3 and sd 1, so dz = 3; d: means 2 and 4, both sd 1, d = -2;
     A12 counts wins plus half the ties over all 6 or 4 pairs."""
@@ -50,31 +38,6 @@ def test_effect_sizes_by_hand() -> None:
     assert stats.a12([3, 4], [1, 2]) == pytest.approx(1.0)
     assert stats.a12([1, 2], [3, 4]) == pytest.approx(0.0)
     assert stats.a12([2, 5], [1, 2]) == pytest.approx((3 + 0.5) / 4)
-
-
-def test_holm_by_hand() -> None:
-    """p = 0.01, 0.04, 0.03: sorted times 3, 2, 1 = 0.03, 0.06, 0.04, made monotone: 0.03, 0.06, 0.06.
-    An undefined p stays undefined and does not count in m."""
-    assert stats.holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
-    out = stats.holm([0.02, None, 0.5])
-    assert out[1] is None and out[0] == pytest.approx(0.04) and out[2] == pytest.approx(0.5)
-    assert stats.holm([0.6, 0.7]) == pytest.approx([1.0, 1.0])  # capped at 1
-
-
-def test_holm_family_changes_only_verdicts_that_require_p() -> None:
-    """With require_p, a comparison whose adjusted p reaches alpha becomes inconclusive; without, the
-    interval alone decides and the adjusted p is only recorded."""
-    rng = np.random.default_rng(1)
-    a = rng.normal(1.0, 1.0, 12)
-    b = np.zeros(12)
-    raw = stats.compare(a, b, paired=True, require_p=True, resamples=2000)
-    assert raw.verdict == "agrees" and raw.test.pvalue is not None
-    fam = stats.holm_family([raw] * 40)
-    assert all(c.p_holm == pytest.approx(min(1.0, 40 * raw.test.pvalue)) for c in fam)
-    if 40 * raw.test.pvalue >= stats.ALPHA:
-        assert all(c.verdict == "inconclusive" for c in fam)
-    loose = stats.compare(a, b, paired=True, resamples=2000)
-    assert all(c.verdict == "agrees" for c in stats.holm_family([loose] * 40))
 
 
 def test_bootstrap_ci_covers_the_true_difference_about_95_percent() -> None:
@@ -101,14 +64,14 @@ def test_bootstrap_is_seeded_and_states_its_resamples() -> None:
 def test_verdict_is_symmetric() -> None:
     """Swapping the arms flips agrees and disagrees; an interval holding 0 is inconclusive both ways;
     claiming 'less' is the same as claiming 'greater' with the arms swapped."""
-    ab = stats.compare(A, B, paired=True, direction="greater")
-    ba = stats.compare(B, A, paired=True, direction="greater")
+    ab = comparisons.compare(A, B, paired=True, direction="greater")
+    ba = comparisons.compare(B, A, paired=True, direction="greater")
     assert (ab.verdict, ba.verdict) == ("agrees", "disagrees")
-    assert stats.compare(B, A, paired=True, direction="less").verdict == "agrees"
+    assert comparisons.compare(B, A, paired=True, direction="less").verdict == "agrees"
     noisy = [1.0, -1.0, 2.0, -2.0, 0.5]
     zero = [0.0] * 5
-    assert stats.compare(noisy, zero, paired=True).verdict == "inconclusive"
-    assert stats.compare(zero, noisy, paired=True).verdict == "inconclusive"
+    assert comparisons.compare(noisy, zero, paired=True).verdict == "inconclusive"
+    assert comparisons.compare(zero, noisy, paired=True).verdict == "inconclusive"
     for low, high, want in ((1, 2, "agrees"), (-2, -1, "disagrees"), (-1, 1, "inconclusive")):
         ci = stats.Interval(low, high, 0.95, 10, "x", 0)
         assert stats.verdict(ci, "greater") == want
@@ -124,51 +87,6 @@ def test_require_p_makes_a_clear_interval_inconclusive_without_significance() ->
     assert stats.verdict(ci, "greater", p_value=0.2, require_p=True) == "inconclusive"
     assert stats.verdict(ci, "greater", p_value=0.01, require_p=True) == "agrees"
     assert stats.verdict(ci, "greater", p_value=None, require_p=True) == "inconclusive"
-
-
-def _no_nan_text(c: stats.Comparison) -> None:
-    text = " ".join([c.ci_text(), c.test_text(), c.effect_text()])
-    assert "nan" not in text.lower().replace("n/a", "")
-    json.dumps(c.to_json(), allow_nan=False)  # no NaN or infinity in the JSON either
-
-
-def test_one_seed_is_inconclusive_and_says_so() -> None:
-    """n = 1: no test, no interval, no effect size; the text says 'n/a (1 seed)', never nan."""
-    for paired in (True, False):
-        c = stats.compare([5.0], [3.0], paired=paired)
-        assert c.verdict == "inconclusive" and c.test.pvalue is None and c.effect is None
-        assert "n/a (1 seed)" in c.ci_text() and "n/a (1 seed)" in c.test_text()
-        assert c.a12 == 1.0
-        _no_nan_text(c)
-    assert stats.fmt(float("nan")) == "n/a (undefined)"
-
-
-def test_zero_variance_cases_have_documented_answers() -> None:
-    """All differences 0: p = 1, dz = 0, interval [0, 0], inconclusive. A constant non-zero
-    difference: the t-test is undefined (p None), the interval is that difference, so the verdict
-    follows it unless require_p."""
-    same = stats.compare([1, 2, 3], [1, 2, 3], paired=True)
-    assert (same.test.pvalue, same.rank_test.pvalue, same.effect) == (1.0, 1.0, 0.0)
-    assert (same.ci.low, same.ci.high, same.verdict) == (0.0, 0.0, "inconclusive")
-    shift = stats.compare([2, 3, 4], [1, 2, 3], paired=True)
-    assert shift.test.pvalue is None and shift.effect is None and "zero variance" in shift.test.note
-    assert (shift.ci.low, shift.ci.high, shift.verdict) == (1.0, 1.0, "agrees")
-    assert stats.compare([2, 3, 4], [1, 2, 3], paired=True, require_p=True).verdict == "inconclusive"
-    flat = stats.compare([2, 2, 2], [1, 1, 1], paired=False)
-    assert flat.test.pvalue is None and flat.effect is None and flat.rank_test.pvalue is not None
-    for c in (same, shift, flat):
-        _no_nan_text(c)
-
-
-def test_nan_values_are_dropped_and_counted() -> None:
-    """A NaN drops its pair (paired) or itself (unpaired), and the note says how many."""
-    c = stats.compare([1.0, float("nan"), 3.0, 4.0], [0.0, 1.0, 1.0, float("nan")], paired=True)
-    assert c.n_a == c.n_b == 2 and "2 pair(s)" in c.note
-    u = stats.compare([1.0, float("nan"), 3.0], [0.0, 1.0], paired=False)
-    assert (u.n_a, u.n_b) == (2, 2) and "1 NaN" in u.note
-    _no_nan_text(c)
-    with pytest.raises(ValueError):
-        stats.compare([1.0, 2.0], [1.0], paired=True)
 
 
 def test_censored_median_counts_not_reached_as_infinity() -> None:
