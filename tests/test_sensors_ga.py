@@ -20,8 +20,8 @@ from mkalpha_mj.evolve.sensor_fitness import (
     genome_array,
     mean_points_literal,
     slot_regions,
-    weights_making_optimal,
 )
+from mkalpha_mj.evolve.sensor_weights import weights_making_optimal
 from mkalpha_mj.evolve.sensors_config import (
     DEFAULT_REGION_WEIGHTS,
     SensorGAConfig,

@@ -34,9 +34,9 @@ from mkalpha_mj.evolve.sensor_fitness import (
     VARIANTS,
     FitnessModel,
     Optimum,
-    WeightsForGenome,
     slot_regions,
 )
+from mkalpha_mj.evolve.sensor_weights import WeightsForGenome
 from mkalpha_mj.layout import (
     ROBOT_DIAMETER_M,
     ROBOT_SENSORS,

@@ -60,13 +60,12 @@ from mkalpha_mj.evolve.sensor_fitness import (
     OPTIMUM_TOL,
     VARIANTS,
     FitnessModel,
-    WeightsForGenome,
     draw_strings,
     exact_optimum,
     genome_array,
     genome_text,
-    weights_making_optimal,
 )
+from mkalpha_mj.evolve.sensor_weights import WeightsForGenome, weights_making_optimal
 from mkalpha_mj.evolve.sensors_config import (
     SensorGAConfig,
     SensorGAResult,

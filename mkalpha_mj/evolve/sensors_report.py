@@ -30,9 +30,9 @@ import numpy as np
 from mkalpha_mj.evolve.sensor_fitness import (
     N_REGIONS,
     REGION_WIDTH_DEG,
-    WeightsForGenome,
     slot_regions,
 )
+from mkalpha_mj.evolve.sensor_weights import WeightsForGenome
 from mkalpha_mj.evolve.sensors_config import (
     DEFAULT_REGION_WEIGHTS,
     SensorGAResult,
