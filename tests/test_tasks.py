@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import tasks
-from mkalpha_mj.arenas import EpisodePlacement, open_floor
+from mkalpha_mj.arenas import open_floor
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.placement import EpisodePlacement
 
 SHORT = TaskConfig(decisions=40)
 
@@ -144,7 +145,7 @@ def test_driving_into_a_wall_counts_exactly_one_collision() -> None:
         np.array([0.45, 0.40]),
         0.0,
     )
-    from mkalpha_mj.mjcf import apply_placement
+    from mkalpha_mj.scene_runtime import apply_placement
 
     apply_placement(env.physics.model.ptr, env.physics.data.ptr, env.physics.index, box, start)
     for _ in range(60):
