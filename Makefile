@@ -7,7 +7,7 @@ SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-co
 export MUJOCO_GL ?= egl
 export PYTHONHASHSEED := 0
 
-.PHONY: all setup system-packages test lint demo bench firmware models clean
+.PHONY: all setup system-packages test test-fuzz lint demo bench firmware models clean
 
 all: test
 
@@ -40,7 +40,11 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: setup lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m "not fuzz_extra"
+
+# the fuzz suite's extra cases (more of what make test already fuzzes)
+test-fuzz: setup
+	$(BIN)/python -m pytest -m fuzz_extra tests/test_fuzz_cli.py
 
 demo: setup
 	$(BIN)/python studies/demo.py --out logs/demo

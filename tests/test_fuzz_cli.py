@@ -5,7 +5,7 @@ exits with status 2, writes exactly one non-empty line to stderr, never a
 traceback, and creates, changes or removes no file in the working directory.
 The bad input is always refused before any simulation starts, so one case
 costs milliseconds: the default run makes well over 10,000 cases in about a
-minute on an idle machine, and the ``slow`` variants about 18,000 more.
+minute on an idle machine, and the ``fuzz_extra`` variants (`make test-fuzz`) about 18,000 more.
 
 Cases: out-of-range and non-integer numbers for every numeric option; bad GP
 expressions; bad controller files (bytes, JSON of the wrong shape, mutations
@@ -164,7 +164,7 @@ def test_bad_numbers_are_refused_before_work(work: Path, case: tuple[list[str], 
     _check_bad_number(case, work)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_extra
 @settings(max_examples=6000, **FUZZ)
 @given(case=bad_numbers())
 def test_bad_numbers_many(work: Path, case: tuple[list[str], str, str]) -> None:
@@ -211,7 +211,7 @@ def test_bad_expressions_are_refused(work: Path, text: str, command: str) -> Non
     _check_bad_expression(text, command, work)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_extra
 @settings(max_examples=4000, **FUZZ)
 @given(text=bad_expressions, command=st.sampled_from(["table", "export-c"]))
 def test_bad_expressions_many(work: Path, text: str, command: str) -> None:
@@ -311,7 +311,7 @@ def test_bad_controller_files_are_refused(work: Path, content: bytes, command: s
     _check_bad_controller(content, command, work)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_extra
 @settings(max_examples=4000, **FUZZ)
 @given(content=controller_bytes, command=st.sampled_from(["evaluate", "export-c", "record"]))
 def test_bad_controller_files_many(work: Path, content: bytes, command: str) -> None:
@@ -480,7 +480,7 @@ def test_tampered_runs_are_refused_on_resume(work: Path, data: st.DataObject) ->
     _check_damaged_run(data, work)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_extra
 @settings(max_examples=2400, **FUZZ)
 @given(data=st.data())
 def test_tampered_runs_many(work: Path, data: st.DataObject) -> None:
@@ -590,7 +590,7 @@ def test_bad_output_paths_are_refused_before_work(work: Path, case: tuple[str, s
     _check_bad_output(case, work)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_extra
 @settings(max_examples=2000, **FUZZ)
 @given(case=bad_outputs())
 def test_bad_output_paths_many(work: Path, case: tuple[str, str, int]) -> None:
