@@ -909,8 +909,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="run only these arms' jobs (runners on disjoint arms can share the machine)",
     )
+    ap.add_argument(
+        "--fidelity",
+        choices=["planar", "wheeled"],
+        default=FIDELITY,
+        help="the fidelity the runs evolve in; wheeled runs live in <out>/runs_wheeled and, for now, "
+        "only --phase runs takes them (their analysis is not built yet)",
+    )
     add_figure_format(ap)
     args = ap.parse_args(argv)
+    if args.fidelity != FIDELITY and args.phase != "runs":
+        raise SystemExit(
+            f"conclusive: error: --fidelity {args.fidelity} runs only with --phase runs: the analysis "
+            f"reads {FIDELITY}-evolved runs"
+        )
     t0 = time.perf_counter()
     smoke = args.budget == "smoke"
     plan_seeds = SMOKE_PLAN if smoke else PLAN
@@ -922,10 +934,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     deadline = None if args.hours is None else time.time() + 3600 * args.hours
     workers = args.workers or os.cpu_count() or 1
-    default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / "runs"
+    runs_name = "runs" if args.fidelity == FIDELITY else f"runs_{args.fidelity}"
+    default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / runs_name
     runs = args.runs or default_runs
     jobs = [j for j in plan(plan_seeds) if args.arms is None or j.arm in args.arms]
-    records = run_jobs(jobs, runs, backend=args.backend, workers=args.workers, deadline=deadline)
+    records = run_jobs(
+        jobs, runs, fidelity=args.fidelity, backend=args.backend, workers=args.workers, deadline=deadline
+    )
     if args.phase == "runs":
         return 0
     seeds = {b: finished_seeds(records, b) for b in plan_seeds}

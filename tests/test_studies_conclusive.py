@@ -53,3 +53,13 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("history.csv")} == runs_before
     pd.testing.assert_frame_equal(pd.read_csv(out / "test.csv", dtype={"budget": str}), test)
     assert (out / "test.csv").stat().st_mtime_ns >= before
+
+
+def test_conclusive_wheeled_runs_only_with_phase_runs(capsys: object) -> None:
+    """Wheeled-evolved runs (``--fidelity wheeled``, in ``<out>/runs_wheeled``) are run with
+    ``--phase runs`` only: the analysis reads planar-evolved runs, so asking for it is one line."""
+    import pytest
+
+    study = load_study("conclusive")
+    with pytest.raises(SystemExit, match="--fidelity wheeled runs only with --phase runs"):
+        study.main(["--fidelity", "wheeled"])
