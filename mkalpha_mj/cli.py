@@ -15,10 +15,13 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
+
+if TYPE_CHECKING:
+    from mkalpha_mj.recording import RunRecording
 
 __all__ = ["main"]
 
@@ -66,6 +69,17 @@ def _live(args: argparse.Namespace, record: str | None) -> str | None:
     from mkalpha_mj import recording
 
     return recording.live_url(args.connect, args.spawn)
+
+
+def _recorders(args: argparse.Namespace, name: str) -> list[RunRecording]:
+    """The run's ``--record`` subscriber (none without it), its path checked, titled ``name``,
+    streaming to the viewer of ``--connect``/``--spawn`` too."""
+    live = _live(args, args.record)
+    if args.record is None:
+        return []
+    from mkalpha_mj import recording
+
+    return [recording.RunRecording(args.record, name=name, live=live)]
 
 
 class _GivenStore(argparse._StoreAction):
@@ -438,25 +452,9 @@ def _cmd_ga(args: argparse.Namespace) -> int:
     )
     config, seed = _overridden(args, config, args.seed)
     out = _out_path(args.out)
-    live = _live(args, args.record)
-    if args.record:
-        from mkalpha_mj import recording
-
-        recording.check_output(args.record)
-    result = sensors_ga.run_ga(config, seed, out, progress=_progress(not args.quiet))
+    observers = _recorders(args, "sensor GA")
+    result = sensors_ga.run_ga(config, seed, out, progress=_progress(not args.quiet), observers=observers)
     _close_printers()
-    if args.record:
-        import pandas as pd
-
-        history = pd.read_csv(out / "history.csv")
-        wide = history.pivot_table(
-            index="evaluations", columns="variant", values=["best_fitness", "mean_fitness"]
-        )
-        rows = [
-            {f"{variant}_{column}": float(value) for (column, variant), value in row.items()}
-            for _, row in wide.iterrows()
-        ]
-        recording.record_curves(args.record, rows, name="sensor GA", live=live)
     for v in result.variants:
         print(f"{v.variant}: {v.genome} fitness {v.fitness:.4f} (exact optimum {v.optimum.fitness:.4f})")
     print(out)
@@ -721,12 +719,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
             raise CliError(
                 f"--config/--set: kind {config.kind} conflicts with the command's evolve {args.kind}"
             )
-    live = _live(args, args.record)
-    observers = []
-    if args.record is not None:
-        from mkalpha_mj import recording
-
-        observers.append(recording.RunRecording(args.record, name=f"evolve {args.kind}", live=live))
+    observers = _recorders(args, f"evolve {args.kind}")
     result = run_evolution(
         config,
         seed,
@@ -934,27 +927,9 @@ def _cmd_online(args: argparse.Namespace) -> int:
     )
     config, seed = _overridden(args, config, args.seed)
     out = _out_path(args.out)
-    live = _live(args, args.record)
-    if args.record:
-        from mkalpha_mj import recording
-
-        recording.check_output(args.record)
-    result = run_online(config, seed, out, progress=_progress(not args.quiet))
+    observers = _recorders(args, "on-line evolution")
+    result = run_online(config, seed, out, progress=_progress(not args.quiet), observers=observers)
     _close_printers()
-    if args.record:
-        from mkalpha_mj import trace
-
-        best = None
-        if result.controller is not None:
-            best = trace.trace_recorded_episode(
-                result.controller.table,
-                result.controller.layout,
-                config.arena,
-                arena_seed=config.arena_seed,
-                seed=seed,
-            )
-        rows = result.minutes.to_dict(orient="records")
-        recording.record_curves(args.record, rows, name="on-line evolution", best=best, live=live)
     rate = result.minutes["collisions"]
     print(
         f"{result.metrics.decisions} decisions ({config.minutes} min), {result.metrics.collisions} "

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from event_log import EventLog
 
 from mkalpha_mj import cli
 from mkalpha_mj.controllers.files import load_controller
@@ -243,37 +244,25 @@ def test_evolve_streams_its_recording_live_with_connect(tmp_path: Path) -> None:
     assert cli.main([*args[:-1], str(tmp_path / "other"), "--connect"]) == 2
 
 
-class _Log:
-    """An observer that notes every call (evolve/observers.EvolutionObserver)."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[str, object]] = []
-
-    def on_start(self, history: object) -> None:
-        self.calls.append(("start", list(history)))  # type: ignore[call-overload]
-
-    def on_generation(self, row: object) -> None:
-        self.calls.append(("generation", dict(row)))  # type: ignore[call-overload]
-
-    def on_finish(self, best: object, best_episode: object) -> None:
-        self.calls.append(("finish", best))
-
-    def close(self) -> None:
-        self.calls.append(("close", None))
-
-
 def test_observers_get_start_every_row_finish_and_close(tmp_path: Path) -> None:
-    """A run tells each observer: on_start (no rows on a fresh run), on_generation for every
-    history row in order, on_finish with the saved best controller, then close; the files
-    are those of a run without observers."""
-    log = _Log()
+    """A run tells each observer: on_start (no rows on a fresh run), on_progress for each
+    status line (the lines the progress callback gets), on_generation for every history row
+    in order, on_finish with the saved best controller, then close; the files are those of a
+    run without observers."""
+    log = EventLog()
+    lines: list[str] = []
     config = EvolutionConfig.preset("gp", "smoke")
-    result = run_evolution(config, 0, tmp_path / "a", backend="serial", observers=[log])
+    result = run_evolution(
+        config, 0, tmp_path / "a", backend="serial", observers=[log], progress=lines.append
+    )
     run_evolution(config, 0, tmp_path / "b", backend="serial")
-    kinds = [k for k, _ in log.calls]
-    assert kinds == ["start", *["generation"] * len(result.history), "finish", "close"]
+    assert log.kinds() == ["start", *["generation"] * len(result.history), "finish", "close"]
+    kinds = log.kinds(progress=True)
+    assert kinds[0] == "start" and kinds[-2:] == ["finish", "close"] and "progress" in kinds
     assert log.calls[0][1] == []
-    assert [v for k, v in log.calls if k == "generation"] == result.history
-    assert log.calls[-2][1] == load_controller(tmp_path / "a" / "best_controller.json")
+    assert log.lines == lines and all(line.startswith("evolve gp: ") for line in lines)
+    assert log.rows() == result.history
+    best, episode = log.finish()
+    assert best == load_controller(tmp_path / "a" / "best_controller.json") and callable(episode)
     for name in ("history.csv", "best_controller.json", "config.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from event_log import EventLog
 
 from mkalpha_mj.cli import main as cli
 from mkalpha_mj.controllers.files import load_controller
@@ -88,6 +89,25 @@ def test_files_name_the_seed_and_hold_the_best_as_a_gp_controller(life: tuple[On
     ctl = load_controller(out / "best_controller.json")
     assert ctl.kind == "gp" and ctl.provenance["budget"] == "online"
     assert ctl.expr in [m.to_json()["expr"] for m in res.population]
+
+
+def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple[OnlineResult, Path]) -> None:
+    """A life tells each observer: on_start (no rows), a status line per simulated minute (those
+    the progress callback gets), then one row per minute equal to collisions_per_minute.csv's,
+    on_finish with the final best and a trace of its recorded episode, then close; the life
+    is the one lived without observers."""
+    res, _ = life
+    log, lines = EventLog(), []
+    observed = run_online(CFG, SEED, progress=lines.append, observers=[log])
+    assert log.kinds() == ["start", *["generation"] * len(res.minutes), "finish", "close"]
+    assert log.calls[0] == ("start", [])
+    assert log.lines == lines
+    assert len(lines) == CFG.minutes and lines[0].startswith("online: minute 1/1,")
+    assert log.rows() == res.minutes.to_dict(orient="records") == observed.minutes.to_dict(orient="records")
+    best, episode = log.finish()
+    assert best == observed.controller == res.controller and episode is not None
+    trace = episode()
+    assert tuple(trace.table) == tuple(best.table) and trace.layout == best.layout
 
 
 def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed() -> None:

@@ -402,6 +402,50 @@ def test_evolution_generations_must_increase(tmp_path: Path) -> None:
             rec.log_generation({"generation": 3, "best_fitness": 2.0})
 
 
+def test_a_run_recording_that_logged_nothing_leaves_no_file(tmp_path: Path) -> None:
+    """A run's recording (the `--record` subscriber) is renamed into place when it holds a
+    row; a run that stops before its first row leaves no file and no temporary one; the rows
+    of a run whose rows name no generation (the GA's, the on-line run's) go to 0, 1, 2, ..."""
+    empty = recording.RunRecording(tmp_path / "empty.rrd", name="x")
+    empty.on_start([])
+    empty.on_progress("a status line is not recorded")
+    empty.close()
+    assert list(tmp_path.iterdir()) == []
+    run = recording.RunRecording(tmp_path / "run.rrd", name="x")
+    run.on_start([])
+    for value in (1.0, 2.0):
+        run.on_generation({"best_fitness": value})
+    run.on_finish(None, None)
+    run.close()
+    assert [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
+    rows = _rows(tmp_path / "run.rrd", "/evolution/best_fitness")
+    assert [(r["generation"], r["Scalars:scalars"]) for r in rows] == [(0, [1.0]), (1, [2.0])]
+
+
+def test_observers_close_every_subscriber_when_one_fails() -> None:
+    """Observers.close closes each subscriber even after one fails, then raises the first failure."""
+    from mkalpha_mj.evolve.observers import Observers
+
+    closed: list[str] = []
+
+    class Failing:
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+        def on_start(self, history: object) -> None: ...
+        def on_progress(self, text: str) -> None: ...
+        def on_generation(self, row: object) -> None: ...
+        def on_finish(self, best: object, best_episode: object) -> None: ...
+
+        def close(self) -> None:
+            closed.append(self.name)
+            raise OSError(f"{self.name} failed")
+
+    with pytest.raises(OSError, match="a failed"):
+        Observers([Failing("a"), Failing("b")]).close()  # type: ignore[list-item]
+    assert closed == ["a", "b"]
+
+
 # --------------------------------------------------------------- screenshot
 def _vulkan_driver() -> bool:
     dirs = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")

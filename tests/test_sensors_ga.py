@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from event_log import EventLog
 
 from mkalpha_mj import cli
 from mkalpha_mj.evolve import bit_operators as ops
@@ -291,6 +292,33 @@ def test_same_seed_same_files_other_seed_differs(tmp_path) -> None:
     for name in ("history.csv", "best_layout.json", "config.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     assert (tmp_path / "a" / "history.csv").read_bytes() != (tmp_path / "c" / "history.csv").read_bytes()
+
+
+def test_observers_get_the_progress_lines_then_the_curves_of_history_csv(tmp_path) -> None:
+    """A GA run tells each observer: on_start (no rows), each variant's status lines (those the
+    progress callback gets), then one row per history.csv evaluation count holding every
+    variant's best and mean fitness exactly as the file does, on_finish(None, None) (a layout
+    has no controller), close; the files are those of a run without observers."""
+    import csv
+
+    cfg = SensorGAConfig.preset("smoke", variants=("fixed_count", "literal"))
+    log, lines = EventLog(), []
+    run_ga(cfg, 3, tmp_path / "a", lines.append, observers=[log])
+    run_ga(cfg, 3, tmp_path / "b")
+    with open(tmp_path / "a" / "history.csv", newline="") as f:
+        history = list(csv.DictReader(f))
+    counts = sorted({int(r["evaluations"]) for r in history})
+    assert log.kinds() == ["start", *["generation"] * len(counts), "finish", "close"]
+    assert log.calls[0] == ("start", [])
+    assert log.lines == lines and {line.split(":")[0] for line in lines} == {"ga fixed_count", "ga literal"}
+    for row, count in zip(log.rows(), counts, strict=True):
+        for r in (r for r in history if int(r["evaluations"]) == count):
+            assert row[f"{r['variant']}_best_fitness"] == float(r["best_fitness"])
+            assert row[f"{r['variant']}_mean_fitness"] == float(r["mean_fitness"])
+        assert len(row) == 4
+    assert log.finish() == (None, None)
+    for name in ("history.csv", "best_layout.json", "config.json"):  # summary.md holds timings
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
 def test_output_files_hold_together(tmp_path) -> None:

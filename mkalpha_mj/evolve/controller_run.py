@@ -55,7 +55,7 @@ from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
-from mkalpha_mj.evolve.observers import EvolutionObserver
+from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
 from mkalpha_mj.evolve.steady_state import Progress, RunResult, SteadyStateConfig, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
@@ -476,7 +476,8 @@ def run_evolution(
         backend: Evaluation backend; results do not depend on it.
         workers: Worker count for the backend.
         address: Ray cluster address.
-        progress: Called with a one-line status after each batch.
+        progress: Called with a one-line status after each batch (a subscriber of the
+            progress lines only).
         observers: Subscribers of the run (:class:`~mkalpha_mj.evolve.observers.EvolutionObserver`):
             each new history row (on resume the checkpoint's rows first, in ``on_start``) and,
             at the end, the best controller; ``--record`` subscribes a
@@ -498,7 +499,7 @@ def run_evolution(
     ev = Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
     out.mkdir(parents=True, exist_ok=True)
     with lock_directory(out), ev:
-        return _evolve(config, int(seed), out, resume, ev, progress, observers)
+        return _evolve(config, int(seed), out, resume, ev, Observers(observers, progress))
 
 
 def _evolve(
@@ -507,8 +508,7 @@ def _evolve(
     out: Path,
     resume: bool,
     ev: Evaluator,
-    progress: Callable[[str], None] | None,
-    observers: Sequence[EvolutionObserver],
+    report: Observers,
 ) -> EvolutionResult:
     import time
 
@@ -527,8 +527,7 @@ def _evolve(
         raise CheckpointError(
             f"{out} already holds a run; use --resume to continue it or choose another --out"
         )
-    if resume and not has_checkpoint and progress is not None:
-        progress(f"evolve {config.kind}: no checkpoint in {out} yet; starting afresh from config.json")
+    afresh = resume and not has_checkpoint
     resume = resume and has_checkpoint
     if not resume:
         atomic_write_text(
@@ -549,25 +548,22 @@ def _evolve(
     if not resume:
         problem.start_journal(ckpt_dir)
     try:
-        if observers:
-            earlier: list[Any] = []
-            if resume:
-                saved = read_json_file(ckpt_dir / "checkpoint.json", CHECKPOINT_MAX_BYTES, "checkpoint")
-                earlier = saved.get("history", []) if isinstance(saved, dict) else []
-            for obs in observers:
-                obs.on_start(earlier)
+        earlier: list[Any] = []
+        if resume and report.observers:  # the rows before, for the subscribers (read only for them)
+            saved = read_json_file(ckpt_dir / "checkpoint.json", CHECKPOINT_MAX_BYTES, "checkpoint")
+            earlier = saved.get("history", []) if isinstance(saved, dict) else []
+        report.on_start(earlier)
+        if afresh:
+            report.on_progress(
+                f"evolve {config.kind}: no checkpoint in {out} yet; starting afresh from config.json"
+            )
 
-        def report(p: Progress) -> None:
-            if progress is not None:
-                progress(
-                    f"evolve {config.kind}: {p.evaluations}/{p.budget} evaluations, "
-                    f"best {p.best_fitness:.2f}, mean {p.mean_fitness:.2f}, "
-                    f"cache {cache.hit_rate:.0%}"
-                )
-
-        def on_row(row: dict[str, Any]) -> None:
-            for obs in observers:
-                obs.on_generation(row)
+        def status(p: Progress) -> None:
+            report.on_progress(
+                f"evolve {config.kind}: {p.evaluations}/{p.budget} evaluations, "
+                f"best {p.best_fitness:.2f}, mean {p.mean_fitness:.2f}, "
+                f"cache {cache.hit_rate:.0%}"
+            )
 
         result: RunResult[Any] = run(
             problem,
@@ -576,8 +572,8 @@ def _evolve(
             checkpoint_dir=ckpt_dir,
             resume=resume,
             fingerprint={"kind": config.kind, "config": config.to_json()},
-            progress_fn=report,
-            history_fn=on_row,
+            progress_fn=status,
+            history_fn=report.on_generation,
         )
         best, best_fitness = result.best, result.best_fitness
         extra_columns: tuple[str, ...] = ()
@@ -620,11 +616,9 @@ def _evolve(
         else:
             controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
         save_controller(controller, out / "best_controller.json")
-        for obs in observers:
-            obs.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
+        report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:
-        for obs in observers:
-            obs.close()
+        report.close()
     return EvolutionResult(
         controller=controller,
         fitness=best_fitness,

@@ -55,7 +55,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -66,10 +66,14 @@ from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.episode import CollisionTracker, EpisodeMetrics, TaskConfig, cell_of
+from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seed, split_streams
+
+if TYPE_CHECKING:
+    from mkalpha_mj.trace import EpisodeTrace
 
 __all__ = [
     "MINUTE_COLUMNS",
@@ -77,6 +81,7 @@ __all__ = [
     "Member",
     "OnlineConfig",
     "OnlineResult",
+    "best_episode",
     "fixed_life",
     "life_seed",
     "run_online",
@@ -436,6 +441,7 @@ def run_online(
     out_dir: str | os.PathLike[str] | None = None,
     *,
     progress: Callable[[str], None] | None = None,
+    observers: Sequence[EvolutionObserver] = (),
 ) -> OnlineResult:
     """Live one on-line evolution and (with ``out_dir``) write its files.
 
@@ -443,7 +449,49 @@ def run_online(
     (:data:`MINUTE_COLUMNS` plus ``slices`` and ``tournaments``, cumulative),
     ``best_controller.json`` (kind ``gp``), ``population.json`` (the final
     population, best first) and ``result.json`` (totals and wall-clock time).
+
+    Args:
+        config: The run's settings.
+        seed: Root seed.
+        out_dir: Where the files go; ``None`` writes nothing.
+        progress: Called with a line of text every simulated minute (a subscriber of the
+            progress lines only).
+        observers: Subscribers of the run (:mod:`mkalpha_mj.evolve.observers`): the progress
+            lines, then, once the life is over and the files are written, one row per
+            simulated minute (the columns of ``collisions_per_minute.csv``) and the final
+            best with its recorded episode (:func:`best_episode`); ``--record`` subscribes a
+            :class:`mkalpha_mj.recording.RunRecording`.
     """
+    report = Observers(observers, progress)
+    report.on_start([])
+    try:
+        result = _live_online(config, seed, report)
+        if out_dir is not None:
+            _write(result, config, seed, Path(out_dir))
+        for row in result.minutes.to_dict(orient="records") if report.observers else ():
+            report.on_generation(row)
+        controller = result.controller
+        report.on_finish(
+            controller, None if controller is None else lambda: best_episode(controller, config, seed)
+        )
+    finally:
+        report.close()
+    return result
+
+
+def best_episode(controller: Controller, config: OnlineConfig, seed: int) -> EpisodeTrace:
+    """The recorded episode of an on-line run's final best (``mkalpha online --record``):
+    ``trace.trace_recorded_episode`` in the life's arena with root seed ``seed``, 600
+    decisions of the default task and robot."""
+    from mkalpha_mj import trace
+
+    return trace.trace_recorded_episode(
+        controller.table, controller.layout, config.arena, arena_seed=config.arena_seed, seed=seed
+    )
+
+
+def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineResult:
+    """The life of :func:`run_online`, its status lines to ``report``."""
     init_rng, breed_rng, select_rng = split_streams(seed, 3)
     n = parse_layout(config.layout).n_sensors
     gcfg = config.gp
@@ -497,9 +545,9 @@ def run_online(
             tournaments += 1
             done_by_minute[(life.t - 1) // per] += 1
         minute = life.t // per
-        if progress is not None and minute > last_minute:
+        if minute > last_minute:
             last_minute = minute
-            progress(
+            report.on_progress(
                 f"online: minute {minute}/{config.minutes}, collisions {int(life.collisions.sum())}, "
                 f"tournaments {tournaments}"
             )
@@ -538,8 +586,6 @@ def run_online(
                 "mean_slice_fitness": best.mean_fitness,
             },
         )
-    if out_dir is not None:
-        _write(result, config, seed, Path(out_dir))
     return result
 
 

@@ -55,6 +55,7 @@ from mkalpha_mj.evolve.bit_operators import (
     random_genome,
 )
 from mkalpha_mj.evolve.loop_state import SELECT_BLOCK, WORST_FITNESS
+from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
 from mkalpha_mj.evolve.sensor_fitness import (
     FIXED_COUNT_VARIANTS,
     OPTIMUM_TOL,
@@ -73,7 +74,7 @@ from mkalpha_mj.evolve.sensors_config import (
     build_model,
     int_in,
 )
-from mkalpha_mj.evolve.sensors_report import write_outputs
+from mkalpha_mj.evolve.sensors_report import curve_rows, write_outputs
 from mkalpha_mj.evolve.steady_state import (
     Evaluation,
     RunResult,
@@ -306,6 +307,8 @@ def run_ga(
     out_dir: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
     figure_format: str = "png",
+    *,
+    observers: Sequence[EvolutionObserver] = (),
 ) -> SensorGAResult:
     """Run the sensor GA for every configured variant and, if ``out_dir``, write the results.
 
@@ -319,8 +322,14 @@ def run_ga(
         seed: Root seed.
         out_dir: Where ``config.json``, ``history.csv``, ``best_layout.json``,
             ``summary.md`` and the figures go; ``None`` writes nothing.
-        progress: Called with a line of text every ``log_every`` evaluations.
+        progress: Called with a line of text every ``log_every`` evaluations (a subscriber
+            of the progress lines only).
         figure_format: ``png``, ``svg`` or ``pdf`` for the figures under ``out_dir``.
+        observers: Subscribers of the run (:mod:`mkalpha_mj.evolve.observers`): the progress
+            lines, then, once every variant has run and the files are written, the curves
+            (:func:`~mkalpha_mj.evolve.sensors_report.curve_rows`) and ``on_finish(None, None)``
+            (a layout GA has no controller); ``--record`` subscribes a
+            :class:`mkalpha_mj.recording.RunRecording`.
 
     Returns:
         The per-variant results.
@@ -341,54 +350,69 @@ def run_ga(
         n_parents=2,
     )
     paper = genome_array(PAPER_GENOME) if config.n_slots == len(PAPER_GENOME) else None
-    results = []
-    for variant in config.variants:
-        model = build_model(config, variant, strings)
-        problem = SensorLayoutProblem(model, config)
-
-        def report(row: dict[str, Any], variant: str = variant) -> None:
-            if progress is not None and row["evaluations"] % config.log_every == 0:
-                progress(
-                    f"ga {variant}: {row['evaluations']}/{config.evaluations} evaluations, "
-                    f"best {row['best_fitness']:.4f}"
-                )
-
-        t0 = time.perf_counter()
-        out = run_masks(problem, loop, child_seed(seed, 1, VARIANTS.index(variant)), history_fn=report)
-        seconds = time.perf_counter() - t0
-        best = genome_text(out.best)
-        fit = float(model.fitness(genome_array(best))[0])
-        optimum = exact_optimum(model)
-        reached_at = next(
-            (
-                int(r["evaluations"])
-                for r in out.history
-                if r["best_fitness"] >= optimum.fitness - OPTIMUM_TOL
-            ),
-            None,
+    report = Observers(observers, progress)
+    report.on_start([])
+    try:
+        variants = tuple(
+            _run_variant(config, variant, strings, loop, seed, paper, report) for variant in config.variants
         )
-        paper_fit = float(model.fitness(paper)[0]) if paper is not None else math.nan
-        results.append(
-            VariantResult(
-                variant=variant,
-                genome=best,
-                layout=SensorLayout.from_genome(best, config.n_slots, config.max_sensors),
-                fitness=fit,
-                optimum=optimum,
-                reached_optimum=fit >= optimum.fitness - OPTIMUM_TOL,
-                paper_fitness=paper_fit,
-                paper_optimal=PAPER_GENOME in optimum,
-                weights_for_paper=_weights_for_paper(model, config),
-                history=out.history,
-                evaluations_to_optimum=reached_at,
-                evaluations=out.evaluations,
-                seconds=seconds,
-            )
-        )
-    result = SensorGAResult(config, seed, strings, tuple(results))
-    if out_dir is not None:
-        write_outputs(result, Path(out_dir), figure_format)
+        result = SensorGAResult(config, seed, strings, variants)
+        if out_dir is not None:
+            write_outputs(result, Path(out_dir), figure_format)
+        for row in curve_rows(result) if report.observers else ():  # pivoted only for subscribers
+            report.on_generation(row)
+        report.on_finish(None, None)
+    finally:
+        report.close()
     return result
+
+
+def _run_variant(
+    config: SensorGAConfig,
+    variant: str,
+    strings: np.ndarray,
+    loop: SteadyStateConfig,
+    seed: int,
+    paper: np.ndarray | None,
+    report: Observers,
+) -> VariantResult:
+    """One variant's GA run and its comparison with the exact optimum and the paper's genome."""
+    model = build_model(config, variant, strings)
+    problem = SensorLayoutProblem(model, config)
+
+    def status(row: dict[str, Any]) -> None:
+        if row["evaluations"] % config.log_every == 0:
+            report.on_progress(
+                f"ga {variant}: {row['evaluations']}/{config.evaluations} evaluations, "
+                f"best {row['best_fitness']:.4f}"
+            )
+
+    t0 = time.perf_counter()
+    out = run_masks(problem, loop, child_seed(seed, 1, VARIANTS.index(variant)), history_fn=status)
+    seconds = time.perf_counter() - t0
+    best = genome_text(out.best)
+    fit = float(model.fitness(genome_array(best))[0])
+    optimum = exact_optimum(model)
+    reached_at = next(
+        (int(r["evaluations"]) for r in out.history if r["best_fitness"] >= optimum.fitness - OPTIMUM_TOL),
+        None,
+    )
+    paper_fit = float(model.fitness(paper)[0]) if paper is not None else math.nan
+    return VariantResult(
+        variant=variant,
+        genome=best,
+        layout=SensorLayout.from_genome(best, config.n_slots, config.max_sensors),
+        fitness=fit,
+        optimum=optimum,
+        reached_optimum=fit >= optimum.fitness - OPTIMUM_TOL,
+        paper_fitness=paper_fit,
+        paper_optimal=PAPER_GENOME in optimum,
+        weights_for_paper=_weights_for_paper(model, config),
+        history=out.history,
+        evaluations_to_optimum=reached_at,
+        evaluations=out.evaluations,
+        seconds=seconds,
+    )
 
 
 def _weights_for_paper(model: FitnessModel, config: SensorGAConfig) -> WeightsForGenome:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from mkalpha_mj.evolve.sensor_fitness import (
     N_REGIONS,
@@ -42,7 +43,7 @@ from mkalpha_mj.evolve.sensors_config import (
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout, slot_angle_deg
 from mkalpha_mj.safe_io import atomic_write_text
 
-__all__ = ["HISTORY_COLUMNS", "best_layout_rows", "write_outputs"]
+__all__ = ["HISTORY_COLUMNS", "best_layout_rows", "curve_rows", "write_outputs"]
 
 HISTORY_COLUMNS = ("variant", "evaluations", "best_fitness", "mean_fitness")
 REGION_NAMES = (
@@ -103,25 +104,43 @@ def _config_json(result: SensorGAResult) -> dict[str, Any]:
     }
 
 
+def _history_rows(result: SensorGAResult) -> list[tuple[str, int, float, float]]:
+    """The rows of ``history.csv``: (variant, evaluations, best, mean) every ``log_every``
+    evaluations, variant by variant."""
+    every = result.config.log_every
+    rows = []
+    for v in result.variants:
+        logged = [r for r in v.history if r["evaluations"] % every == 0]
+        if v.history and v.history[-1]["evaluations"] % every:
+            logged.append(v.history[-1])  # a budget that is not a multiple ends with its own row
+        rows += [
+            (v.variant, r["evaluations"], float(r["best_fitness"]), float(r["mean_fitness"])) for r in logged
+        ]
+    return rows
+
+
 def _history_csv(result: SensorGAResult) -> str:
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(HISTORY_COLUMNS)
-    every = result.config.log_every
-    for v in result.variants:
-        rows = [r for r in v.history if r["evaluations"] % every == 0]
-        if v.history and v.history[-1]["evaluations"] % every:
-            rows.append(v.history[-1])  # a budget that is not a multiple ends with its own row
-        for row in rows:
-            writer.writerow(
-                [
-                    v.variant,
-                    row["evaluations"],
-                    repr(float(row["best_fitness"])),
-                    repr(float(row["mean_fitness"])),
-                ]
-            )
+    for variant, evaluations, best, mean in _history_rows(result):
+        writer.writerow([variant, evaluations, repr(best), repr(mean)])
     return buf.getvalue()
+
+
+def curve_rows(result: SensorGAResult) -> list[dict[str, float]]:
+    """The run's curves as history rows (what :mod:`mkalpha_mj.evolve.observers` reports):
+    the rows of ``history.csv`` pivoted to one per evaluation count, with the columns
+    ``<variant>_best_fitness`` and ``<variant>_mean_fitness`` (best columns first, variants
+    in name order)."""
+    history = pd.DataFrame(_history_rows(result), columns=list(HISTORY_COLUMNS))
+    wide = history.pivot_table(
+        index="evaluations", columns="variant", values=["best_fitness", "mean_fitness"]
+    )
+    return [
+        {f"{variant}_{column}": float(value) for (column, variant), value in row.items()}
+        for _, row in wide.iterrows()
+    ]
 
 
 def _weights_json(w: WeightsForGenome) -> dict[str, Any]:

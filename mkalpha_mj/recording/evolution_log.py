@@ -1,6 +1,7 @@
 """Rerun recordings of evolution runs: fitness curves per generation and the best's episode.
 
-**Evolution files** (``--record FILE.rrd`` of the evolution commands)::
+**Evolution files** (``--record FILE.rrd`` of ``mkalpha evolve``, ``ga`` and ``online``,
+through :class:`RunRecording`)::
 
     with EvolutionRecorder("run.rrd", name="gp") as rec:
         for row in history:                 # one row per generation
@@ -35,10 +36,14 @@ from mkalpha_mj.recording.streams import check_output, close_stream, open_stream
 from mkalpha_mj.safe_io import atomic_path
 from mkalpha_mj.trace import EpisodeTrace
 
-__all__ = ["EvolutionRecorder", "RunRecording", "record_curves"]
+__all__ = ["EvolutionRecorder", "RunRecording"]
 
 _KEY = re.compile(r"[^A-Za-z0-9_]+")
 _INDEX_KEYS = frozenset({"generation", "evaluations", "generation_equivalent"})
+
+
+class _DiscardedError(Exception):
+    """Given to the atomic writer so that it removes the temporary file."""
 
 
 class EvolutionRecorder:
@@ -132,6 +137,10 @@ class EvolutionRecorder:
         """Flush and write the file's footer, then rename it into place; further calls do nothing."""
         self._finish(None)
 
+    def discard(self) -> None:
+        """End the stream and remove the unfinished file (``path`` stays as it was)."""
+        self._finish(_DiscardedError("recording discarded"))
+
     def _finish(self, exc: BaseException | None) -> None:
         if self._closed:
             return
@@ -158,38 +167,17 @@ class EvolutionRecorder:
         self._finish(exc)
 
 
-def record_curves(
-    path: str | Path,
-    rows: Sequence[Mapping[str, Any]],
-    *,
-    name: str,
-    best: EpisodeTrace | None = None,
-    live: str | None = None,
-) -> Path:
-    """An evolution recording from finished history rows, and optionally the best's episode.
-
-    For the commands whose runs are not controller evolutions through
-    :func:`mkalpha_mj.evolve.controller_run.run_evolution` (``mkalpha ga``, one
-    row per 1000 evaluations with a column per variant; ``mkalpha online``, one
-    row per simulated minute). Row ``i`` is logged at generation ``i``.
-    """
-    out = check_output(path)
-    with EvolutionRecorder(out, name=name, live=live) as rec:
-        for i, row in enumerate(rows):
-            rec.log_generation(row, generation=i)
-        if best is not None:
-            rec.log_best_episode(best)
-    return out
-
-
 class RunRecording:
-    """An evolution run's recording, as a subscriber of the run
-    (:class:`mkalpha_mj.evolve.observers.EvolutionObserver`): ``evolve --record FILE.rrd``.
+    """A run's recording, as a subscriber of the run
+    (:class:`mkalpha_mj.evolve.observers.EvolutionObserver`): ``--record FILE.rrd`` of
+    ``mkalpha evolve``, ``ga`` and ``online``.
 
     The path is checked when it is made; the file is opened when the run starts
     (:meth:`on_start`, which logs the rows a resumed run already has), gets each
-    history row as it is made, and at the end an episode of the best controller; it is
-    closed (renamed into place) by :meth:`close`.
+    history row as it is made (row ``i`` at generation ``i`` where the row names none: the
+    GA's and the on-line run's) and at the end an episode of the best controller, if the
+    run has one; :meth:`close` renames it into place, or, when nothing was logged (the run
+    stopped before its first row), removes it.
     """
 
     def __init__(self, path: str | Path, *, name: str, live: str | None = None) -> None:
@@ -198,24 +186,34 @@ class RunRecording:
         self._name = name
         self._live = live
         self._rec: EvolutionRecorder | None = None
+        self._logged = False
 
     def on_start(self, history: Sequence[Mapping[str, Any]]) -> None:
         """Open the file and log the rows made before (a resumed run's)."""
         self._rec = EvolutionRecorder(self.path, name=self._name, live=self._live)
         for row in history:
-            self._rec.log_generation(row)
+            self.on_generation(row)
+
+    def on_progress(self, text: str) -> None:
+        """Status lines are not recorded."""
 
     def on_generation(self, row: Mapping[str, Any]) -> None:
         """Log one history row on the ``generation`` timeline."""
         if self._rec is not None:
             self._rec.log_generation(row)
+            self._logged = True
 
-    def on_finish(self, best: Any, best_episode: Callable[[], EpisodeTrace]) -> None:
-        """Log the episode of the best controller (traced only here)."""
-        if self._rec is not None:
+    def on_finish(self, best: Any, best_episode: Callable[[], EpisodeTrace] | None) -> None:
+        """Log the episode of the best controller (traced only here), if the run has one."""
+        if self._rec is not None and best_episode is not None:
             self._rec.log_best_episode(best_episode())
+            self._logged = True
 
     def close(self) -> None:
-        """Finish the file; nothing if the run never started."""
-        if self._rec is not None:
+        """Finish the file, or remove it if nothing was logged; nothing if the run never started."""
+        if self._rec is None:
+            return
+        if self._logged:
             self._rec.close()
+        else:
+            self._rec.discard()
