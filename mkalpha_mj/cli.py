@@ -174,15 +174,10 @@ def _add_config_options(p: argparse.ArgumentParser) -> None:
 def _overridden(args: argparse.Namespace, config: T, seed: int) -> tuple[T, int]:
     """``config`` with ``--config`` then ``--set`` applied, and the run's seed: a run's
     ``config.json`` gives its own seed unless ``--seed`` was given."""
-    from mkalpha_mj import config_override
-    from mkalpha_mj.safe_io import short
+    from mkalpha_mj.config_override import apply_options
 
-    if args.config is not None:
-        tree, file_seed = config_override.read_tree(args.config)
-        config = config_override.apply_tree(config, tree, f"--config {short(args.config, 80)}")
-        if file_seed is not None and "seed" not in getattr(args, "given_options", set()):
-            seed = file_seed
-    return config_override.apply_sets(config, args.overrides), seed
+    seed_given = "seed" in getattr(args, "given_options", set())
+    return apply_options(config, seed, args.config, args.overrides, seed_given=seed_given)
 
 
 def _check_resume_overrides(
@@ -190,28 +185,20 @@ def _check_resume_overrides(
 ) -> None:
     """Refuse ``--config``/``--set`` on ``--resume`` that change the saved config or seed (one
     line); ones that restate it are accepted (the saved config is what runs)."""
-    from mkalpha_mj.config_override import first_difference
+    from mkalpha_mj.config_override import check_restated
     from mkalpha_mj.safe_io import short
 
     if args.config is None and not args.overrides:
         return
     saved, saved_seed = load(out)
-    config, seed = _overridden(args, saved, saved_seed)
-    given = (
-        "--config/--set"
-        if args.config is not None and args.overrides
-        else ("--config" if args.config is not None else "--set")
+    check_restated(
+        saved,
+        saved_seed,
+        args.config,
+        args.overrides,
+        seed_given="seed" in getattr(args, "given_options", set()),
+        where=f"--resume {short(str(out), 80)}",
     )
-    where = f"--resume {short(str(out), 80)}"
-    found = first_difference(saved, config)
-    if found is not None:
-        key, old, new = found
-        raise CliError(
-            f"{where}: {given} changes {key} from the saved {short(old)} to {short(new)}; "
-            "a resumed run keeps its saved config"
-        )
-    if seed != saved_seed:
-        raise CliError(f"{where}: --config gives seed {seed}, the saved run's is {saved_seed}")
 
 
 _PRINTERS: list[Any] = []

@@ -12,8 +12,10 @@ A run config (``EvolutionConfig``, ``ClimbConfig``, ``CodesignConfig``, ``Online
   every dataclass's own ``__post_init__`` validates the result;
 * :func:`apply_sets` does the same for ``KEY=VALUE`` texts, each value parsed as the type
   of its field (``true``/``false`` for a bool, comma-separated items for a tuple);
-* :func:`first_difference` names the first setting in which two configs differ (a
-  resumed run refuses overrides that change its saved config).
+* :func:`apply_options` applies a command's ``--config`` and ``--set`` in that order, and
+  picks the run's seed;
+* :func:`first_difference` names the first setting in which two configs differ, and
+  :func:`check_restated` refuses the overrides of a resumed run that change its saved config.
 
 Every failure is one ``ValueError`` line naming the bad key or value.
 """
@@ -34,7 +36,15 @@ from typing import Any, TypeVar
 
 from mkalpha_mj.safe_io import SEED_MAX, read_text_file, short
 
-__all__ = ["CONFIG_FILE_MAX_BYTES", "apply_sets", "apply_tree", "first_difference", "read_tree"]
+__all__ = [
+    "CONFIG_FILE_MAX_BYTES",
+    "apply_options",
+    "apply_sets",
+    "apply_tree",
+    "check_restated",
+    "first_difference",
+    "read_tree",
+]
 
 T = TypeVar("T")
 CONFIG_FILE_MAX_BYTES = 1 << 20
@@ -139,6 +149,55 @@ def first_difference(a: Any, b: Any, prefix: str = "") -> tuple[str, Any, Any] |
         elif x != y:
             return f"{prefix}{f.name}", x, y
     return None
+
+
+def apply_options(
+    config: T, seed: int, config_file: str | None, sets: Sequence[str], *, seed_given: bool
+) -> tuple[T, int]:
+    """``config`` with ``--config FILE`` (``config_file``) then each ``--set`` applied, and the
+    run's seed: a run's own ``config.json`` gives its seed unless one was given (``seed_given``).
+
+    Raises:
+        ValueError: As :func:`read_tree`, :func:`apply_tree` and :func:`apply_sets`.
+    """
+    if config_file is not None:
+        tree, file_seed = read_tree(config_file)
+        config = apply_tree(config, tree, f"--config {short(config_file, 80)}")
+        if file_seed is not None and not seed_given:
+            seed = file_seed
+    return apply_sets(config, sets), seed
+
+
+def check_restated(
+    saved: T,
+    saved_seed: int,
+    config_file: str | None,
+    sets: Sequence[str],
+    *,
+    seed_given: bool,
+    where: str,
+) -> None:
+    """Refuse ``--config``/``--set`` that change a saved run's config or seed (a resumed run
+    keeps its own); ones that only restate them pass. ``where`` starts the error.
+
+    Raises:
+        ValueError: One line naming the first changed setting, or the other seed.
+    """
+    config, seed = apply_options(saved, saved_seed, config_file, sets, seed_given=seed_given)
+    given = (
+        "--config/--set"
+        if config_file is not None and sets
+        else ("--config" if config_file is not None else "--set")
+    )
+    found = first_difference(saved, config)
+    if found is not None:
+        key, old, new = found
+        raise ValueError(
+            f"{where}: {given} changes {key} from the saved {short(old)} to {short(new)}; "
+            "a resumed run keeps its saved config"
+        )
+    if seed != saved_seed:
+        raise ValueError(f"{where}: --config gives seed {seed}, the saved run's is {saved_seed}")
 
 
 # ------------------------------------------------------------------------------- walking

@@ -294,3 +294,21 @@ def test_any_frozen_dataclass_tree() -> None:
     assert first_difference(_Outer(), got) == ("name", "a", "b,c")
     assert first_difference(_Outer(), _Outer(inner=_Inner(on=False))) == ("inner.on", True, False)
     assert first_difference(got, got) is None
+
+
+def test_options_apply_in_order_and_a_resume_only_restates(tmp_path: Path) -> None:
+    """apply_options: the file, then each --set (the later wins), the file's seed unless one
+    was given; check_restated: overrides that restate a saved config pass, one that changes a
+    setting or the seed is one line naming it."""
+    from mkalpha_mj.config_override import apply_options, check_restated
+
+    run = _write(tmp_path, "run.json", '{"config": {"count": 5, "name": "f"}, "seed": 9}')
+    assert apply_options(_Outer(), 1, run, ["count=6"], seed_given=False) == (_Outer("f", 6), 9)
+    assert apply_options(_Outer(), 1, run, [], seed_given=True) == (_Outer("f", 5), 1)
+    assert apply_options(_Outer(), 1, None, [], seed_given=False) == (_Outer(), 1)
+    saved = _Outer("f", 5)
+    check_restated(saved, 9, run, ["name=f"], seed_given=False, where="w")
+    with pytest.raises(ValueError, match=r"^w: --config/--set changes count from the saved 5 to 6; "):
+        check_restated(saved, 9, run, ["count=6"], seed_given=False, where="w")
+    with pytest.raises(ValueError, match=r"^w: --config gives seed 9, the saved run's is 2$"):
+        check_restated(saved, 2, run, [], seed_given=False, where="w")
