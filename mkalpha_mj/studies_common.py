@@ -35,7 +35,8 @@ import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.controllers.table import reactive_table
-from mkalpha_mj.evolve.controller_run import EvolutionConfig, run_evolution
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.seeding import tagged_rng
 

@@ -43,7 +43,7 @@ from mkalpha_mj.claims import CLAIMS, paired_by
 from mkalpha_mj.comparisons import Comparison, compare, holm
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga

@@ -29,7 +29,7 @@ import pandas as pd
 
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
-from mkalpha_mj.evolve.controller_run import BUDGETS, EvolutionConfig
+from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (

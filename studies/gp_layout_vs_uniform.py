@@ -35,7 +35,7 @@ import pandas as pd
 from mkalpha_mj import rollout
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
-from mkalpha_mj.evolve.controller_run import BUDGETS
+from mkalpha_mj.evolve.controller_config import BUDGETS
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (

@@ -36,7 +36,8 @@ from mkalpha_mj import comparisons, rollout
 from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from mkalpha_mj.controllers.files import Controller
-from mkalpha_mj.evolve.controller_run import BUDGETS, EvolutionConfig, load_config
+from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
+from mkalpha_mj.evolve.controller_run import load_config
 from mkalpha_mj.studies_common import (
     ARMS,
     RunRecord,

@@ -41,7 +41,7 @@ import pandas as pd
 from mkalpha_mj import comparisons, stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import generations_to_reach
-from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,

@@ -48,7 +48,7 @@ import pandas as pd
 from mkalpha_mj import stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import minutes_below
-from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online import LifeResult, OnlineConfig, fixed_life, run_online
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,

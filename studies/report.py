@@ -330,7 +330,7 @@ def _is_ga(cfg: dict[str, Any]) -> bool:
 def real_budget(cfg: dict[str, Any]) -> str:
     """A run's budget by its real size: the preset whose evaluations, runs and steps it has, else
     ``custom (...)`` (a run whose ``budget`` field says ``quick`` but has smoke sizes is ``smoke``)."""
-    from mkalpha_mj.evolve.controller_run import BUDGETS
+    from mkalpha_mj.evolve.controller_config import BUDGETS
 
     size = {k: cfg.get(k) for k in ("evaluations", "runs", "steps")}
     named = cfg.get("budget")

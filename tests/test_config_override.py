@@ -20,7 +20,7 @@ import pytest
 from mkalpha_mj import cli
 from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
 from mkalpha_mj.evolve import codesign, controller_run, hill_climb
-from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online import OnlineConfig
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 

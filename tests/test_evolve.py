@@ -17,7 +17,8 @@ from event_log import EventLog
 from mkalpha_mj import cli
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.checkpoints import CheckpointError
-from mkalpha_mj.evolve.controller_run import EvolutionConfig, read_history, run_evolution
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_run import read_history, run_evolution
 
 CLI = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evolve"]
 

@@ -12,7 +12,8 @@ import pytest
 from mkalpha_mj.cli import main as cli
 from mkalpha_mj.controllers import neural
 from mkalpha_mj.controllers.files import load_controller
-from mkalpha_mj.evolve.controller_run import EvolutionConfig, read_history, run_evolution
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_run import read_history, run_evolution
 
 
 def _hand_net() -> np.ndarray:

@@ -17,7 +17,7 @@ import pytest
 from conftest import require
 
 from mkalpha_mj import cli, recording
-from mkalpha_mj.evolve.controller_run import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
 
 REPO = Path(__file__).resolve().parents[1]
 LOGS = REPO / "logs"

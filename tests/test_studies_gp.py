@@ -19,7 +19,8 @@ from conftest import load_study as _study
 
 from mkalpha_mj import rollout
 from mkalpha_mj.controllers.files import load_controller
-from mkalpha_mj.evolve.controller_run import EvolutionConfig, load_config
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_run import load_config
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (

@@ -107,7 +107,8 @@ def _cmd_controller(args: argparse.Namespace) -> int:
     """``evolve gp`` and ``evolve nn``."""
     from dataclasses import replace
 
-    from mkalpha_mj.evolve.controller_run import EvolutionConfig, load_config, run_evolution
+    from mkalpha_mj.evolve.controller_config import EvolutionConfig
+    from mkalpha_mj.evolve.controller_run import load_config, run_evolution
 
     out = output_dir(args.resume or args.out or f"logs/evolve_{args.kind}")
     if args.resume is not None:

@@ -66,8 +66,9 @@ from mkalpha_mj.evolve.codesign_ops import (
     table_crossover,
     table_mutation,
 )
+from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.controller_problems import ControllerProblem
-from mkalpha_mj.evolve.controller_run import BUDGETS, GENERATION, _check_field_types, write_history
+from mkalpha_mj.evolve.controller_run import write_history
 from mkalpha_mj.evolve.steady_state import (
     CheckpointError,
     Evaluation,
@@ -200,7 +201,7 @@ class CodesignConfig:
 
     @classmethod
     def preset(cls, budget: str, **overrides: Any) -> CodesignConfig:
-        """A budget preset (the GP's, :data:`~mkalpha_mj.evolve.controller_run.BUDGETS`), overridden."""
+        """A budget preset (the GP's, :data:`~mkalpha_mj.evolve.controller_config.BUDGETS`), overridden."""
         if budget not in BUDGETS:
             raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
         values: dict[str, Any] = {"budget": budget, **BUDGETS[budget]}

@@ -15,26 +15,8 @@ A run writes, under its output directory:
   exactly as an uninterrupted run would (the fitness cache is only a speed-up:
   it is rebuilt, not saved).
 
-Budgets: ``smoke`` (3 generation equivalents of tiny episodes, seconds: tests),
-``quick`` (20 generation equivalents of full episodes, minutes: ``make demo``
-and the studies) and ``paper`` (1000 generation equivalents = 50,000
-evaluations of 10 x 600 decisions, the paper's GP budget).
-
-Two labelled choices of issue 13, each ``paper`` by default (the committed
-results were made with it, and its ``config.json`` is unchanged):
-
-* ``protocol``: ``paper`` (10 fixed training episodes) or ``resampled`` (fresh
-  episodes every generation equivalent, the reported best chosen on a fixed
-  validation set; :mod:`mkalpha_mj.evolve.controller_problems`). A
-  ``resampled`` run's ``best_controller.json`` is the validation champion, its
-  provenance gives ``validation_fitness`` and ``training_fitness``, and
-  ``history.csv`` gains ``count_rescored`` and ``validation_fitness``;
-* ``search``: ``paper`` (Table 3 as it stands) or ``strong``, ours: a
-  population of 100, reseeding after 200 evaluations without a new best
-  (which fires within ``quick``'s 1000; the paper's ``reseed_after`` is the
-  whole quick budget), and no two members with the same table
-  (``unique_tables``: a child repeating a member's table is bred again;
-  ``history.csv`` gains ``count_refused_repeats``, those refused after 20 tries).
+The run's settings, its budgets and labelled choices are
+:class:`mkalpha_mj.evolve.controller_config.EvolutionConfig`'s.
 """
 
 from __future__ import annotations
@@ -44,24 +26,20 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj import __version__
-from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
-from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem, Resampling
+from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
+from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
-from mkalpha_mj.evolve.steady_state import Progress, RunResult, SteadyStateConfig, run
+from mkalpha_mj.evolve.steady_state import Progress, RunResult, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
+from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache
 from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
@@ -69,43 +47,11 @@ if TYPE_CHECKING:
     from mkalpha_mj.trace import EpisodeTrace
 
 __all__ = [
-    "BUDGETS",
-    "PROTOCOLS",
-    "SEARCHES",
-    "EvolutionConfig",
     "EvolutionResult",
     "load_config",
     "run_evolution",
 ]
 
-KINDS = ("gp", "nn")
-GENERATION = 50  # evaluations per generation equivalent (the population of Table 3)
-BUDGETS: dict[str, dict[str, int]] = {
-    "smoke": {"evaluations": 150, "runs": 2, "steps": 60, "checkpoint_every": 50},
-    "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
-    "scale": {"evaluations": 10_000, "runs": 10, "steps": 600},
-    "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
-}
-"""Evaluation budgets: ``scale`` is 200 generation equivalents (issue 13's floor for a claim), ``paper``
-Table 3's 1000."""
-PROTOCOLS = ("paper", "resampled")
-SEARCHES = ("paper", "strong")
-STRONG_POPULATION = 100
-STRONG_RESEED_AFTER = 200
-"""The ``strong`` search: population 100 and reseeding after 200 evaluations (4 GE) without a new best."""
-_ADDED_DEFAULTS: dict[str, Any] = {
-    "protocol": "paper",
-    "validation_runs": 10,
-    "validate_top": 5,
-    "search": "paper",
-    "unique_tables": False,
-    "fidelity": "wheeled",
-}
-"""Fields added after results were committed: left out of ``config.json`` at these values,
-so an earlier run's file still matches its config (and its checkpoint's fingerprint)."""
-MAX_EVALUATIONS = 10**8
-MAX_RUNS = 10_000
-MAX_STEPS = 100_000
 CONFIG_MAX_BYTES = 1 << 20
 """Largest ``config.json`` read on resume."""
 RESUME_OPTIONS = {
@@ -121,197 +67,6 @@ RESUME_OPTIONS = {
     "search": "--search",
 }
 """What defines a run, by its command-line name: a resumed run keeps its saved values."""
-
-
-@dataclass(frozen=True)
-class EvolutionConfig:
-    """Everything that defines a controller evolution run (saved whole in ``config.json``).
-
-    Attributes:
-        kind: ``gp`` or ``nn``.
-        budget: The preset it came from (``smoke``, ``quick``, ``paper`` or ``custom``).
-        layout: Sensor layout (genome string, ``uniform`` or ``angles:...``).
-        evaluations: Fitness evaluations in all (1000 generation equivalents of 50 = 50,000).
-        runs: Episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena (the maze, §4).
-        arena_seed: Which maze.
-        batch_size: Children bred per batch, evaluated in parallel (a loop setting,
-            never the worker count, so results do not depend on the machine).
-        reseed_after: Evaluations without a new best before random reseeding (§4).
-        checkpoint_every: Evaluations between checkpoints.
-        protocol: Training protocol: ``paper`` (fixed episodes) or ``resampled``.
-        validation_runs: Validation episodes (``resampled``).
-        validate_top: Members scored on validation at each GE boundary (``resampled``).
-        search: Which search settings the config came from: ``paper`` (Table 3) or
-            ``strong`` (ours; :meth:`preset` sets population, reseeding and ``unique_tables``).
-        unique_tables: Refuse a child whose table equals a member's (``strong``).
-        gp: GP settings (Table 3).
-        nn: Neural-network settings (Table 3, §5).
-        task: Episode settings (noise, primitives, fitness weights).
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-        fidelity: The physics model of the fitness episodes, ``wheeled`` (the
-            reference, the default) or ``planar`` (:mod:`mkalpha_mj.planar`).
-        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
-    """
-
-    kind: str = "gp"
-    budget: str = "quick"
-    layout: str = "101000010000010"
-    evaluations: int = 1000
-    runs: int = 10
-    steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
-    batch_size: int = 10
-    reseed_after: int = 1000
-    checkpoint_every: int = 250
-    protocol: str = "paper"
-    validation_runs: int = 10
-    validate_top: int = 5
-    search: str = "paper"
-    unique_tables: bool = False
-    gp: gp.GPConfig = field(default_factory=gp.GPConfig)
-    nn: neural.NNConfig = field(default_factory=neural.NNConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-    planar: PlanarConfig = field(default_factory=PlanarConfig)
-
-    def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ValueError(f"unknown controller kind {self.kind!r}; choose gp or nn")
-        if self.budget not in (*BUDGETS, "custom"):
-            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
-        if self.runs < 1 or self.steps < 1:
-            raise ValueError(f"runs and steps must be positive, got {self.runs} and {self.steps}")
-        if self.protocol not in PROTOCOLS:
-            raise ValueError(f"unknown protocol {self.protocol!r}; choose {' or '.join(PROTOCOLS)}")
-        if self.search not in SEARCHES:
-            raise ValueError(f"unknown search {self.search!r}; choose {' or '.join(SEARCHES)}")
-        if self.validation_runs < 1 or self.validate_top < 1:
-            raise ValueError(
-                f"validation_runs and validate_top must be positive, got {self.validation_runs} "
-                f"and {self.validate_top}"
-            )
-        if self.runs > MAX_RUNS or self.steps > MAX_STEPS or self.evaluations > MAX_EVALUATIONS:
-            raise ValueError(
-                f"runs, steps and evaluations must be at most {MAX_RUNS}, {MAX_STEPS} and "
-                f"{MAX_EVALUATIONS}, got {short(self.runs)}, {short(self.steps)} and "
-                f"{short(self.evaluations)}"
-            )
-        if self.evaluations < self.population:
-            raise ValueError(
-                f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
-            )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", replace(self.task, decisions=self.steps))
-
-    @property
-    def population(self) -> int:
-        """Population size of the chosen kind."""
-        return self.gp.population_size if self.kind == "gp" else self.nn.population
-
-    @property
-    def tournament_size(self) -> int:
-        """Tournament size of the chosen kind (5-10% of the population, Table 3)."""
-        return self.gp.tournament_size if self.kind == "gp" else self.nn.tournament_size
-
-    @classmethod
-    def preset(cls, kind: str, budget: str, search: str = "paper", **overrides: Any) -> EvolutionConfig:
-        """A budget preset, with the ``search`` settings (``paper`` or ``strong``), any field overridden."""
-        if budget not in BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
-        if search not in SEARCHES:
-            raise ValueError(f"unknown search {search!r}; choose {' or '.join(SEARCHES)}")
-        values: dict[str, Any] = {"kind": kind, "budget": budget, "search": search, **BUDGETS[budget]}
-        if search == "strong":
-            values.update(
-                reseed_after=STRONG_RESEED_AFTER,
-                unique_tables=True,
-                gp=gp.GPConfig(population_size=STRONG_POPULATION),
-                nn=neural.NNConfig(population=STRONG_POPULATION, tournament_size=STRONG_POPULATION // 10),
-            )
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
-
-    def scene(self) -> Scene:
-        """The scene every fitness episode runs in."""
-        return Scene.of(self)
-
-    def loop(self) -> SteadyStateConfig:
-        """The steady-state loop's settings."""
-        return SteadyStateConfig(
-            population_size=self.population,
-            tournament_size=self.tournament_size,
-            evaluations=self.evaluations,
-            batch_size=self.batch_size,
-            reseed_after=self.reseed_after,
-            log_every=GENERATION,
-            checkpoint_every=self.checkpoint_every,
-            unique_phenotypes=self.unique_tables,
-        )
-
-    def resampling(self, seed: int) -> Resampling | None:
-        """The ``resampled`` protocol's settings for a run of ``seed`` (``None`` for ``paper``)."""
-        if self.protocol != "resampled":
-            return None
-        return Resampling(int(seed), self.runs, GENERATION, self.validation_runs, self.validate_top)
-
-    def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data (later fields left out at their defaults)."""
-        data = asdict(self)
-        data["gp"] = self.gp.to_dict()
-        data["robot"] = self.robot.to_json()
-        if self.fidelity == "wheeled":
-            del data["planar"]  # only a planar run has planar settings
-        for name, default in _ADDED_DEFAULTS.items():
-            if data[name] == default:
-                del data[name]
-        return data
-
-
-def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
-    """Rebuild a config saved by :meth:`EvolutionConfig.to_json`."""
-    try:
-        values = dict(data)
-        values["gp"] = gp.GPConfig.from_dict(values["gp"])
-        values["nn"] = neural.NNConfig(**values["nn"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
-        if "planar" in values:
-            values["planar"] = PlanarConfig(**values["planar"])
-        config = EvolutionConfig(**values)
-        _check_field_types(config, EvolutionConfig(), "config")
-        return config
-    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
-        raise ValueError(f"config.json is not an evolution config ({short(str(exc), 120)})") from None
-
-
-def _check_field_types(value: Any, default: Any, where: str) -> None:
-    """Every scalar field of a saved config has its default's type (an int where an int goes:
-    a config read from a file is checked as strictly as one built from options)."""
-    for f in fields(value):
-        got, want = getattr(value, f.name), getattr(default, f.name)
-        name = f"{where}.{f.name}"
-        if is_dataclass(want):
-            _check_field_types(got, want, name)
-        elif isinstance(want, bool):
-            ok = isinstance(got, bool)
-        elif isinstance(want, int):
-            ok = isinstance(got, int) and not isinstance(got, bool)
-        elif isinstance(want, float):
-            ok = isinstance(got, (int, float)) and not isinstance(got, bool) and got == got  # not NaN
-        elif isinstance(want, str):
-            ok = isinstance(got, str)
-        else:
-            continue
-        if not is_dataclass(want) and not ok:
-            raise ValueError(f"{name} = {short(got)} is not of type {type(want).__name__}")
 
 
 def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:

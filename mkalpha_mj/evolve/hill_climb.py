@@ -73,7 +73,7 @@ CLIMB_BUDGETS: dict[str, dict[str, int]] = {
     "scale": {"evaluations": 10_000, "runs": 10, "steps": 600},
     "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
 }
-"""The evolution budgets (:data:`mkalpha_mj.evolve.controller_run.BUDGETS`), so a climb and a GP
+"""The evolution budgets (:data:`mkalpha_mj.evolve.controller_config.BUDGETS`), so a climb and a GP
 run of the same budget spend the same evaluations on the same episodes."""
 CLIMB_CHECKPOINT_FORMAT = "mkalpha-climb-checkpoint/1"
 
