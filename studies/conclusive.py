@@ -43,8 +43,9 @@ from mkalpha_mj.claims import CLAIMS, paired_by
 from mkalpha_mj.comparisons import Comparison, compare, holm
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evolve.climb_config import ClimbConfig
+from mkalpha_mj.evolve.climb_run import run_climb
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.evolve.hill_climb import ClimbConfig, run_climb
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout

@@ -19,7 +19,7 @@ import pytest
 
 from mkalpha_mj import cli
 from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
-from mkalpha_mj.evolve import codesign, controller_run, hill_climb
+from mkalpha_mj.evolve import climb_config, climb_run, codesign, controller_run
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online import OnlineConfig
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
@@ -114,7 +114,7 @@ def _config_class(meta: dict) -> type:
     if meta.get("kind") == "codesign":
         return codesign.CodesignConfig
     if "starts" in meta:
-        return hill_climb.ClimbConfig
+        return climb_config.ClimbConfig
     if "life_seed" in meta:
         return OnlineConfig
     if "derived" in meta:
@@ -137,8 +137,8 @@ def test_every_committed_config_json_reads_back_equal() -> None:
         assert json.loads(json.dumps(config.to_json())) == meta["config"], path
         if cls is EvolutionConfig:
             assert config == controller_run.load_config(path.parent)[0], path
-        elif cls is hill_climb.ClimbConfig:
-            assert config == hill_climb.load_climb(path.parent)[0], path
+        elif cls is climb_config.ClimbConfig:
+            assert config == climb_run.load_climb(path.parent)[0], path
         elif cls is SensorGAConfig:
             assert config == SensorGAConfig.from_json(meta["config"]), path
 

@@ -12,7 +12,8 @@ import pytest
 from mkalpha_mj.cli import main
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table
-from mkalpha_mj.evolve.hill_climb import ClimbConfig, hill_climb, neighbours
+from mkalpha_mj.evolve.climb_config import ClimbConfig
+from mkalpha_mj.evolve.hill_climb import hill_climb, neighbours
 from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.seeding import episode_seeds
 
@@ -191,7 +192,7 @@ def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
 def test_a_directory_of_bests_gives_every_best_of_the_layout() -> None:
     """--start DIR climbs from every best_controller.json under DIR made for the climb's layout,
     sorted by path, after the hand rule; a directory with none for the layout is an error."""
-    from mkalpha_mj.evolve.hill_climb import start_tables
+    from mkalpha_mj.evolve.climb_run import start_tables
 
     runs = COMMITTED.parents[2]  # .../runs/quick: three layouts, five seeds each
     starts = start_tables("101000010000010", [runs])

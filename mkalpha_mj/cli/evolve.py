@@ -150,7 +150,8 @@ def _cmd_controller(args: argparse.Namespace) -> int:
 
 
 def _cmd_climb(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.hill_climb import ClimbConfig, load_climb, run_climb
+    from mkalpha_mj.evolve.climb_config import ClimbConfig
+    from mkalpha_mj.evolve.climb_run import load_climb, run_climb
 
     out = output_dir(args.resume or args.out or "logs/evolve_climb")
     config = ClimbConfig.preset(

@@ -36,111 +36,28 @@ uninterrupted one.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.checkpoints import CheckpointError, fingerprint_digest
-from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.rollout import Evaluator, Scene
-from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
+from mkalpha_mj.rollout import Evaluator
+from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import check_seed, split_streams
 
 __all__ = [
     "Climb",
-    "ClimbConfig",
     "ClimbResult",
     "hill_climb",
-    "load_climb",
     "neighbours",
-    "run_climb",
-    "start_tables",
 ]
 
-CLIMB_BUDGETS: dict[str, dict[str, int]] = {
-    "smoke": {"evaluations": 150, "runs": 2, "steps": 60},
-    "quick": {"evaluations": 1000, "runs": 10, "steps": 600},
-    "scale": {"evaluations": 10_000, "runs": 10, "steps": 600},
-    "paper": {"evaluations": 50_000, "runs": 10, "steps": 600},
-}
-"""The evolution budgets (:data:`mkalpha_mj.evolve.controller_config.BUDGETS`), so a climb and a GP
-run of the same budget spend the same evaluations on the same episodes."""
 CLIMB_CHECKPOINT_FORMAT = "mkalpha-climb-checkpoint/1"
-
-
-@dataclass(frozen=True)
-class ClimbConfig:
-    """Everything that defines a hill-climbing run (saved whole in ``config.json``).
-
-    Attributes:
-        budget: The preset it came from (``smoke``, ``quick``, ``paper`` or ``custom``).
-        layout: Sensor layout (genome string, ``uniform`` or ``angles:...``).
-        evaluations: Tables scored in all (starts included).
-        runs: Training episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena.
-        arena_seed: Which maze.
-        batch_size: Neighbours scored per batch (see the module docstring).
-        random_starts: Restart from random tables once the given starts are climbed.
-        checkpoint_every: Evaluations between checkpoints (results do not depend on it).
-        task: Episode settings.
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-    """
-
-    budget: str = "quick"
-    layout: str = "101000010000010"
-    evaluations: int = 1000
-    runs: int = 10
-    steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
-    batch_size: int = 10
-    random_starts: bool = True
-    checkpoint_every: int = 250
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-
-    def __post_init__(self) -> None:
-        if self.budget not in (*CLIMB_BUDGETS, "custom"):
-            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
-        if min(self.evaluations, self.runs, self.steps, self.batch_size, self.checkpoint_every) < 1:
-            raise ValueError(
-                "evaluations, runs, steps, batch_size and checkpoint_every must be positive, got "
-                f"{self.evaluations}, {self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}"
-            )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", TaskConfig(**{**asdict(self.task), "decisions": self.steps}))
-
-    @classmethod
-    def preset(cls, budget: str, **overrides: Any) -> ClimbConfig:
-        """A budget preset with any field overridden."""
-        if budget not in CLIMB_BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
-        values: dict[str, Any] = {"budget": budget, **CLIMB_BUDGETS[budget]}
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
-
-    def scene(self) -> Scene:
-        """The scene every training episode runs in."""
-        return Scene.of(self)
-
-    def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
-        return {**asdict(self), "robot": self.robot.to_json()}
 
 
 @dataclass(frozen=True)
@@ -504,183 +421,3 @@ def hill_climb(
 
 def _changed(table: tuple[int, ...], entry: int, command: int) -> tuple[int, ...]:
     return (*table[:entry], command, *table[entry + 1 :])
-
-
-CLIMB_COLUMNS = (
-    "climb",
-    "start",
-    "start_fitness",
-    "fitness",
-    "moves",
-    "evaluations",
-    "local_optimum",
-    "start_table",
-    "table",
-)
-
-
-def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[tuple[str, tuple[int, ...]]]]:
-    """The config, seed and starts of an existing climb directory (for ``--resume``)."""
-
-    path = Path(out_dir) / "config.json"
-    if not path.is_file():
-        raise CheckpointError(f"no climb to resume in {out_dir} (config.json is missing)")
-    try:
-        data = read_json_file(path, 1 << 20, "climb config")
-        values = dict(data["config"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
-        starts = [(str(label), tuple(int(c) for c in table)) for label, table in data["starts"]]
-        return ClimbConfig(**values), int(data["seed"]), starts
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise CheckpointError(f"{path} is corrupt or not a climb's: {short(str(exc), 120)}") from None
-
-
-def start_tables(
-    layout: str, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
-) -> list[tuple[str, tuple[int, ...]]]:
-    """The starts of a climb: the hand-written rule, then each controller file in order.
-
-    A directory stands for every ``best_controller.json`` under it (sorted by path)
-    made for ``layout``; a file made for another layout is an error.
-    """
-    from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.controllers.table import reactive_table
-
-    lay = parse_layout(layout)
-    starts: list[tuple[str, tuple[int, ...]]] = []
-    if hand:
-        starts.append(("hand_reactive", reactive_table(lay.angles_deg)))
-    for f in start_files:
-        path = Path(f)
-        if path.is_dir():
-            files = sorted(path.rglob("best_controller.json"))
-            mine = [
-                (str(c), ctl.table)
-                for c, ctl in ((c, load_controller(c)) for c in files)
-                if ctl.layout.spec == lay.spec
-            ]
-            if not mine:
-                raise ValueError(f"no best_controller.json for layout {lay.spec} under {path}")
-            starts.extend(mine)
-            continue
-        controller = load_controller(path)
-        if controller.layout.spec != lay.spec:
-            raise ValueError(f"{path} is for layout {controller.layout.spec}, the climb's is {lay.spec}")
-        starts.append((str(path), controller.table))
-    return starts
-
-
-def run_climb(
-    config: ClimbConfig,
-    seed: int,
-    out_dir: str | os.PathLike[str],
-    *,
-    start_files: Sequence[str | os.PathLike[str]] = (),
-    hand: bool = True,
-    resume: bool = False,
-    backend: str = "process",
-    workers: int | None = None,
-    address: str | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> ClimbResult:
-    """``mkalpha evolve climb``: climb from the hand rule, controller files and random tables.
-
-    Writes ``config.json`` (config, seed, the start tables), ``history.csv``
-    (evaluations, best_fitness at every new best), ``climbs.csv`` (one row per
-    climb), ``best_controller.json`` (kind ``table``; provenance with
-    ``fitness``, ``local_optimum`` and ``evaluations``) and
-    ``checkpoint/checkpoint.json`` every ``config.checkpoint_every`` evaluations;
-    ``resume=True`` continues it and ends exactly as an uninterrupted climb.
-
-    Args:
-        config: The run's settings (ignored on resume: the saved one is used).
-        seed: Root seed: training episodes ``episode_seeds(seed, "fitness", 0, runs)``
-            (those of a GP run of the same seed), scan orders and random starts.
-        out_dir: Run directory.
-        start_files: Controller files or directories (see :func:`start_tables`).
-        hand: Climb from the hand-written reactive rule first.
-        resume: Continue the checkpoint in ``out_dir`` (config, seed and starts from its
-            ``config.json``).
-        backend: Evaluation backend; results do not depend on it.
-        workers: Worker count for the backend.
-        address: Ray cluster address (``ray`` backend).
-        progress: Called with a one-line status after each batch.
-    """
-    from mkalpha_mj import __version__
-    from mkalpha_mj.controllers.files import Controller, save_controller
-    from mkalpha_mj.controllers.table import table_text
-    from mkalpha_mj.rollout import FitnessCache
-    from mkalpha_mj.seeding import episode_seeds
-
-    out = Path(out_dir)
-    if resume:
-        config, seed, starts = load_climb(out)
-    else:
-        if (out / "config.json").exists():
-            raise CheckpointError(
-                f"{out} already holds a run; use --resume to continue it or choose another --out"
-            )
-        starts = start_tables(config.layout, start_files, hand)
-        out.mkdir(parents=True, exist_ok=True)
-        meta = {
-            "config": config.to_json(),
-            "seed": int(seed),
-            "starts": [[label, list(table)] for label, table in starts],
-            "version": __version__,
-        }
-        atomic_write_text(out / "config.json", json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
-    scene = config.scene()
-    layout = scene.sensor_layout
-
-    def report(done: int, best: float) -> None:
-        if progress is not None:
-            progress(f"evolve climb: {done}/{config.evaluations} evaluations, best {best:.2f}")
-
-    seeds = episode_seeds(seed, "fitness", 0, config.runs)
-    run_settings = {k: v for k, v in config.to_json().items() if k != "checkpoint_every"}
-    cache = FitnessCache()
-    with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
-        result = hill_climb(
-            ev,
-            seeds,
-            starts,
-            config.evaluations,
-            seed,
-            batch_size=config.batch_size,
-            random_starts=config.random_starts,
-            progress_fn=report,
-            checkpoint_dir=out / "checkpoint",
-            checkpoint_every=config.checkpoint_every,
-            resume=resume,
-            fingerprint=run_settings,
-        )
-        cache.close()
-    lines = ["evaluations,best_fitness"] + [
-        f"{r['evaluations']},{r['best_fitness']!r}" for r in result.history
-    ]
-    atomic_write_text(out / "history.csv", "\n".join(lines) + "\n")
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CLIMB_COLUMNS)
-    for k, c in enumerate(result.climbs):
-        fits = (repr(c.start_fitness), repr(c.fitness))
-        tables = (table_text(c.start_table), table_text(c.table))
-        writer.writerow((k, c.start, *fits, c.moves, c.evaluations, c.local_optimum, *tables))
-    atomic_write_text(out / "climbs.csv", buf.getvalue())
-    provenance = {
-        "seed": int(seed),
-        "budget": config.budget,
-        "kind": "climb",
-        "evaluations": result.evaluations,
-        "fitness": result.fitness,
-        "local_optimum": result.local_optimum,
-        "arena": config.arena,
-        "arena_seed": config.arena_seed,
-        "runs": config.runs,
-        "steps": config.steps,
-        "scene": scene.key,
-    }
-    save_controller(Controller.from_table(result.table, layout, provenance), out / "best_controller.json")
-    return result
