@@ -4,7 +4,7 @@ The paper tested its offline GP's best on the robot in the complex arena for 60
 minutes, counted collisions per minute, and set them beside Nordin and
 Banzhaf's on-line curve (their Fig. 7). Here both live in the same MuJoCo
 ``complex`` arena (140 x 180 cm), per seed from the same start pose with the
-same noise draws (:func:`mkalpha_mj.evolve.online.life_seed`):
+same noise draws (:func:`mkalpha_mj.evolve.online_life.life_seed`):
 
 * ``offline``: the best GP controller of ``mkalpha evolve gp`` (by default
   the paper layout's runs of ``studies/conclusive.py``: budget ``scale``, 200
@@ -49,7 +49,9 @@ from mkalpha_mj import stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import minutes_below
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.evolve.online import LifeResult, OnlineConfig, fixed_life, run_online
+from mkalpha_mj.evolve.online import run_online
+from mkalpha_mj.evolve.online_config import OnlineConfig
+from mkalpha_mj.evolve.online_life import LifeResult, fixed_life
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,
     HelpFormatter,

@@ -21,7 +21,7 @@ from mkalpha_mj import cli
 from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
 from mkalpha_mj.evolve import climb_config, climb_run, codesign, controller_run
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.evolve.online import OnlineConfig
+from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -12,14 +12,9 @@ from event_log import EventLog
 
 from mkalpha_mj.cli import main as cli
 from mkalpha_mj.controllers.files import load_controller
-from mkalpha_mj.evolve.online import (
-    MINUTE_COLUMNS,
-    OnlineConfig,
-    OnlineResult,
-    fixed_life,
-    life_seed,
-    run_online,
-)
+from mkalpha_mj.evolve.online import OnlineResult, run_online
+from mkalpha_mj.evolve.online_config import OnlineConfig
+from mkalpha_mj.evolve.online_life import MINUTE_COLUMNS, fixed_life, life_seed
 from mkalpha_mj.rollout import Scene, Simulator
 
 CFG = OnlineConfig(minutes=1)

@@ -128,7 +128,8 @@ def add_online(sub: Any) -> None:
 
 
 def _cmd_online(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.online import OnlineConfig, run_online
+    from mkalpha_mj.evolve.online import run_online
+    from mkalpha_mj.evolve.online_config import OnlineConfig
 
     config = OnlineConfig(
         minutes=args.minutes,

@@ -3,7 +3,7 @@
 The baseline the paper compares its offline GP with: a GP population that
 lives on the robot and evolves while the robot drives. Only part of the
 original method is confirmed (``NOTES.md``), so every number below is an
-:class:`OnlineConfig` field with a stated default.
+:class:`~mkalpha_mj.evolve.online_config.OnlineConfig` field with a stated default.
 
 * **One life.** The whole run is a single dm-control explore episode
   (:func:`mkalpha_mj.tasks.load`) of ``minutes`` simulated minutes in the
@@ -38,7 +38,8 @@ original method is confirmed (``NOTES.md``), so every number below is an
   mean slice fitness over its life, among those scored at least
   ``best_min_evaluations`` times (ties: more slices, then the older). It is
   what a robot running this method would keep; its 60-minute life as a fixed
-  controller is measured by :func:`fixed_life`.
+  controller is measured by
+  :func:`mkalpha_mj.evolve.online_life.fixed_life`.
 
 Collisions are counted as offline (onsets of bumper contact,
 :class:`mkalpha_mj.episode.CollisionTracker`) and logged per simulated
@@ -53,181 +54,31 @@ import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from mkalpha_mj import __version__
-from mkalpha_mj.arenas import ARENA_NAMES, ArenaConfig
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.episode import CollisionTracker, EpisodeMetrics, TaskConfig, cell_of
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
-from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.evolve.online_config import OnlineConfig
+from mkalpha_mj.evolve.online_life import LifeResult, _Life, life_seed
+from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
-from mkalpha_mj.seeding import episode_seed, split_streams
+from mkalpha_mj.seeding import split_streams
 
 if TYPE_CHECKING:
     from mkalpha_mj.trace import EpisodeTrace
 
 __all__ = [
-    "MINUTE_COLUMNS",
-    "LifeResult",
     "Member",
-    "OnlineConfig",
     "OnlineResult",
     "best_episode",
-    "fixed_life",
-    "life_seed",
     "run_online",
 ]
-
-MINUTE_COLUMNS = (
-    "minute",
-    "collisions",
-    "contact_decisions",
-    "forward_share",
-    "sensor_triggers",
-    "mean_decision_fitness",
-    "area_cells",
-    "distance_m",
-)
-"""Columns of ``collisions_per_minute.csv`` shared by on-line and fixed lives: the
-minute (1-based), collision onsets in it, decisions with the bumper touching,
-share of forward commands, triggered sensors per decision, mean pleasure minus
-pain per decision, distinct area cells covered since the start of the life, and
-the path length of the robot's centre in that minute."""
-
-
-@dataclass(frozen=True)
-class OnlineConfig:
-    """Settings of the on-line evolution (saved whole in ``config.json``).
-
-    Attributes:
-        minutes: Simulated minutes of the life (60, §7).
-        arena: Arena of the life (``complex``, §6).
-        arena_seed: Arena seed.
-        layout: Sensor layout (the paper's GA genome).
-        population: GP individuals on the robot (Nordin and Banzhaf: about 30;
-            the issue allows 30 to 50).
-        tournament_size: Individuals per tournament (4, Nordin and Banzhaf); the
-            better half breeds, its children replace the worse half.
-        slice_decisions: Decisions each contestant drives (assumed 5, about a
-            second: "a few decisions").
-        forward_pleasure: Fitness per forward command (1: one 2 cm step, the
-            same unit as an offline area cell).
-        backward_pleasure: Fitness per backward command (0: the paper's robot
-            "finds pleasure in moving forward", §3).
-        sensor_pain: Fitness lost per triggered sensor per decision (assumed 0.5).
-        contact_pain: Fitness lost per decision with the bumper touching
-            (assumed 2: pushing into a wall, where the IR sensors see nothing
-            below 2 cm, costs more than the forward command earns, so it is
-            worse than turning away).
-        collision_pain: Fitness lost per collision onset (10, the offline
-            ``TaskConfig.collision_penalty``).
-        best_min_evaluations: Slices an individual needs before it can be the
-            final best (assumed 3).
-        gp: GP settings (Table 3; ``population_size`` is set to ``population``).
-        task: Episode settings (noise, primitives, decision period; ``decisions``
-            is set to ``minutes`` times the decisions per minute).
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-    """
-
-    minutes: int = 60
-    arena: str = "complex"
-    arena_seed: int = 0
-    layout: str = PAPER_GENOME
-    population: int = 30
-    tournament_size: int = 4
-    slice_decisions: int = 5
-    forward_pleasure: float = 1.0
-    backward_pleasure: float = 0.0
-    sensor_pain: float = 0.5
-    contact_pain: float = 2.0
-    collision_pain: float = 10.0
-    best_min_evaluations: int = 3
-    gp: gp.GPConfig = field(default_factory=gp.GPConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-
-    def __post_init__(self) -> None:
-        for name in ("minutes", "population", "tournament_size", "slice_decisions", "best_min_evaluations"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ValueError(f"{name} must be an integer, got {value!r}")
-        if self.minutes < 1:
-            raise ValueError(f"minutes must be at least 1, got {self.minutes}")
-        if self.arena not in ARENA_NAMES:
-            raise ValueError(f"unknown arena {self.arena!r}; choose one of {', '.join(ARENA_NAMES)}")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
-        if self.tournament_size < 2 or self.tournament_size % 2:
-            raise ValueError(
-                f"tournament_size must be an even number >= 2 (half breed, half are replaced), "
-                f"got {self.tournament_size}"
-            )
-        if self.population < self.tournament_size:
-            raise ValueError(
-                f"population {self.population} is smaller than a tournament of {self.tournament_size}"
-            )
-        if self.slice_decisions < 1:
-            raise ValueError(f"slice_decisions must be at least 1, got {self.slice_decisions}")
-        if self.best_min_evaluations < 1:
-            raise ValueError(f"best_min_evaluations must be at least 1, got {self.best_min_evaluations}")
-        for name in (
-            "forward_pleasure",
-            "backward_pleasure",
-            "sensor_pain",
-            "contact_pain",
-            "collision_pain",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
-        per_minute = 60.0 / self.task.decision_period_s
-        if abs(per_minute - round(per_minute)) > 1e-9:
-            raise ValueError(
-                f"decision_period_s={self.task.decision_period_s} does not divide a minute "
-                "into whole decisions"
-            )
-        if self.gp.population_size != self.population:
-            object.__setattr__(self, "gp", replace(self.gp, population_size=self.population))
-        decisions = self.minutes * round(per_minute)
-        if self.task.decisions != decisions:
-            object.__setattr__(self, "task", replace(self.task, decisions=decisions))
-
-    @property
-    def decisions_per_minute(self) -> int:
-        """Decisions in one simulated minute (``60 / decision_period_s``)."""
-        return round(60.0 / self.task.decision_period_s)
-
-    @property
-    def decisions(self) -> int:
-        """Decisions in the whole life."""
-        return self.task.decisions
-
-    def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
-        data = asdict(self)
-        data["gp"] = self.gp.to_dict()
-        return data
-
-
-def life_seed(seed: int) -> int:
-    """The episode seed of the life of root seed ``seed`` (start pose, loose objects, noise).
-
-    The dm-control task is made with ``episode_seed(seed, "online", 0)`` and its
-    first (only) episode then has ``episode_seed(that, "task", 0)``; a fixed
-    controller's life with the same root seed starts from the same pose with
-    the same noise draws.
-    """
-    return episode_seed(episode_seed(seed, "online", 0), "task", 0)
 
 
 @dataclass
@@ -265,28 +116,6 @@ class Member:
 
 
 @dataclass
-class LifeResult:
-    """A life's per-minute log and the dm-control task's own metrics of it.
-
-    Attributes:
-        minutes: One row per simulated minute, :data:`MINUTE_COLUMNS` first.
-        metrics: The explore task's metrics of the whole life (trajectory,
-            commands, percepts, collision onsets).
-        resets: Environment resets during the life (1: the start).
-        failed: Whether the physics blew up before the end.
-        wall_s: Wall-clock seconds.
-        sim_time_s: The physics clock at the end (a reset would have restarted it).
-    """
-
-    minutes: pd.DataFrame
-    metrics: EpisodeMetrics
-    resets: int
-    failed: bool
-    wall_s: float
-    sim_time_s: float
-
-
-@dataclass
 class OnlineResult(LifeResult):
     """The outcome of :func:`run_online`.
 
@@ -305,126 +134,6 @@ class OnlineResult(LifeResult):
     tournaments: int = 0
     children: int = 0
     controller: Controller | None = None
-
-
-class _Life:
-    """The robot's one dm-control episode, stepped a decision at a time, with per-minute tallies."""
-
-    def __init__(self, config: OnlineConfig, seed: int) -> None:
-        from mkalpha_mj import tasks
-
-        self.config = config
-        self.env = tasks.explore(
-            layout=config.layout,
-            arena=config.arena,
-            seed=episode_seed(seed, "online", 0),
-            arena_seed=config.arena_seed,
-            task_config=config.task,
-            robot_config=config.robot,
-            arena_config=config.arena_config,
-        )
-        self.env.reset()
-        self.task = self.env.task
-        self.physics = self.env.physics
-        self.tracker = CollisionTracker()
-        self.t = 0
-        self.failed = False
-        m = config.minutes
-        self.collisions = np.zeros(m, dtype=np.int64)
-        self.contact = np.zeros(m, dtype=np.int64)
-        self.forward = np.zeros(m, dtype=np.int64)
-        self.triggers = np.zeros(m, dtype=np.int64)
-        self.fitness = np.zeros(m)
-        self._bits = [bin(p).count("1") for p in range(1 << parse_layout(config.layout).n_sensors)]
-        c = config
-        self._pleasure = (c.forward_pleasure, 0.0, 0.0, c.backward_pleasure)
-
-    @property
-    def done(self) -> bool:
-        return self.failed or self.t >= self.config.decisions
-
-    def step(self, table: Sequence[int]) -> float:
-        """One decision under ``table``; returns its pleasure minus pain."""
-        from dm_control.rl.control import PhysicsError
-
-        c = self.config
-        p = self.task.percept
-        command = int(table[p])
-        try:
-            self.env.step(command)
-        except PhysicsError:
-            self.failed = True
-            return 0.0
-        found, dist = self.physics.bumper_contact()
-        onset = self.tracker.update(found, dist)
-        touching = self.tracker.in_contact
-        k = self.t // c.decisions_per_minute
-        f = (
-            self._pleasure[command]
-            - c.sensor_pain * self._bits[p]
-            - (c.contact_pain if touching else 0.0)
-            - (c.collision_pain if onset else 0.0)
-        )
-        self.collisions[k] += onset
-        self.contact[k] += touching
-        self.forward[k] += command == 0
-        self.triggers[k] += self._bits[p]
-        self.fitness[k] += f
-        self.t += 1
-        return f
-
-    def finish(self, wall_s: float) -> LifeResult:
-        """The per-minute table, checked against the task's own collision count."""
-        metrics = self.task.metrics()
-        if metrics.collisions != int(self.collisions.sum()) and not self.failed:
-            raise RuntimeError(
-                f"collision tally {int(self.collisions.sum())} differs from the task's {metrics.collisions}"
-            )
-        per = self.config.decisions_per_minute
-        n_min = -(-self.t // per)
-        xy = metrics.trajectory[:, :2]
-        cells: set[tuple[int, int]] = set()
-        area, dist = [], []
-        for k in range(n_min):
-            lo, hi = k * per, min((k + 1) * per, self.t)
-            for x, y in xy[lo + 1 : hi + 1]:
-                cells.add(cell_of(float(x), float(y), self.config.task.cell_m))
-            area.append(len(cells))
-            dist.append(float(np.linalg.norm(np.diff(xy[lo : hi + 1], axis=0), axis=1).sum()))
-        counts = np.array([min(per, self.t - k * per) for k in range(n_min)], dtype=float)
-        frame = pd.DataFrame(
-            {
-                "minute": np.arange(1, n_min + 1),
-                "collisions": self.collisions[:n_min],
-                "contact_decisions": self.contact[:n_min],
-                "forward_share": self.forward[:n_min] / counts,
-                "sensor_triggers": self.triggers[:n_min] / counts,
-                "mean_decision_fitness": self.fitness[:n_min] / counts,
-                "area_cells": area,
-                "distance_m": dist,
-            }
-        )
-        return LifeResult(
-            frame, metrics, self.task.episode + 1, self.failed, wall_s, float(self.physics.data.time)
-        )
-
-
-def fixed_life(table: Sequence[int], config: OnlineConfig | None = None, seed: int = 0) -> LifeResult:
-    """The life of one fixed controller: the same episode as :func:`run_online` with ``seed``,
-    driven throughout by ``table`` (no evolution), logged the same way.
-
-    Args:
-        table: The controller's percept table.
-        config: Arena, minutes, pleasure and pain settings (the population ones are unused).
-        seed: Root seed; the same as an on-line run's gives the same start and noise.
-    """
-    cfg = config or OnlineConfig()
-    lut = validate_table(table, parse_layout(cfg.layout).n_sensors)
-    start = time.perf_counter()
-    life = _Life(cfg, seed)
-    while not life.done:
-        life.step(lut)
-    return life.finish(time.perf_counter() - start)
 
 
 def _choose_best(population: Sequence[Member], min_evaluations: int) -> Member | None:
@@ -446,7 +155,7 @@ def run_online(
     """Live one on-line evolution and (with ``out_dir``) write its files.
 
     Files: ``config.json`` (config, seed, life seed), ``collisions_per_minute.csv``
-    (:data:`MINUTE_COLUMNS` plus ``slices`` and ``tournaments``, cumulative),
+    (:data:`~mkalpha_mj.evolve.online_life.MINUTE_COLUMNS` plus ``slices`` and ``tournaments``, cumulative),
     ``best_controller.json`` (kind ``gp``), ``population.json`` (the final
     population, best first) and ``result.json`` (totals and wall-clock time).
 
