@@ -95,7 +95,8 @@ import pandas as pd
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
 from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.evolve.codesign import CodesignConfig, run_codesign
+from mkalpha_mj.evolve.codesign import run_codesign
+from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.hill_climb import hill_climb

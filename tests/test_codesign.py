@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from mkalpha_mj import cli
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import load_controller
-from mkalpha_mj.evolve.codesign import CodesignConfig, CodesignProblem, run_codesign
+from mkalpha_mj.evolve.codesign import run_codesign
+from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.codesign_ops import (
     Design,
     heirs,
@@ -27,6 +28,7 @@ from mkalpha_mj.evolve.codesign_ops import (
     repair_table,
     repair_tree,
 )
+from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import read_history
 from mkalpha_mj.rollout import Evaluator
 

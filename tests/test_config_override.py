@@ -19,7 +19,7 @@ import pytest
 
 from mkalpha_mj import cli
 from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
-from mkalpha_mj.evolve import climb_config, climb_run, codesign, controller_run
+from mkalpha_mj.evolve import climb_config, climb_run, codesign, codesign_config, controller_run
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
@@ -112,7 +112,7 @@ def test_online_and_codesign_take_sets(tmp_path: Path) -> None:
 
 def _config_class(meta: dict) -> type:
     if meta.get("kind") == "codesign":
-        return codesign.CodesignConfig
+        return codesign_config.CodesignConfig
     if "starts" in meta:
         return climb_config.ClimbConfig
     if "life_seed" in meta:

@@ -192,13 +192,8 @@ def _cmd_climb(args: argparse.Namespace) -> int:
 
 
 def _cmd_codesign(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.codesign import (
-        CodesignConfig,
-        check_resume_options,
-        load_codesign,
-        parse_sensors,
-        run_codesign,
-    )
+    from mkalpha_mj.evolve.codesign import check_resume_options, load_codesign, run_codesign
+    from mkalpha_mj.evolve.codesign_config import CodesignConfig, parse_sensors
 
     out = output_dir(args.resume or args.out or "logs/evolve_codesign")
     options = given(args)

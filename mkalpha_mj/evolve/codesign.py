@@ -41,61 +41,31 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from mkalpha_mj import __version__
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.controllers.table import N_COMMANDS
-from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.evolve.codesign_ops import (
-    Design,
-    add_sensor,
-    genome_of,
-    layout_crossover,
-    move_sensor,
-    random_slots,
-    remove_sensor,
-    repair,
-    table_crossover,
-    table_mutation,
-)
-from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
-from mkalpha_mj.evolve.controller_problems import ControllerProblem
+from mkalpha_mj.evolve.codesign_config import CodesignConfig, config_from_json, parse_sensors
+from mkalpha_mj.evolve.codesign_ops import Design, genome_of
+from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import write_history
-from mkalpha_mj.evolve.steady_state import (
-    CheckpointError,
-    Evaluation,
-    Progress,
-    SteadyStateConfig,
-    run,
-)
-from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
+from mkalpha_mj.evolve.steady_state import CheckpointError, Progress, run
 from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache, Scene
+from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache
 from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [
-    "CONTROLLERS",
-    "CodesignConfig",
-    "CodesignProblem",
     "CodesignResult",
     "check_resume_options",
     "load_codesign",
     "run_codesign",
 ]
 
-CONTROLLERS = ("table", "gp")
-FIDELITIES = ("wheeled", "planar")
 CODESIGN_COLUMNS = ("best_layout",)
 """The column ``history.csv`` adds to the GP's: the best design's layout genome."""
 RESUME_OPTIONS = {
@@ -108,183 +78,6 @@ RESUME_OPTIONS = {
     "sensors": "--sensors",
 }
 """What defines a run, by its command-line name: a resumed run keeps its saved values."""
-
-
-@dataclass(frozen=True)
-class CodesignConfig:
-    """Everything that defines a co-evolution run (saved whole in ``config.json``).
-
-    Attributes:
-        budget: The preset it came from (``smoke``, ``quick``, ``scale``, ``paper`` or ``custom``).
-        controller: ``table`` (2^N commands) or ``gp`` (an equation tree, §4).
-        min_sensors: Fewest sensors of a layout (4: the robot's).
-        max_sensors: Most sensors of a layout (4; at most 4, the scene's limit).
-        evaluations: Fitness evaluations in all, as the GP counts them.
-        runs: Training episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena (the maze, §4).
-        arena_seed: Which maze.
-        batch_size: Children bred per batch (a loop setting, never the worker count).
-        reseed_after: Evaluations without a new best before reseeding (the GP's).
-        checkpoint_every: Evaluations between checkpoints (results do not depend on it).
-        layout_crossover_prob: Chance of layout crossover when the parents' layouts differ
-            (our choice: 0.5, so that controllers mostly cross within a layout).
-        layout_mutation_prob: Chance of one layout mutation per child (our choice: 0.2,
-            about the share of the GA's 0.9 per 15-gene genome per 4 genes changed).
-        crossover_prob: Table crossover probability (Table 3: 0.95).
-        table_mutation_prob: Chance of one one-entry change per table child (our choice: 0.5;
-            a table has no other source of new commands).
-        gp: GP settings (Table 3): population, tournament, tree variation.
-        task: Episode settings.
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-        fidelity: ``wheeled`` (the reference) or ``planar``.
-        planar: The planar fidelity's settings.
-    """
-
-    budget: str = "quick"
-    controller: str = "table"
-    min_sensors: int = ROBOT_SENSORS
-    max_sensors: int = ROBOT_SENSORS
-    evaluations: int = 1000
-    runs: int = 10
-    steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
-    batch_size: int = 10
-    reseed_after: int = 1000
-    checkpoint_every: int = 250
-    layout_crossover_prob: float = 0.5
-    layout_mutation_prob: float = 0.2
-    crossover_prob: float = 0.95
-    table_mutation_prob: float = 0.5
-    gp: gp.GPConfig = field(default_factory=gp.GPConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-    planar: PlanarConfig = field(default_factory=PlanarConfig)
-
-    def __post_init__(self) -> None:
-        if self.budget not in (*BUDGETS, "custom"):
-            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
-        if self.controller not in CONTROLLERS:
-            raise ValueError(f"unknown controller {self.controller!r}; choose {' or '.join(CONTROLLERS)}")
-        if self.fidelity not in FIDELITIES:
-            raise ValueError(f"unknown fidelity {self.fidelity!r}; choose {' or '.join(FIDELITIES)}")
-        if not 1 <= self.min_sensors <= self.max_sensors <= ROBOT_SENSORS:
-            raise ValueError(
-                f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
-                f"1..{ROBOT_SENSORS}"
-            )
-        if min(self.runs, self.steps, self.batch_size, self.checkpoint_every, self.reseed_after) < 1:
-            raise ValueError(
-                "runs, steps, batch_size, checkpoint_every and reseed_after must be positive, got "
-                f"{self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}, {self.reseed_after}"
-            )
-        for name in (
-            "layout_crossover_prob",
-            "layout_mutation_prob",
-            "crossover_prob",
-            "table_mutation_prob",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name} = {short(value)} is outside [0, 1]")
-        if self.evaluations < self.gp.population_size:
-            raise ValueError(
-                f"budget of {self.evaluations} evaluations is smaller than the population "
-                f"({self.gp.population_size})"
-            )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", replace(self.task, decisions=self.steps))
-
-    @classmethod
-    def preset(cls, budget: str, **overrides: Any) -> CodesignConfig:
-        """A budget preset (the GP's, :data:`~mkalpha_mj.evolve.controller_config.BUDGETS`), overridden."""
-        if budget not in BUDGETS:
-            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
-        values: dict[str, Any] = {"budget": budget, **BUDGETS[budget]}
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
-
-    @property
-    def n_slots(self) -> int:
-        """Slots on the rim (15 for the paper's robot)."""
-        return n_slots()
-
-    @property
-    def sensors(self) -> str:
-        """The sensor-count range as the CLI writes it (``4`` or ``2-4``)."""
-        if self.min_sensors == self.max_sensors:
-            return str(self.min_sensors)
-        return f"{self.min_sensors}-{self.max_sensors}"
-
-    def scene(self, slots: Sequence[int]) -> Scene:
-        """The scene of a design with sensors on ``slots``."""
-        return Scene(
-            genome_of(slots, self.n_slots),
-            self.arena,
-            self.arena_seed,
-            self.task,
-            self.robot,
-            self.arena_config,
-            fidelity=self.fidelity,
-            planar=self.planar,
-        )
-
-    def loop(self) -> SteadyStateConfig:
-        """The steady-state loop's settings (the GP's)."""
-        return SteadyStateConfig(
-            population_size=self.gp.population_size,
-            tournament_size=self.gp.tournament_size,
-            evaluations=self.evaluations,
-            batch_size=self.batch_size,
-            reseed_after=self.reseed_after,
-            log_every=GENERATION,
-            checkpoint_every=self.checkpoint_every,
-        )
-
-    def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
-        data = asdict(self)
-        data["gp"] = self.gp.to_dict()
-        data["robot"] = self.robot.to_json()
-        if self.fidelity == "wheeled":
-            del data["planar"]
-        return data
-
-
-def parse_sensors(text: str) -> tuple[int, int]:
-    """``4`` or ``2-4`` as (min, max) sensors.
-
-    Raises:
-        ValueError: On anything else, or a range outside 1..4.
-    """
-    parts = text.split("-")
-    if len(parts) not in (1, 2) or not all(p.isascii() and p.isdigit() and len(p) <= 2 for p in parts):
-        raise ValueError(f"--sensors {short(text)}: give a count N or a range MIN-MAX, e.g. 4 or 2-4")
-    lo, hi = int(parts[0]), int(parts[-1])
-    if not 1 <= lo <= hi <= ROBOT_SENSORS:
-        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{ROBOT_SENSORS}")
-    return lo, hi
-
-
-def config_from_json(data: dict[str, Any]) -> CodesignConfig:
-    """Rebuild a config saved by :meth:`CodesignConfig.to_json`."""
-    try:
-        values = dict(data)
-        values["gp"] = gp.GPConfig.from_dict(values["gp"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
-        if "planar" in values:
-            values["planar"] = PlanarConfig(**values["planar"])
-        config = CodesignConfig(**values)
-        _check_field_types(config, CodesignConfig(), "config")
-        return config
-    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
-        raise ValueError(f"config.json is not a codesign config ({short(str(exc), 120)})") from None
 
 
 def load_codesign(out_dir: str | os.PathLike[str]) -> tuple[CodesignConfig, int]:
@@ -330,122 +123,6 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
     return config
 
 
-# ------------------------------------------------------------------------ problem
-class CodesignProblem(ControllerProblem):
-    """Designs as a problem of the steady-state loop: the GP's evaluation, grouped by layout.
-
-    Args:
-        config: The run's settings.
-        evaluator: Runs the episodes, with the exact cache shared by every layout.
-        seeds: The training episodes.
-    """
-
-    def __init__(self, config: CodesignConfig, evaluator: Evaluator, seeds: Sequence[int]) -> None:
-        super().__init__(evaluator, seeds, config.max_sensors)
-        self.config = config
-        self._scenes: dict[tuple[int, ...], Scene] = {}
-
-    def scene(self, slots: tuple[int, ...]) -> Scene:
-        """The scene of a layout (memoised)."""
-        scene = self._scenes.get(slots)
-        if scene is None:
-            scene = self._scenes[slots] = self.config.scene(slots)
-        return scene
-
-    def table(self, individual: Design) -> tuple[int, ...]:
-        return individual.table()
-
-    def random_individual(self, rng: np.random.Generator, index: int) -> Design:
-        c = self.config
-        k = int(rng.integers(c.min_sensors, c.max_sensors + 1))
-        slots = random_slots(rng, c.n_slots, k)
-        if c.controller == "gp":
-            return Design(slots, gp.random_individual(rng, c.gp, k, index))
-        return Design(slots, tuple(int(x) for x in rng.integers(0, N_COMMANDS, size=1 << k)))
-
-    def _layout_mutation(self, slots: tuple[int, ...], rng: np.random.Generator) -> tuple[int, ...]:
-        c = self.config
-        ops = ["move"] if len(slots) < c.n_slots else []
-        if len(slots) < c.max_sensors:
-            ops.append("add")
-        if len(slots) > c.min_sensors:
-            ops.append("remove")
-        if not ops:
-            return slots
-        op = ops[int(rng.integers(len(ops)))]
-        if op == "move":
-            return move_sensor(slots, rng, c.n_slots)
-        if op == "add":
-            return add_sensor(slots, rng, c.n_slots)
-        return remove_sensor(slots, rng)
-
-    def breed(
-        self,
-        parents: Sequence[Design],
-        parent_fitness: Sequence[float],
-        fitness: np.ndarray,
-        rng: np.random.Generator,
-    ) -> Design:
-        c = self.config
-        first, second = parents[0], parents[-1]
-        slots = first.slots
-        if first.slots != second.slots and rng.random() < c.layout_crossover_prob:
-            slots = layout_crossover(first.slots, second.slots, rng, c.n_slots, c.min_sensors, c.max_sensors)
-        if rng.random() < c.layout_mutation_prob:
-            slots = self._layout_mutation(slots, rng)
-        a, b = repair(first, slots, c.n_slots), repair(second, slots, c.n_slots)
-        if isinstance(a.controller, gp.Tree):
-            pair = [a.controller, b.controller]
-            child = gp.breed(pair, parent_fitness, fitness, rng, c.gp, len(slots))  # type: ignore[arg-type]
-            return Design(slots, child)
-        table = a.controller
-        if rng.random() < c.crossover_prob:
-            table = table_crossover(table, b.controller, rng)  # type: ignore[arg-type]
-        if rng.random() < c.table_mutation_prob:
-            table = table_mutation(table, rng)
-        return Design(slots, table)
-
-    def encode(self, individual: Design) -> dict[str, Any]:
-        genome = genome_of(individual.slots, self.config.n_slots)
-        if isinstance(individual.controller, gp.Tree):
-            return {"layout": genome, "expr": gp.encode(individual.controller)}
-        return {"layout": genome, "table": "".join(map(str, individual.controller))}
-
-    def decode(self, data: Any) -> Design:
-        from mkalpha_mj.controllers.table import validate_table
-        from mkalpha_mj.layout import SensorLayout
-
-        if not isinstance(data, dict) or not isinstance(data.get("layout"), str):
-            raise ValueError(f"a design is {{'layout': GENOME, 'table' or 'expr': ...}}, got {short(data)}")
-        c = self.config
-        layout = SensorLayout.from_genome(data["layout"], c.n_slots, c.max_sensors)
-        slots = tuple(i for i, ch in enumerate(data["layout"]) if ch == "1")
-        if not c.min_sensors <= layout.n_sensors <= c.max_sensors:
-            raise ValueError(f"design layout {short(data['layout'])} is outside the sensor range {c.sensors}")
-        if c.controller == "gp":
-            tree = gp.decode(data.get("expr"), len(slots), max_function_nodes=c.gp.max_function_nodes)
-            return Design(slots, tree)
-        text = data.get("table")
-        if not isinstance(text, str) or not text.isascii() or not text.isdigit():
-            raise ValueError(f"a table design needs 'table', a string of digits, got {short(text)}")
-        return Design(slots, validate_table([int(ch) for ch in text], len(slots)))
-
-    def evaluate(self, individuals: Sequence[Design], first_index: int) -> list[Evaluation]:
-        """The GP's fitness of each design, in its own layout's scene (one call per layout)."""
-        groups: dict[tuple[int, ...], list[int]] = {}
-        for i, ind in enumerate(individuals):
-            groups.setdefault(ind.slots, []).append(i)
-        out: list[Evaluation | None] = [None] * len(individuals)
-        for slots, members in groups.items():
-            self.evaluator.use_scene(self.scene(slots))
-            evaluations = super().evaluate([individuals[i] for i in members], first_index)
-            genome = genome_of(slots, self.config.n_slots)
-            for i, e in zip(members, evaluations, strict=True):
-                out[i] = Evaluation(e.fitness, {**e.extras, "layout": genome})
-        return [e for e in out if e is not None]
-
-
-# ------------------------------------------------------------------------ the run
 @dataclass
 class CodesignResult:
     """The outcome of :func:`run_codesign`."""

@@ -1,0 +1,211 @@
+"""The settings of a co-evolution run, ``mkalpha evolve codesign`` (issue 14).
+
+:class:`CodesignConfig` is everything that defines a run (saved whole in its ``config.json``;
+:func:`config_from_json` reads it back, :func:`parse_sensors` reads ``--sensors``); the
+run itself is :func:`mkalpha_mj.evolve.codesign.run_codesign`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.controllers import gp
+from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evolve.codesign_ops import genome_of
+from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
+from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
+from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.rollout import Scene
+from mkalpha_mj.safe_io import short
+
+__all__ = [
+    "CONTROLLERS",
+    "CodesignConfig",
+    "config_from_json",
+    "parse_sensors",
+]
+
+CONTROLLERS = ("table", "gp")
+FIDELITIES = ("wheeled", "planar")
+
+
+@dataclass(frozen=True)
+class CodesignConfig:
+    """Everything that defines a co-evolution run (saved whole in ``config.json``).
+
+    Attributes:
+        budget: The preset it came from (``smoke``, ``quick``, ``scale``, ``paper`` or ``custom``).
+        controller: ``table`` (2^N commands) or ``gp`` (an equation tree, §4).
+        min_sensors: Fewest sensors of a layout (4: the robot's).
+        max_sensors: Most sensors of a layout (4; at most 4, the scene's limit).
+        evaluations: Fitness evaluations in all, as the GP counts them.
+        runs: Training episodes per evaluation (10, §4).
+        steps: Decisions per episode (600, §4).
+        arena: The training arena (the maze, §4).
+        arena_seed: Which maze.
+        batch_size: Children bred per batch (a loop setting, never the worker count).
+        reseed_after: Evaluations without a new best before reseeding (the GP's).
+        checkpoint_every: Evaluations between checkpoints (results do not depend on it).
+        layout_crossover_prob: Chance of layout crossover when the parents' layouts differ
+            (our choice: 0.5, so that controllers mostly cross within a layout).
+        layout_mutation_prob: Chance of one layout mutation per child (our choice: 0.2,
+            about the share of the GA's 0.9 per 15-gene genome per 4 genes changed).
+        crossover_prob: Table crossover probability (Table 3: 0.95).
+        table_mutation_prob: Chance of one one-entry change per table child (our choice: 0.5;
+            a table has no other source of new commands).
+        gp: GP settings (Table 3): population, tournament, tree variation.
+        task: Episode settings.
+        robot: Robot and physics settings.
+        arena_config: Arena settings.
+        fidelity: ``wheeled`` (the reference) or ``planar``.
+        planar: The planar fidelity's settings.
+    """
+
+    budget: str = "quick"
+    controller: str = "table"
+    min_sensors: int = ROBOT_SENSORS
+    max_sensors: int = ROBOT_SENSORS
+    evaluations: int = 1000
+    runs: int = 10
+    steps: int = 600
+    arena: str = "maze"
+    arena_seed: int = 0
+    batch_size: int = 10
+    reseed_after: int = 1000
+    checkpoint_every: int = 250
+    layout_crossover_prob: float = 0.5
+    layout_mutation_prob: float = 0.2
+    crossover_prob: float = 0.95
+    table_mutation_prob: float = 0.5
+    gp: gp.GPConfig = field(default_factory=gp.GPConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
+    fidelity: str = "wheeled"
+    planar: PlanarConfig = field(default_factory=PlanarConfig)
+
+    def __post_init__(self) -> None:
+        if self.budget not in (*BUDGETS, "custom"):
+            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"unknown controller {self.controller!r}; choose {' or '.join(CONTROLLERS)}")
+        if self.fidelity not in FIDELITIES:
+            raise ValueError(f"unknown fidelity {self.fidelity!r}; choose {' or '.join(FIDELITIES)}")
+        if not 1 <= self.min_sensors <= self.max_sensors <= ROBOT_SENSORS:
+            raise ValueError(
+                f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
+                f"1..{ROBOT_SENSORS}"
+            )
+        if min(self.runs, self.steps, self.batch_size, self.checkpoint_every, self.reseed_after) < 1:
+            raise ValueError(
+                "runs, steps, batch_size, checkpoint_every and reseed_after must be positive, got "
+                f"{self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}, {self.reseed_after}"
+            )
+        for name in (
+            "layout_crossover_prob",
+            "layout_mutation_prob",
+            "crossover_prob",
+            "table_mutation_prob",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} = {short(value)} is outside [0, 1]")
+        if self.evaluations < self.gp.population_size:
+            raise ValueError(
+                f"budget of {self.evaluations} evaluations is smaller than the population "
+                f"({self.gp.population_size})"
+            )
+        if self.task.decisions != self.steps:
+            object.__setattr__(self, "task", replace(self.task, decisions=self.steps))
+
+    @classmethod
+    def preset(cls, budget: str, **overrides: Any) -> CodesignConfig:
+        """A budget preset (the GP's, :data:`~mkalpha_mj.evolve.controller_config.BUDGETS`), overridden."""
+        if budget not in BUDGETS:
+            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
+        values: dict[str, Any] = {"budget": budget, **BUDGETS[budget]}
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**values)
+
+    @property
+    def n_slots(self) -> int:
+        """Slots on the rim (15 for the paper's robot)."""
+        return n_slots()
+
+    @property
+    def sensors(self) -> str:
+        """The sensor-count range as the CLI writes it (``4`` or ``2-4``)."""
+        if self.min_sensors == self.max_sensors:
+            return str(self.min_sensors)
+        return f"{self.min_sensors}-{self.max_sensors}"
+
+    def scene(self, slots: Sequence[int]) -> Scene:
+        """The scene of a design with sensors on ``slots``."""
+        return Scene(
+            genome_of(slots, self.n_slots),
+            self.arena,
+            self.arena_seed,
+            self.task,
+            self.robot,
+            self.arena_config,
+            fidelity=self.fidelity,
+            planar=self.planar,
+        )
+
+    def loop(self) -> SteadyStateConfig:
+        """The steady-state loop's settings (the GP's)."""
+        return SteadyStateConfig(
+            population_size=self.gp.population_size,
+            tournament_size=self.gp.tournament_size,
+            evaluations=self.evaluations,
+            batch_size=self.batch_size,
+            reseed_after=self.reseed_after,
+            log_every=GENERATION,
+            checkpoint_every=self.checkpoint_every,
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The whole config as JSON-ready data."""
+        data = asdict(self)
+        data["gp"] = self.gp.to_dict()
+        data["robot"] = self.robot.to_json()
+        if self.fidelity == "wheeled":
+            del data["planar"]
+        return data
+
+
+def parse_sensors(text: str) -> tuple[int, int]:
+    """``4`` or ``2-4`` as (min, max) sensors.
+
+    Raises:
+        ValueError: On anything else, or a range outside 1..4.
+    """
+    parts = text.split("-")
+    if len(parts) not in (1, 2) or not all(p.isascii() and p.isdigit() and len(p) <= 2 for p in parts):
+        raise ValueError(f"--sensors {short(text)}: give a count N or a range MIN-MAX, e.g. 4 or 2-4")
+    lo, hi = int(parts[0]), int(parts[-1])
+    if not 1 <= lo <= hi <= ROBOT_SENSORS:
+        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{ROBOT_SENSORS}")
+    return lo, hi
+
+
+def config_from_json(data: dict[str, Any]) -> CodesignConfig:
+    """Rebuild a config saved by :meth:`CodesignConfig.to_json`."""
+    try:
+        values = dict(data)
+        values["gp"] = gp.GPConfig.from_dict(values["gp"])
+        values["task"] = TaskConfig(**values["task"])
+        values["robot"] = RobotConfig(**values["robot"])
+        values["arena_config"] = ArenaConfig(**values["arena_config"])
+        if "planar" in values:
+            values["planar"] = PlanarConfig(**values["planar"])
+        config = CodesignConfig(**values)
+        _check_field_types(config, CodesignConfig(), "config")
+        return config
+    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
+        raise ValueError(f"config.json is not a codesign config ({short(str(exc), 120)})") from None
