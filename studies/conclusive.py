@@ -7,7 +7,12 @@ size a reviewer asks for: 10 seeds per arm at 200 generation equivalents (the
 (Table 3's 50,000 evaluations). Every run evolves in the validated planar
 fidelity (``logs/fidelity/``) with the paper's search and training protocol
 (Table 3, 10 fixed episodes); final bests are tested on unseen episodes in the
-planar fidelity and re-scored in the wheeled one.
+planar fidelity and re-scored in the wheeled one. ``--fidelity wheeled`` runs
+the same plan evolving in the wheeled reference model (runs in
+``logs/conclusive/runs_wheeled``, analysis in ``logs/conclusive/wheeled_evolved``):
+there the primary metric is wheeled test fitness and the planar one is the
+re-score. The evolution fidelity is the one parameter: every table, claim and
+text below takes it.
 
 Arms: ``gp_paper_ga``, ``gp_uniform``, ``gp_our_ga`` (GP on each layout of
 :data:`mkalpha_mj.studies_common.ARMS`) and ``nn_paper_ga`` (the GA-evolved
@@ -82,6 +87,9 @@ PLAN: dict[str, int] = {"scale": 10, "paper": 3}
 """Seeds per arm at each budget (issue 13, item 7)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}
 FIDELITY = "planar"
+"""The default evolution fidelity (the committed ``logs/conclusive`` analysis)."""
+RESCORE = {"planar": "wheeled", "wheeled": "planar"}
+"""The fidelity each evolution fidelity's bests are re-scored in (its columns are prefixed with its name)."""
 N_TEST = 100
 """Unseen test episodes per best (issue 13, item 2: at least 100)."""
 REFERENCES = ("hand_reactive", "always_forward")
@@ -269,9 +277,10 @@ PER_RUN = (
 )
 
 
-def final_frame(records: Sequence[RunRecord], test: pd.DataFrame) -> pd.DataFrame:
+def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str = FIDELITY) -> pd.DataFrame:
     """One row per run: training fitness, wall time, and the means of its best over the test episodes
-    (``test_*`` planar, ``wheeled_*`` the wheeled re-score)."""
+    (``test_*`` in the evolution fidelity ``evolved``, ``<other>_*`` the re-score in the other one:
+    ``wheeled_*`` for planar-evolved runs)."""
     means = test[test["name"] == "best"].groupby(KEY)[list(PER_RUN)].mean().reset_index()
     rows = []
     for r in records:
@@ -288,7 +297,7 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame) -> pd.DataFram
             "table": "".join(map(str, r.controller.table)),
             "n_test": int(test[test["name"] == "best"].groupby(KEY).size().max()),
         }
-        for fid, prefix in (("planar", "test"), ("wheeled", "wheeled")):
+        for fid, prefix in ((evolved, "test"), (RESCORE[evolved], RESCORE[evolved])):
             m = means[(means["arm"] == r.arm) & (means["budget"] == _budget(r)) & (means["seed"] == r.seed)]
             m = m[m["fidelity"] == fid]
             for col in PER_RUN:
@@ -313,7 +322,6 @@ class Question:
 CLAIM_KEYS = ("layout_scale", "our_layout_scale", "gp_vs_nn_scale")
 """The claims of this study, defined in :data:`mkalpha_mj.claims.CLAIMS` (primary metric ``test_fitness``)."""
 SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
-    ("wheeled_fitness", "fitness re-scored in the wheeled fidelity", "greater"),
     ("test_forward_area_cells", "forward-only area (cells)", "greater"),
     ("test_area_cells", "area (cells, 2 cm)", "greater"),
     ("test_collisions_per_100_cells", "collisions per 100 cells", "less"),
@@ -322,11 +330,19 @@ SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
 )
 
 
+def secondary(evolved: str = FIDELITY) -> tuple[tuple[str, str, stats.Direction], ...]:
+    """The secondary metrics of runs evolved in ``evolved``: the re-score in the other fidelity first."""
+    other = RESCORE[evolved]
+    return ((f"{other}_fitness", f"fitness re-scored in the {other} fidelity", "greater"), *SECONDARY)
+
+
 def _claims() -> list[Any]:
     return [c for c in CLAIMS if c.key in CLAIM_KEYS]
 
 
-def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, Comparison]]:
+def comparisons(
+    final: pd.DataFrame, budget: str, evolved: str = FIDELITY
+) -> list[tuple[str, str, str, Comparison]]:
     """Every claim's comparison at ``budget`` on its primary metric, then on each secondary metric."""
     out = []
     sub = final[final["budget"] == budget]
@@ -340,7 +356,7 @@ def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, C
                 compare(a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="test_fitness"),
             )
         )
-        for col, _, direction in SECONDARY:
+        for col, _, direction in secondary(evolved):
             a, b = paired_by(sub, col, "arm", c.a, c.b)
             out.append(
                 (
@@ -353,10 +369,11 @@ def comparisons(final: pd.DataFrame, budget: str) -> list[tuple[str, str, str, C
     return out
 
 
-def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig) -> pd.DataFrame:
+def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str = FIDELITY) -> pd.DataFrame:
     """The layout claims re-scored with each collision weight (issue 13, item 6): the same controllers
-    and test episodes, fitness ``area_weight * area - w * collisions``; evolution used the default."""
-    best = test[(test["name"] == "best") & (test["fidelity"] == "planar") & (test["budget"] == budget)].copy()
+    and test episodes (in the evolution fidelity), fitness ``area_weight * area - w * collisions``;
+    evolution used the default."""
+    best = test[(test["name"] == "best") & (test["fidelity"] == evolved) & (test["budget"] == budget)].copy()
     rows = []
     for w in COLLISION_WEIGHTS:
         best["fitness_w"] = task.area_weight * best["area_cells"] - w * best["collisions"]
@@ -490,11 +507,16 @@ def ceiling_climbs(
 
 
 def ceiling_table(
-    climbs: Sequence[dict[str, Any]], test: pd.DataFrame, final: pd.DataFrame, budget: str
+    climbs: Sequence[dict[str, Any]],
+    test: pd.DataFrame,
+    final: pd.DataFrame,
+    budget: str,
+    evolved: str = FIDELITY,
 ) -> pd.DataFrame:
-    """Each climb beside its GP run: training and test fitness, and the GP's gap to the climb."""
+    """Each climb beside its GP run: training and test fitness (in the evolution fidelity), and the
+    GP's gap to the climb."""
     rows = []
-    best = test[(test["name"] == "best") & (test["fidelity"] == "planar")]
+    best = test[(test["name"] == "best") & (test["fidelity"] == evolved)]
     for c in climbs:
         t = best[(best["arm"] == c["arm"]) & (best["seed"] == c["seed"])]["fitness"].mean()
         f = final[(final["arm"] == c["gp_arm"]) & (final["seed"] == c["seed"]) & (final["budget"] == budget)]
@@ -516,7 +538,9 @@ def ceiling_table(
 
 
 # ----------------------------------------------------------------- outputs
-def figure(final: pd.DataFrame, sweep: pd.DataFrame, budget: str, out: Path, fmt: str) -> Path:
+def figure(
+    final: pd.DataFrame, sweep: pd.DataFrame, budget: str, out: Path, fmt: str, evolved: str = FIDELITY
+) -> Path:
     """Test fitness of every seed's best per arm (seeds joined across arms), and the weight sweep."""
     import matplotlib
 
@@ -536,7 +560,7 @@ def figure(final: pd.DataFrame, sweep: pd.DataFrame, budget: str, out: Path, fmt
             i + 0.15, v.mean(), yerr=v.std(ddof=1) if len(v) > 1 else 0, fmt="k_", capsize=4, zorder=3
         )
     ax.set_xticks(range(len(arms)), arms, rotation=15)
-    ax.set_ylabel(f"fitness on {int(sub['n_test'].iloc[0]) if len(sub) else 0} unseen episodes (planar)")
+    ax.set_ylabel(f"fitness on {int(sub['n_test'].iloc[0]) if len(sub) else 0} unseen episodes ({evolved})")
     ax.set_title(f"each seed's best at budget {budget} (grey: one seed)")
     for claim, g in sweep.groupby("claim", sort=False):
         bx.errorbar(
@@ -576,6 +600,25 @@ def _comp_cells(c: Comparison) -> list[str]:
     ]
 
 
+def _models_part(evolved: str) -> list[str]:
+    """What the re-score means, for runs evolved in ``evolved``."""
+    if evolved == "planar":
+        return [
+            "Where the two models part is measured in `logs/planar_walls/` "
+            "(`python studies/planar_walls.py`): the planar chassis, free in the plane, slides further "
+            "along a wall it pushes against than the robot on two wheels, and the bests evolved in it push "
+            "into walls for most of their decisions. The primary verdicts above stay as declared (planar "
+            "test fitness); where the wheeled re-score does not confirm one, that verdict is a property of "
+            "the planar model, not evidence about the robot."
+        ]
+    return [
+        "These runs evolve in the wheeled reference model itself, so their primary verdicts need no "
+        "re-score to stand; the planar column shows how the planar model would rank the same "
+        "wheeled-evolved bests. The planar-evolved runs of the same plan are analysed in "
+        "`logs/conclusive/summary.md`."
+    ]
+
+
 def summary(
     out: Path,
     *,
@@ -592,8 +635,15 @@ def summary(
     config: EvolutionConfig,
     argv: Sequence[str] | None,
     seconds: float,
+    evolved: str = FIDELITY,
 ) -> str:
-    """``summary.md``: the claims with their statistics, then every secondary table."""
+    """``summary.md``: the claims with their statistics, then every secondary table (runs evolved in
+    ``evolved``, re-scored in the other fidelity)."""
+    other = RESCORE[evolved]
+    model = {
+        "planar": "the **planar** fidelity (validated in `logs/fidelity/`)",
+        "wheeled": "the **wheeled** fidelity (the reference model: MuJoCo wheels on a floor)",
+    }
     n_test = int(final["n_test"].max()) if len(final) else 0
     done = "; ".join(
         f"budget `{b}`: " + ", ".join(f"`{a}` {len(s)}" for a, s in per_arm.items()) + f" of {plan_seeds[b]}"
@@ -603,12 +653,13 @@ def summary(
         "# Study: the conclusive runs (issue 13; paper §5, §6, §7)",
         "",
         f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
-        "Every run evolves in the **planar** fidelity (validated in `logs/fidelity/`) with the paper's "
+        f"Every run evolves in {model[evolved]} with the paper's "
         "search (Table 3: population 50, tournaments, subtree crossover and mutation, reseeding after 1000 "
         "evaluations without a new best) and training protocol (10 fixed episodes of 600 decisions per "
         f"evaluation); each seed's best is tested on **{n_test} unseen maze episodes** (seed purpose "
-        "`evaluate`, never trained on) in the planar fidelity and **re-scored in the wheeled** fidelity on "
-        "the same episodes. Seeds pair across arms: seed *s* gives every arm the same training episodes.",
+        f"`evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the {other}** "
+        "fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
+        "training episodes.",
         "",
         "## Primary metrics (stated in `config.json` before any number)",
         "",
@@ -662,49 +713,45 @@ def summary(
         "",
     ]
     sub = final[final["budget"] == budget]
-    if len(sub) > 2 and sub["wheeled_fitness"].notna().all():
-        rho = float(sub[["test_fitness", "wheeled_fitness"]].corr(method="spearman").iloc[0, 1])
+    rescored = f"{other}_fitness"
+    if len(sub) > 2 and sub[rescored].notna().all():
+        rho = float(sub[["test_fitness", rescored]].corr(method="spearman").iloc[0, 1])
         lines += [
-            "## Planar training, wheeled re-scoring",
+            f"## {evolved.capitalize()} training, {other} re-scoring",
             "",
-            f"Across the {len(sub)} runs at `{budget}`, Spearman correlation of the bests' planar and "
-            "wheeled "
-            f"test fitness: {rho:.2f}. Mean test fitness per arm, planar / wheeled:",
+            f"Across the {len(sub)} runs at `{budget}`, Spearman correlation of the bests' {evolved} and "
+            f"{other} "
+            f"test fitness: {rho:.2f}. Mean test fitness per arm, {evolved} / {other}:",
             "",
         ]
         lines += md_table(
-            ["arm", "planar", "wheeled", "wheeled - planar"],
+            ["arm", evolved, other, f"{other} - {evolved}"],
             [
                 [
                     a,
                     _f(g["test_fitness"].mean()),
-                    _f(g["wheeled_fitness"].mean()),
-                    _f((g["wheeled_fitness"] - g["test_fitness"]).mean()),
+                    _f(g[rescored].mean()),
+                    _f((g[rescored] - g["test_fitness"]).mean()),
                 ]
                 for a, g in sub.groupby("arm", sort=False)
             ],
         )
-        lines += ["", "Does each claim's verdict hold when its bests are re-scored in the wheeled model?", ""]
-        for key, col, _, c in comps.get(budget, []):
-            if col != "wheeled_fitness":
-                continue
-            planar = next(x for k, m, _, x in comps[budget] if k == key and m == "test_fitness")
-            same = "holds" if planar.verdict == c.verdict else "does **not** hold"
-            lines.append(
-                f"- `{key}`: planar **{planar.verdict}** ({_f(planar.difference)}), wheeled **{c.verdict}** "
-                f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the planar verdict {same}."
-            )
         lines += [
             "",
-            "Where the two models part is measured in `logs/planar_walls/` "
-            "(`python studies/planar_walls.py`): the planar chassis, free in the plane, slides further "
-            "along a wall it pushes against than the robot on two wheels, and the bests evolved in it push "
-            "into walls for most of their decisions. The primary verdicts above stay as declared (planar "
-            "test fitness); where the wheeled re-score does not confirm one, that verdict is a property of "
-            "the planar model, not evidence about the robot.",
+            f"Does each claim's verdict hold when its bests are re-scored in the {other} model?",
             "",
         ]
-    lines += ["## How the bests move (test episodes, planar; mean over seeds)", ""]
+        for key, col, _, c in comps.get(budget, []):
+            if col != rescored:
+                continue
+            first = next(x for k, m, _, x in comps[budget] if k == key and m == "test_fitness")
+            same = "holds" if first.verdict == c.verdict else "does **not** hold"
+            lines.append(
+                f"- `{key}`: {evolved} **{first.verdict}** ({_f(first.difference)}), {other} **{c.verdict}** "
+                f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the {evolved} verdict {same}."
+            )
+        lines += ["", *_models_part(evolved), ""]
+    lines += [f"## How the bests move (test episodes, {evolved}; mean over seeds)", ""]
     mcols = [
         "test_fitness",
         "test_area_cells",
@@ -719,7 +766,7 @@ def summary(
         [a, *[_f(g[c].mean(), 2 if "share" in c or "per_m" in c else 1) for c in mcols]]
         for a, g in sub.groupby("arm", sort=False)
     ]
-    ref = test[(test["name"] != "best") & (test["fidelity"] == "planar")]
+    ref = test[(test["name"] != "best") & (test["fidelity"] == evolved)]
     for (arm, name), g in ref.groupby(["arm", "name"], sort=False):
         vals = [
             g["fitness"].mean(),
@@ -899,7 +946,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at full size)")
     ap.add_argument("--test-episodes", type=int, default=None, help=f"unseen episodes per best ({N_TEST})")
     ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
-    ap.add_argument("--ceiling-seeds", type=int, default=3, help="seeds whose GP bests get a hill climb")
+    ap.add_argument(
+        "--ceiling-seeds",
+        type=int,
+        default=None,
+        help="seeds whose GP bests get a hill climb (default 3 for planar runs, 0 for wheeled ones)",
+    )
     ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--hours", type=float, default=None, help="start no run after this many hours")
@@ -914,16 +966,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--fidelity",
         choices=["planar", "wheeled"],
         default=FIDELITY,
-        help="the fidelity the runs evolve in; wheeled runs live in <out>/runs_wheeled and, for now, "
-        "only --phase runs takes them (their analysis is not built yet)",
+        help="the fidelity the runs evolve in (the primary metric's); wheeled runs live in "
+        f"<out>/runs_wheeled and their analysis in {OUT / 'wheeled_evolved'}",
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    if args.fidelity != FIDELITY and args.phase != "runs":
-        raise SystemExit(
-            f"conclusive: error: --fidelity {args.fidelity} runs only with --phase runs: the analysis "
-            f"reads {FIDELITY}-evolved runs"
-        )
+    evolved = args.fidelity
+    if args.ceiling_seeds is None:
+        args.ceiling_seeds = 3 if evolved == FIDELITY else 0
     t0 = time.perf_counter()
     smoke = args.budget == "smoke"
     plan_seeds = SMOKE_PLAN if smoke else PLAN
@@ -935,7 +985,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     deadline = None if args.hours is None else time.time() + 3600 * args.hours
     workers = args.workers or os.cpu_count() or 1
-    runs_name = "runs" if args.fidelity == FIDELITY else f"runs_{args.fidelity}"
+    runs_name = "runs" if evolved == FIDELITY else f"runs_{evolved}"
+    home = OUT if evolved == FIDELITY else OUT / f"{evolved}_evolved"
     default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / runs_name
     runs = args.runs or default_runs
     jobs = [j for j in plan(plan_seeds) if args.arms is None or j.arm in args.arms]
@@ -951,7 +1002,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"conclusive: error: fewer than 2 seeds with both layout arms finished at {budget}; run more"
         )
     try:
-        out = study_out(OUT, "scale", budget, args.out, len(primary))
+        out = study_out(home, "scale", budget, args.out, len(primary))
     except ValueError as exc:
         raise SystemExit(f"conclusive: error: {exc}") from None
     out.mkdir(parents=True, exist_ok=True)
@@ -963,7 +1014,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         len(primary),
         finished_seeds=seeds,
         planned_seeds=plan_seeds,
-        fidelity=FIDELITY,
+        fidelity=evolved,
+        rescored_in=RESCORE[evolved],
         protocol="paper",
         search="paper",
         test_episodes=n_test,
@@ -977,10 +1029,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         used, primary[: args.ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers
     )
     test = test_frame(used, climbs, out, n_test, args.eval_seed, workers)
-    final = final_frame(used, test)
+    final = final_frame(used, test, evolved)
     final.to_csv(out / "final.csv", index=False, float_format="%.6g")
     comps = {
-        b: comparisons(final, b) for b in plan_seeds if len(pairs(seeds[b], "gp_paper_ga", "gp_uniform")) >= 2
+        b: comparisons(final, b, evolved)
+        for b in plan_seeds
+        if len(pairs(seeds[b], "gp_paper_ga", "gp_uniform")) >= 2
     }
     pd.DataFrame(
         [
@@ -989,15 +1043,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k, m, role, c in rows
         ]
     ).to_csv(out / "comparisons.csv", index=False, float_format="%.6g")
-    sweep = weight_sweep(test, budget, used[0].config.task)
+    sweep = weight_sweep(test, budget, used[0].config.task, evolved)
     sweep.to_csv(out / "collision_weight.csv", index=False, float_format="%.6g")
     cells = cell_sizes(final, budget)
     cells.to_csv(out / "cell_size.csv", index=False, float_format="%.6g")
-    ceiling = ceiling_table(climbs, test, final, budget)
+    ceiling = ceiling_table(climbs, test, final, budget, evolved)
     ceiling.to_csv(out / "ceiling.csv", index=False, float_format="%.6g")
     ga = ga_alignment(0, "smoke" if smoke else "paper")
     ga.to_csv(out / "ga_alignment.csv", index=False)
-    figure(final, sweep, budget, out, args.format)
+    figure(final, sweep, budget, out, args.format, evolved)
     text = summary(
         out,
         final=final,
@@ -1013,6 +1067,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config=used[0].config,
         argv=argv,
         seconds=time.perf_counter() - t0,
+        evolved=evolved,
     )
     (out / "summary.md").write_text(text + "\n", encoding="utf-8")
     say(f"conclusive: wrote {out / 'summary.md'}")

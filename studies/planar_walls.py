@@ -63,6 +63,8 @@ from mkalpha_mj.studies_common import (
 
 OUT = Path("logs/planar_walls")
 RUNS = Path("logs/conclusive/runs")
+RUN_BUDGETS = ("scale",)
+"""The evolution budgets whose bests are scored (the conclusive study's ``scale`` runs)."""
 DAMPINGS: tuple[float, ...] = (0.0, 25.0, 50.0, 100.0, 150.0, 200.0, 300.0)
 """Lateral damping grid (N s/m) of the wall-slide primitive; 0 is the default planar chassis."""
 SIZES: dict[str, dict[str, Any]] = {
@@ -106,10 +108,13 @@ def calibrate(slides: pd.DataFrame) -> tuple[float, pd.DataFrame]:
     return float(err.loc[err["slide_rms_mm"].idxmin(), "lateral_damping"]), err
 
 
-def find_bests(runs: Path) -> list[tuple[dict[str, Any], Controller]]:
-    """Every ``<budget>/<arm>/seed_<s>/best_controller.json`` under ``runs``, with its labels."""
+def find_bests(runs: Path, budgets: Sequence[str] = RUN_BUDGETS) -> list[tuple[dict[str, Any], Controller]]:
+    """Every ``<budget>/<arm>/seed_<s>/best_controller.json`` under ``runs`` at one of ``budgets`` (the
+    evolution budgets: the ceiling climbs' ``climb_*`` folders beside them are not evolved bests), with
+    its labels."""
     out = []
-    for path in sorted(runs.glob("*/*/seed_*/best_controller.json")):
+    paths = [p for b in budgets for p in sorted((runs / b).glob("*/seed_*/best_controller.json"))]
+    for path in paths:
         seed_dir = path.parent
         labels = {
             "budget": seed_dir.parent.parent.name,
@@ -118,7 +123,10 @@ def find_bests(runs: Path) -> list[tuple[dict[str, Any], Controller]]:
         }
         out.append((labels, load_controller(path)))
     if not out:
-        raise SystemExit(f"planar_walls: error: no <budget>/<arm>/seed_<s>/best_controller.json under {runs}")
+        raise SystemExit(
+            f"planar_walls: error: no <budget>/<arm>/seed_<s>/best_controller.json under {runs} at "
+            f"budget {', '.join(budgets)}"
+        )
     return out
 
 
@@ -402,6 +410,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--out", type=Path, default=None, help=f"output folder (default {OUT} at budget {COMMITTED})"
     )
+    ap.add_argument(
+        "--run-budgets", nargs="+", default=list(RUN_BUDGETS), help="evolution budgets whose bests are scored"
+    )
     ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
     ap.add_argument("--workers", type=int, default=2, help="worker processes of the episode scoring")
     add_figure_format(ap)
@@ -415,7 +426,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     size = SIZES[args.budget]
     t0 = time.perf_counter()
-    bests = find_bests(args.runs)
+    bests = find_bests(args.runs, args.run_budgets)
     say(f"planar_walls: wall-slide primitive, {len(size['dampings'])} dampings")
     slides = slide_table(size["angles"], size["dampings"])
     chosen, err = calibrate(slides)
@@ -445,6 +456,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         chosen_lateral_damping=chosen,
         calibration_rule="least-squares slide along the wall over the angles (wall-slide primitive only)",
         runs=str(args.runs),
+        run_budgets=list(args.run_budgets),
         bests=len(bests),
         primary_metric="Spearman rank correlation of planar-evolved bests' fitness, planar vs wheeled",
         wall_s=round(wall, 1),

@@ -554,6 +554,54 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
             f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
             f"**{r.verdict}** (claim: {c.a} {sign} {c.b}) |"
         )
+    return [*lines, "", *models_table(logs)]
+
+
+MODEL_VIEWS = (
+    ("planar-evolved, planar test (primary)", "conclusive/comparisons.csv", "test_fitness"),
+    ("planar-evolved, re-scored wheeled", "conclusive/comparisons.csv", "wheeled_fitness"),
+    ("wheeled-evolved, wheeled test", "conclusive/wheeled_evolved/comparisons.csv", "test_fitness"),
+)
+"""The conclusive claims seen three ways: (label, comparisons file under ``logs``, metric)."""
+
+
+def models_table(logs: Path) -> list[str]:
+    """The conclusive claims in each physics model (issue 13): the primary planar verdict beside the
+    wheeled re-score of the same bests and, where those runs exist, bests evolved in the wheeled model."""
+    import pandas as pd
+
+    frames = {}
+    for label, rel, metric in MODEL_VIEWS:
+        path = logs / rel
+        if path.is_file():
+            f = pd.read_csv(path, dtype={"budget": str})
+            frames[label] = f[(f["metric"] == metric) & (f["budget"] == "scale")].set_index("claim")
+    if not frames:
+        return []
+    claims = list(next(iter(frames.values())).index)
+    lines = [
+        "The conclusive claims in each physics model (`scale`, 200 GE; difference a - b [95% CI], n "
+        "paired seeds, verdict by the same rule). The planar column is the declared primary metric; the "
+        "wheeled columns say whether the robot model agrees (`logs/conclusive/`, "
+        "`logs/conclusive/wheeled_evolved/`, `logs/planar_walls/`):",
+        "",
+        "| claim | " + " | ".join(frames) + " |",
+        "| --- |" + " --- |" * len(frames),
+    ]
+    for claim in claims:
+        cells = []
+        for f in frames.values():
+            if claim not in f.index:
+                cells.append("not run")
+                continue
+            r = f.loc[claim]
+            cells.append(
+                f"{r['difference']:+.1f} [{r['ci_low']:+.1f}, {r['ci_high']:+.1f}], n = {int(r['n'])}: "
+                f"**{r['verdict']}**"
+                if int(r["n"]) >= 2
+                else f"n = {int(r['n'])}: not enough seeds"
+            )
+        lines.append(f"| `{claim}` | " + " | ".join(cells) + " |")
     return [*lines, ""]
 
 

@@ -117,6 +117,28 @@ def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
     assert "not computed" in missing
 
 
+def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> None:
+    """Beside the claims table, the conclusive claims in each physics model, read from the committed
+    comparisons: the planar primary and the wheeled re-score; wheeled-evolved runs with one seed are
+    'not enough seeds', never a verdict."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    (logs / "conclusive" / "wheeled_evolved").mkdir(parents=True)
+    comps = pd.read_csv(LOGS / "conclusive" / "comparisons.csv", dtype={"budget": str})
+    comps.to_csv(logs / "conclusive" / "comparisons.csv", index=False)
+    one = comps[comps["metric"] == "test_fitness"].assign(n=1)
+    one.to_csv(logs / "conclusive" / "wheeled_evolved" / "comparisons.csv", index=False)
+    lines = report.models_table(logs)
+    row = next(line for line in lines if line.startswith("| `layout_scale`"))
+    primary = comps[(comps["claim"] == "layout_scale") & (comps["metric"] == "test_fitness")].iloc[0]
+    rescore = comps[(comps["claim"] == "layout_scale") & (comps["metric"] == "wheeled_fitness")].iloc[0]
+    cells = row.split(" | ")
+    assert f"{primary['difference']:+.1f}" in cells[1] and f"**{primary['verdict']}**" in cells[1]
+    assert f"{rescore['difference']:+.1f}" in cells[2] and f"**{rescore['verdict']}**" in cells[2]
+    assert "not enough seeds" in cells[3]
+    assert report.models_table(tmp_path / "nothing") == []
+
+
 def test_figures_in_each_format(tmp_path: Path) -> None:
     """save_figure writes png, svg and pdf (the --format choices) and refuses others."""
     from matplotlib.figure import Figure

@@ -55,11 +55,31 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert (out / "test.csv").stat().st_mtime_ns >= before
 
 
-def test_conclusive_wheeled_runs_only_with_phase_runs(capsys: object) -> None:
-    """Wheeled-evolved runs (``--fidelity wheeled``, in ``<out>/runs_wheeled``) are run with
-    ``--phase runs`` only: the analysis reads planar-evolved runs, so asking for it is one line."""
-    import pytest
-
+def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
+    """``--fidelity wheeled``: the runs evolve in the wheeled model (``<out>/runs_wheeled``), the primary
+    metric is wheeled test fitness and the planar one is the re-score, with the same claims."""
     study = load_study("conclusive")
-    with pytest.raises(SystemExit, match="--fidelity wheeled runs only with --phase runs"):
-        study.main(["--fidelity", "wheeled"])
+    out = tmp_path / "w"
+    argv = ["--budget", "smoke", "--fidelity", "wheeled", "--out", str(out), "--backend", "serial"]
+    assert study.main(argv) == 0
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["fidelity"] == "wheeled" and cfg["rescored_in"] == "planar"
+    run_cfg = json.loads(next((out / "runs_wheeled").rglob("config.json")).read_text())
+    assert run_cfg.get("fidelity", "wheeled") == "wheeled" or run_cfg["scene"]["fidelity"] == "wheeled"
+    final = pd.read_csv(out / "final.csv")
+    assert final[["test_fitness", "planar_fitness"]].notna().all().all()
+    assert "wheeled_fitness" not in final
+    test = pd.read_csv(out / "test.csv", dtype={"budget": str})
+    best = test[test["name"] == "best"]
+    means = best.groupby(["arm", "seed", "fidelity"])["fitness"].mean().unstack("fidelity")
+    merged = final.set_index(["arm", "seed"])
+    assert (means["wheeled"] - merged["test_fitness"]).abs().max() < 1e-6  # primary: wheeled test episodes
+    assert (means["planar"] - merged["planar_fitness"]).abs().max() < 1e-6
+    comps = pd.read_csv(out / "comparisons.csv")
+    assert "planar_fitness" in set(comps["metric"])
+    assert (out / "ceiling.csv").read_text().strip() == ""  # no climbs by default when wheeled
+    summary = (out / "summary.md").read_text()
+    assert (
+        "evolves in the **wheeled** fidelity" in summary and "Wheeled training, planar re-scoring" in summary
+    )
+    assert not re.search(r"\bnan\b", summary)

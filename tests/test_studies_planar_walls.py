@@ -22,6 +22,11 @@ def test_planar_walls_study_smoke(tmp_path: Path) -> None:
             dst = runs / "scale" / arm / f"seed_{seed}"
             dst.mkdir(parents=True)
             shutil.copy(src, dst)
+    climb = runs / "climb_quick" / "gp_paper_ga" / "seed_0"  # a ceiling climb is not an evolved best
+    climb.mkdir(parents=True)
+    shutil.copy(
+        STUDIES.parent / "logs/conclusive/runs/climb_quick/gp_paper_ga/seed_0/best_controller.json", climb
+    )
     out = tmp_path / "w"
     assert study.main(["--budget", "smoke", "--runs", str(runs), "--out", str(out), "--workers", "1"]) == 0
     slides = pd.read_csv(out / "wall_slide.csv")
@@ -29,6 +34,7 @@ def test_planar_walls_study_smoke(tmp_path: Path) -> None:
     assert len(slides) == 2 * 3  # two angles, wheeled and two dampings
     evolved = pd.read_csv(out / "evolved.csv")
     assert len(evolved) == 4 and evolved["wheeled_fitness"].notna().all()
+    assert set(evolved["budget"]) == {"scale"}
     cfg = json.loads((out / "config.json").read_text())
     chosen = cfg["chosen_lateral_damping"]
     assert chosen in (0.0, 150.0)
