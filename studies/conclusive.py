@@ -336,8 +336,29 @@ def secondary(evolved: str = FIDELITY) -> tuple[tuple[str, str, stats.Direction]
     return ((f"{other}_fitness", f"fitness re-scored in the {other} fidelity", "greater"), *SECONDARY)
 
 
+MIN_PAIRS = 2
+"""Seeds both arms of a claim need before it is compared (fewer: listed as not computed)."""
+
+
 def _claims() -> list[Any]:
     return [c for c in CLAIMS if c.key in CLAIM_KEYS]
+
+
+def _pairs(a: np.ndarray, b: np.ndarray) -> int:
+    """How many seeds both arms have a value for."""
+    return int(np.sum(np.isfinite(a) & np.isfinite(b)))
+
+
+def claim_json(claim: Any, evolved: str = FIDELITY) -> dict[str, Any]:
+    """A claim's definition for ``config.json``, its primary metric in the evolution fidelity."""
+    data: dict[str, Any] = claim.to_json()
+    data["primary_metric"] = metric_text(claim, evolved)
+    return data
+
+
+def metric_text(claim: Any, evolved: str = FIDELITY) -> str:
+    """The claim's primary metric named in the fidelity the runs evolved (and are tested) in."""
+    return str(claim.metric).replace("planar fidelity", f"{evolved} fidelity")
 
 
 def comparisons(
@@ -348,6 +369,8 @@ def comparisons(
     sub = final[final["budget"] == budget]
     for c in _claims():
         a, b = paired_by(sub, "test_fitness", "arm", c.a, c.b)
+        if _pairs(a, b) < MIN_PAIRS:
+            continue
         out.append(
             (
                 c.key,
@@ -380,6 +403,8 @@ def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str
         per_run = best.groupby(["arm", "seed"])["fitness_w"].mean().reset_index()
         for c in _claims():
             a, b = paired_by(per_run, "fitness_w", "arm", c.a, c.b)
+            if _pairs(a, b) < MIN_PAIRS:
+                continue
             comp = compare(a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="fitness_w")
             rows.append({"collision_weight": w, "claim": c.key, **_comp_row(comp)})
     return pd.DataFrame(rows)
@@ -666,7 +691,7 @@ def summary(
     ]
     for c in _claims():
         lines.append(
-            f"- **{c.key}**: {c.text}. Primary metric: {c.metric}; claim: `{c.a}` "
+            f"- **{c.key}**: {c.text}. Primary metric: {metric_text(c, evolved)}; claim: `{c.a}` "
             f"{'above' if c.direction == 'greater' else 'below'} `{c.b}`; paired by {c.pairing}."
         )
     lines += ["", "Settings the paper leaves open, with the values used:", "", *open_settings(config), ""]
@@ -689,7 +714,7 @@ def summary(
         adjusted = holm([r[3].test.pvalue for r in prim])
         lines += [f"## Claims at budget `{b}`", ""]
         lines += md_table(
-            [*head[:-1], "p (Holm, 3 claims)", head[-1]],
+            [*head[:-1], f"p (Holm, {len(prim)} claims)", head[-1]],
             [
                 [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
                 for (key, col, _, c), p in zip(prim, adjusted, strict=True)
@@ -705,6 +730,14 @@ def summary(
             head, [[key, col, *_comp_cells(c)] for key, col, kind, c in rows if kind == "secondary"]
         )
         lines.append("")
+        missing = [c for c in _claims() if c.key not in {r[0] for r in prim}]
+        if missing:
+            lines += [
+                f"Not computed at budget `{b}` (fewer than {MIN_PAIRS} seeds with both arms finished): "
+                + ", ".join(f"`{c.key}` (`{c.a}`, `{c.b}`)" for c in missing)
+                + ".",
+                "",
+            ]
     lines += [
         "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% "
         "interval of the mean difference (10,000 resamples) excludes 0 in the claimed direction, "
@@ -1020,7 +1053,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         search="paper",
         test_episodes=n_test,
         eval_seed=args.eval_seed,
-        claims=[c.to_json() for c in _claims()],
+        claims=[claim_json(c, evolved) for c in _claims()],
         collision_weights=list(COLLISION_WEIGHTS),
         region_starts_deg=list(REGION_STARTS),
     )

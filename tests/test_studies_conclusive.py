@@ -45,6 +45,7 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert set(ga["region_start_deg"]) == {-22.5, 0.0}
     summary = (out / "summary.md").read_text()
     assert "Primary metrics" in summary and "verdict" in summary
+    assert "Not computed" not in summary  # every arm ran: every claim is compared
     assert not re.search(r"\bnan\b", summary)
     assert (out / "conclusive.png").read_bytes().startswith(b"\x89PNG")
     before = (out / "test.csv").stat().st_mtime_ns
@@ -57,13 +58,16 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
 
 def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
     """``--fidelity wheeled``: the runs evolve in the wheeled model (``<out>/runs_wheeled``), the primary
-    metric is wheeled test fitness and the planar one is the re-score, with the same claims."""
+    metric is wheeled test fitness and the planar one is the re-score, with the same claims; a claim
+    whose arms did not run (``--arms``) is listed as not computed, never given a verdict."""
     study = load_study("conclusive")
     out = tmp_path / "w"
     argv = ["--budget", "smoke", "--fidelity", "wheeled", "--out", str(out), "--backend", "serial"]
+    argv += ["--arms", "gp_paper_ga", "gp_uniform"]
     assert study.main(argv) == 0
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["fidelity"] == "wheeled" and cfg["rescored_in"] == "planar"
+    assert all("wheeled fidelity" in c["primary_metric"] for c in cfg["claims"])
     run_cfg = json.loads(next((out / "runs_wheeled").rglob("config.json")).read_text())
     assert run_cfg.get("fidelity", "wheeled") == "wheeled" or run_cfg["scene"]["fidelity"] == "wheeled"
     final = pd.read_csv(out / "final.csv")
@@ -76,10 +80,11 @@ def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
     assert (means["wheeled"] - merged["test_fitness"]).abs().max() < 1e-6  # primary: wheeled test episodes
     assert (means["planar"] - merged["planar_fitness"]).abs().max() < 1e-6
     comps = pd.read_csv(out / "comparisons.csv")
-    assert "planar_fitness" in set(comps["metric"])
+    assert "planar_fitness" in set(comps["metric"]) and set(comps["claim"]) == {"layout_scale"}
     assert (out / "ceiling.csv").read_text().strip() == ""  # no climbs by default when wheeled
     summary = (out / "summary.md").read_text()
     assert (
         "evolves in the **wheeled** fidelity" in summary and "Wheeled training, planar re-scoring" in summary
     )
+    assert "Not computed at budget `smoke`" in summary and "`gp_vs_nn_scale`" in summary
     assert not re.search(r"\bnan\b", summary)
