@@ -92,6 +92,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
 from mkalpha_mj.episode import TaskConfig
@@ -107,17 +109,9 @@ from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.studies_common import (
-    ARMS,
-    HelpFormatter,
-    add_figure_format,
-    md_table,
-    provenance_md,
-    save_figure,
-    say,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import md_table, provenance_md, save_figure, say, write_study_config
+from studies.common.runs import ARMS
 
 STUDY = "codesign_landscape"
 OUT = Path("logs/codesign")
@@ -176,7 +170,7 @@ paper's and the GA variants' layouts, all of them at ``full``); ``*_evals``: eva
 per climb or run; ``runs`` x ``steps``: a training evaluation; ``compare_budget``: the
 preset the comparison runs take their episode sizes from."""
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
-"""The study budget as :func:`~mkalpha_mj.studies_common.study_out` orders budgets
+"""The study budget as :func:`~studies.common.options.study_out` orders budgets
 (``full`` is the committed one, ``logs/codesign/``)."""
 CLIMB_BATCH = 10
 FULL_ESTIMATE = (

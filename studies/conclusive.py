@@ -10,7 +10,7 @@ fidelity (``logs/fidelity/``) with the paper's search and training protocol
 planar fidelity and re-scored in the wheeled one.
 
 Arms: ``gp_paper_ga``, ``gp_uniform``, ``gp_our_ga`` (GP on each layout of
-:data:`mkalpha_mj.studies_common.ARMS`) and ``nn_paper_ga`` (the GA-evolved
+:data:`studies.common.runs.ARMS`) and ``nn_paper_ga`` (the GA-evolved
 network on the paper's layout). Seeds pair across arms: seed ``s`` gives every
 arm the same training episodes.
 
@@ -38,10 +38,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj import stats
 from mkalpha_mj.claims import CLAIMS, paired_by
 from mkalpha_mj.comparisons import Comparison, compare, holm
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.climb_run import run_climb
@@ -51,24 +54,17 @@ from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.motion_scores import score_motion
 from mkalpha_mj.simulator import Scene
-from mkalpha_mj.studies_common import (
-    ARMS,
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import (
     PAPER_AREA,
-    HelpFormatter,
-    RunRecord,
-    add_figure_format,
-    ensure_run,
-    load_run,
     md_table,
     open_settings,
     provenance_md,
-    reference_tables,
-    run_dir,
     save_figure,
     say,
-    study_out,
     write_study_config,
 )
+from studies.common.runs import ARMS, RunRecord, ensure_run, load_run, run_dir
 
 OUT = Path("logs/conclusive")
 RUN_ARMS: dict[str, tuple[str, str]] = {
@@ -77,7 +73,7 @@ RUN_ARMS: dict[str, tuple[str, str]] = {
     "gp_our_ga": ("gp", "our_ga"),
     "nn_paper_ga": ("nn", "paper_ga"),
 }
-"""Each arm's controller kind and layout (a key of :data:`mkalpha_mj.studies_common.ARMS`)."""
+"""Each arm's controller kind and layout (a key of :data:`studies.common.runs.ARMS`)."""
 PLAN: dict[str, int] = {"scale": 10, "paper": 3}
 """Seeds per arm at each budget (issue 13, item 7)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}

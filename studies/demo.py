@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 REPO = Path(__file__).resolve().parents[1]
@@ -292,10 +294,7 @@ def stage_firmware(demo: Demo) -> str:
 
 def stage_report(demo: Demo, logs: Path, report_path: Path) -> str:
     """Stage 6: regenerate the study report (reads the logs only)."""
-    here = str(Path(__file__).resolve().parent)
-    if here not in sys.path:
-        sys.path.insert(0, here)
-    import report
+    from studies import report
 
     path = report.write_report(logs, report_path, demo_dir=demo.out)
     return f"{path} ({len(path.read_text(encoding='utf-8').splitlines())} lines)"
@@ -435,7 +434,7 @@ def write_summary(demo: Demo, argv: Sequence[str]) -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo; 0 on success, 1 if a stage failed (its error in one line)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
-    from mkalpha_mj.studies_common import HelpFormatter
+    from studies.common.options import HelpFormatter
 
     ap = _Parser(prog="demo.py", description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument(
@@ -458,7 +457,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(args_list)
     if args.seed < 0:
         ap.error(f"--seed must be non-negative, got {args.seed}")
-    from mkalpha_mj.studies_common import study_out
+    from studies.common.options import study_out
 
     routed = args.out is None and args.budget != "quick"
     args.out = study_out(DEMO_OUT, "quick", args.budget, args.out)

@@ -44,24 +44,19 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import calibrated
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene
-from mkalpha_mj.studies_common import (
-    ARMS,
-    HelpFormatter,
-    add_figure_format,
-    md_table,
-    provenance_md,
-    reference_tables,
-    save_figure,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import md_table, provenance_md, save_figure, write_study_config
+from studies.common.runs import ARMS
 
 OUT = Path("logs/fidelity")
 LOGS = Path("logs")

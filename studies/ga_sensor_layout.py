@@ -28,6 +28,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj.evolve.sensors_ga import (
     SensorGAConfig,
     SensorGAResult,
@@ -37,13 +39,8 @@ from mkalpha_mj.evolve.sensors_ga import (
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.stats import censored_median
-from mkalpha_mj.studies_common import (
-    HelpFormatter,
-    add_figure_format,
-    provenance_md,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import provenance_md, write_study_config
 
 OUT = Path("logs/ga_sensor_layout")
 

@@ -20,6 +20,7 @@ Run: ``python studies/gp_exploration.py --budget quick --seeds 3`` (reuses the r
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,29 +28,26 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.studies_common import (
+from studies.common.options import parse_study_args, study_parser
+from studies.common.output import (
     PAPER_AREA,
-    RunRecord,
-    long_history,
     md_table,
     open_settings,
-    paper_run_status,
-    parse_study_args,
     plot_band,
     pm,
     provenance_md,
     save_figure,
     say,
-    spread,
-    study_parser,
-    study_runs,
     write_study_config,
 )
+from studies.common.runs import RunRecord, long_history, paper_run_status, spread, study_runs
 
 OUT = Path("logs/gp_exploration")
 RUNS = Path("logs/gp_layout_vs_uniform/runs")

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -32,32 +33,35 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj import rollout
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.studies_common import (
+from studies.common.options import parse_study_args, study_parser
+from studies.common.output import (
+    md_table,
+    open_settings,
+    plot_band,
+    pm,
+    provenance_md,
+    save_figure,
+    say,
+    write_study_config,
+)
+from studies.common.runs import (
     ARM_TITLES,
     ARMS,
     RunRecord,
     load_run,
     long_history,
-    md_table,
-    open_settings,
     paper_run_status,
-    parse_study_args,
-    plot_band,
-    pm,
-    provenance_md,
-    reference_tables,
-    save_figure,
-    say,
     spread,
-    study_parser,
     study_runs,
-    write_study_config,
 )
 
 OUT = Path("logs/gp_layout_vs_uniform")
@@ -458,7 +462,7 @@ def _summary(
         "",
         "`random_table` pools 5 tables of uniform random commands; `hand_reactive` goes forward "
         "unless a front-half sensor fires, then turns away from the side with more triggered "
-        "sensors (`mkalpha_mj.studies_common.reference_tables`).",
+        "sensors (`mkalpha_mj.controllers.reference.reference_tables`).",
         "",
     ]
     lines += _verdict(final, unseen, args.arms)

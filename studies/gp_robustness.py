@@ -23,6 +23,7 @@ Run: ``python studies/gp_robustness.py --budget quick --seeds 3`` (reuses the ru
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -32,28 +33,26 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj import comparisons, rollout
 from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from mkalpha_mj.controllers.files import Controller
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
-from mkalpha_mj.studies_common import (
-    ARMS,
-    RunRecord,
+from studies.common.options import parse_study_args, study_parser
+from studies.common.output import (
     md_table,
     open_settings,
-    paper_run_status,
-    parse_study_args,
     pm,
     provenance_md,
-    reference_tables,
     save_figure,
     say,
-    study_parser,
-    study_runs,
     write_study_config,
 )
+from studies.common.runs import ARMS, RunRecord, paper_run_status, study_runs
 
 OUT = Path("logs/gp_robustness")
 RUNS = Path("logs/gp_layout_vs_uniform/runs")

@@ -11,7 +11,7 @@ only the representation and its operators differ. Writes under
   ``mkalpha evolve`` files (``config.json``, ``history.csv``,
   ``best_controller.json``) and ``run_info.json`` (its wall-clock time and
   episodes simulated), reused, resumed or run by
-  :func:`mkalpha_mj.studies_common.ensure_run`;
+  :func:`studies.common.runs.ensure_run`;
 * ``curves.csv``: per controller and generation equivalent, the mean, standard
   deviation, min and max over seeds of the best and the population-mean
   fitness and of the best's area covered and collisions;
@@ -38,26 +38,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj import comparisons, stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
-from mkalpha_mj.studies_common import (
-    FIGURE_DPI,
-    HelpFormatter,
-    RunRecord,
-    add_figure_format,
-    ensure_run,
-    long_history,
-    open_settings,
-    provenance_md,
-    run_dir,
-    save_figure,
-    spread,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import FIGURE_DPI, open_settings, provenance_md, save_figure, write_study_config
+from studies.common.runs import RunRecord, ensure_run, long_history, run_dir, spread
 
 OUT = Path("logs/gp_vs_nn")
 KINDS = ("gp", "nn")

@@ -16,7 +16,7 @@ same noise draws (:func:`mkalpha_mj.evolve.online_life.life_seed`):
 * ``online_best``: the on-line run's final best, driving unchanged for a
   second life (the "converged control strategy", §7);
 * ``always_forward`` and ``hand_reactive``: two simple tables for scale
-  (:func:`mkalpha_mj.studies_common.reference_tables`);
+  (:func:`mkalpha_mj.controllers.reference.reference_tables`);
 * sensitivity variants of the on-line method, whose numbers the sources do
   not confirm: ``online_slice25`` (slices of 25 decisions), ``online_pop50``
   (population 50).
@@ -45,25 +45,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj import stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.compare import minutes_below
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online import run_online
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import LifeResult, fixed_life
-from mkalpha_mj.studies_common import (
-    FIGURE_DPI,
-    HelpFormatter,
-    add_figure_format,
-    ensure_run,
-    provenance_md,
-    reference_tables,
-    run_dir,
-    save_figure,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import FIGURE_DPI, provenance_md, save_figure, write_study_config
+from studies.common.runs import ensure_run, run_dir
 
 OUT = Path("logs/offline_vs_online")
 THRESHOLDS = (1.0, 2.0, 5.0)

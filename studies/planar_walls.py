@@ -43,6 +43,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
+
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.motion_scores import score_motion
@@ -50,16 +52,8 @@ from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator
-from mkalpha_mj.studies_common import (
-    HelpFormatter,
-    add_figure_format,
-    md_table,
-    provenance_md,
-    save_figure,
-    say,
-    study_out,
-    write_study_config,
-)
+from studies.common.options import HelpFormatter, add_figure_format, study_out
+from studies.common.output import md_table, provenance_md, save_figure, say, write_study_config
 
 OUT = Path("logs/planar_walls")
 RUNS = Path("logs/conclusive/runs")

@@ -626,7 +626,7 @@ def write_report(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Write the report; 0 on success, 2 with a one-line error on bad input."""
-    from mkalpha_mj.studies_common import HelpFormatter
+    from studies.common.options import HelpFormatter
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
     ap.add_argument("--logs", type=Path, default=Path("logs"), help="the logs to read (default logs)")

@@ -40,7 +40,7 @@ STUDIES = Path(__file__).resolve().parent.parent / "studies"
 
 
 def load_study(name: str) -> ModuleType:
-    """Import ``studies/<name>.py`` (scripts, not a package) so a test can call its ``main``."""
+    """Import ``studies/<name>.py`` as its own module ``study_<name>``, so a test can call its ``main``."""
     spec = importlib.util.spec_from_file_location(f"study_{name}", STUDIES / f"{name}.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.motion_scores import MOTION_COLUMNS, score_motion
 from mkalpha_mj.rollout import score_unseen
 from mkalpha_mj.simulator import Scene
-from mkalpha_mj.studies_common import reference_tables
 
 SCALARS = ["seed", "area_cells", "area_m2", "collisions", "critical_decisions", "decisions", "fitness"]
 

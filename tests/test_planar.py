@@ -189,9 +189,9 @@ def test_a_planar_runs_recorded_best_episode_is_planar() -> None:
     the wheeled model whatever the run's fidelity)."""
     from mkalpha_mj import trace
     from mkalpha_mj.controllers.files import Controller
+    from mkalpha_mj.controllers.reference import reference_tables
     from mkalpha_mj.evolve.controller_config import EvolutionConfig
     from mkalpha_mj.evolve.controller_run import _best_episode
-    from mkalpha_mj.studies_common import reference_tables
 
     config = EvolutionConfig.preset("gp", "smoke", fidelity="planar")
     table = reference_tables(config.layout)["hand_reactive"][0]

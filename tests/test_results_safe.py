@@ -1,6 +1,6 @@
 """Results are safe (issue 13, item 8) and the figures' format and bars (issue 15).
 
-* :func:`mkalpha_mj.studies_common.study_out`: the committed folder only at the
+* :func:`studies.common.options.study_out`: the committed folder only at the
   committed budget, a ``budget_<label>`` folder otherwise, ``--out`` when given;
   a folder holding results of a larger budget or more seeds is refused;
 * ``studies/report.py`` states each study's budget and errors with ``--budget``
@@ -20,7 +20,8 @@ import pytest
 from conftest import load_study
 
 from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.studies_common import save_figure, study_out, write_study_config
+from studies.common.options import study_out
+from studies.common.output import save_figure, write_study_config
 
 LOGS = Path(__file__).resolve().parents[1] / "logs"
 

@@ -18,7 +18,7 @@ from conftest import load_study as _study
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import fixed_life
-from mkalpha_mj.studies_common import run_dir
+from studies.common.runs import run_dir
 
 
 @pytest.fixture(scope="module")

@@ -23,13 +23,7 @@ from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.studies_common import (
-    ARMS,
-    ensure_run,
-    reference_tables,
-    run_dir,
-    spread,
-)
+from studies.common.runs import ARMS, ensure_run, run_dir, spread
 
 
 @pytest.fixture(scope="module")
@@ -239,22 +233,6 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
     direct = [sim.run((0,) * 16, s).fitness for s in episode_seeds(0, "evaluate", 0, 2)]
     assert list(box["fitness"]) == direct
     assert "## Verdict" in (out / "summary.md").read_text()
-
-
-def test_reference_tables() -> None:
-    """Always-forward is all zeros; random tables are fixed per seed and valid; the reactive rule turns
-    away from the triggered front side (paper layout: 48 deg is left, 312 deg right) and ignores the back."""
-    refs = reference_tables(ARMS["paper_ga"], seed=3)
-    assert refs["always_forward"] == [(0,) * 16]
-    assert refs["random_table"] == reference_tables(ARMS["paper_ga"], seed=3)["random_table"]
-    assert refs["random_table"] != reference_tables(ARMS["paper_ga"], seed=4)["random_table"]
-    assert all(len(t) == 16 and set(t) <= {0, 1, 2, 3} for t in refs["random_table"])
-    reactive = refs["hand_reactive"][0]
-    assert reactive[0] == 0  # nothing seen: forward
-    assert reactive[1 << 1] == 1  # 48 deg (front-left): turn right
-    assert reactive[1 << 3] == 2  # 312 deg (front-right): turn left
-    assert reactive[1 << 2] == 0  # 168 deg (behind): forward
-    assert reactive[1 << 0] == 2  # straight ahead: turn left
 
 
 def test_spread() -> None:

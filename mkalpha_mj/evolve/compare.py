@@ -1,6 +1,6 @@
 """Comparing evolution runs and robot lives: the arithmetic of the paper's comparisons (§6, §7).
 
-(Running, reusing and averaging the runs themselves is :mod:`mkalpha_mj.studies_common`.)
+(Running, reusing and averaging the runs themselves is the studies' job: ``studies/common/runs.py``.)
 
 * :func:`generations_to_reach`: how many generation equivalents each run
   needed before its best fitness first reached given levels (§6: "the
@@ -34,7 +34,7 @@ def generations_to_reach(
 
     Args:
         histories: History rows of several runs, told apart by ``group`` and ``seed``
-            (as :func:`mkalpha_mj.studies_common.long_history` gives them).
+            (as the studies' ``long_history`` gives them).
         levels: The fitness levels.
         column: The history column compared with the levels.
         x: The history column that counts progress.

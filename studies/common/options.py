@@ -1,0 +1,158 @@
+"""The command line every study shares: help texts, budgets, ``--format``, the output folder.
+
+* :func:`study_out`: where a study run writes (results are safe: a smaller
+  run never overwrites committed results);
+* :func:`study_parser`, :func:`parse_study_args`: the GP studies' arguments;
+* :class:`HelpFormatter`, :func:`add_figure_format`: what every study's parser uses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+from studies.common.output import FIGURE_FORMATS
+
+__all__ = [
+    "BUDGET_ORDER",
+    "COMMITTED_BUDGET",
+    "HelpFormatter",
+    "add_figure_format",
+    "parse_study_args",
+    "study_out",
+    "study_parser",
+]
+
+BUDGET_ORDER = ("smoke", "quick", "scale", "paper")
+"""Budget presets from the smallest to the largest."""
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``ArgumentDefaultsHelpFormatter`` that shows each option's default, except where the
+    help already says it or there is none to show (None, False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text or any(action.default is v for v in (None, False, argparse.SUPPRESS)):
+            return text
+        return super()._get_help_string(action) or text
+
+
+def study_out(
+    default: Path,
+    committed_budget: str,
+    budget: str,
+    out: Path | None,
+    seeds: int | None = None,
+    label: str | None = None,
+) -> Path:
+    """Where a study run writes (issue 13, item 8: results are safe); the one rule of every study.
+
+    * ``out`` given: there;
+    * else, at the committed budget (the one whose results are kept in git
+      under ``default``): ``default`` itself;
+    * else ``default / f"budget_{label}"`` (``logs/<study>/budget_smoke/``);
+      ``label`` is the budget unless a study's run is smaller than its preset
+      in another way (``quick_1min``: one-minute lives), and such a run is
+      never at the committed budget.
+
+    The chosen folder is refused when it already holds a study's results
+    (``summary.md``) of a larger budget, or of the same budget with more seeds
+    (read from its ``config.json``, see :func:`write_study_config`), or of a
+    budget that cannot be read (a ``summary.md`` without ``config.json``,
+    taken to be ``committed_budget`` when the folder is ``default``): a smaller
+    run never overwrites committed results.
+
+    Raises:
+        ValueError: When the folder holds results that the run would overwrite with a smaller one.
+    """
+    if budget not in BUDGET_ORDER:
+        raise ValueError(f"unknown budget {budget!r}; choose from {', '.join(BUDGET_ORDER)}")
+    default = Path(default)
+    label = label or budget
+    at_committed = budget == committed_budget and label == budget
+    target = Path(out) if out is not None else default if at_committed else default / f"budget_{label}"
+    if not (target / "summary.md").is_file():
+        return target
+    held_budget: str | None = None
+    held_seeds: int | None = None
+    held_label: str | None = None
+    cfg_path = target / "config.json"
+    if cfg_path.is_file():
+        try:
+            data = json.loads(cfg_path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError:
+            data = {}
+        if isinstance(data, dict) and data.get("budget") in BUDGET_ORDER:
+            held_budget = str(data["budget"])
+            held_seeds = int(data["seeds"]) if isinstance(data.get("seeds"), int) else None
+            held_label = str(data.get("run_label") or held_budget)
+    elif target.resolve() == default.resolve():
+        held_budget = held_label = committed_budget
+    if held_budget is None:
+        raise ValueError(
+            f"{target} holds study results of unknown budget (no config.json); pass another --out"
+        )
+    smaller = (
+        BUDGET_ORDER.index(budget) < BUDGET_ORDER.index(held_budget)
+        or (budget == held_budget and seeds is not None and held_seeds is not None and seeds < held_seeds)
+        or (budget == held_budget and label != held_label)
+    )
+    if smaller:
+        held = f"budget {held_label!r}" + (f", {held_seeds} seeds" if held_seeds is not None else "")
+        raise ValueError(
+            f"{target} holds results of {held}; a {label!r} run"
+            + (f" with {seeds} seeds" if seeds is not None else "")
+            + " would overwrite them: pass another --out"
+        )
+    return target
+
+
+def add_figure_format(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The shared ``--format png|svg|pdf`` option of every study's figures."""
+    ap.add_argument("--format", default="png", choices=FIGURE_FORMATS, help="figure file format")
+    return ap
+
+
+def study_parser(
+    doc: str, out: Path, runs: Path | None, paper_run: Path, seeds_help: str, runs_help: str
+) -> argparse.ArgumentParser:
+    """The arguments every GP study script shares (budget, seeds, folders, unseen episodes, backend)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0], formatter_class=HelpFormatter)
+    ap.add_argument(
+        "--budget",
+        default="quick",
+        choices=["smoke", "quick", "scale", "paper"],
+        help="run sizes: smoke (seconds, for tests), quick (minutes), paper (the paper's)",
+    )
+    ap.add_argument("--seeds", type=int, default=3, help=seeds_help)
+    ap.add_argument(
+        "--out", type=Path, default=None, help=f"output folder (default {out} at the committed budget)"
+    )
+    ap.add_argument("--runs", type=Path, default=runs, help=runs_help)
+    ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
+    ap.add_argument("--paper-run", type=Path, default=paper_run, help="the paper-budget run")
+    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    add_figure_format(ap)
+    ap.set_defaults(default_out=out)
+    return ap
+
+
+COMMITTED_BUDGET = "quick"
+"""The budget whose GP-study results are kept in git (``logs/<study>/``)."""
+
+
+def parse_study_args(ap: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """Parse, check ``--seeds``, choose the output folder (:func:`study_out`) and create it."""
+    args = ap.parse_args(argv)
+    if args.seeds < 1:
+        raise SystemExit("--seeds must be at least 1")
+    try:
+        args.out = study_out(args.default_out, COMMITTED_BUDGET, args.budget, args.out, args.seeds)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    args.out.mkdir(parents=True, exist_ok=True)
+    return args
