@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -100,7 +101,8 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
             purpose="evaluate",
         )
         assert unseen["fitness"].mean() == pytest.approx(row["unseen_fitness"], abs=1e-9)
-        assert json.loads((d / "run_info.json").read_text())["wall_s"] > 0
+        info = json.loads((d / "run_info.json").read_text())
+        assert info["wall_s"] > 0 and info["source"].startswith("measured by studies.common.runs.ensure_run")
     neighbours = pd.read_csv(out / "neighbours.csv").merge(final, on=["arm", "seed"])
     assert list(neighbours["neighbours"]) == [48] * 3  # 16 percepts x 3 other commands
     assert np.allclose(neighbours["best_fitness"], neighbours["train_fitness"])
@@ -135,6 +137,23 @@ def test_runs_are_reused_and_a_foreign_run_is_refused(layout_study: tuple[Path, 
             "paper_ga", EvolutionConfig.preset("gp", "smoke", layout=ARMS["paper_ga"]), 1, d, backend="serial"
         )
     assert (d / "history.csv").read_bytes() == before
+
+
+COMMITTED_RUN = Path(__file__).resolve().parents[1] / "logs/gp_layout_vs_uniform/runs/quick/paper_ga/seed_0"
+
+
+@pytest.mark.skipif(not COMMITTED_RUN.is_dir(), reason="committed quick runs are not in this checkout")
+def test_a_committed_run_is_reused_with_its_old_run_info(tmp_path: Path) -> None:
+    """A committed run (its run_info.json written when the helpers were mkalpha_mj.studies_common) is
+    reused as is: nothing is run or rewritten, and its measured wall time is read back."""
+    d = tmp_path / "seed_0"
+    shutil.copytree(COMMITTED_RUN, d)
+    before = {p.name: p.read_bytes() for p in d.iterdir()}
+    assert b"mkalpha_mj.studies_common.ensure_run" in before["run_info.json"]
+    config = EvolutionConfig.preset("gp", "quick", layout=ARMS["paper_ga"])
+    rec = ensure_run("paper_ga", config, 0, d, backend="serial")
+    assert rec.reused and rec.wall_s == json.loads(before["run_info.json"])["wall_s"]
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
 
 
 def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> None:
