@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -23,13 +24,7 @@ from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
 from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.studies_common import (
-    ARMS,
-    ensure_run,
-    reference_tables,
-    run_dir,
-    spread,
-)
+from studies.common.runs import ARMS, ensure_run, run_dir, spread
 
 
 @pytest.fixture(scope="module")
@@ -106,7 +101,8 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
             purpose="evaluate",
         )
         assert unseen["fitness"].mean() == pytest.approx(row["unseen_fitness"], abs=1e-9)
-        assert json.loads((d / "run_info.json").read_text())["wall_s"] > 0
+        info = json.loads((d / "run_info.json").read_text())
+        assert info["wall_s"] > 0 and info["source"].startswith("measured by studies.common.runs.ensure_run")
     neighbours = pd.read_csv(out / "neighbours.csv").merge(final, on=["arm", "seed"])
     assert list(neighbours["neighbours"]) == [48] * 3  # 16 percepts x 3 other commands
     assert np.allclose(neighbours["best_fitness"], neighbours["train_fitness"])
@@ -141,6 +137,23 @@ def test_runs_are_reused_and_a_foreign_run_is_refused(layout_study: tuple[Path, 
             "paper_ga", EvolutionConfig.preset("gp", "smoke", layout=ARMS["paper_ga"]), 1, d, backend="serial"
         )
     assert (d / "history.csv").read_bytes() == before
+
+
+COMMITTED_RUN = Path(__file__).resolve().parents[1] / "logs/gp_layout_vs_uniform/runs/quick/paper_ga/seed_0"
+
+
+@pytest.mark.skipif(not COMMITTED_RUN.is_dir(), reason="committed quick runs are not in this checkout")
+def test_a_committed_run_is_reused_with_its_old_run_info(tmp_path: Path) -> None:
+    """A committed run (its run_info.json written when the helpers were mkalpha_mj.studies_common) is
+    reused as is: nothing is run or rewritten, and its measured wall time is read back."""
+    d = tmp_path / "seed_0"
+    shutil.copytree(COMMITTED_RUN, d)
+    before = {p.name: p.read_bytes() for p in d.iterdir()}
+    assert b"mkalpha_mj.studies_common.ensure_run" in before["run_info.json"]
+    config = EvolutionConfig.preset("gp", "quick", layout=ARMS["paper_ga"])
+    rec = ensure_run("paper_ga", config, 0, d, backend="serial")
+    assert rec.reused and rec.wall_s == json.loads(before["run_info.json"])["wall_s"]
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
 
 
 def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> None:
@@ -239,22 +252,6 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
     direct = [sim.run((0,) * 16, s).fitness for s in episode_seeds(0, "evaluate", 0, 2)]
     assert list(box["fitness"]) == direct
     assert "## Verdict" in (out / "summary.md").read_text()
-
-
-def test_reference_tables() -> None:
-    """Always-forward is all zeros; random tables are fixed per seed and valid; the reactive rule turns
-    away from the triggered front side (paper layout: 48 deg is left, 312 deg right) and ignores the back."""
-    refs = reference_tables(ARMS["paper_ga"], seed=3)
-    assert refs["always_forward"] == [(0,) * 16]
-    assert refs["random_table"] == reference_tables(ARMS["paper_ga"], seed=3)["random_table"]
-    assert refs["random_table"] != reference_tables(ARMS["paper_ga"], seed=4)["random_table"]
-    assert all(len(t) == 16 and set(t) <= {0, 1, 2, 3} for t in refs["random_table"])
-    reactive = refs["hand_reactive"][0]
-    assert reactive[0] == 0  # nothing seen: forward
-    assert reactive[1 << 1] == 1  # 48 deg (front-left): turn right
-    assert reactive[1 << 3] == 2  # 312 deg (front-right): turn left
-    assert reactive[1 << 2] == 0  # 168 deg (behind): forward
-    assert reactive[1 << 0] == 2  # straight ahead: turn left
 
 
 def test_spread() -> None:
