@@ -10,6 +10,9 @@ from pathlib import Path
 import pandas as pd
 from conftest import load_study
 
+from studies import conclusive_plan as plan
+from studies import conclusive_tables as tables
+
 
 def test_conclusive_study_smoke(tmp_path: Path) -> None:
     study = load_study("conclusive")
@@ -18,18 +21,18 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert study.main(argv) == 0
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["budget"] == "smoke" and cfg["fidelity"] == "planar"
-    assert [c["key"] for c in cfg["claims"]] == list(study.CLAIM_KEYS)
+    assert [c["key"] for c in cfg["claims"]] == list(tables.CLAIM_KEYS)
     assert all(c["primary_metric"] for c in cfg["claims"])
     final = pd.read_csv(out / "final.csv")
-    assert len(final) == 2 * len(study.RUN_ARMS)
+    assert len(final) == 2 * len(plan.RUN_ARMS)
     assert final[["test_fitness", "wheeled_fitness", "test_forward_area_cells"]].notna().all().all()
     assert (final["test_forward_area_cells"] <= final["test_area_cells"] + 1e-9).all()
     test = pd.read_csv(out / "test.csv", dtype={"budget": str})
     assert set(test["fidelity"]) == {"planar", "wheeled"}
-    assert test.groupby(study.KEY).size().eq(4).all()  # 4 unseen episodes per controller at smoke
+    assert test.groupby(tables.KEY).size().eq(4).all()  # 4 unseen episodes per controller at smoke
     comps = pd.read_csv(out / "comparisons.csv")
     prim = comps[comps["role"] == "primary"]
-    assert list(prim["claim"]) == list(study.CLAIM_KEYS)
+    assert list(prim["claim"]) == list(tables.CLAIM_KEYS)
     assert set(comps["verdict"]) <= {"agrees", "disagrees", "inconclusive"}
     sweep = pd.read_csv(out / "collision_weight.csv")
     assert sorted(set(sweep["collision_weight"])) == [5, 10, 20, 40]

@@ -1,0 +1,106 @@
+"""The conclusive study's plan and runs (issue 13, item 7): arms, seeds per budget, the order runs
+go in, and running (or reusing, or resuming) each one. ``studies/conclusive.py`` is the entry point."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from studies.common.runs import ARMS, RunRecord, ensure_run, load_run, run_dir
+
+OUT = Path("logs/conclusive")
+RUN_ARMS: dict[str, tuple[str, str]] = {
+    "gp_paper_ga": ("gp", "paper_ga"),
+    "gp_uniform": ("gp", "uniform"),
+    "gp_our_ga": ("gp", "our_ga"),
+    "nn_paper_ga": ("nn", "paper_ga"),
+}
+"""Each arm's controller kind and layout (a key of :data:`studies.common.runs.ARMS`)."""
+PLAN: dict[str, int] = {"scale": 10, "paper": 3}
+"""Seeds per arm at each budget (issue 13, item 7)."""
+SMOKE_PLAN: dict[str, int] = {"smoke": 2}
+FIDELITY = "planar"
+"""The default evolution fidelity (the committed ``logs/conclusive`` analysis)."""
+RESCORE = {"planar": "wheeled", "wheeled": "planar"}
+"""The fidelity each evolution fidelity's bests are re-scored in (its columns are prefixed with its name)."""
+N_TEST = 100
+"""Unseen test episodes per best (issue 13, item 2: at least 100)."""
+REFERENCES = ("hand_reactive", "always_forward")
+"""Reference tables tested beside the bests, per layout."""
+CLIMB_BUDGET = "quick"
+"""Budget of each ceiling climb (1000 evaluations)."""
+COLLISION_WEIGHTS = (5.0, 10.0, 20.0, 40.0)
+REGION_STARTS = (-22.5, 0.0)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One evolution run of the study."""
+
+    arm: str
+    budget: str
+    seed: int
+
+    def config(self, fidelity: str = FIDELITY) -> EvolutionConfig:
+        """The run's config: the budget preset, the paper's search and protocol, the arm's layout."""
+        kind, layout = RUN_ARMS[self.arm]
+        return EvolutionConfig.preset(kind, self.budget, layout=ARMS[layout], fidelity=fidelity)
+
+
+ORDER: tuple[tuple[str, ...], ...] = (("gp_paper_ga", "gp_uniform"), ("nn_paper_ga",), ("gp_our_ga",))
+"""Which arms run first: the paper's own layout claim (§6) seed by seed, then the network of the GP
+against NN claim (§7), then our GA's layout; so a study stopped early has whole pairs of the
+paper's claims."""
+
+
+def plan(budgets: dict[str, int]) -> list[Job]:
+    """Every job, budget by budget (smallest first), then by :data:`ORDER`, seed-major within a group."""
+    return [
+        Job(arm, budget, seed)
+        for budget, seeds in budgets.items()
+        for group in ORDER
+        for seed in range(seeds)
+        for arm in group
+    ]
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    runs: Path,
+    *,
+    fidelity: str = FIDELITY,
+    backend: str = "process",
+    workers: int | None = None,
+    deadline: float | None = None,
+) -> list[RunRecord]:
+    """Run (or reuse, or resume) each job; after ``deadline`` (``time.time()``) start none, and keep
+    only the finished runs found on disk (so ``--hours 0`` analyses what is there)."""
+    records = []
+    for job in jobs:
+        out = run_dir(runs, job.budget, job.arm, job.seed)
+        if deadline is not None and time.time() > deadline:
+            if (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+                records.append(load_run(out, job.arm))  # past the deadline: finished runs only
+            continue
+        t0 = time.perf_counter()
+        rec = ensure_run(
+            job.arm,
+            job.config(fidelity),
+            job.seed,
+            out,
+            backend=backend,
+            workers=workers,
+        )
+        state = "reused" if rec.reused else f"{time.perf_counter() - t0:.0f} s"
+        print(
+            f"conclusive: {job.arm} {job.budget} seed {job.seed}: "
+            f"fitness {float(rec.final['best_fitness']):.1f} ({state})",
+            file=sys.stderr,
+            flush=True,
+        )
+        records.append(rec)
+    return records

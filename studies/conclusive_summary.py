@@ -1,0 +1,433 @@
+"""The conclusive study's figure and ``summary.md`` (issue 13, Done when: each claim with its primary
+metric, test, interval, effect size and verdict; every secondary table; how long it took)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mkalpha_mj import stats
+from mkalpha_mj.comparisons import Comparison, holm
+from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from studies.common.output import (
+    PAPER_AREA,
+    md_table,
+    open_settings,
+    provenance_md,
+    save_figure,
+)
+from studies.conclusive_plan import FIDELITY, RESCORE, RUN_ARMS
+from studies.conclusive_tables import MIN_PAIRS, metric_text, study_claims
+
+
+def figure(
+    final: pd.DataFrame, sweep: pd.DataFrame, budget: str, out: Path, fmt: str, evolved: str = FIDELITY
+) -> Path:
+    """Test fitness of every seed's best per arm (seeds joined across arms), and the weight sweep."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
+    sub = final[final["budget"] == budget]
+    arms = [a for a in RUN_ARMS if a in set(sub["arm"])]
+    wide = sub.pivot_table(index="seed", columns="arm", values="test_fitness")
+    for _, row in wide.iterrows():
+        ax.plot(range(len(arms)), [row.get(a, np.nan) for a in arms], color="0.8", lw=0.8, zorder=1)
+    for i, a in enumerate(arms):
+        v = sub[sub["arm"] == a]["test_fitness"]
+        ax.scatter(np.full(len(v), i), v, s=18, zorder=2)
+        ax.errorbar(
+            i + 0.15, v.mean(), yerr=v.std(ddof=1) if len(v) > 1 else 0, fmt="k_", capsize=4, zorder=3
+        )
+    ax.set_xticks(range(len(arms)), arms, rotation=15)
+    ax.set_ylabel(f"fitness on {int(sub['n_test'].iloc[0]) if len(sub) else 0} unseen episodes ({evolved})")
+    ax.set_title(f"each seed's best at budget {budget} (grey: one seed)")
+    for claim, g in sweep.groupby("claim", sort=False):
+        bx.errorbar(
+            g["collision_weight"],
+            g["difference"],
+            yerr=[g["difference"] - g["ci_low"], g["ci_high"] - g["difference"]],
+            marker="o",
+            capsize=3,
+            label=claim,
+        )
+    bx.axhline(0, color="k", lw=0.8)
+    bx.set_xscale("log", base=2)
+    bx.set_xlabel("collision weight in the re-scored fitness (evolved at 10)")
+    bx.set_ylabel("mean difference a - b, 95% CI")
+    bx.legend(fontsize=8)
+    bx.set_title("the claims re-scored by collision weight")
+    fig.tight_layout()
+    path = save_figure(fig, out, "conclusive", fmt)
+    plt.close(fig)
+    return path
+
+
+def _f(v: Any, d: int = 1) -> str:
+    return stats.fmt(None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v), d)
+
+
+def _comp_cells(c: Comparison) -> list[str]:
+    ci = f"[{_f(c.ci.low)}, {_f(c.ci.high)}]" if c.ci.defined else "n/a"
+    return [
+        f"{_f(c.mean_a)} vs {_f(c.mean_b)} (n = {c.n_a})",
+        f"{_f(c.difference)} {ci}",
+        stats.fmt_p(c.test.pvalue),
+        stats.fmt_p(c.rank_test.pvalue),
+        _f(c.effect, 2),
+        _f(c.a12, 2),
+        f"**{c.verdict}**",
+    ]
+
+
+def _models_part(evolved: str) -> list[str]:
+    """What the re-score means, for runs evolved in ``evolved``."""
+    if evolved == "planar":
+        return [
+            "Where the two models part is measured in `logs/planar_walls/` "
+            "(`python studies/planar_walls.py`): the planar chassis, free in the plane, slides further "
+            "along a wall it pushes against than the robot on two wheels, and the bests evolved in it push "
+            "into walls for most of their decisions. The primary verdicts above stay as declared (planar "
+            "test fitness); where the wheeled re-score does not confirm one, that verdict is a property of "
+            "the planar model, not evidence about the robot."
+        ]
+    return [
+        "These runs evolve in the wheeled reference model itself, so their primary verdicts need no "
+        "re-score to stand; the planar column shows how the planar model would rank the same "
+        "wheeled-evolved bests. The planar-evolved runs of the same plan are analysed in "
+        "`logs/conclusive/summary.md`."
+    ]
+
+
+def summary(
+    out: Path,
+    *,
+    final: pd.DataFrame,
+    test: pd.DataFrame,
+    comps: dict[str, list[tuple[str, str, str, Comparison]]],
+    sweep: pd.DataFrame,
+    cells: pd.DataFrame,
+    ceiling: pd.DataFrame,
+    ga: pd.DataFrame,
+    seeds: dict[str, dict[str, list[int]]],
+    plan_seeds: dict[str, int],
+    budget: str,
+    config: EvolutionConfig,
+    argv: Sequence[str] | None,
+    seconds: float,
+    evolved: str = FIDELITY,
+) -> str:
+    """``summary.md``: the claims with their statistics, then every secondary table (runs evolved in
+    ``evolved``, re-scored in the other fidelity)."""
+    other = RESCORE[evolved]
+    model = {
+        "planar": "the **planar** fidelity (validated in `logs/fidelity/`)",
+        "wheeled": "the **wheeled** fidelity (the reference model: MuJoCo wheels on a floor)",
+    }
+    n_test = int(final["n_test"].max()) if len(final) else 0
+    done = "; ".join(
+        f"budget `{b}`: " + ", ".join(f"`{a}` {len(s)}" for a, s in per_arm.items()) + f" of {plan_seeds[b]}"
+        for b, per_arm in seeds.items()
+    )
+    lines = [
+        "# Study: the conclusive runs (issue 13; paper §5, §6, §7)",
+        "",
+        f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
+        f"Every run evolves in {model[evolved]} with the paper's "
+        "search (Table 3: population 50, tournaments, subtree crossover and mutation, reseeding after 1000 "
+        "evaluations without a new best) and training protocol (10 fixed episodes of 600 decisions per "
+        f"evaluation); each seed's best is tested on **{n_test} unseen maze episodes** (seed purpose "
+        f"`evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the {other}** "
+        "fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
+        "training episodes.",
+        "",
+        "## Primary metrics (stated in `config.json` before any number)",
+        "",
+    ]
+    for c in study_claims():
+        lines.append(
+            f"- **{c.key}**: {c.text}. Primary metric: {metric_text(c, evolved)}; claim: `{c.a}` "
+            f"{'above' if c.direction == 'greater' else 'below'} `{c.b}`; paired by {c.pairing}."
+        )
+    lines += ["", "Settings the paper leaves open, with the values used:", "", *open_settings(config), ""]
+    head = [
+        "claim",
+        "metric",
+        "a vs b (means)",
+        "difference [95% CI]",
+        "p (paired t)",
+        "p (Wilcoxon)",
+        "dz",
+        "A12",
+        "verdict",
+    ]
+    for b in comps:
+        rows = comps[b]
+        if not rows:
+            continue
+        prim = [r for r in rows if r[2] == "primary"]
+        adjusted = holm([r[3].test.pvalue for r in prim])
+        lines += [f"## Claims at budget `{b}`", ""]
+        lines += md_table(
+            [*head[:-1], f"p (Holm, {len(prim)} claims)", head[-1]],
+            [
+                [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
+                for (key, col, _, c), p in zip(prim, adjusted, strict=True)
+            ],
+        )
+        lines += [
+            "",
+            f"Secondary metrics at budget `{b}` (not in the Holm family; each row's verdict in the "
+            "direction that favours `a`):",
+            "",
+        ]
+        lines += md_table(
+            head, [[key, col, *_comp_cells(c)] for key, col, kind, c in rows if kind == "secondary"]
+        )
+        lines.append("")
+        missing = [c for c in study_claims() if c.key not in {r[0] for r in prim}]
+        if missing:
+            lines += [
+                f"Not computed at budget `{b}` (fewer than {MIN_PAIRS} seeds with both arms finished): "
+                + ", ".join(f"`{c.key}` (`{c.a}`, `{c.b}`)" for c in missing)
+                + ".",
+                "",
+            ]
+    lines += [
+        "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% "
+        "interval of the mean difference (10,000 resamples) excludes 0 in the claimed direction, "
+        "**disagrees** when it excludes 0 in the other, **inconclusive** otherwise; p-values are "
+        "given beside it.",
+        "",
+    ]
+    sub = final[final["budget"] == budget]
+    rescored = f"{other}_fitness"
+    if len(sub) > 2 and sub[rescored].notna().all():
+        rho = float(sub[["test_fitness", rescored]].corr(method="spearman").iloc[0, 1])
+        lines += [
+            f"## {evolved.capitalize()} training, {other} re-scoring",
+            "",
+            f"Across the {len(sub)} runs at `{budget}`, Spearman correlation of the bests' {evolved} and "
+            f"{other} "
+            f"test fitness: {rho:.2f}. Mean test fitness per arm, {evolved} / {other}:",
+            "",
+        ]
+        lines += md_table(
+            ["arm", evolved, other, f"{other} - {evolved}"],
+            [
+                [
+                    a,
+                    _f(g["test_fitness"].mean()),
+                    _f(g[rescored].mean()),
+                    _f((g[rescored] - g["test_fitness"]).mean()),
+                ]
+                for a, g in sub.groupby("arm", sort=False)
+            ],
+        )
+        lines += [
+            "",
+            f"Does each claim's verdict hold when its bests are re-scored in the {other} model?",
+            "",
+        ]
+        for key, col, _, c in comps.get(budget, []):
+            if col != rescored:
+                continue
+            first = next(x for k, m, _, x in comps[budget] if k == key and m == "test_fitness")
+            same = "holds" if first.verdict == c.verdict else "does **not** hold"
+            lines.append(
+                f"- `{key}`: {evolved} **{first.verdict}** ({_f(first.difference)}), {other} **{c.verdict}** "
+                f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the {evolved} verdict {same}."
+            )
+        lines += ["", *_models_part(evolved), ""]
+    lines += [f"## How the bests move (test episodes, {evolved}; mean over seeds)", ""]
+    mcols = [
+        "test_fitness",
+        "test_area_cells",
+        "test_forward_area_cells",
+        "test_collisions",
+        "test_contact_share",
+        "test_collisions_per_100_cells",
+        "test_collisions_per_m",
+        "test_path_m",
+    ]
+    mrows = [
+        [a, *[_f(g[c].mean(), 2 if "share" in c or "per_m" in c else 1) for c in mcols]]
+        for a, g in sub.groupby("arm", sort=False)
+    ]
+    ref = test[(test["name"] != "best") & (test["fidelity"] == evolved)]
+    for (arm, name), g in ref.groupby(["arm", "name"], sort=False):
+        vals = [
+            g["fitness"].mean(),
+            g["area_cells"].mean(),
+            g["forward_area_cells"].mean(),
+            g["collisions"].mean(),
+            g["contact_share"].mean(),
+            g["collisions_per_100_cells"].mean(),
+            g["collisions_per_m"].mean(),
+            g["path_m"].mean(),
+        ]
+        mrows.append(
+            [
+                f"{name} ({arm.removeprefix('ref_')})",
+                *[_f(v, 2 if i in (4, 6) else 1) for i, v in enumerate(vals)],
+            ]
+        )
+    lines += md_table(
+        [
+            "controller",
+            "fitness",
+            "area",
+            "forward area",
+            "collisions",
+            "bumper contact",
+            "coll. / 100 cells",
+            "coll. / m",
+            "path (m)",
+        ],
+        mrows,
+    )
+    lines.append("")
+    if len(ceiling):
+        lines += [
+            "## The ceiling: hill climbing from the GP's best (issue 13, item 1)",
+            "",
+            "First-improvement hill climbing over one-entry table changes (`mkalpha evolve climb`), on the "
+            "GP run's own training episodes, from the hand rule, that seed's GP best (on the paper layout "
+            "also its NN best) and random tables. A "
+            "positive "
+            "gap is fitness the GP left on the table.",
+            "",
+        ]
+        lines += md_table(
+            [
+                "GP arm",
+                "seeds",
+                "GP train",
+                "climb train",
+                "train gap",
+                "GP test",
+                "climb test",
+                "test gap",
+                "climbs ending at a local optimum",
+            ],
+            [
+                [
+                    a,
+                    len(g),
+                    _f(g["gp_train_fitness"].mean()),
+                    _f(g["climb_train_fitness"].mean()),
+                    _f(g["train_gap"].mean()),
+                    _f(g["gp_test_fitness"].mean()),
+                    _f(g["climb_test_fitness"].mean()),
+                    _f(g["test_gap"].mean()),
+                    f"{int(g['climb_local_optimum'].sum())}/{len(g)}",
+                ]
+                for a, g in ceiling.groupby("gp_arm", sort=False)
+            ],
+        )
+        lines.append("")
+    lines += [
+        "## Sensitivity to the collision weight (issue 13, item 6)",
+        "",
+        "The same bests and test episodes, fitness re-scored as `area - w * collisions` (evolution used "
+        "w = 10; "
+        "this re-scores, it does not re-evolve):",
+        "",
+    ]
+    lines += md_table(
+        ["w", "claim", "a vs b", "difference [95% CI]", "dz", "verdict"],
+        [
+            [
+                f"{r.collision_weight:g}",
+                r.claim,
+                f"{_f(r.mean_a)} vs {_f(r.mean_b)}",
+                f"{_f(r.difference)} [{_f(r.ci_low)}, {_f(r.ci_high)}]",
+                _f(r.dz, 2),
+                f"**{r.verdict}**",
+            ]
+            for r in sweep.itertuples()
+        ],
+    )
+    lines += [
+        "",
+        f"## Area at other cell sizes (issue 13, item 6; the paper's best covers {PAPER_AREA}, "
+        "unit not given)",
+        "",
+    ]
+    lines += md_table(
+        ["arm", "cell (cm)", "mean area of the bests", "sd", "largest", "paper"],
+        [[r.arm, r.cell_cm, _f(r.mean), _f(r.sd), _f(r.max), r.paper] for r in cells.itertuples()],
+    )
+    lines += [
+        "",
+        "## The sensor GA's region alignment (issue 13, item 6)",
+        "",
+        "Region 0 (forward, 45 degrees) starting at -22.5 degrees (centred on forward: our default) or "
+        "at 0 (starting at forward). Every tied exact optimum is listed in `ga_alignment.csv`.",
+        "",
+    ]
+    g1 = ga.drop_duplicates(["region_start_deg", "variant"])
+    lines += md_table(
+        [
+            "region 0 starts at",
+            "variant",
+            "GA best",
+            "reached the optimum",
+            "tied optima",
+            "first optima",
+            "paper's genome optimal",
+        ],
+        [
+            [
+                f"{r.region_start_deg:g}",
+                r.variant,
+                f"`{r.ga_best}`",
+                r.ga_reached_optimum,
+                r.tied_optima,
+                ", ".join(
+                    f"`{x}`"
+                    for x in ga[(ga.region_start_deg == r.region_start_deg) & (ga.variant == r.variant)][
+                        "optimum"
+                    ].head(3)
+                ),
+                r.paper_genome_optimal,
+            ]
+            for r in g1.itertuples()
+        ],
+    )
+    walls = final["wall_s"].dropna()
+    lines += [
+        "",
+        "## Runs",
+        "",
+        f"{len(final)} finished runs; wall time per run {_f(walls.mean(), 0)} s on average, "
+        f"{_f(walls.sum() / 3600, 2)} h in all on this 2-core machine, shared with other work (each "
+        "run's backend and workers are in its run_info.json)."
+        if len(walls)
+        else f"{len(final)} finished runs.",
+        "",
+    ]
+    lines += md_table(
+        ["arm", "budget", "runs", "training fitness", "test fitness", "cache hit rate", "wall s (mean)"],
+        [
+            [
+                a,
+                b,
+                len(g),
+                _f(g["train_fitness"].mean()),
+                _f(g["test_fitness"].mean()),
+                f"{g['cache_hit_rate'].mean():.0%}",
+                _f(g["wall_s"].mean(), 0),
+            ]
+            for (a, b), g in final.groupby(["arm", "budget"], sort=False)
+        ],
+    )
+    lines.append(provenance_md("conclusive", argv, seconds))
+    return "\n".join(lines)
