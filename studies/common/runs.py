@@ -153,7 +153,9 @@ def ensure_run(
     """The finished run of ``config`` and ``seed`` in ``out_dir``: reused, resumed or run now.
 
     A run made with any other config or seed is an error (nothing is overwritten).
-    A run done here writes ``run_info.json`` with its measured wall time.
+    A run done here writes ``run_info.json`` with its measured wall time and CPU time (``cpu_s``:
+    this process and the worker processes it waited for; a resumed run counts its last leg only,
+    from ``resumed_from`` evaluations).
 
     Raises:
         ValueError: When ``out_dir`` holds a different run.
@@ -165,11 +167,13 @@ def ensure_run(
     if has_config and (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
         return load_run(out, arm, reused=True)
     resume = has_config and (out / "checkpoint" / "checkpoint.json").is_file()
+    cpu0 = _cpu_s()
     result = run_evolution(
         config, seed, out, resume=resume, backend=backend, workers=workers, progress=progress
     )
     info = {
         "wall_s": result.wall_s,
+        "cpu_s": round(_cpu_s() - cpu0, 3),
         "cache_hit_rate": result.cache_hit_rate,
         "episodes_simulated": result.episodes_simulated,
         "evaluations": result.evaluations,
@@ -181,6 +185,13 @@ def ensure_run(
     }
     (out / "run_info.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     return load_run(out, arm, reused=False)
+
+
+def _cpu_s() -> float:
+    """CPU seconds (user and system) of this process and of the worker processes it has waited for:
+    unlike wall time, not inflated when the machine is shared or the run is paused."""
+    t = os.times()
+    return float(t.user + t.system + t.children_user + t.children_system)
 
 
 def spread(frame: pd.DataFrame, columns: Sequence[str], by: Sequence[str]) -> pd.DataFrame:
