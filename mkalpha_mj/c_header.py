@@ -12,33 +12,37 @@ relational operators give 1 or 0.
 The C text is in ``mkalpha_mj/templates`` (package data): the header
 (``mkalpha_controller.h.in``), the expression form (``mkalpha_expression.h.in``)
 and the helpers (``mkalpha_int16_helpers.h``); :func:`render_header` fills in the
-controller's parts (a :class:`~mkalpha_mj.export_c.CController`).
+parts of a controller of the library's one model
+(:class:`~mkalpha_mj.controllers.files.Controller`), after
+:func:`check_exportable` has checked it.
 
 Text that reaches the header's comment (layout, the printed expression,
-provenance) is sanitised by :func:`comment_safe`: printable ASCII only, no
-``*/``, ``/*``, backslash or trigraph, so no input can end the comment early.
+provenance as compact JSON, :func:`provenance_text`) is sanitised by
+:func:`comment_safe`: printable ASCII only, no ``*/``, ``/*``, backslash or
+trigraph, so no input can end the comment early.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from importlib import resources
 from string import Template
-from typing import TYPE_CHECKING
 
 from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp
+from mkalpha_mj.controllers.files import KINDS, Controller
+from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.layout import SensorLayout
-
-if TYPE_CHECKING:
-    from mkalpha_mj.export_c import CController
 
 __all__ = [
     "C_HELPERS",
     "HEADER_NAME",
     "MAX_C_SENSORS",
     "c_statements",
+    "check_exportable",
     "comment_safe",
+    "provenance_text",
     "render_header",
 ]
 
@@ -214,7 +218,40 @@ def _c_table_rows(table: Sequence[int]) -> list[str]:
     return ["    " + ", ".join(items[i : i + 16]) + "," for i in range(0, len(items), 16)]
 
 
-def render_header(ctl: CController) -> str:
+def check_exportable(controller: Controller) -> None:
+    """Check that a controller can become a header (paper §4: the table the robot runs).
+
+    Its kind is one of the controller file's, its layout has at most
+    :data:`MAX_C_SENSORS` sensors, its table has 2**N commands 0..3, it has a
+    tree exactly when it is of kind ``gp``, and the tree's own table is the table.
+
+    Raises:
+        ValueError: One line naming the first problem.
+    """
+    if controller.kind not in KINDS:
+        raise ValueError(f"unknown controller kind {controller.kind!r} (expected one of {KINDS})")
+    n = controller.layout.n_sensors
+    if n > MAX_C_SENSORS:
+        raise ValueError(f"layout has {n} sensors; the C export takes at most {MAX_C_SENSORS} (uint8_t)")
+    validate_table(controller.table, n)
+    if (controller.tree is None) != (controller.kind != "gp"):
+        raise ValueError("a tree is given exactly for kind 'gp'")
+    if controller.tree is not None and gp.table(controller.tree, n) != tuple(controller.table):
+        raise ValueError("the table disagrees with the tree's own table")
+
+
+def provenance_text(controller: Controller) -> str:
+    """The controller's provenance as the header's comment gives it: compact, sorted JSON."""
+    return json.dumps(
+        dict(controller.provenance),
+        sort_keys=True,
+        ensure_ascii=True,
+        separators=(", ", ": "),
+        default=str,
+    )
+
+
+def render_header(ctl: Controller) -> str:
     """The text of ``mkalpha_controller.h`` for a controller (paper §2, §4).
 
     The header is plain C99 (and valid C++ for the Arduino sketch), needs
@@ -234,8 +271,12 @@ def render_header(ctl: CController) -> str:
 
     The text is ``templates/mkalpha_controller.h.in`` with the comment, the table rows
     and, for GP trees, ``templates/mkalpha_expression.h.in`` filled in.
+
+    Raises:
+        ValueError: If :func:`check_exportable` rejects the controller.
     """
-    n = ctl.n_sensors
+    check_exportable(ctl)
+    n = ctl.layout.n_sensors
     size = 1 << n
     expr_text = gp.to_text(ctl.tree) if ctl.tree is not None else None
     description = _layout_lines(ctl.layout)
@@ -243,7 +284,7 @@ def render_header(ctl: CController) -> str:
     if expr_text is not None:
         description += _comment_lines("Expression", expr_text)
     description += _table_lines(ctl.table)
-    description += _comment_lines("Provenance", ctl.provenance or "not given", _MAX_PROVENANCE_CHARS)
+    description += _comment_lines("Provenance", provenance_text(ctl), _MAX_PROVENANCE_CHARS)
     expression = ""
     choice = f'#error "MKALPHA_USE_EXPRESSION: this controller (kind {ctl.kind}) has only the table"'
     if ctl.tree is not None:

@@ -18,6 +18,8 @@ import numpy as np
 
 from mkalpha_mj import c_header, export_c
 from mkalpha_mj.controllers import gp
+from mkalpha_mj.controllers.files import Controller
+from mkalpha_mj.layout import PAPER_GENOME
 
 REPO = Path(__file__).resolve().parents[1]
 FIRMWARE = REPO / "firmware"
@@ -91,7 +93,12 @@ def paper_and_edge_trees() -> list[gp.Tree]:
     return [gp.parse(t, 4) for t in (PAPER_COMPLETE, PAPER_PARTIAL, *EDGE_EXPRESSIONS)]
 
 
-def write_checklist(directory: Path, controllers: Sequence[export_c.CController]) -> Path:
+def gp_controller(tree: gp.Tree | str, provenance: dict[str, object] | None = None) -> Controller:
+    """A ``gp`` controller of the paper's layout (``101000010000010``) from a tree or expression."""
+    return Controller.from_tree(tree, PAPER_GENOME, provenance)
+
+
+def write_checklist(directory: Path, controllers: Sequence[Controller]) -> Path:
     """Export each controller to ``directory/cI/`` and write ``mkalpha_checklist.h``.
 
     The checklist includes controller I as ``mkc_I`` (``MKALPHA_DECIDE``),

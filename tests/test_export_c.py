@@ -22,6 +22,7 @@ from c_batch import (
     FIRMWARE,
     PAPER_COMPLETE,
     PAPER_PARTIAL,
+    gp_controller,
     paper_and_edge_trees,
     random_trees,
     unwrapped_value_range,
@@ -83,7 +84,7 @@ def test_host_c_equals_python_on_paper_edge_and_random_trees(tmp_path: Path) -> 
     gcc = require_tool("gcc")
     trees = _trees_under_test()
     assert len(trees) >= 1200
-    write_checklist(tmp_path, [export_c.from_tree(t) for t in trees])
+    write_checklist(tmp_path, [gp_controller(t) for t in trees])
     src = FIRMWARE / "test" / "host_check.c"
     builds = {
         "O0-table": ["-O0", *UBSAN],
@@ -129,7 +130,7 @@ def test_paper_trees_through_ctypes_both_forms(tmp_path: Path) -> None:
     require_tool("gcc")
     for text in (PAPER_COMPLETE, PAPER_PARTIAL):
         tree = gp.parse(text, 4)
-        header = export_c.write_header(export_c.from_tree(tree), tmp_path / str(len(text)))
+        header = export_c.write_header(gp_controller(tree), tmp_path / str(len(text)))
         for expression in (False, True):
             decide = c_host.load_host_controller(header, expression=expression, sanitize=True)
             assert tuple(decide(p) for p in range(16)) == gp.table(tree, 4)
@@ -142,7 +143,7 @@ def test_host_loader_checks_its_input(tmp_path: Path) -> None:
     """Invariant: the ctypes controller rejects percepts outside 0..2^N-1, and a missing or
     broken header is a ValueError, not a crash."""
     require_tool("gcc")
-    header = export_c.write_header(export_c.from_table([3, 2, 1, 0], "angles:0,180"), tmp_path)
+    header = export_c.write_header(files.Controller.from_table([3, 2, 1, 0], "angles:0,180"), tmp_path)
     decide = c_host.load_host_controller(header)
     assert [decide(p) for p in range(4)] == [3, 2, 1, 0]
     with pytest.raises(ValueError, match=r"outside 0\.\.3"):
@@ -159,7 +160,7 @@ def test_host_loader_checks_its_input(tmp_path: Path) -> None:
 def test_header_is_also_valid_cpp(tmp_path: Path) -> None:
     """Invariant: the header compiles as C++ too (the Arduino sketch is C++), both forms."""
     gpp = require_tool("g++")
-    export_c.write_header(export_c.from_expression(PAPER_COMPLETE), tmp_path)
+    export_c.write_header(gp_controller(PAPER_COMPLETE), tmp_path)
     src = tmp_path / "use.cpp"
     src.write_text('#include "mkalpha_controller.h"\nint main() { return mkalpha_decide(14); }\n')
     for extra in ([], ["-DMKALPHA_USE_EXPRESSION"]):
@@ -194,7 +195,7 @@ def test_deep_and_leaf_trees(tmp_path: Path) -> None:
     )
     assert deep.n_function_nodes == 200
     for i, tree in enumerate((deep, gp.parse("[2]", 4), gp.parse("3", 4), gp.parse("-1", 4))):
-        header = export_c.write_header(export_c.from_tree(tree), tmp_path / f"t{i}")
+        header = export_c.write_header(gp_controller(tree), tmp_path / f"t{i}")
         decide = c_host.load_host_controller(header, expression=True, sanitize=True)
         assert tuple(decide(p) for p in range(16)) == gp.table(tree, 4)
 
@@ -209,7 +210,7 @@ def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path) -> Non
     from mkalpha_mj import tasks
 
     tree = gp.parse(PAPER_COMPLETE, 4)
-    header = export_c.write_header(export_c.from_tree(tree), tmp_path)
+    header = export_c.write_header(gp_controller(tree), tmp_path)
     drivers = {
         "python": lambda p: gp.command(tree, _bits(p)),
         "c-expression": c_host.load_host_controller(header, expression=True),
@@ -240,9 +241,9 @@ def test_expression_c_comes_from_the_nodes_not_the_text() -> None:
     tree = gp.parse(PAPER_PARTIAL, 4)
     same = gp.Tree(list(tree.nodes))
     variants = [
-        export_c.from_tree(tree),
-        export_c.from_expression(gp.to_text(tree)),
-        export_c.from_tree(same),
+        gp_controller(tree),
+        gp_controller(gp.to_text(tree)),
+        gp_controller(same),
     ]
     texts = {c_header.render_header(v) for v in variants}
     assert len(texts) == 1
@@ -256,14 +257,14 @@ def test_expression_c_comes_from_the_nodes_not_the_text() -> None:
 def test_header_layout_table_and_provenance_are_documented() -> None:
     """Invariant: the comment header names the layout's sensors in bit order, the
     expression, the table and the provenance; the table in C is the Python table."""
-    ctl = export_c.from_expression(PAPER_COMPLETE, provenance="seed 7, budget smoke")
+    ctl = gp_controller(PAPER_COMPLETE, {"seed": 7, "budget": "smoke"})
     text = c_header.render_header(ctl)
     comment = text[: text.index("*/")]
     for line in (
         "bit 0 = sensor 0: slot 0, 0 deg",
         "bit 3 = sensor 3: slot 13, 312 deg",
         "Layout: 101000010000010",
-        "Provenance: seed 7, budget smoke",
+        'Provenance: {"budget": "smoke", "seed": 7, "version": ',
         "Expression: " + gp.to_text(ctl.tree),
     ):  # type: ignore[arg-type]
         assert line in comment
@@ -293,7 +294,7 @@ def test_table_and_nn_kinds_export_only_the_table(tmp_path: Path) -> None:
         ),
     }
     for kind, (data, table) in cases.items():
-        ctl = export_c.controller_from_mapping(data)
+        ctl = files.controller_from_json(data)
         assert ctl.kind == kind and list(ctl.table) == table
         header = export_c.write_header(ctl, tmp_path / kind)
         assert [c_host.load_host_controller(header)(p) for p in range(16)] == table
@@ -342,17 +343,18 @@ def test_comment_safe_never_leaves_a_comment(text: str) -> None:
 
 
 def test_breakout_attempts_stay_inside_the_comment(tmp_path: Path) -> None:
-    """Invariant (check 5): a provenance (string or controller-file object) that tries to
-    close the comment, splice lines or smuggle code leaves no trace in the preprocessed
-    C, the header compiles with -Werror, and the function is unchanged."""
+    """Invariant (check 5): a provenance (given in code or read from a controller-file
+    object) that tries to close the comment, splice lines or smuggle code leaves no trace
+    in the preprocessed C, the header compiles with -Werror, and the function is
+    unchanged."""
     gcc = require_tool("gcc")
     tree = gp.parse(PAPER_COMPLETE, 4)
-    clean = c_header.render_header(export_c.from_tree(tree, provenance="x"))
+    clean = c_header.render_header(gp_controller(tree, {"note": "x"}))
     clean_code = clean[clean.index("*/") :]
     for i, evil in enumerate((*BREAKOUTS, "".join(BREAKOUTS))):
         for ctl in (
-            export_c.from_tree(tree, provenance=evil),
-            export_c.controller_from_mapping(
+            gp_controller(tree, {"note": evil}),
+            files.controller_from_json(
                 {
                     "kind": "gp",
                     "layout": "101000010000010",
@@ -529,20 +531,42 @@ def test_cli_exports_files_of_every_kind(tmp_path: Path, capsys: pytest.CaptureF
     assert rc == 0 and "Layout: 101000010000010" in Path(out.strip()).read_text()
 
 
-def test_export_c_accepts_trees_tables_and_mappings(tmp_path: Path) -> None:
-    """Invariant: export_c() takes a Tree, a table or a controller-file object, and the same
-    controller gives the same header whichever way it came."""
+def test_export_c_takes_a_controller_or_its_file(tmp_path: Path) -> None:
+    """Invariant: export_c() takes a Controller or the path of its controller file, and the
+    same controller gives the same header whichever way it came (built in code, read from
+    a controller-file object, saved and loaded); a table-only kind has no expression."""
     tree = gp.parse(PAPER_COMPLETE, 4)
-    a = export_c.export_c(tree, tmp_path / "a", provenance='{"seed": 1}').read_text()
-    b = export_c.export_c(
-        {"kind": "gp", "layout": "101000010000010", "expr": PAPER_COMPLETE, "provenance": {"seed": 1}},
-        tmp_path / "b",
-    ).read_text()
-    loaded = files.Controller.from_tree(tree, "101000010000010", {"seed": 1})
-    c0 = export_c.export_c(loaded, tmp_path / "c0").read_text()
-    assert a == b and '"seed": 1' in c0 and "Kind: gp" in c0
-    c = export_c.export_c(list(gp.table(tree, 4)), tmp_path / "c").read_text()
-    assert "Kind: table" in c and "MKALPHA_HAS_EXPRESSION 0" in c
-    with pytest.raises(ValueError, match="4 entries, expected 16"):
-        export_c.export_c([0, 1, 2, 3], tmp_path / "d")
+    built = gp_controller(tree, {"seed": 1})
+    a = export_c.export_c(built, tmp_path / "a").read_text()
+    data = {"kind": "gp", "layout": "101000010000010", "expr": PAPER_COMPLETE}
+    mapping = files.controller_from_json({**data, "provenance": dict(built.provenance)})
+    b = export_c.write_header(mapping, tmp_path / "b").read_text()
+    path = files.save_controller(built, tmp_path / "c.json")
+    c = export_c.export_c(path, tmp_path / "c").read_text()
+    assert a == b == c and '"seed": 1' in a and "Kind: gp" in a
+    only_table = files.Controller.from_table(gp.table(tree, 4), "101000010000010")
+    table = export_c.export_c(only_table, tmp_path / "t")
+    assert "Kind: table" in table.read_text() and "MKALPHA_HAS_EXPRESSION 0" in table.read_text()
+    with pytest.raises(ValueError, match="does not exist"):
+        export_c.export_c(tmp_path / "missing.json", tmp_path / "d")
     assert not (tmp_path / "d").exists()
+
+
+def test_controllers_that_cannot_be_exported_write_nothing(tmp_path: Path) -> None:
+    """Invariant: a hand-built Controller whose table is not 2^N commands 0..3, whose tree's
+    table differs from its table, or whose tree does not match its kind is a one-line
+    ValueError, and nothing is written."""
+    tree = gp.parse(PAPER_COMPLETE, 4)
+    good = gp_controller(tree)
+    flipped = tuple(3 - c for c in good.table)
+    bad = {
+        "4 entries, expected 16": files.Controller("table", good.layout, (0, 1, 2, 3)),
+        "entry 0 is 4": files.Controller("table", good.layout, (4,) * 16),
+        "disagrees with the tree": files.Controller("gp", good.layout, flipped, tree=tree),
+        "exactly for kind 'gp'": files.Controller("table", good.layout, good.table, tree=tree),
+        "unknown controller kind": files.Controller("lstm", good.layout, good.table),
+    }
+    for message, ctl in bad.items():
+        with pytest.raises(ValueError, match=message):
+            export_c.write_header(ctl, tmp_path / "out")
+        assert not (tmp_path / "out").exists()

@@ -25,6 +25,7 @@ from c_batch import (
     FIRMWARE,
     PAPER_COMPLETE,
     PAPER_PARTIAL,
+    gp_controller,
     paper_and_edge_trees,
     random_trees,
     write_checklist,
@@ -33,6 +34,7 @@ from conftest import require, require_tool
 
 from mkalpha_mj import c_header, export_c
 from mkalpha_mj.controllers import gp
+from mkalpha_mj.controllers.files import Controller
 
 ARDUINO_CORE = Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h")
 FLASH_MAX = 32256  # 32 KB less the 2 KB boot loader (paper §2; boards.txt uno.upload.maximum_size)
@@ -90,7 +92,7 @@ def _make(build: Path, core: Path, *targets: str, **variables: str) -> str:
     return done.stdout
 
 
-def _build(root: Path, core: Path, ctl: export_c.CController, extra: str = "") -> Build:
+def _build(root: Path, core: Path, ctl: Controller, extra: str = "") -> Build:
     header = export_c.write_header(ctl, root / "controller")
     out = _make(
         root / "build", core, "main", "sketch", "size", "harness", CONTROLLER_H=str(header), EXTRA_FLAGS=extra
@@ -131,7 +133,7 @@ def test_both_firmwares_fit_the_atmega328p(
     """Invariant (check 2): the sketch and the plain-C firmware build for atmega328p with the
     table and with the expression form, and avr-size puts each within 32,256 bytes of flash
     and 2,048 of SRAM; the Makefile's SIZE report says the same."""
-    ctl = export_c.from_expression(PAPER_COMPLETE)
+    ctl = gp_controller(PAPER_COMPLETE)
     figures = {}
     for form, extra in (("table", ""), ("expression", "-DMKALPHA_USE_EXPRESSION")):
         b = _build(tmp_path / form, toolchain, ctl, extra)
@@ -204,7 +206,7 @@ def test_simavr_firmwares_equal_python_on_all_percepts(toolchain: Path, tmp_path
         "expression": "-DMKALPHA_USE_EXPRESSION",
         "active-high": "-DMKALPHA_SENSOR_ACTIVE_LOW=0 -DMKALPHA_USE_EXPRESSION",
     }
-    builds = {n: _build(tmp_path / n, toolchain, export_c.from_tree(tree), f) for n, f in variants.items()}
+    builds = {n: _build(tmp_path / n, toolchain, gp_controller(tree), f) for n, f in variants.items()}
     jobs = [
         (b, elf, PERCEPTS if name == "table" else list(range(16)))
         for name, b in builds.items()
@@ -219,7 +221,7 @@ def test_simavr_table_controller_other_layout(toolchain: Path, tmp_path: Path) -
     """Invariant (check 3): a table-kind controller (as an nn exports) runs the same way:
     the firmware's commands are the table's, for every percept."""
     table = (3, 2, 1, 0, 0, 1, 2, 3, 1, 1, 2, 2, 0, 3, 0, 3)
-    b = _build(tmp_path, toolchain, export_c.from_table(table, "uniform", kind="nn"))
+    b = _build(tmp_path, toolchain, Controller.from_table(table, "uniform"))
     for elf in (b.main, b.sketch):
         rows = _drive_robot(b, elf, list(range(16)))
         assert [c for _, c, *_ in rows] == list(table)
@@ -228,7 +230,7 @@ def test_simavr_table_controller_other_layout(toolchain: Path, tmp_path: Path) -
 def test_harness_bounds_every_run(toolchain: Path, tmp_path: Path) -> None:
     """Invariant: the harness fails instead of hanging: past its cycle limit (exit 3), and
     when the firmware stops before deciding (exit 4)."""
-    b = _build(tmp_path, toolchain, export_c.from_expression(PAPER_PARTIAL))
+    b = _build(tmp_path, toolchain, gp_controller(PAPER_PARTIAL))
     run = subprocess.run(
         ["timeout", "30", str(b.harness), "robot", str(b.main), "100000", "0"],
         capture_output=True,
@@ -236,7 +238,7 @@ def test_harness_bounds_every_run(toolchain: Path, tmp_path: Path) -> None:
         check=False,
     )
     assert run.returncode == 3 and "cycle limit" in run.stderr
-    checklist = write_checklist(tmp_path / "one", [export_c.from_expression(PAPER_PARTIAL)])
+    checklist = write_checklist(tmp_path / "one", [gp_controller(PAPER_PARTIAL)])
     _make(tmp_path / "one" / "build", toolchain, "expr-check", CHECKLIST=str(checklist))
     stops = tmp_path / "one" / "build" / "expr_check.elf"
     run = subprocess.run(
@@ -252,7 +254,7 @@ def test_harness_bounds_every_run(toolchain: Path, tmp_path: Path) -> None:
 def _run_on_avr(core: Path, work: Path, trees: list[gp.Tree], harness: Path) -> dict[str, list]:
     """Evaluate the trees' exported C on the emulated AVR; the fields of `mk_results`."""
     k = len(trees)
-    checklist = write_checklist(work, [export_c.from_tree(t) for t in trees])
+    checklist = write_checklist(work, [gp_controller(t) for t in trees])
     _make(work / "build", core, "expr-check", CHECKLIST=str(checklist))
     elf = work / "build" / "expr_check.elf"
     flash, sram = _avr_size(elf)
@@ -295,7 +297,7 @@ def test_avr_evaluates_expressions_exactly_like_python(
     the exported int16 value of the paper's two trees, every edge-case tree (overflow,
     -32768, shifts by 15 and more) and 26 random trees equals gp.evaluate for all 16
     percepts, and both forms give value & 3. Also measures cycles per decision."""
-    b = _build(tmp_path / "robot", toolchain, export_c.from_expression(PAPER_PARTIAL))
+    b = _build(tmp_path / "robot", toolchain, gp_controller(PAPER_PARTIAL))
     trees = paper_and_edge_trees() + random_trees(seed=88, count=26, max_ops=80)
     batches = [trees[i : i + 16] for i in range(0, len(trees), 16)]
     worst_table = worst_expr = 0
@@ -338,7 +340,7 @@ def test_the_sketch_builds_with_arduino_builder_as_with_the_plain_recipe(
     board's platform.txt) builds the sketch to a .hex, and its flash and SRAM are those the
     plain Makefile recipe gives for the same controller (the recipe copies those flags)."""
     require_tool("arduino-builder")
-    header = export_c.write_header(export_c.from_tree(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
+    header = export_c.write_header(gp_controller(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
     out = _make(tmp_path / "b", toolchain, "arduino-builder", "sketch", CONTROLLER_H=str(header))
     assert (tmp_path / "b" / "arduino-builder" / "mkalpha.ino.hex").is_file()
     flash, sram = _sketch_size(out)
@@ -358,7 +360,7 @@ def test_the_sketch_builds_with_arduino_cli(toolchain: Path, tmp_path: Path) -> 
     cores = subprocess.run([cli, "core", "list"], capture_output=True, text=True, check=False).stdout
     if "arduino:avr" not in cores:
         pytest.skip("arduino-cli has no arduino:avr core (arduino-cli core install arduino:avr)")
-    header = export_c.write_header(export_c.from_tree(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
+    header = export_c.write_header(gp_controller(gp.parse("(([0] ^ [1]) + 1)", 4)), tmp_path / "ctl")
     out = _make(tmp_path / "b", toolchain, "arduino-cli", CONTROLLER_H=str(header))
     flash, sram = _sketch_size(out)
     assert flash <= FLASH_MAX and sram <= SRAM_MAX

@@ -80,16 +80,17 @@ def add_export_c(sub: Any) -> None:
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
-    from mkalpha_mj import __version__, export_c
+    from mkalpha_mj import export_c
+    from mkalpha_mj.controllers.files import Controller, load_controller
 
     out = output_dir(args.out)
     if args.expr is not None:
-        provenance = f"mkalpha export-c --expr (mkalpha_mj {__version__})"
-        ctl = export_c.from_expression(args.expr, args.layout, provenance)
+        layout = PAPER_GENOME if args.layout is None else args.layout
+        ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"})
     else:
         if args.layout is not None:
             raise CliError("--layout goes with --expr; a controller file names its own layout")
-        ctl = export_c.controller_from_file(args.controller)
+        ctl = load_controller(args.controller)
     path = export_c.write_header(ctl, out)
     print(path)
     return 0
