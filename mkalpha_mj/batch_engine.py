@@ -30,10 +30,10 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from mkalpha_mj.episode import wheel_increments
+from mkalpha_mj.episode import EpisodeResult, wheel_increments
 from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import apply_placement
-from mkalpha_mj.simulator import EpisodeResult, Simulator
+from mkalpha_mj.simulator import Simulator
 
 __all__ = ["BatchRunner"]
 

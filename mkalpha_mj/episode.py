@@ -39,7 +39,8 @@ episode is a pure function of (controller, layout, arena, configs, seed).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -50,9 +51,11 @@ from mkalpha_mj.seeding import check_seed
 
 __all__ = [
     "COMMANDS",
+    "METRIC_COLUMNS",
     "CollisionTracker",
     "EpisodeDraws",
     "EpisodeMetrics",
+    "EpisodeResult",
     "TaskConfig",
     "command_increments",
     "draw_episode",
@@ -271,10 +274,24 @@ def failed_fitness(task: TaskConfig) -> float:
     return -task.collision_penalty * task.decisions - task.area_weight
 
 
-@dataclass
-class EpisodeMetrics:
-    """The per-episode record (§4: "collisions, critical decisions, area covered,
-    encountered cases ... are recorded at each step").
+METRIC_COLUMNS = (
+    "area_cells",
+    "area_m2",
+    "collisions",
+    "critical_decisions",
+    "encountered_cases",
+    "decisions",
+    "fitness",
+    "failed",
+)
+"""The scalar metrics of an episode in table-column order (after ``seed``)."""
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The scalar outcome of one episode (§4: "collisions, critical decisions, area
+    covered, encountered cases ... are recorded at each step"), plus the percepts it
+    consulted (what the fitness cache needs).
 
     Attributes:
         seed: Episode seed.
@@ -288,12 +305,6 @@ class EpisodeMetrics:
             :func:`failed_fitness` when ``failed``.
         failed: Whether the physics blew up.
         consulted: Percept numbers in the order the controller first consulted them.
-        trajectory: (decisions + 1, 3) x, y, yaw of the robot at each decision boundary.
-        commands: (decisions,) commands executed (after actuator noise).
-        percepts: (decisions,) noisy percept numbers the controller saw.
-        collision_steps: Decision indices at which a collision started.
-        in_contact: (decisions,) whether the bumper was in a collision (touching, not yet
-            released) at the end of each decision.
     """
 
     seed: int
@@ -306,25 +317,35 @@ class EpisodeMetrics:
     fitness: float
     failed: bool = False
     consulted: tuple[int, ...] = ()
+
+    def row(self) -> dict[str, Any]:
+        """The scalar metrics as a flat dict (one table row): ``seed``, then :data:`METRIC_COLUMNS`."""
+        return {k: getattr(self, k) for k in ("seed", *METRIC_COLUMNS)}
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics(EpisodeResult):
+    """The per-episode record: the :class:`EpisodeResult` and, for a fully recorded
+    episode, the per-decision arrays.
+
+    Attributes:
+        trajectory: (decisions + 1, 3) x, y, yaw of the robot at each decision boundary.
+        commands: (decisions,) commands executed (after actuator noise).
+        percepts: (decisions,) noisy percept numbers the controller saw.
+        collision_steps: Decision indices at which a collision started.
+        in_contact: (decisions,) whether the bumper was in a collision (touching, not yet
+            released) at the end of each decision.
+    """
+
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     commands: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     percepts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     collision_steps: tuple[int, ...] = ()
     in_contact: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
-    def summary(self) -> dict[str, float | int | bool]:
-        """The scalar metrics as a flat dict (one table row)."""
-        return {
-            "seed": self.seed,
-            "area_cells": self.area_cells,
-            "area_m2": self.area_m2,
-            "collisions": self.collisions,
-            "critical_decisions": self.critical_decisions,
-            "encountered_cases": self.encountered_cases,
-            "decisions": self.decisions,
-            "fitness": self.fitness,
-            "failed": self.failed,
-        }
+    def result(self) -> EpisodeResult:
+        """The scalar outcome alone, without the per-decision arrays."""
+        return EpisodeResult(**{f.name: getattr(self, f.name) for f in fields(EpisodeResult)})
 
 
 def motion_metrics(m: EpisodeMetrics, task: TaskConfig) -> dict[str, float | int]:

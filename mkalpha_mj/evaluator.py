@@ -34,8 +34,9 @@ from typing import Any
 import numpy as np
 
 from mkalpha_mj.controllers.table import validate_table
+from mkalpha_mj.episode import EpisodeResult
 from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.simulator import EpisodeResult, Scene, Simulator
+from mkalpha_mj.simulator import Scene, Simulator
 
 __all__ = ["BACKENDS", "Evaluator", "Timing", "run_chunk"]
 

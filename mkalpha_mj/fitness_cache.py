@@ -28,8 +28,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
 from mkalpha_mj.safe_io import parse_json, short
-from mkalpha_mj.simulator import METRIC_COLUMNS, EpisodeResult
 
 __all__ = ["FitnessCache"]
 

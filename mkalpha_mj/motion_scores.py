@@ -53,7 +53,7 @@ def _cell_column(cell_m: float) -> str:
 
 
 def _episode_row(m: EpisodeMetrics, scene: Scene, cell_sizes: Sequence[float]) -> dict[str, Any]:
-    row: dict[str, Any] = dict(m.summary())
+    row: dict[str, Any] = dict(m.row())
     row.update(motion_metrics(m, scene.task))
     for c in cell_sizes:
         row[_cell_column(c)] = _area_at(m, c)
@@ -89,7 +89,7 @@ def score_motion(
 
     Returns:
         One row per (job, episode): ``job, run``, the scalar metrics of
-        :meth:`mkalpha_mj.episode.EpisodeMetrics.summary`, :data:`MOTION_COLUMNS`
+        :meth:`mkalpha_mj.episode.EpisodeResult.row`, :data:`MOTION_COLUMNS`
         and ``area_cells_<mm>mm`` per cell size; rows ordered by job then run.
     """
     if n_episodes < 1:

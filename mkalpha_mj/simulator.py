@@ -33,6 +33,7 @@ from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
+    EpisodeResult,
     TaskConfig,
     cell_of,
     draw_episode,
@@ -47,18 +48,7 @@ from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.scene_runtime import apply_placement, step_decision
 
-__all__ = ["METRIC_COLUMNS", "EpisodeResult", "Scene", "Simulator"]
-
-METRIC_COLUMNS = (
-    "area_cells",
-    "area_m2",
-    "collisions",
-    "critical_decisions",
-    "encountered_cases",
-    "decisions",
-    "fitness",
-    "failed",
-)
+__all__ = ["Scene", "Simulator"]
 
 
 # ------------------------------------------------------------------------------ scene
@@ -160,26 +150,6 @@ class Scene:
             "fidelity": self.fidelity,
             **({"planar": asdict(self.planar)} if self.fidelity == "planar" else {}),
         }
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """The scalar outcome of one episode, plus the percepts it consulted (for the cache)."""
-
-    seed: int
-    area_cells: int
-    area_m2: float
-    collisions: int
-    critical_decisions: int
-    encountered_cases: int
-    decisions: int
-    fitness: float
-    failed: bool
-    consulted: tuple[int, ...]
-
-    def row(self) -> dict[str, Any]:
-        """The metrics as a table row."""
-        return {k: getattr(self, k) for k in ("seed", *METRIC_COLUMNS)}
 
 
 # -------------------------------------------------------------------------- simulator
@@ -340,9 +310,7 @@ class Simulator:
 
     def result(self, table: Sequence[int], seed: int) -> EpisodeResult:
         """The scalar result of one episode."""
-        mtr = self.run(table, seed)
-        fields = {k: getattr(mtr, k) for k in ("seed", *METRIC_COLUMNS)}
-        return EpisodeResult(**fields, consulted=mtr.consulted)
+        return self.run(table, seed).result()
 
 
 def _pose(q: list[float], a: int, planar: bool) -> tuple[float, ...]:

@@ -136,7 +136,7 @@ def test_planar_episodes_are_deterministic_and_differ_from_wheeled() -> None:
     table = (0, 1, 2, 1, 2, 1, 2, 1, 1, 1, 2, 1, 2, 1, 2, 1)
     a = Simulator(Scene(task=task, fidelity="planar")).run(table, 7, full=True)
     b = Simulator(Scene(task=task, fidelity="planar")).run(table, 7, full=True)
-    assert a.summary() == b.summary()
+    assert a.row() == b.row()
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
     assert Scene(fidelity="planar").key != Scene().key
     assert Scene().key == Scene(fidelity="wheeled").key

@@ -35,7 +35,7 @@ def test_fast_path_equals_the_dm_control_task(arena: str, fidelity: str) -> None
     for episode in range(2):
         slow = tasks.run_table(env, WANDER)
         fast = sim.run(WANDER, episode_seed(9, "task", episode), full=True)
-        assert slow.summary() == fast.summary()
+        assert slow.row() == fast.row()
         np.testing.assert_array_equal(slow.trajectory, fast.trajectory)
         np.testing.assert_array_equal(slow.commands, fast.commands)
         np.testing.assert_array_equal(slow.percepts, fast.percepts)
