@@ -2,13 +2,13 @@
 ones (paper §4, §7; issue 13, items 2, 3 and 6).
 
 :func:`mkalpha_mj.rollout.score_unseen` gives a controller's scalar metrics on
-the test episodes ``episode_seed(seed, "evaluate", 0, r)`` through the fast
+the test episodes (:func:`mkalpha_mj.unseen.unseen_seeds`) through the fast
 evaluator. The study of issue 13 also needs, on the same episodes, how the
 robot moved: forward-only area, share of decisions in bumper contact, path,
 collisions per 100 cells and per metre (:func:`mkalpha_mj.episode.motion_metrics`),
 and the area at other cell sizes (the paper gives "254" without a unit). Those
 need every decision's pose and command, so :func:`score_motion` runs each
-episode with ``full=True`` on :class:`mkalpha_mj.simulator.Simulator` (the
+episode recorded in full (:func:`mkalpha_mj.unseen.unseen_episodes`, on the
 engine proven identical to the dm-control task), in a pool of spawned worker
 processes. Its scalar columns equal :func:`~mkalpha_mj.rollout.score_unseen`'s
 (tested), whatever the number of workers.
@@ -25,8 +25,8 @@ import pandas as pd
 
 from mkalpha_mj.episode import EpisodeMetrics, cell_of, motion_metrics
 from mkalpha_mj.lifecycle import die_with_parent
-from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Scene
+from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 
 __all__ = ["CELL_SIZES_M", "MOTION_COLUMNS", "score_motion"]
 
@@ -39,8 +39,6 @@ MOTION_COLUMNS: tuple[str, ...] = (
     "collisions_per_100_cells",
     "collisions_per_m",
 )
-
-_SIMULATORS: dict[str, Simulator] = {}
 
 
 def _area_at(m: EpisodeMetrics, cell_m: float) -> int:
@@ -61,11 +59,7 @@ def _episode_row(m: EpisodeMetrics, scene: Scene, cell_sizes: Sequence[float]) -
 
 
 def _run_job(scene: Scene, table: tuple[int, ...], seeds: tuple[int, ...], cells: tuple[float, ...]) -> list:
-    sim = _SIMULATORS.get(scene.key)
-    if sim is None:
-        _SIMULATORS.clear()
-        sim = _SIMULATORS[scene.key] = Simulator(scene)
-    return [_episode_row(sim.run(table, s, full=True), scene, cells) for s in seeds]
+    return [_episode_row(m, scene, cells) for m in unseen_episodes(scene, table, seeds)]
 
 
 def score_motion(
@@ -81,7 +75,7 @@ def score_motion(
 
     Args:
         jobs: Scenes (layout, fidelity, arena, task) and the command table to drive in each.
-        n_episodes: Test episodes per job: ``episode_seed(seed, "evaluate", 0, r)``, ``r < n_episodes``.
+        n_episodes: Test episodes per job: ``unseen_seeds(seed, n_episodes)``.
         seed: Root seed of the test episodes.
         workers: Worker processes (1: in this process).
         cell_sizes: Cell sides (m) at which the area is also counted.
@@ -96,7 +90,7 @@ def score_motion(
         raise ValueError(f"n_episodes must be at least 1, got {n_episodes}")
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
-    seeds = episode_seeds(seed, "evaluate", 0, n_episodes)
+    seeds = unseen_seeds(seed, n_episodes)
     cells = tuple(float(c) for c in cell_sizes)
     tasks = [
         (j, start, (scene, tuple(int(c) for c in table), seeds[start : start + chunk], cells))

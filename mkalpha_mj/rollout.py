@@ -31,6 +31,7 @@ from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.unseen import UNSEEN_PURPOSE
 
 __all__ = [
     "BACKENDS",
@@ -190,10 +191,12 @@ def score_unseen(
 ) -> pd.DataFrame:
     """A controller on ``n_episodes`` test episodes of ``scene`` it never trained on (issue 13).
 
-    The episodes are ``episode_seed(seed, "evaluate", 0, r)``, those of the GP
-    studies' ``unseen.csv``: no training (``fitness``, ``resampled``) or
-    validation episode is among them. This is :func:`evaluate` on the scene's
-    own settings (task, robot, arena), one row per episode.
+    The episodes are :func:`mkalpha_mj.unseen.unseen_seeds` (``episode_seed(seed,
+    "evaluate", 0, r)``), those of the GP studies' ``unseen.csv``: no training
+    (``fitness``, ``resampled``) or validation episode is among them. This is
+    :func:`evaluate` on the scene's own settings (task, robot, arena), one row
+    per episode; :func:`mkalpha_mj.unseen.unseen_episodes` records the same
+    episodes in full.
     """
     with Evaluator(scene, backend=backend, workers=workers) as ev:
         return evaluate(
@@ -208,7 +211,7 @@ def score_unseen(
             task=scene.task,
             robot=scene.robot,
             arena_config=scene.arena_config,
-            purpose="evaluate",
+            purpose=UNSEEN_PURPOSE,
             epoch=0,
             evaluator=ev,
         )

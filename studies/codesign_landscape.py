@@ -17,7 +17,7 @@ C(15, 4) = 1,365 layouts, in the planar fidelity (validated in ``logs/fidelity/`
    starts); Spearman's rho of screened against refined fitness on the random
    sample says how well screening ranks;
 3. **held out**: every table is scored on ``heldout_runs`` episodes no search saw
-   (``episode_seeds(eval_seed, "evaluate", 0, heldout_runs)``); the layouts are
+   (``unseen_seeds(eval_seed, heldout_runs)``); the layouts are
    ranked on that score (refined where refined, else screened); the top
    ``wheeled_top`` are re-scored in the wheeled fidelity on the same episodes;
 4. **formula (1)**: every layout's expected score under each sensor-GA variant
@@ -118,6 +118,7 @@ from mkalpha_mj.studies_common import (
     study_out,
     write_study_config,
 )
+from mkalpha_mj.unseen import unseen_seeds
 
 STUDY = "codesign_landscape"
 OUT = Path("logs/codesign")
@@ -264,7 +265,7 @@ class Landscape:
         self.size = size
         self.journal = journal
         self.train = episode_seeds(args.seed, "fitness", 0, size["runs"])
-        self.heldout = episode_seeds(args.eval_seed, "evaluate", 0, size["heldout_runs"])
+        self.heldout = unseen_seeds(args.eval_seed, size["heldout_runs"])
         self.task = TaskConfig(decisions=size["steps"])
         self.ev = Evaluator(self.scene(PAPER_GENOME), backend=args.backend, workers=args.workers)
 

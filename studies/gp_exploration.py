@@ -30,8 +30,7 @@ import pandas as pd
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
-from mkalpha_mj.rollout import Scene, Simulator
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.rollout import Scene
 from mkalpha_mj.studies_common import (
     PAPER_AREA,
     RunRecord,
@@ -50,6 +49,7 @@ from mkalpha_mj.studies_common import (
     study_runs,
     write_study_config,
 )
+from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 
 OUT = Path("logs/gp_exploration")
 RUNS = Path("logs/gp_layout_vs_uniform/runs")
@@ -62,12 +62,12 @@ def best_on_unseen(
     controller: Controller, config: EvolutionConfig, runs: int, seed: int
 ) -> list[dict[str, float]]:
     """The controller on ``runs`` unseen episodes of its training scene: metrics and command shares."""
-    sim = Simulator(
-        Scene(config.layout, config.arena, config.arena_seed, config.task, config.robot, config.arena_config)
+    scene = Scene(
+        config.layout, config.arena, config.arena_seed, config.task, config.robot, config.arena_config
     )
+    seeds = unseen_seeds(seed, runs)
     rows = []
-    for r, s in enumerate(episode_seeds(seed, "evaluate", 0, runs)):
-        m = sim.run(controller.table, s, full=True)
+    for r, (s, m) in enumerate(zip(seeds, unseen_episodes(scene, controller.table, seeds), strict=True)):
         shares = np.bincount(m.commands, minlength=4) / max(len(m.commands), 1)
         rows.append(
             {

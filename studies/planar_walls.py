@@ -48,8 +48,7 @@ from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.motion_scores import score_motion
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
-from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Scene
 from mkalpha_mj.studies_common import (
     HelpFormatter,
     add_figure_format,
@@ -60,6 +59,7 @@ from mkalpha_mj.studies_common import (
     study_out,
     write_study_config,
 )
+from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 
 OUT = Path("logs/planar_walls")
 RUNS = Path("logs/conclusive/runs")
@@ -168,13 +168,11 @@ def contact_motion(
 ) -> pd.DataFrame:
     """Part 3: a decision's mean |forward|, |sideways| displacement (mm) and |heading change| (deg),
     by arm, model, command and whether the bumper was in contact as the decision began."""
-    seeds = episode_seeds(seed, "evaluate", 0, episodes)
+    seeds = unseen_seeds(seed, episodes)
     acc: dict[tuple[str, str, int, bool], list[float]] = {}
     for labels, c in bests:
         for name, fid, p in models:
-            sim = Simulator(_scene(c, fid, p))
-            for s in seeds:
-                m = sim.run(c.table, s, full=True)
+            for m in unseen_episodes(_scene(c, fid, p), c.table, seeds):
                 tr = m.trajectory
                 dxy = np.diff(tr[:, :2], axis=0)
                 h = tr[:-1, 2]
