@@ -17,7 +17,7 @@ C(15, 4) = 1,365 layouts, in the planar fidelity (validated in ``logs/fidelity/`
    starts); Spearman's rho of screened against refined fitness on the random
    sample says how well screening ranks;
 3. **held out**: every table is scored on ``heldout_runs`` episodes no search saw
-   (``episode_seeds(eval_seed, "evaluate", 0, heldout_runs)``); the layouts are
+   (``unseen_seeds(eval_seed, heldout_runs)``); the layouts are
    ranked on that score (refined where refined, else screened); the top
    ``wheeled_top`` are re-scored in the wheeled fidelity on the same episodes;
 4. **formula (1)**: every layout's expected score under each sensor-GA variant
@@ -109,6 +109,7 @@ from mkalpha_mj.layout import PAPER_GENOME, parse_layout
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.unseen import unseen_seeds
 from studies.common.options import HelpFormatter, add_figure_format, study_out
 from studies.common.output import md_table, provenance_md, save_figure, say, write_study_config
 from studies.common.runs import ARMS
@@ -258,7 +259,7 @@ class Landscape:
         self.size = size
         self.journal = journal
         self.train = episode_seeds(args.seed, "fitness", 0, size["runs"])
-        self.heldout = episode_seeds(args.eval_seed, "evaluate", 0, size["heldout_runs"])
+        self.heldout = unseen_seeds(args.eval_seed, size["heldout_runs"])
         self.task = TaskConfig(decisions=size["steps"])
         self.ev = Evaluator(self.scene(PAPER_GENOME), backend=args.backend, workers=args.workers)
 

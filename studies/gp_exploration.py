@@ -33,8 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
-from mkalpha_mj.rollout import Scene, Simulator
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.rollout import Scene
+from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     PAPER_AREA,
@@ -60,12 +60,12 @@ def best_on_unseen(
     controller: Controller, config: EvolutionConfig, runs: int, seed: int
 ) -> list[dict[str, float]]:
     """The controller on ``runs`` unseen episodes of its training scene: metrics and command shares."""
-    sim = Simulator(
-        Scene(config.layout, config.arena, config.arena_seed, config.task, config.robot, config.arena_config)
+    scene = Scene(
+        config.layout, config.arena, config.arena_seed, config.task, config.robot, config.arena_config
     )
+    seeds = unseen_seeds(seed, runs)
     rows = []
-    for r, s in enumerate(episode_seeds(seed, "evaluate", 0, runs)):
-        m = sim.run(controller.table, s, full=True)
+    for r, (s, m) in enumerate(zip(seeds, unseen_episodes(scene, controller.table, seeds), strict=True)):
         shares = np.bincount(m.commands, minlength=4) / max(len(m.commands), 1)
         rows.append(
             {
