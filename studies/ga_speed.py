@@ -6,7 +6,7 @@ steady-state loop (:func:`mkalpha_mj.evolve.steady_state.run`, what
 :func:`~mkalpha_mj.evolve.sensors_ga.run_ga` ran before) and its bit-mask
 specialisation (:func:`~mkalpha_mj.evolve.sensors_ga.run_masks`, what it runs
 now), checks that both give the same result, and reports wall and CPU
-seconds. Then the DEAP twin (:mod:`mkalpha_mj.evolve.ga_deap`) against both
+seconds. Then the DEAP twin (:mod:`mkalpha_mj.benchmarks.ga_deap`) against both
 on the ``literal`` variant, as :func:`~mkalpha_mj.evolve.sensors_ga.benchmark`
 measures ``ga_vs_deap`` (20,000 evaluations a round). Prints a markdown table;
 writes nothing.
@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from mkalpha_mj.evolve.ga_deap import run_deap_ga
+from mkalpha_mj.benchmarks.ga_deap import run_deap_ga
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, draw_strings
 from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, SensorLayoutProblem, build_model, run_masks
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig, run

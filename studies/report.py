@@ -290,7 +290,7 @@ def bench_section(number: int, logs: Path) -> tuple[list[str], bool]:
         return [*head, f"`bench.json` is not valid JSON ({exc}); rerun `make bench`.", ""], False
     rows = ["| figure | value |", "| --- | --- |"]
     rows += [f"| `{k}` | {_fmt(v)} |" for k, v in _flatten(data)]
-    note = "Definitions: the docstring of `mkalpha_mj/bench.py`."
+    note = "Definitions: the docstring of `mkalpha_mj/benchmarks/bench.py`."
     return [*head, "**Our figures** (`bench.json`):", "", *rows, "", note, ""], True
 
 

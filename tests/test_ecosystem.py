@@ -40,7 +40,7 @@ def test_bench_without_deap_skips_that_figure_with_one_line(
 ) -> None:
     """With deap not importable, the bench's GA figures come without ga_vs_deap (None) and one
     line on stderr says so (on main: a ModuleNotFoundError traceback)."""
-    from mkalpha_mj import bench
+    from mkalpha_mj.benchmarks import bench
 
     monkeypatch.setitem(sys.modules, "deap", None)
     figures = bench.ga_figures(True, lambda _text: None)

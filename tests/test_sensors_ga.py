@@ -11,8 +11,8 @@ import pytest
 from event_log import EventLog
 
 from mkalpha_mj import cli
+from mkalpha_mj.benchmarks.ga_deap import benchmark, run_deap_ga
 from mkalpha_mj.evolve import bit_operators as ops
-from mkalpha_mj.evolve.ga_deap import benchmark, run_deap_ga
 from mkalpha_mj.evolve.sensor_fitness import (
     VARIANTS,
     FitnessModel,

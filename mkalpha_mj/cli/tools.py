@@ -156,7 +156,7 @@ def add_bench(sub: Any) -> None:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from mkalpha_mj import bench
+    from mkalpha_mj.benchmarks import bench
 
     json_out = output_file(args.json_out) if args.json_out else None
     figures = bench.run(seed=args.seed, quick=args.quick, progress=progress_printer(not args.quiet))

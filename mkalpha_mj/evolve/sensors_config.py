@@ -5,7 +5,7 @@
 the result records :class:`VariantResult` and :class:`SensorGAResult`. The GA itself is
 :mod:`mkalpha_mj.evolve.sensors_ga`, its files and figures
 :mod:`mkalpha_mj.evolve.sensors_report`, the DEAP twin and the benchmark
-:mod:`mkalpha_mj.evolve.ga_deap`.
+:mod:`mkalpha_mj.benchmarks.ga_deap`.
 
 Only the forward weight (0.7) is in the paper's text. The other seven
 (:data:`DEFAULT_REGION_WEIGHTS`) are our assumption: desirability falling

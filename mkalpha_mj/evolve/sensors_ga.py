@@ -30,7 +30,7 @@ The settings (:class:`~mkalpha_mj.evolve.sensors_config.SensorGAConfig`, with th
 region weights we assume), a variant's fitness model and the result records are
 :mod:`mkalpha_mj.evolve.sensors_config`; the run's files and figures
 :mod:`mkalpha_mj.evolve.sensors_report`; the DEAP twin and the benchmark
-:mod:`mkalpha_mj.evolve.ga_deap`. Imports go one way: config <- report <- GA <- DEAP twin.
+:mod:`mkalpha_mj.benchmarks.ga_deap`. Imports go one way: config <- report <- GA <- DEAP twin.
 """
 
 from __future__ import annotations
@@ -173,7 +173,7 @@ def run_masks(
     The same loop, the same random streams and the same result (best, history
     rows, final population and fitness, bit for bit; the tests compare the two
     on every variant), for ``batch_size=1`` without reseeding or checkpoints,
-    which is how :func:`run_ga` and :func:`~mkalpha_mj.evolve.ga_deap.benchmark` run it. What differs is
+    which is how :func:`run_ga` and :func:`~mkalpha_mj.benchmarks.ga_deap.benchmark` run it. What differs is
     only how the work is done:
 
     * genomes are bit masks (gene ``i`` in bit ``i``) bred by

@@ -27,7 +27,7 @@ quoted from the medians of the rounds:
   ``batch_over_process``, ``paper_gp_budget_minutes_<fidelity>``: see
   :func:`fidelity_figures`;
 * ``ga_evals_per_s``, ``ga_vs_deap``: the sensor-placement GA against the
-  same GA written with DEAP (:func:`mkalpha_mj.evolve.ga_deap.benchmark`).
+  same GA written with DEAP (:func:`mkalpha_mj.benchmarks.ga_deap.benchmark`).
 """
 
 from __future__ import annotations
@@ -197,7 +197,7 @@ def fidelity_figures(
 def ga_figures(quick: bool, say: Callable[[str], None]) -> dict[str, float | None]:
     """``ga_evals_per_s`` and ``ga_vs_deap``; without DEAP (only in the ``test`` extra) a
     one-line note on stderr and ``ga_vs_deap`` None."""
-    from mkalpha_mj.evolve import ga_deap
+    from mkalpha_mj.benchmarks import ga_deap
 
     try:
         import deap  # noqa: F401
