@@ -45,6 +45,7 @@ __all__ = [
     "read_json_file",
     "read_text_file",
     "short",
+    "short_path",
 ]
 
 ECHO_CHARS = 40
@@ -63,6 +64,13 @@ def short(value: Any, limit: int = ECHO_CHARS) -> str:
     """``value`` as text (``str``), cut to ``limit`` characters plus ``...``; one line."""
     text = repr(value)[1:-1] if isinstance(value, str) else repr(value)  # non-printables escaped
     return text if len(text) <= limit else text[:limit] + "..."
+
+
+def short_path(path: Any, limit: int = 120) -> str:
+    """A path as text (escaped as :func:`short` does), cut at the front to its last ``limit``
+    characters: the file name, which a message must show, is at the end."""
+    text = repr(str(path))[1:-1]
+    return text if len(text) <= limit else "..." + text[-limit:]
 
 
 def one_line(message: str, *, token_limit: int = 120, total_limit: int = 500) -> str:
@@ -91,28 +99,28 @@ def read_text_file(path: str | os.PathLike[str], max_bytes: int, what: str) -> s
     try:
         st = os.stat(p)
     except FileNotFoundError:
-        raise ValueError(f"{what} {short(str(p), 80)} does not exist") from None
+        raise ValueError(f"{what} {short_path(p)} does not exist") from None
     except (OSError, ValueError) as exc:
-        raise ValueError(f"cannot read {what} {short(str(p), 80)}: {exc.__class__.__name__}") from None
+        raise ValueError(f"cannot read {what} {short_path(p)}: {exc.__class__.__name__}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{what} {short(str(p), 80)} is not a regular file")
+        raise ValueError(f"{what} {short_path(p)} is not a regular file")
     if st.st_size > max_bytes:
-        raise ValueError(f"{what} {short(str(p), 80)} is larger than {max_bytes} bytes")
+        raise ValueError(f"{what} {short_path(p)} is larger than {max_bytes} bytes")
     try:
         # O_NONBLOCK: a file swapped for a FIFO after the stat still cannot block the open
         fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
         with os.fdopen(fd, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
-                raise ValueError(f"{what} {short(str(p), 80)} is not a regular file")
+                raise ValueError(f"{what} {short_path(p)} is not a regular file")
             data = fh.read(max_bytes + 1)
     except OSError as exc:
-        raise ValueError(f"cannot read {what} {short(str(p), 80)}: {exc.__class__.__name__}") from None
+        raise ValueError(f"cannot read {what} {short_path(p)}: {exc.__class__.__name__}") from None
     if len(data) > max_bytes:
-        raise ValueError(f"{what} {short(str(p), 80)} is larger than {max_bytes} bytes")
+        raise ValueError(f"{what} {short_path(p)} is larger than {max_bytes} bytes")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{what} {short(str(p), 80)} is not UTF-8 text (byte {exc.start})") from None
+        raise ValueError(f"{what} {short_path(p)} is not UTF-8 text (byte {exc.start})") from None
 
 
 def parse_json(text: str, what: str) -> Any:
@@ -138,7 +146,7 @@ def read_json_file(path: str | os.PathLike[str], max_bytes: int, what: str) -> A
         ValueError: One line naming ``what`` and the file.
     """
     text = read_text_file(path, max_bytes, what)
-    return parse_json(text, f"{what} {short(str(path), 80)}")
+    return parse_json(text, f"{what} {short_path(path)}")
 
 
 # ------------------------------------------------------------------------ numbers
@@ -196,7 +204,7 @@ def check_writable_output(
             a file where a directory is needed on the way, or a place that cannot be written.
     """
     out = Path(path)
-    shown = short(str(out), 80)
+    shown = short_path(out)
     if not str(path):
         raise ValueError("an empty output path")
     if "\x00" in str(path):  # pathlib's exists() and is_dir() say False to it rather than fail
@@ -220,9 +228,9 @@ def check_writable_output(
                 break
             probe = probe.parent
         if not probe.is_dir():
-            raise ValueError(f"cannot write {shown}: {short(str(probe), 80)} is not a directory")
+            raise ValueError(f"cannot write {shown}: {short_path(probe)} is not a directory")
         if probe != target and not directory:
-            raise ValueError(f"cannot write {shown}: directory {short(str(target), 80)} does not exist")
+            raise ValueError(f"cannot write {shown}: directory {short_path(target)} does not exist")
     except OSError as exc:
         raise ValueError(f"cannot write {shown}: {exc.strerror or exc.__class__.__name__}") from None
     _probe(probe, shown)

@@ -570,3 +570,13 @@ def test_controllers_that_cannot_be_exported_write_nothing(tmp_path: Path) -> No
         with pytest.raises(ValueError, match=message):
             export_c.write_header(ctl, tmp_path / "out")
         assert not (tmp_path / "out").exists()
+
+
+def test_an_expression_that_is_not_text_is_one_line() -> None:
+    """``Controller.from_tree`` takes a tree or an expression's text; anything else (an argument
+    parser's empty list, found by the CLI fuzz) is refused with one line, never an AttributeError."""
+    from mkalpha_mj.controllers.files import Controller
+
+    for bad in ([], None, 3):
+        with pytest.raises(ValueError, match="expression must be a string"):
+            Controller.from_tree(bad, "101000010000010")  # type: ignore[arg-type]

@@ -212,7 +212,7 @@ def check_resume_overrides(
     """Refuse ``--config``/``--set`` on ``--resume`` that change the saved config or seed (one
     line); ones that restate it are accepted (the saved config is what runs)."""
     from mkalpha_mj.config_override import check_restated
-    from mkalpha_mj.safe_io import short
+    from mkalpha_mj.safe_io import short_path
 
     if args.config is None and not args.overrides:
         return
@@ -223,7 +223,7 @@ def check_resume_overrides(
         args.config,
         args.overrides,
         seed_given="seed" in given(args),
-        where=f"--resume {short(str(out), 80)}",
+        where=f"--resume {short_path(out)}",
     )
 
 

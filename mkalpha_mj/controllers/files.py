@@ -76,7 +76,7 @@ class Controller:
     ) -> Controller:
         """A ``gp`` controller from a tree or an expression."""
         lay = parse_layout(layout)
-        t = gp.parse(tree, lay.n_sensors) if isinstance(tree, str) else tree
+        t = tree if isinstance(tree, gp.Tree) else gp.parse(tree, lay.n_sensors)  # parse refuses a non-string
         return cls("gp", lay, gp.table(t, lay.n_sensors), tree=t, provenance=_provenance(provenance))
 
     @classmethod
