@@ -17,6 +17,11 @@ A run config (``EvolutionConfig``, ``ClimbConfig``, ``CodesignConfig``, ``Online
 * :func:`first_difference` names the first setting in which two configs differ, and
   :func:`check_restated` refuses the overrides of a resumed run that change its saved config.
 
+A config class may name, in a ``FLAT_GROUPS`` class attribute, nested groups whose keys are
+also accepted at its own top level: ``EvolutionConfig.FLAT_GROUPS = ("scene",)``, so that
+``--set task.collision_penalty=20`` means ``scene.task.collision_penalty`` and a run's flat
+``config.json`` from before the scene was nested reads as the nested tree.
+
 Every failure is one ``ValueError`` line naming the bad key or value.
 """
 
@@ -126,12 +131,12 @@ def apply_sets(config: T, sets: Sequence[str]) -> T:
         key, eq, value = text.partition("=")
         if not eq:
             raise ValueError(f"{where}: give KEY=VALUE, e.g. task.collision_penalty=20")
-        path = tuple(key.strip().split("."))
-        kind = _field_type(config, path, where)
+        given = tuple(key.strip().split("."))
+        kind, path = _field_type(config, given, where)
         node = tree
         for name in path[:-1]:
             node = node.setdefault(name, {})
-        node[path[-1]] = _parse_text(value.strip(), kind, ".".join(path), where)
+        node[path[-1]] = _parse_text(value.strip(), kind, ".".join(given), where)
     if not tree:
         return config
     return apply_tree(config, tree, "--set " + " --set ".join(short(s, 80) for s in sets))
@@ -207,48 +212,107 @@ def _fields(node: Any) -> dict[str, Any]:
     return {f.name: hints[f.name] for f in dataclasses.fields(node) if f.init}
 
 
+def _flat_groups(node: Any) -> tuple[str, ...]:
+    """The nested groups whose keys ``node`` also takes at its own level (``FLAT_GROUPS``)."""
+    return tuple(getattr(type(node), "FLAT_GROUPS", ()))
+
+
+def _flat_group_of(node: Any, name: str) -> str | None:
+    """The flat group of ``node`` that has a key ``name`` (not one of ``node``'s own), or None."""
+    if name in _fields(node):
+        return None
+    for group in _flat_groups(node):
+        if name in _fields(getattr(node, group)):
+            return group
+    return None
+
+
+def _nested(node: Any, tree: Mapping[str, Any], where: str) -> tuple[Mapping[str, Any], set[str]]:
+    """``tree`` with the keys of ``node``'s flat groups moved into their groups, and the groups
+    given only so (their keys are named in messages as given, ``task.x`` not ``scene.task.x``)."""
+    if not _flat_groups(node):
+        return tree, set()
+    out: dict[str, Any] = {}
+    moved: dict[str, dict[str, Any]] = {}
+    for name, value in tree.items():
+        group = _flat_group_of(node, str(name))
+        if group is None:
+            out[name] = value
+        else:
+            moved.setdefault(group, {})[name] = value
+    for group, sub in moved.items():
+        given = out.get(group, {})
+        if not isinstance(given, Mapping):
+            raise ValueError(f"{where}: {group} is a group of settings, got {short(given)}")
+        both = sorted(set(given) & set(sub))
+        if both:
+            raise ValueError(f"{where}: {both[0]} is given twice, as {both[0]} and {group}.{both[0]}")
+        out[group] = {**given, **sub}
+    return out, {g for g in moved if g not in tree}
+
+
 def _unknown(name: str, node: Any, at: tuple[str, ...], where: str) -> ValueError:
     names = list(_fields(node))
+    for group in _flat_groups(node):
+        names += [n for n in _fields(getattr(node, group)) if n not in names]
     group = ".".join(at) or "the config"
     close = difflib.get_close_matches(name, names, n=1)
     hint = f"did you mean {close[0]!r}?" if close else f"choose from {', '.join(names)}"
     return ValueError(f"{where}: unknown key {_shown(name)} in {group} ({hint})")
 
 
-def _field_type(config: Any, path: tuple[str, ...], where: str) -> Any:
-    """The type of the field at ``path`` (a leaf: not a nested dataclass)."""
+def _field_type(config: Any, path: tuple[str, ...], where: str) -> tuple[Any, tuple[str, ...]]:
+    """The type of the field at ``path`` (a leaf: not a nested dataclass), and its full path
+    (a flat group's key, ``task.decisions``, is ``scene.task.decisions``)."""
     node = config
+    full: list[str] = []
     for depth, name in enumerate(path):
         at = path[:depth]
         if not dataclasses.is_dataclass(node):
             raise ValueError(f"{where}: {'.'.join(at)} is a single setting, it has no key {_shown(name)}")
+        group = _flat_group_of(node, name)
+        if group is not None:
+            node = getattr(node, group)
+            full.append(group)
         types = _fields(node)
         if name not in types:
             raise _unknown(name, node, at, where)
         node = getattr(node, name)
+        full.append(name)
         if depth == len(path) - 1 and dataclasses.is_dataclass(node):
             keys = ", ".join(_fields(node))
             raise ValueError(
                 f"{where}: {'.'.join(path)} is a group of settings; set one of its keys ({keys})"
             )
-    return types[path[-1]]
+    return types[path[-1]], tuple(full)
 
 
-def _replace(node: T, tree: Mapping[str, Any], at: tuple[str, ...], where: str, leaves: dict) -> T:
-    """``node`` with ``tree``'s settings, nested groups first; records each leaf set."""
+def _replace(
+    node: T,
+    tree: Mapping[str, Any],
+    at: tuple[str, ...],
+    where: str,
+    leaves: dict,
+    shown: tuple[str, ...] | None = None,
+) -> T:
+    """``node`` with ``tree``'s settings, nested groups first; records each leaf set (by its
+    path ``at``; messages name the path as given, ``shown``)."""
+    shown = at if shown is None else shown
     if not isinstance(tree, Mapping):
-        group = ".".join(at)
+        group = ".".join(shown)
         raise ValueError(f"{where}: {group} is a group of settings, got {short(tree)}")
+    tree, flat = _nested(node, tree, where)
     types = _fields(node)
     changes: dict[str, Any] = {}
     for name, value in tree.items():
         if name not in types:
-            raise _unknown(str(name), node, at, where)
+            raise _unknown(str(name), node, shown, where)
         current = getattr(node, name)
         if dataclasses.is_dataclass(current):
-            changes[name] = _replace(current, value, (*at, name), where, leaves)
+            inner = shown if name in flat else (*shown, name)
+            changes[name] = _replace(current, value, (*at, name), where, leaves, inner)
         else:
-            changes[name] = _check_value(value, types[name], ".".join((*at, name)), where)
+            changes[name] = _check_value(value, types[name], ".".join((*shown, name)), where)
             leaves[(*at, name)] = changes[name]
     if not changes:
         return node

@@ -73,6 +73,8 @@ class Scene:
         task: Episode settings.
         robot: Robot and physics settings.
         arena_config: Arena settings.
+        fidelity: The physics model, ``wheeled`` (the reference) or ``planar``.
+        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
     """
 
     layout: str = "101000010000010"
@@ -91,21 +93,6 @@ class Scene:
         if self.fidelity not in FIDELITIES:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
         substeps(self.task, self.robot, self.timestep_s)
-
-    @classmethod
-    def of(cls, config: Any) -> Scene:
-        """The scene of a run config that holds the scene's fields (``EvolutionConfig``,
-        ``ClimbConfig``; one without ``planar`` settings gets the defaults)."""
-        return cls(
-            config.layout,
-            config.arena,
-            config.arena_seed,
-            config.task,
-            config.robot,
-            config.arena_config,
-            fidelity=config.fidelity,
-            planar=getattr(config, "planar", PlanarConfig()),
-        )
 
     @property
     def planar_config(self) -> PlanarConfig | None:

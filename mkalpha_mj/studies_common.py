@@ -35,7 +35,7 @@ import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.controllers.table import reactive_table
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.seeding import tagged_rng
@@ -135,9 +135,14 @@ def run_dir(runs: Path, budget: str, arm: str, seed: int) -> Path:
 
 
 def _same_config(out_dir: Path, config: EvolutionConfig, seed: int) -> bool:
+    """Whether the run's ``config.json`` (nested, or the flat form of runs made before the scene
+    was nested) holds ``config`` and ``seed``: the parsed configs are compared."""
     data = json.loads((out_dir / "config.json").read_text(encoding="utf-8"))
-    wanted = json.loads(json.dumps(config.to_json(), sort_keys=True, default=str))
-    return bool(data.get("config") == wanted and int(data.get("seed", -1)) == seed)
+    try:
+        saved = config_from_json(data.get("config"))
+    except ValueError:
+        return False
+    return bool(saved == config and int(data.get("seed", -1)) == seed)
 
 
 def history_frame(out_dir: Path) -> pd.DataFrame:
@@ -262,7 +267,7 @@ def reference_tables(
 
 def open_settings(config: EvolutionConfig) -> list[str]:
     """Markdown bullets: every setting the paper leaves open that matters, with the value used."""
-    t, a, g = config.task, config.arena_config, config.gp
+    t, a, g = config.scene.task, config.scene.arena_config, config.gp
     return [
         f"- Fitness weights (§4 says only 'weighted multi-objective'): `TaskConfig.area_weight` = "
         f"{t.area_weight:g} per cell, `TaskConfig.collision_penalty` = {t.collision_penalty:g} per "
@@ -279,7 +284,7 @@ def open_settings(config: EvolutionConfig) -> list[str]:
         f"{config.runs} episode seeds for every individual of a run (common random numbers), drawn "
         "from the run's seed.",
         f"- Training maze (the paper's is not given): labmaze {a.maze_rows} x {a.maze_cols} cells of "
-        f"{a.maze_cell_m:g} m, arena seed {config.arena_seed}, {a.fixed_obstacles} fixed and "
+        f"{a.maze_cell_m:g} m, arena seed {config.scene.arena_seed}, {a.fixed_obstacles} fixed and "
         f"{a.moving_obstacles} moving obstacles ({a.obstacle_speed_m_s:g} m/s over "
         f"{a.moving_path_m:g} m).",
         f"- Loop: population {g.population_size}, tournament {config.tournament_size}, crossover "

@@ -188,10 +188,10 @@ def test_jobs(
     """
     labels: list[dict[str, Any]] = []
     jobs: list[tuple[Scene, tuple[int, ...]]] = []
-    base = records[0].config.scene()
+    base = records[0].config.scene
     for fidelity in ("planar", "wheeled"):
         for r in records:
-            scene = replace(r.config.scene(), fidelity=fidelity)
+            scene = replace(r.config.scene, fidelity=fidelity)
             labels.append(
                 {"arm": r.arm, "budget": _budget(r), "seed": r.seed, "name": "best", "fidelity": fidelity}
             )
@@ -278,7 +278,7 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame) -> pd.DataFram
         row: dict[str, Any] = {
             "arm": r.arm,
             "kind": r.config.kind,
-            "layout": r.config.layout,
+            "layout": r.config.scene.layout,
             "budget": _budget(r),
             "seed": r.seed,
             "train_fitness": float(r.final["best_fitness"]),
@@ -457,9 +457,10 @@ def ceiling_climbs(
                 if o.seed == seed
                 and _budget(o) == budget
                 and o.config.kind != "gp"
-                and o.config.layout == r.config.layout
+                and o.config.scene.layout == r.config.scene.layout
             ]
-            config = ClimbConfig.preset(climb_budget, layout=r.config.layout, fidelity=r.config.fidelity)
+            scene = r.config.scene
+            config = ClimbConfig.preset(climb_budget, layout=scene.layout, fidelity=scene.fidelity)
             if not (d / "best_controller.json").is_file():
                 resume = (d / "checkpoint" / "checkpoint.json").is_file()
                 say(f"conclusive: climb {r.arm} seed {seed}")
@@ -481,7 +482,7 @@ def ceiling_climbs(
                     "train_fitness": float(ctl.provenance["fitness"]),
                     "gp_train_fitness": float(r.final["best_fitness"]),
                     "local_optimum": bool(ctl.provenance.get("local_optimum", False)),
-                    "scene": r.config.scene(),
+                    "scene": r.config.scene,
                     "table": ctl.table,
                     "budget": f"climb_{climb_budget}",
                 }
@@ -989,7 +990,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k, m, role, c in rows
         ]
     ).to_csv(out / "comparisons.csv", index=False, float_format="%.6g")
-    sweep = weight_sweep(test, budget, used[0].config.task)
+    sweep = weight_sweep(test, budget, used[0].config.scene.task)
     sweep.to_csv(out / "collision_weight.csv", index=False, float_format="%.6g")
     cells = cell_sizes(final, budget)
     cells.to_csv(out / "cell_size.csv", index=False, float_format="%.6g")

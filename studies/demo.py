@@ -176,7 +176,7 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
         "command": "mkalpha " + " ".join(a for a in argv if a != "--quiet"),
         "controller": controller,
         "history": history,
-        "task": config.task,
+        "task": config.scene.task,
         "fitness": float(last["best_fitness"]),
         "evaluations": int(last["evaluations"]),
         "area": float(last["best_area_covered"]),

@@ -30,7 +30,7 @@ import pandas as pd
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
-from mkalpha_mj.rollout import Scene, Simulator
+from mkalpha_mj.rollout import Simulator
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
     PAPER_AREA,
@@ -62,9 +62,7 @@ def best_on_unseen(
     controller: Controller, config: EvolutionConfig, runs: int, seed: int
 ) -> list[dict[str, float]]:
     """The controller on ``runs`` unseen episodes of its training scene: metrics and command shares."""
-    sim = Simulator(
-        Scene(config.layout, config.arena, config.arena_seed, config.task, config.robot, config.arena_config)
-    )
+    sim = Simulator(config.scene)
     rows = []
     for r, s in enumerate(episode_seeds(seed, "evaluate", 0, runs)):
         m = sim.run(controller.table, s, full=True)
@@ -232,13 +230,13 @@ def _summary(
     seconds: float,
 ) -> str:
     cfg = records[0].config
-    cell = cfg.task.cell_m
+    cell = cfg.scene.task.cell_m
     steps = cfg.steps
     lines = [
         "# Study: exploration and collisions over generations (paper §7, Fig. 3a)",
         "",
         f"`python studies/gp_exploration.py --budget {args.budget} --seeds {args.seeds}`: the GP runs "
-        f"of the paper's GA layout `{cfg.layout}` (seeds 0..{args.seeds - 1}, {cfg.evaluations:,} "
+        f"of the paper's GA layout `{cfg.scene.layout}` (seeds 0..{args.seeds - 1}, {cfg.evaluations:,} "
         f"evaluations of {cfg.runs} x {steps} decisions each), {seconds:.0f} s for the study itself.",
         "",
         "**The paper's claims (§7):** 'During the first few generations, while the robot explores "
@@ -321,7 +319,7 @@ def _summary(
         "",
         f"Units: our area is the number of distinct square cells of side `TaskConfig.cell_m` = "
         f"{cell * 100:g} cm that the robot's centre occupies at the end of a decision. One forward "
-        f"or backward step is {cfg.task.step_m * 100:g} cm, one cell, so the area can grow by at most "
+        f"or backward step is {cfg.scene.task.step_m * 100:g} cm, one cell, so the area can grow by at most "
         f"one cell per decision: at most {steps} cells ({steps * cell**2:.3f} m²) in {steps} decisions, "
         "and in-place turns add nothing (the paper's reason (2) for its 'small ratio'). If the "
         f"paper's 254 is in the same unit it is {PAPER_AREA} x ({cell:g} m)² = "
@@ -386,8 +384,8 @@ def _summary(
         f"Our bests cover {mean_area:.0f} cells on average against the paper's {PAPER_AREA}: "
         + ("more" if mean_area > PAPER_AREA else "less")
         + " than the paper's number (assuming the same unit). Arena sizes differ too (ours: "
-        f"{cfg.arena_config.maze_rows} x {cfg.arena_config.maze_cols} cells of "
-        f"{cfg.arena_config.maze_cell_m:g} m); the paper gives neither its maze nor its unit, "
+        f"{cfg.scene.arena_config.maze_rows} x {cfg.scene.arena_config.maze_cols} cells of "
+        f"{cfg.scene.arena_config.maze_cell_m:g} m); the paper gives neither its maze nor its unit, "
         "so the comparison is of orders of magnitude only. The paper's 'maximum area covered' may be "
         f"a best episode rather than a mean: our bests' best episodes reach {tops.min():.0f} "
         f"to {tops.max():.0f} cells.",

@@ -93,16 +93,16 @@ def _unseen(
         frame = rollout.evaluate(
             tables,
             ARMS[arm],
-            cfg.arena,
+            cfg.scene.arena,
             runs,
             steps,
             seed,
             backend,
             workers=workers,
-            arena_seed=cfg.arena_seed,
-            task=cfg.task,
-            robot=cfg.robot,
-            arena_config=cfg.arena_config,
+            arena_seed=cfg.scene.arena_seed,
+            task=cfg.scene.task,
+            robot=cfg.scene.robot,
+            arena_config=cfg.scene.arena_config,
             purpose="evaluate",
         )
         frame.insert(0, "name", [names[i] for i in frame["controller"]])
@@ -124,7 +124,7 @@ def _neighbours(records: Sequence[RunRecord], backend: str, workers: int | None)
         seeds = episode_seeds(r.seed, "fitness", 0, cfg.runs)
         changes = [(p, c) for p in range(len(best)) for c in range(4) if c != best[p]]
         tables = [(*best[:p], c, *best[p + 1 :]) for p, c in changes]
-        with rollout.Evaluator(cfg.scene(), backend=backend, workers=workers) as ev:
+        with rollout.Evaluator(cfg.scene, backend=backend, workers=workers) as ev:
             base = ev.fitness([best], seeds)[0][0]
             fits = [f for f, _ in ev.fitness(tables, seeds)]
         i = int(np.argmax(fits))
@@ -292,17 +292,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         pcfg, pseed = load_config(args.paper_run)
         again = rollout.evaluate(
             [status["controller"]],
-            pcfg.layout,
-            pcfg.arena,
+            pcfg.scene.layout,
+            pcfg.scene.arena,
             pcfg.runs,
             pcfg.steps,
             pseed,
             args.backend,
             workers=args.workers,
-            arena_seed=pcfg.arena_seed,
-            task=pcfg.task,
-            robot=pcfg.robot,
-            arena_config=pcfg.arena_config,
+            arena_seed=pcfg.scene.arena_seed,
+            task=pcfg.scene.task,
+            robot=pcfg.scene.robot,
+            arena_config=pcfg.scene.arena_config,
             purpose="fitness",
         )
         status["resimulated"] = float(again["controller_fitness"].iloc[0])
@@ -384,7 +384,7 @@ def _summary(
     lines += [
         "",
         f"Means ± standard deviation across the {n_seeds} seeds; fitness = area cells - "
-        f"{cfg.task.collision_penalty:g} x collisions, mean of the run's {cfg.runs} training episodes.",
+        f"{cfg.scene.task.collision_penalty:g} x collisions, mean of the run's {cfg.runs} training episodes.",
         "",
         "## Each run's best, on its training episodes and on unseen ones (`final.csv`, `unseen.csv`)",
         "",

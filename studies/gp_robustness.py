@@ -171,9 +171,9 @@ def _evaluate(
                 backend,
                 workers=workers,
                 arena_seed=sc.arena_seed,
-                task=config.task,
-                robot=config.robot,
-                arena_config=sc.arena_config(config.arena_config),
+                task=config.scene.task,
+                robot=config.scene.robot,
+                arena_config=sc.arena_config(config.scene.arena_config),
                 purpose="evaluate",
             )
             frame.insert(0, "name", [rows[i][1] for i in frame["controller"]])
@@ -281,10 +281,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     status = paper_run_status(args.paper_run)
     paper = status["controller"] if status is not None else None
-    if paper is not None and load_config(args.paper_run)[0].layout != ARMS["paper_ga"]:
+    if paper is not None and load_config(args.paper_run)[0].scene.layout != ARMS["paper_ga"]:
         paper = None
     config = records[0].config
-    cases = scenarios(config.arena_config)
+    cases = scenarios(config.scene.arena_config)
     budget = BUDGETS[args.budget]
     runs = args.episodes or budget["runs"]
     tests = _controllers(records, paper, args.arms, args.eval_seed)

@@ -20,6 +20,7 @@ import pytest
 from mkalpha_mj import cli
 from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
 from mkalpha_mj.evolve import climb_config, climb_run, codesign, codesign_config, controller_run
+from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
@@ -48,7 +49,9 @@ def _saved(out: Path) -> dict:
 # ------------------------------------------------------------------------ reaching the run
 def test_file_then_set_reach_the_run_in_order(tmp_path: Path) -> None:
     """A partial TOML tree overrides the command's options and preset, and --set overrides
-    the file: each value lands in config.json with its field's type (20 -> 20.0)."""
+    the file: each value lands in config.json with its field's type (20 -> 20.0). The scene's
+    keys may be given flat (``[task]``, ``task.collision_penalty``: the form of config.json
+    before the scene was nested) and land in the nested ``scene``."""
     toml = tmp_path / "run.toml"
     toml.write_text(
         "evaluations = 100  # beats --evaluations 150\n"
@@ -62,12 +65,30 @@ def test_file_then_set_reach_the_run_in_order(tmp_path: Path) -> None:
     saved = _saved(out)
     config = saved["config"]
     assert config["evaluations"] == 100 and config["budget"] == "smoke" and saved["seed"] == 0
-    assert config["task"]["collision_penalty"] == 20.0 and isinstance(
-        config["task"]["collision_penalty"], float
-    )
-    assert config["task"]["area_weight"] == 2.0 and config["gp"]["relational"] is False
-    assert config["planar"]["lateral_damping"] == 150.0
-    assert controller_run.load_config(out)[0].task.collision_penalty == 20.0
+    scene = config["scene"]
+    penalty = scene["task"]["collision_penalty"]
+    assert penalty == 20.0 and isinstance(penalty, float)
+    assert scene["task"]["area_weight"] == 2.0 and config["gp"]["relational"] is False
+    assert scene["planar"]["lateral_damping"] == 150.0 and scene["fidelity"] == "planar"
+    assert "task" not in config and "fidelity" not in config
+    assert controller_run.load_config(out)[0].scene.task.collision_penalty == 20.0
+
+
+def test_scene_keys_nested_or_flat_are_one_setting() -> None:
+    """``scene.task.x``, and ``task.x`` (its flat alias), set the same field; ``layout=`` and
+    ``fidelity=`` reach the scene; a later --set wins across the two spellings, a file that
+    gives one key both ways is refused."""
+    base = EvolutionConfig.preset("gp", "smoke")
+    nested = apply_sets(base, ["scene.task.collision_penalty=20", "scene.layout=uniform"])
+    flat = apply_sets(base, ["task.collision_penalty=20", "layout=uniform"])
+    assert nested == flat and flat.scene.task.collision_penalty == 20.0 and flat.scene.layout == "uniform"
+    assert apply_sets(base, ["fidelity=planar"]).scene.fidelity == "planar"
+    assert apply_sets(base, ["layout=uniform", "scene.layout=101000010000010"]) == base
+    assert apply_tree(base, {"scene": {"arena": "box"}, "task": {"area_weight": 2}}, "t").scene.arena == "box"
+    with pytest.raises(ValueError, match=r"t: layout is given twice, as layout and scene\.layout"):
+        apply_tree(base, {"scene": {"layout": "uniform"}, "layout": "uniform"}, "t")
+    with pytest.raises(ValueError, match=r"unknown key 'fidelty' in the config \(did you mean 'fidelity'"):
+        apply_sets(base, ["fidelty=planar"])
 
 
 def test_a_runs_config_json_reruns_it(tmp_path: Path) -> None:
@@ -125,7 +146,8 @@ def _config_class(meta: dict) -> type:
 def test_every_committed_config_json_reads_back_equal() -> None:
     """Every run's config.json under logs/, read as --config over the defaults, gives the
     config its own loader gives, which writes the same "config" back (no key unknown,
-    no type changed)."""
+    no type changed): a run made before the scene was nested (its scene's keys at the top
+    level) in that flat form, ``legacy_json``."""
     files = [p for p in sorted((ROOT / "logs").rglob("config.json")) if "config" in json.loads(p.read_text())]
     assert len(files) > 50
     for path in files:
@@ -134,13 +156,32 @@ def test_every_committed_config_json_reads_back_equal() -> None:
         tree, seed = read_tree(path)
         config = apply_tree(cls(), tree, f"--config {path}")
         assert seed == meta["seed"], path
-        assert json.loads(json.dumps(config.to_json())) == meta["config"], path
+        flat = "scene" not in meta["config"] and hasattr(config, "legacy_json")
+        written = config.legacy_json() if flat else config.to_json()
+        assert json.loads(json.dumps(written)) == meta["config"], path
         if cls is EvolutionConfig:
             assert config == controller_run.load_config(path.parent)[0], path
         elif cls is climb_config.ClimbConfig:
             assert config == climb_run.load_climb(path.parent)[0], path
         elif cls is SensorGAConfig:
             assert config == SensorGAConfig.from_json(meta["config"]), path
+
+
+def test_committed_checkpoints_match_the_config_read_back() -> None:
+    """A checkpoint committed before the scene was nested is accepted for the config read from
+    its run's (flat) config.json: the fingerprint is of the flat form, so it still resumes."""
+    from mkalpha_mj.evolve.checkpoints import read_checkpoint
+    from mkalpha_mj.evolve.loop_checkpoint import run_digest
+
+    scale = ROOT / "logs" / "conclusive" / "runs_wheeled" / "scale"
+    for arm in ("gp_uniform", "gp_paper_ga"):
+        run = scale / arm / "seed_2"
+        config, seed = controller_run.load_config(run)
+        digest = run_digest(config.loop(), seed, controller_run.run_fingerprint(config))
+        assert read_checkpoint(run / "checkpoint" / "checkpoint.json", digest)["evaluations"] > 0
+        other = run_digest(config.loop(), seed + 1, controller_run.run_fingerprint(config))
+        with pytest.raises(CheckpointError, match="another config or seed"):
+            read_checkpoint(run / "checkpoint" / "checkpoint.json", other)
 
 
 # ------------------------------------------------------------------------------ bad input
@@ -156,7 +197,7 @@ BAD = [
         "--set task.collison_penalty=20: unknown key 'collison_penalty' in task "
         "(did you mean 'collision_penalty'?)",
     ),
-    (["--set", "zzz=1"], "unknown key 'zzz' in the config (choose from kind, budget, layout,"),
+    (["--set", "zzz=1"], "unknown key 'zzz' in the config (choose from kind, budget, evaluations,"),
     (["--set", "runs=ten"], "--set runs=ten: runs must be an integer, got 'ten'"),
     (["--set", "runs=1_000"], "runs must be an integer, got '1_000'"),
     (["--set", "gp.relational=yes"], "gp.relational must be true or false, got 'yes'"),
@@ -246,7 +287,7 @@ def test_resume_refuses_overrides_that_change_the_run(
     for extra, message in [
         (
             ["--set", "task.collision_penalty=20"],
-            "--set changes task.collision_penalty from the saved 10.0 to 20.0",
+            "--set changes scene.task.collision_penalty from the saved 10.0 to 20.0",
         ),
         (["--set", "kind=nn"], "--set changes kind from the saved gp to nn"),
         (["--config", seed_file], "--config gives seed 9, the saved run's is 3"),

@@ -54,7 +54,7 @@ def test_run_files_follow_the_contract(tmp_path: Path) -> None:
     best = load_controller(tmp_path / "gp" / "best_controller.json")
     assert best.kind == "gp" and best.expr and best.provenance["seed"] == 0
     config = json.loads((tmp_path / "gp" / "config.json").read_text())
-    assert config["seed"] == 0 and config["config"]["task"]["decisions"] == 60
+    assert config["seed"] == 0 and config["config"]["scene"]["task"]["decisions"] == 60
     assert float(rows[-1]["best_fitness"]) == pytest.approx(best.provenance["fitness"])
 
 

@@ -18,7 +18,7 @@ from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.seeding import episode_seeds
 
 CONFIG = ClimbConfig.preset("smoke", steps=30)
-SCENE = CONFIG.scene()
+SCENE = CONFIG.scene
 SEEDS = episode_seeds(0, "fitness", 0, CONFIG.runs)
 HAND = reactive_table(SCENE.sensor_layout.angles_deg)
 COMMITTED = (
@@ -213,8 +213,8 @@ def test_planar_climb_through_the_cli_and_the_batch_backend(tmp_path: Path) -> N
         argv = ["-q", "evolve", "climb", "--budget", "smoke", "--fidelity", "planar", "--evaluations", "60"]
         assert main([*argv, "--backend", backend, "--out", str(out)]) == 0
         saved = json.loads((out / "config.json").read_text())
-        assert saved["config"]["fidelity"] == "planar"
+        assert saved["config"]["scene"]["fidelity"] == "planar"
         best = load_controller(out / "best_controller.json")
         results.append((best.table, best.provenance.get("fitness")))
     assert results[0] == results[1]
-    assert ClimbConfig(fidelity="planar").scene().fidelity == "planar"
+    assert ClimbConfig.preset("smoke", fidelity="planar").scene.fidelity == "planar"

@@ -194,13 +194,14 @@ def test_a_planar_runs_recorded_best_episode_is_planar() -> None:
     from mkalpha_mj.studies_common import reference_tables
 
     config = EvolutionConfig.preset("gp", "smoke", fidelity="planar")
-    table = reference_tables(config.layout)["hand_reactive"][0]
-    best = Controller.from_table(table, config.layout)
+    scene = config.scene
+    table = reference_tables(scene.layout)["hand_reactive"][0]
+    best = Controller.from_table(table, scene.layout)
     got = _best_episode(config, 3, best)
-    kw = {"arena_seed": config.arena_seed, "seed": 3, "steps": config.steps, "task_config": config.task}
-    want = trace.trace_recorded_episode(table, config.layout, config.arena, fidelity="planar", **kw)
+    kw = {"arena_seed": scene.arena_seed, "seed": 3, "steps": config.steps, "task_config": scene.task}
+    want = trace.trace_recorded_episode(table, scene.layout, scene.arena, fidelity="planar", **kw)
     np.testing.assert_array_equal(got.metrics.trajectory, want.metrics.trajectory)
-    wheeled = trace.trace_recorded_episode(table, config.layout, config.arena, **kw)
+    wheeled = trace.trace_recorded_episode(table, scene.layout, scene.arena, **kw)
     assert not np.array_equal(got.metrics.trajectory, wheeled.metrics.trajectory)
 
 

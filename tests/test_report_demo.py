@@ -176,7 +176,7 @@ def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
         in run_rows
     )
     assert any(ln.startswith("| `../logs/b` |") and "unfinished of 150" in ln for ln in run_rows)
-    assert f"| decision period (s) | {cfg.task.decision_period_s:.4g} |" in text
+    assert f"| decision period (s) | {cfg.scene.task.decision_period_s:.4g} |" in text
     assert "| region 0 starts at (deg) | -22.5 |" in text
     assert "0.7, 0.55, 0.4, 0.25, 0.1, 0.25, 0.4, 0.55 (1 run)" in text
 

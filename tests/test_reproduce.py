@@ -35,8 +35,17 @@ def test_sensor_ga_study_run_reproduces(tmp_path: Path) -> None:
 
 
 def test_gp_smoke_run_reproduces_from_its_config(tmp_path: Path) -> None:
-    """A GP run rebuilt from its saved config.json writes the same controller, config and history."""
+    """A GP run rebuilt from its saved config.json writes the same controller, config and history.
+
+    The golden config.json is in the nested form (the scene under ``"scene"``); the run was made
+    from the flat form of runs before the scene was nested, which reads back to the same config
+    (its controller and history bytes are the ones the code before issue 11 wrote)."""
     config, seed = load_config(GOLDEN / "gp_smoke")
+    flat = tmp_path / "flat"
+    flat.mkdir()
+    data = json.loads((GOLDEN / "gp_smoke" / "config.json").read_text())
+    (flat / "config.json").write_text(json.dumps({**data, "config": config.legacy_json()}))
+    assert load_config(flat) == (config, seed)
     run_evolution(config, seed, tmp_path / "run", backend="serial")
     for name in ("best_controller.json", "config.json", "history.csv"):
         assert (tmp_path / "run" / name).read_bytes() == (GOLDEN / "gp_smoke" / name).read_bytes(), name

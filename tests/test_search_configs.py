@@ -41,7 +41,7 @@ class SeedLog(Evaluator):
 
 def _loop(config: EvolutionConfig, seed: int):  # type: ignore[no-untyped-def]
     """The run as run_evolution does it, keeping the problem and the loop's result."""
-    scene = config.scene()
+    scene = config.scene
     ev = SeedLog(scene, backend="serial", cache=FitnessCache())
     problem = GPProblem(
         config.gp,
@@ -56,13 +56,14 @@ def _loop(config: EvolutionConfig, seed: int):  # type: ignore[no-untyped-def]
 # ----------------------------------------------------------------- paper defaults
 @pytest.mark.skipif(not COMMITTED.is_dir(), reason="committed quick runs are not in this checkout")
 def test_committed_run_config_still_matches_the_paper_defaults() -> None:
-    """The committed quick run's config.json is what EvolutionConfig writes today for the same
-    preset (so studies reuse it, and resumes keep their fingerprint): the new fields are absent
-    at their paper defaults and read back as paper."""
+    """The committed quick run's (flat) config.json is what EvolutionConfig's flat form gives
+    today for the same preset (so studies reuse it, and resumes keep their fingerprint): the
+    new fields are absent at their paper defaults and read back as paper."""
     data = json.loads((COMMITTED / "config.json").read_text())
     config = EvolutionConfig.preset("gp", "quick", layout="101000010000010")
-    assert json.loads(json.dumps(config.to_json(), sort_keys=True, default=str)) == data["config"]
+    assert json.loads(json.dumps(config.legacy_json(), sort_keys=True, default=str)) == data["config"]
     back = config_from_json(data["config"])
+    assert back == config
     assert (back.protocol, back.search, back.unique_tables) == ("paper", "paper", False)
     assert EvolutionConfig.preset("gp", "quick", search="paper") == EvolutionConfig.preset("gp", "quick")
 
@@ -73,7 +74,7 @@ def test_paper_protocol_scores_the_committed_best_at_its_recorded_fitness() -> N
     index, and the committed best scores exactly the training fitness its run recorded."""
     config, seed = EvolutionConfig.preset("gp", "quick"), 0
     best = load_controller(COMMITTED / "best_controller.json")
-    with Evaluator(config.scene(), backend="serial") as ev:
+    with Evaluator(config.scene, backend="serial") as ev:
         problem = GPProblem(config.gp, ev, episode_seeds(seed, "fitness", 0, 10), 4, config.resampling(seed))
         assert problem.resampling is None and problem.rescore([], np.array([]), 50) is None
         assert {problem.training_seeds(i) for i in (0, 49, 50, 999)} == {episode_seeds(0, "fitness", 0, 10)}
@@ -136,7 +137,7 @@ def test_resampled_best_is_the_validation_champion(tmp_path: Path) -> None:
     best = load_controller(tmp_path / "best_controller.json")
     res = config.resampling(1)
     assert res is not None
-    with Evaluator(config.scene(), backend="serial") as ev:
+    with Evaluator(config.scene, backend="serial") as ev:
         ((val, _),) = ev.fitness([best.table], res.validation_seeds())
         assert val == best.provenance["validation_fitness"] == best.provenance["fitness"] == out.fitness
         # the loop's own best (on the last GE's training episodes) is not better on validation
@@ -221,7 +222,7 @@ def test_score_unseen_uses_test_episodes_of_the_scene() -> None:
     from mkalpha_mj.rollout import evaluate, score_unseen
 
     config = EvolutionConfig.preset("gp", "smoke", steps=20)
-    scene = config.scene()
+    scene = config.scene
     frame = score_unseen((0,) * 16, scene, 4, 9)
     assert list(frame["seed"]) == list(episode_seeds(9, "evaluate", 0, 4))
     assert (frame["decisions"] == 20).all()

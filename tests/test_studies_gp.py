@@ -25,6 +25,7 @@ from mkalpha_mj.rollout import Scene, Simulator
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.studies_common import (
     ARMS,
+    _same_config,
     ensure_run,
     reference_tables,
     run_dir,
@@ -84,25 +85,25 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
         best = load_controller(d / "best_controller.json")
         train = rollout.evaluate(
             [best],
-            config.layout,
-            config.arena,
+            config.scene.layout,
+            config.scene.arena,
             config.runs,
             config.steps,
             seed,
             "serial",
-            task=config.task,
+            task=config.scene.task,
             purpose="fitness",
         )
         assert train["controller_fitness"].iloc[0] == pytest.approx(row["train_fitness"], abs=1e-9)
         unseen = rollout.evaluate(
             [best],
-            config.layout,
-            config.arena,
+            config.scene.layout,
+            config.scene.arena,
             4,
             config.steps,
             0,
             "serial",
-            task=config.task,
+            task=config.scene.task,
             purpose="evaluate",
         )
         assert unseen["fitness"].mean() == pytest.approx(row["unseen_fitness"], abs=1e-9)
@@ -143,6 +144,26 @@ def test_runs_are_reused_and_a_foreign_run_is_refused(layout_study: tuple[Path, 
     assert (d / "history.csv").read_bytes() == before
 
 
+def test_committed_runs_with_flat_config_json_are_reused() -> None:
+    """The committed study runs, whose config.json has the flat form of runs made before the
+    scene was nested, are reused as they are (never re-run): ``ensure_run`` compares parsed
+    configs; the unfinished conclusive runs are recognised as theirs too (so they resume)."""
+    quick = Path(__file__).resolve().parents[1] / "logs" / "gp_layout_vs_uniform" / "runs"
+    for arm in ARMS:
+        for seed in range(5):
+            d = run_dir(quick, "quick", arm, seed)
+            assert "scene" not in json.loads((d / "config.json").read_text())["config"]
+            before = (d / "history.csv").read_bytes()
+            config = EvolutionConfig.preset("gp", "quick", layout=ARMS[arm])
+            rec = ensure_run(arm, config, seed, d, backend="serial")
+            assert rec.reused and rec.config == config and (d / "history.csv").read_bytes() == before
+    scale = quick.parents[1] / "conclusive" / "runs_wheeled"
+    for arm, layout in (("gp_paper_ga", "paper_ga"), ("gp_uniform", "uniform")):
+        config = EvolutionConfig.preset("gp", "scale", layout=ARMS[layout])
+        assert _same_config(run_dir(scale, "scale", arm, 2), config, 2)
+        assert not _same_config(run_dir(scale, "scale", arm, 2), config, 3)
+
+
 def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> None:
     """Study (b): one spread row per generation equivalent; unseen areas in cells and m² agree with
     the cell size, command shares sum to one, and an episode re-simulates to the same area."""
@@ -181,11 +202,11 @@ def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> N
     u = pd.read_csv(out / "best_unseen.csv")
     config, _ = load_config(run_dir(runs, "smoke", "paper_ga", 0))
     assert len(u) == 2 * 4  # the seed's best and the 'paper run', 4 unseen episodes each
-    assert np.allclose(u["area_m2"], u["area_cells"] * config.task.cell_m**2)
+    assert np.allclose(u["area_m2"], u["area_cells"] * config.scene.task.cell_m**2)
     shares = u[["share_forward", "share_turn_right", "share_turn_left", "share_backward"]].sum(axis=1)
     assert np.allclose(shares, 1.0)
     best = load_controller(run_dir(runs, "smoke", "paper_ga", 0) / "best_controller.json")
-    sim = Simulator(Scene(config.layout, config.arena, config.arena_seed, config.task))
+    sim = Simulator(config.scene)
     seed = episode_seeds(0, "evaluate", 0, 4)[2]
     assert sim.run(best.table, seed).area_cells == u[u["source"] == "seed_0"]["area_cells"].iloc[2]
     assert "254" in (out / "summary.md").read_text()
@@ -222,7 +243,7 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
     assert (out / "robustness.pdf").read_bytes().startswith(b"%PDF")
     agg = pd.read_csv(out / "robustness.csv")
     study = sys.modules["study_gp_robustness"]
-    names = [s.name for s in study.scenarios(EvolutionConfig().arena_config)]
+    names = [s.name for s in study.scenarios(EvolutionConfig().scene.arena_config)]
     assert set(agg["scenario"]) == set(names) and len(names) == 8
     assert set(agg["group"]) == {
         "gp_paper_ga",
@@ -235,7 +256,7 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
     assert len(eps) == len(names) * (1 + 1 + 1 + 5 + 1) * 2
     box = eps[(eps["scenario"] == "box") & (eps["group"] == "always_forward")].sort_values("run")
     config, _ = load_config(run_dir(runs, "smoke", "paper_ga", 0))
-    sim = Simulator(Scene(ARMS["paper_ga"], "box", 0, config.task))
+    sim = Simulator(Scene(ARMS["paper_ga"], "box", 0, config.scene.task))
     direct = [sim.run((0,) * 16, s).fitness for s in episode_seeds(0, "evaluate", 0, 2)]
     assert list(box["fitness"]) == direct
     assert "## Verdict" in (out / "summary.md").read_text()

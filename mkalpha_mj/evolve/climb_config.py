@@ -7,14 +7,12 @@ the algorithm is :func:`mkalpha_mj.evolve.hill_climb.hill_climb`, the run that w
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, ClassVar
 
-from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.rollout import Scene
+from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
+from mkalpha_mj.planar import PlanarConfig
+from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "CLIMB_BUDGETS",
@@ -37,60 +35,57 @@ class ClimbConfig:
 
     Attributes:
         budget: The preset it came from (``smoke``, ``quick``, ``paper`` or ``custom``).
-        layout: Sensor layout (genome string, ``uniform`` or ``angles:...``).
         evaluations: Tables scored in all (starts included).
         runs: Training episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena.
-        arena_seed: Which maze.
+        steps: Decisions per episode (600, §4; the scene's ``task.decisions`` follows it).
         batch_size: Neighbours scored per batch (see the module docstring).
         random_starts: Restart from random tables once the given starts are climbed.
         checkpoint_every: Evaluations between checkpoints (results do not depend on it).
-        task: Episode settings.
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
+        scene: The scene every training episode runs in (layout, arena, episode, robot
+            and arena settings, fidelity).
     """
 
+    FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
+    """``--set layout=...`` and a flat ``config.json`` set the scene's keys."""
+
     budget: str = "quick"
-    layout: str = "101000010000010"
     evaluations: int = 1000
     runs: int = 10
     steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
     batch_size: int = 10
     random_starts: bool = True
     checkpoint_every: int = 250
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
+    scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if min(self.evaluations, self.runs, self.steps, self.batch_size, self.checkpoint_every) < 1:
             raise ValueError(
                 "evaluations, runs, steps, batch_size and checkpoint_every must be positive, got "
                 f"{self.evaluations}, {self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}"
             )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", TaskConfig(**{**asdict(self.task), "decisions": self.steps}))
+        if self.scene.task.decisions != self.steps:
+            task = replace(self.scene.task, decisions=self.steps)
+            object.__setattr__(self, "scene", replace(self.scene, task=task))
 
     @classmethod
     def preset(cls, budget: str, **overrides: Any) -> ClimbConfig:
-        """A budget preset with any field overridden."""
+        """A budget preset with any field overridden (a scene field, ``layout=`` or ``fidelity=``,
+        overrides the scene's; ``None`` is no override)."""
         if budget not in CLIMB_BUDGETS:
             raise ValueError(f"unknown budget {budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
         values: dict[str, Any] = {"budget": budget, **CLIMB_BUDGETS[budget]}
         values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
-
-    def scene(self) -> Scene:
-        """The scene every training episode runs in."""
-        return Scene.of(self)
+        return cls(**split_scene(values))
 
     def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
-        return {**asdict(self), "robot": self.robot.to_json()}
+        """The whole config as JSON-ready data, the scene nested."""
+        return {**asdict(self), "scene": self.scene.to_json()}
+
+    def legacy_json(self) -> dict[str, Any]:
+        """The flat form of climbs made before the scene was nested (the scene's fields at the
+        top level; planar settings only where they differ from the defaults, which climbs made
+        then always had; the checkpoint fingerprint uses it)."""
+        data = {k: v for k, v in self.to_json().items() if k != "scene"}
+        return {**data, **flat_scene_json(self.scene, planar=self.scene.planar != PlanarConfig())}

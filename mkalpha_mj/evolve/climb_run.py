@@ -15,13 +15,11 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
@@ -52,12 +50,11 @@ def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[
         raise CheckpointError(f"no climb to resume in {out_dir} (config.json is missing)")
     try:
         data = read_json_file(path, 1 << 20, "climb config")
-        values = dict(data["config"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
+        if not isinstance(data["config"], dict) or "budget" not in data["config"]:
+            raise ValueError("no climb config in it")
+        config = apply_tree(ClimbConfig(), data["config"], "config.json")  # nested, or the flat form
         starts = [(str(label), tuple(int(c) for c in table)) for label, table in data["starts"]]
-        return ClimbConfig(**values), int(data["seed"]), starts
+        return config, int(data["seed"]), starts
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise CheckpointError(f"{path} is corrupt or not a climb's: {short(str(exc), 120)}") from None
 
@@ -147,7 +144,7 @@ def run_climb(
             raise CheckpointError(
                 f"{out} already holds a run; use --resume to continue it or choose another --out"
             )
-        starts = start_tables(config.layout, start_files, hand)
+        starts = start_tables(config.scene.layout, start_files, hand)
         out.mkdir(parents=True, exist_ok=True)
         meta = {
             "config": config.to_json(),
@@ -156,7 +153,7 @@ def run_climb(
             "version": __version__,
         }
         atomic_write_text(out / "config.json", json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
-    scene = config.scene()
+    scene = config.scene
     layout = scene.sensor_layout
 
     def report(done: int, best: float) -> None:
@@ -164,7 +161,8 @@ def run_climb(
             progress(f"evolve climb: {done}/{config.evaluations} evaluations, best {best:.2f}")
 
     seeds = episode_seeds(seed, "fitness", 0, config.runs)
-    run_settings = {k: v for k, v in config.to_json().items() if k != "checkpoint_every"}
+    # the flat form, as before the scene was nested: committed checkpoints still resume
+    run_settings = {k: v for k, v in config.legacy_json().items() if k != "checkpoint_every"}
     cache = FitnessCache()
     with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
         result = hill_climb(
@@ -201,8 +199,8 @@ def run_climb(
         "evaluations": result.evaluations,
         "fitness": result.fitness,
         "local_optimum": result.local_optimum,
-        "arena": config.arena,
-        "arena_seed": config.arena_seed,
+        "arena": scene.arena,
+        "arena_seed": scene.arena_seed,
         "runs": config.runs,
         "steps": config.steps,
         "scene": scene.key,

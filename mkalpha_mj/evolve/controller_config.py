@@ -29,18 +29,15 @@ results were made with it, and its ``config.json`` is unchanged):
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
-from typing import Any
+from typing import Any, ClassVar
 
-from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
 from mkalpha_mj.evolve.controller_problems import Resampling
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
-from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.rollout import Scene
 from mkalpha_mj.safe_io import short
+from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "BUDGETS",
@@ -74,7 +71,8 @@ _ADDED_DEFAULTS: dict[str, Any] = {
     "fidelity": "wheeled",
 }
 """Fields added after results were committed: left out of ``config.json`` at these values,
-so an earlier run's file still matches its config (and its checkpoint's fingerprint)."""
+so an earlier run's file still matches its config (and its checkpoint's fingerprint);
+``fidelity`` is the scene's, left out of the flat form (:meth:`EvolutionConfig.legacy_json`)."""
 MAX_EVALUATIONS = 10**8
 MAX_RUNS = 10_000
 MAX_STEPS = 100_000
@@ -87,12 +85,9 @@ class EvolutionConfig:
     Attributes:
         kind: ``gp`` or ``nn``.
         budget: The preset it came from (``smoke``, ``quick``, ``paper`` or ``custom``).
-        layout: Sensor layout (genome string, ``uniform`` or ``angles:...``).
         evaluations: Fitness evaluations in all (1000 generation equivalents of 50 = 50,000).
         runs: Episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena (the maze, §4).
-        arena_seed: Which maze.
+        steps: Decisions per episode (600, §4; the scene's ``task.decisions`` follows it).
         batch_size: Children bred per batch, evaluated in parallel (a loop setting,
             never the worker count, so results do not depend on the machine).
         reseed_after: Evaluations without a new best before random reseeding (§4).
@@ -105,22 +100,20 @@ class EvolutionConfig:
         unique_tables: Refuse a child whose table equals a member's (``strong``).
         gp: GP settings (Table 3).
         nn: Neural-network settings (Table 3, §5).
-        task: Episode settings (noise, primitives, fitness weights).
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-        fidelity: The physics model of the fitness episodes, ``wheeled`` (the
-            reference, the default) or ``planar`` (:mod:`mkalpha_mj.planar`).
-        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
+        scene: The scene every fitness episode runs in: sensor layout, the training
+            arena (the maze, §4) and its seed, episode settings (noise, primitives,
+            fitness weights), robot, arena settings and the physics ``fidelity``
+            (``wheeled``, the reference, or ``planar``).
     """
+
+    FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
+    """``--set layout=...`` and a flat ``config.json`` set the scene's keys."""
 
     kind: str = "gp"
     budget: str = "quick"
-    layout: str = "101000010000010"
     evaluations: int = 1000
     runs: int = 10
     steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
     batch_size: int = 10
     reseed_after: int = 1000
     checkpoint_every: int = 250
@@ -131,18 +124,13 @@ class EvolutionConfig:
     unique_tables: bool = False
     gp: gp.GPConfig = field(default_factory=gp.GPConfig)
     nn: neural.NNConfig = field(default_factory=neural.NNConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-    planar: PlanarConfig = field(default_factory=PlanarConfig)
+    scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"unknown controller kind {self.kind!r}; choose gp or nn")
         if self.budget not in (*BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
         if self.runs < 1 or self.steps < 1:
             raise ValueError(f"runs and steps must be positive, got {self.runs} and {self.steps}")
         if self.protocol not in PROTOCOLS:
@@ -164,8 +152,9 @@ class EvolutionConfig:
             raise ValueError(
                 f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
             )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", replace(self.task, decisions=self.steps))
+        if self.scene.task.decisions != self.steps:
+            task = replace(self.scene.task, decisions=self.steps)
+            object.__setattr__(self, "scene", replace(self.scene, task=task))
 
     @property
     def population(self) -> int:
@@ -179,7 +168,8 @@ class EvolutionConfig:
 
     @classmethod
     def preset(cls, kind: str, budget: str, search: str = "paper", **overrides: Any) -> EvolutionConfig:
-        """A budget preset, with the ``search`` settings (``paper`` or ``strong``), any field overridden."""
+        """A budget preset, with the ``search`` settings (``paper`` or ``strong``), any field overridden
+        (a scene field, ``layout=`` or ``fidelity=``, overrides the scene's; ``None`` is no override)."""
         if budget not in BUDGETS:
             raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
         if search not in SEARCHES:
@@ -193,11 +183,7 @@ class EvolutionConfig:
                 nn=neural.NNConfig(population=STRONG_POPULATION, tournament_size=STRONG_POPULATION // 10),
             )
         values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
-
-    def scene(self) -> Scene:
-        """The scene every fitness episode runs in."""
-        return Scene.of(self)
+        return cls(**split_scene(values))
 
     def loop(self) -> SteadyStateConfig:
         """The steady-state loop's settings."""
@@ -219,30 +205,34 @@ class EvolutionConfig:
         return Resampling(int(seed), self.runs, GENERATION, self.validation_runs, self.validate_top)
 
     def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data (later fields left out at their defaults)."""
+        """The whole config as JSON-ready data, the scene nested (fields added after results
+        were committed left out at their defaults)."""
         data = asdict(self)
         data["gp"] = self.gp.to_dict()
-        data["robot"] = self.robot.to_json()
-        if self.fidelity == "wheeled":
-            del data["planar"]  # only a planar run has planar settings
+        data["scene"] = self.scene.to_json()
         for name, default in _ADDED_DEFAULTS.items():
-            if data[name] == default:
+            if name in data and data[name] == default:
+                del data[name]
+        return data
+
+    def legacy_json(self) -> dict[str, Any]:
+        """The config in the flat form of runs made before the scene was nested (the scene's
+        fields at the top level; the checkpoint fingerprint and committed runs' reuse use it)."""
+        data = {k: v for k, v in self.to_json().items() if k != "scene"}
+        data.update(flat_scene_json(self.scene))
+        for name, default in _ADDED_DEFAULTS.items():
+            if name in data and data[name] == default:
                 del data[name]
         return data
 
 
 def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
-    """Rebuild a config saved by :meth:`EvolutionConfig.to_json`."""
+    """Rebuild a config saved by :meth:`EvolutionConfig.to_json` (or the flat form of
+    :meth:`~EvolutionConfig.legacy_json`, of runs made before the scene was nested)."""
+    if not isinstance(data, dict) or not all(k in data for k in ("kind", "budget", "gp", "nn")):
+        raise ValueError("config.json is not an evolution config (kind, budget, gp or nn missing)")
     try:
-        values = dict(data)
-        values["gp"] = gp.GPConfig.from_dict(values["gp"])
-        values["nn"] = neural.NNConfig(**values["nn"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
-        if "planar" in values:
-            values["planar"] = PlanarConfig(**values["planar"])
-        config = EvolutionConfig(**values)
+        config = apply_tree(EvolutionConfig(), data, "config.json")
         _check_field_types(config, EvolutionConfig(), "config")
         return config
     except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:

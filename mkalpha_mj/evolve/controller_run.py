@@ -50,6 +50,7 @@ __all__ = [
     "EvolutionResult",
     "load_config",
     "run_evolution",
+    "run_fingerprint",
 ]
 
 CONFIG_MAX_BYTES = 1 << 20
@@ -84,6 +85,12 @@ def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:
         raise CheckpointError(f"{path} is corrupt or foreign: {short(str(exc), 160)}") from None
 
 
+def run_fingerprint(config: EvolutionConfig) -> dict[str, Any]:
+    """What the checkpoint's fingerprint says of the run besides its loop and seed: the config in
+    the flat form of runs made before the scene was nested, so committed checkpoints still resume."""
+    return {"kind": config.kind, "config": config.legacy_json()}
+
+
 def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any]) -> EvolutionConfig:
     """Refuse run options given with ``--resume`` that differ from the saved run's.
 
@@ -102,12 +109,12 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
     saved = {
         "kind": config.kind,
         "seed": seed,
-        "layout": config.layout,
+        "layout": config.scene.layout,
         "budget": config.budget,
         "evaluations": config.evaluations,
         "checkpoint_every": config.checkpoint_every,
         "relational": config.gp.relational,
-        "fidelity": config.fidelity,
+        "fidelity": config.scene.fidelity,
         "protocol": config.protocol,
         "search": config.search,
     }
@@ -193,16 +200,17 @@ def _best_episode(config: EvolutionConfig, seed: int, best: Controller) -> Episo
     """The recorded episode of the run's best controller (``trace.trace_recorded_episode``)."""
     from mkalpha_mj import trace
 
+    scene = config.scene
     return trace.trace_recorded_episode(
         best.table,
         best.layout,
-        config.arena,
-        arena_seed=config.arena_seed,
+        scene.arena,
+        arena_seed=scene.arena_seed,
         seed=seed,
         steps=config.steps,
-        task_config=config.task,
-        robot_config=config.robot,
-        fidelity=config.fidelity,
+        task_config=scene.task,
+        robot_config=scene.robot,
+        fidelity=scene.fidelity,
     )
 
 
@@ -250,7 +258,7 @@ def run_evolution(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
     config.loop()  # its settings are checked here, before any file is written
-    scene = config.scene()
+    scene = config.scene
     ev = Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
     out.mkdir(parents=True, exist_ok=True)
     with lock_directory(out), ev:
@@ -326,7 +334,7 @@ def _evolve(
             seed,
             checkpoint_dir=ckpt_dir,
             resume=resume,
-            fingerprint={"kind": config.kind, "config": config.to_json()},
+            fingerprint=run_fingerprint(config),
             progress_fn=status,
             history_fn=report.on_generation,
         )
@@ -349,8 +357,8 @@ def _evolve(
             "kind": config.kind,
             "evaluations": result.evaluations,
             "fitness": best_fitness,
-            "arena": config.arena,
-            "arena_seed": config.arena_seed,
+            "arena": scene.arena,
+            "arena_seed": scene.arena_seed,
             "runs": config.runs,
             "steps": config.steps,
             "scene": scene.key,
@@ -364,8 +372,8 @@ def _evolve(
             )
         if config.search != "paper":
             provenance["search"] = config.search
-        if config.fidelity != "wheeled":
-            provenance["fidelity"] = config.fidelity
+        if scene.fidelity != "wheeled":
+            provenance["fidelity"] = scene.fidelity
         if config.kind == "gp":
             controller = Controller.from_tree(best, layout, provenance)
         else:
