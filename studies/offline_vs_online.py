@@ -170,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "training_nominal_minutes": h["count_episodes"].sum() * steps / per_minute,
             },
         )
-        refs = reference_tables(base.layout, seed)
+        refs = reference_tables(base.scene.layout, seed)
         for name in ("always_forward", "hand_reactive"):
             table = refs[name][0]
             keep(name, seed, fixed_life(table, base, seed), {"controller": "".join(map(str, table))})
@@ -324,7 +324,7 @@ def _summary(
         f"`{args.budget}`, trained in the {args.fidelity} fidelity), {seconds:.0f} s for this invocation.",
         "",
         f"Every life is one dm-control episode in the `complex` arena; a decision lasts "
-        f"{base.task.decision_period_s:g} s of simulated time, so a minute is {per} decisions and "
+        f"{base.scene.task.decision_period_s:g} s of simulated time, so a minute is {per} decisions and "
         f"a life {base.decisions:,}. Per seed, all lives start from the same pose with the same "
         "noise draws. The on-line method's settings (`OnlineConfig` defaults, this project's "
         f"choices where the sources are silent): population {base.population}, tournaments of "

@@ -120,7 +120,7 @@ def test_online_and_codesign_take_sets(tmp_path: Path) -> None:
     validated together (20 evaluations with a population of 10)."""
     online = tmp_path / "online"
     assert _quiet_main(["-q", "online", "--set", "minutes=1", "--set", "arena=box", "-o", str(online)]) == 0
-    assert _saved(online)["config"]["minutes"] == 1 and _saved(online)["config"]["arena"] == "box"
+    assert _saved(online)["config"]["minutes"] == 1 and _saved(online)["config"]["scene"]["arena"] == "box"
     design = tmp_path / "design"
     argv = ["-q", "evolve", "codesign", "--budget", "smoke", "--backend", "serial", "--set", "evaluations=20"]
     argv += ["--set", "gp.population_size=10", "--set", "runs=1", "--set", "steps=10"]

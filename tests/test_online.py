@@ -15,7 +15,7 @@ from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.online import OnlineResult, run_online
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import MINUTE_COLUMNS, fixed_life, life_seed
-from mkalpha_mj.rollout import Scene, Simulator
+from mkalpha_mj.rollout import Simulator
 
 CFG = OnlineConfig(minutes=1)
 SEED = 0
@@ -46,7 +46,7 @@ def test_the_robot_is_never_reset_between_individuals(life: tuple[OnlineResult, 
     decision moves the robot further than a motion primitive can (no jump back to a
     start pose at a slice boundary)."""
     res, _ = life
-    per = CFG.task.decision_period_s
+    per = CFG.scene.task.decision_period_s
     assert res.resets == 1
     assert res.sim_time_s >= CFG.decisions * per - 1e-6
     starts = res.slice_starts
@@ -54,8 +54,8 @@ def test_the_robot_is_never_reset_between_individuals(life: tuple[OnlineResult, 
     traj = res.metrics.trajectory
     assert traj.shape == (CFG.decisions + 1, 3)
     jumps = np.linalg.norm(np.diff(traj[:, :2], axis=0), axis=1)
-    assert jumps.max() < 2 * CFG.task.step_m
-    assert jumps[np.array(starts[1:]) - 1].max() < 2 * CFG.task.step_m
+    assert jumps.max() < 2 * CFG.scene.task.step_m
+    assert jumps[np.array(starts[1:]) - 1].max() < 2 * CFG.scene.task.step_m
     assert res.tournaments == CFG.decisions // (CFG.slice_decisions * CFG.tournament_size)
     assert res.children == 2 * res.tournaments and len(res.population) == CFG.population
 
@@ -110,7 +110,7 @@ def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed() -> None:
     engine's episode of :func:`life_seed` (same start, noise and physics)."""
     table = [0, 1, 2, 1, 1, 1, 2, 1, 2, 2, 2, 1, 1, 1, 2, 3]
     fixed = fixed_life(table, CFG, SEED)
-    sim = Simulator(Scene(CFG.layout, CFG.arena, CFG.arena_seed, CFG.task, CFG.robot, CFG.arena_config))
+    sim = Simulator(CFG.scene)
     fast = sim.run(table, life_seed(SEED), full=True)
     np.testing.assert_array_equal(fixed.metrics.trajectory, fast.trajectory)
     assert fixed.metrics.collisions == fast.collisions == int(fixed.minutes["collisions"].sum())

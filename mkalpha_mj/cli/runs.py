@@ -128,16 +128,17 @@ def add_online(sub: Any) -> None:
 
 
 def _cmd_online(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from mkalpha_mj.evolve.online import run_online
     from mkalpha_mj.evolve.online_config import OnlineConfig
 
+    default = OnlineConfig()
     config = OnlineConfig(
         minutes=args.minutes,
-        arena=args.arena,
-        arena_seed=args.arena_seed,
-        layout=args.layout,
         population=args.population,
         slice_decisions=args.slice,
+        scene=replace(default.scene, arena=args.arena, arena_seed=args.arena_seed, layout=args.layout),
     )
     config, seed = overridden(args, config, args.seed)
     out = output_dir(args.out)

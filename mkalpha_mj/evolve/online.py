@@ -195,14 +195,14 @@ def best_episode(controller: Controller, config: OnlineConfig, seed: int) -> Epi
     from mkalpha_mj import trace
 
     return trace.trace_recorded_episode(
-        controller.table, controller.layout, config.arena, arena_seed=config.arena_seed, seed=seed
+        controller.table, controller.layout, config.scene.arena, arena_seed=config.scene.arena_seed, seed=seed
     )
 
 
 def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineResult:
     """The life of :func:`run_online`, its status lines to ``report``."""
     init_rng, breed_rng, select_rng = split_streams(seed, 3)
-    n = parse_layout(config.layout).n_sensors
+    n = parse_layout(config.scene.layout).n_sensors
     gcfg = config.gp
 
     def member(tree: gp.Tree, born: int) -> Member:
@@ -281,13 +281,13 @@ def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineRe
     if best is not None:
         result.controller = Controller.from_tree(
             best.tree,
-            config.layout,
+            config.scene.layout,
             {
                 "seed": int(seed),
                 "budget": "online",
                 "method": "on-line GP (Nordin-Banzhaf style)",
-                "arena": config.arena,
-                "arena_seed": config.arena_seed,
+                "arena": config.scene.arena,
+                "arena_seed": config.scene.arena_seed,
                 "minutes": config.minutes,
                 "life_seed": life_seed(seed),
                 "born": best.born,

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from mkalpha_mj.arenas import ARENA_NAMES, ArenaConfig
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.episode import TaskConfig
-from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.evolve.config_tree import flat_scene_json
+from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "OnlineConfig",
@@ -29,9 +28,6 @@ class OnlineConfig:
 
     Attributes:
         minutes: Simulated minutes of the life (60, §7).
-        arena: Arena of the life (``complex``, §6).
-        arena_seed: Arena seed.
-        layout: Sensor layout (the paper's GA genome).
         population: GP individuals on the robot (Nordin and Banzhaf: about 30;
             the issue allows 30 to 50).
         tournament_size: Individuals per tournament (4, Nordin and Banzhaf); the
@@ -52,16 +48,16 @@ class OnlineConfig:
         best_min_evaluations: Slices an individual needs before it can be the
             final best (assumed 3).
         gp: GP settings (Table 3; ``population_size`` is set to ``population``).
-        task: Episode settings (noise, primitives, decision period; ``decisions``
-            is set to ``minutes`` times the decisions per minute).
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
+        scene: The life's scene: the arena (``complex``, §6) and its seed, the sensor
+            layout (the paper's GA genome), episode settings (noise, primitives, decision
+            period; ``task.decisions`` is set to ``minutes`` times the decisions per minute),
+            robot and arena settings; the life runs under dm-control, so ``wheeled`` only.
     """
 
+    FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
+    """``--set arena=box`` and a flat ``config.json`` set the scene's keys."""
+
     minutes: int = 60
-    arena: str = "complex"
-    arena_seed: int = 0
-    layout: str = PAPER_GENOME
     population: int = 30
     tournament_size: int = 4
     slice_decisions: int = 5
@@ -72,9 +68,7 @@ class OnlineConfig:
     collision_pain: float = 10.0
     best_min_evaluations: int = 3
     gp: gp.GPConfig = field(default_factory=gp.GPConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
+    scene: Scene = field(default_factory=lambda: Scene(PAPER_GENOME, "complex"))
 
     def __post_init__(self) -> None:
         for name in ("minutes", "population", "tournament_size", "slice_decisions", "best_min_evaluations"):
@@ -83,9 +77,10 @@ class OnlineConfig:
                 raise ValueError(f"{name} must be an integer, got {value!r}")
         if self.minutes < 1:
             raise ValueError(f"minutes must be at least 1, got {self.minutes}")
-        if self.arena not in ARENA_NAMES:
-            raise ValueError(f"unknown arena {self.arena!r}; choose one of {', '.join(ARENA_NAMES)}")
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
+        if self.scene.fidelity != "wheeled":
+            raise ValueError(
+                f"the on-line life runs in the wheeled model only, got fidelity {self.scene.fidelity!r}"
+            )
         if self.tournament_size < 2 or self.tournament_size % 2:
             raise ValueError(
                 f"tournament_size must be an even number >= 2 (half breed, half are replaced), "
@@ -109,30 +104,39 @@ class OnlineConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a non-negative number, got {value!r}")
-        per_minute = 60.0 / self.task.decision_period_s
+        task = self.scene.task
+        per_minute = 60.0 / task.decision_period_s
         if abs(per_minute - round(per_minute)) > 1e-9:
             raise ValueError(
-                f"decision_period_s={self.task.decision_period_s} does not divide a minute "
-                "into whole decisions"
+                f"decision_period_s={task.decision_period_s} does not divide a minute into whole decisions"
             )
         if self.gp.population_size != self.population:
             object.__setattr__(self, "gp", replace(self.gp, population_size=self.population))
         decisions = self.minutes * round(per_minute)
-        if self.task.decisions != decisions:
-            object.__setattr__(self, "task", replace(self.task, decisions=decisions))
+        if task.decisions != decisions:
+            scene = replace(self.scene, task=replace(task, decisions=decisions))
+            object.__setattr__(self, "scene", scene)
 
     @property
     def decisions_per_minute(self) -> int:
         """Decisions in one simulated minute (``60 / decision_period_s``)."""
-        return round(60.0 / self.task.decision_period_s)
+        return round(60.0 / self.scene.task.decision_period_s)
 
     @property
     def decisions(self) -> int:
         """Decisions in the whole life."""
-        return self.task.decisions
+        return self.scene.task.decisions
 
     def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
+        """The whole config as JSON-ready data, the scene nested."""
         data = asdict(self)
         data["gp"] = self.gp.to_dict()
+        data["scene"] = self.scene.to_json()
         return data
+
+    def legacy_json(self) -> dict[str, Any]:
+        """The flat form of runs made before the scene was nested (the scene's fields at the top
+        level, every robot field, no fidelity)."""
+        data = {k: v for k, v in self.to_json().items() if k != "scene"}
+        flat = flat_scene_json(self.scene, fidelity=False, planar=False)
+        return {**data, **flat, "robot": asdict(self.scene.robot)}

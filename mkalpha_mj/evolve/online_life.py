@@ -88,13 +88,13 @@ class _Life:
 
         self.config = config
         self.env = tasks.explore(
-            layout=config.layout,
-            arena=config.arena,
+            layout=config.scene.layout,
+            arena=config.scene.arena,
             seed=episode_seed(seed, "online", 0),
-            arena_seed=config.arena_seed,
-            task_config=config.task,
-            robot_config=config.robot,
-            arena_config=config.arena_config,
+            arena_seed=config.scene.arena_seed,
+            task_config=config.scene.task,
+            robot_config=config.scene.robot,
+            arena_config=config.scene.arena_config,
         )
         self.env.reset()
         self.task = self.env.task
@@ -108,7 +108,7 @@ class _Life:
         self.forward = np.zeros(m, dtype=np.int64)
         self.triggers = np.zeros(m, dtype=np.int64)
         self.fitness = np.zeros(m)
-        self._bits = [bin(p).count("1") for p in range(1 << parse_layout(config.layout).n_sensors)]
+        self._bits = [bin(p).count("1") for p in range(1 << parse_layout(config.scene.layout).n_sensors)]
         c = config
         self._pleasure = (c.forward_pleasure, 0.0, 0.0, c.backward_pleasure)
 
@@ -161,7 +161,7 @@ class _Life:
         for k in range(n_min):
             lo, hi = k * per, min((k + 1) * per, self.t)
             for x, y in xy[lo + 1 : hi + 1]:
-                cells.add(cell_of(float(x), float(y), self.config.task.cell_m))
+                cells.add(cell_of(float(x), float(y), self.config.scene.task.cell_m))
             area.append(len(cells))
             dist.append(float(np.linalg.norm(np.diff(xy[lo : hi + 1], axis=0), axis=1).sum()))
         counts = np.array([min(per, self.t - k * per) for k in range(n_min)], dtype=float)
@@ -193,7 +193,7 @@ def fixed_life(table: Sequence[int], config: OnlineConfig | None = None, seed: i
         seed: Root seed; the same as an on-line run's gives the same start and noise.
     """
     cfg = config or OnlineConfig()
-    lut = validate_table(table, parse_layout(cfg.layout).n_sensors)
+    lut = validate_table(table, parse_layout(cfg.scene.layout).n_sensors)
     start = time.perf_counter()
     life = _Life(cfg, seed)
     while not life.done:
