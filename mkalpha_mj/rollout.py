@@ -16,19 +16,14 @@ parallel with exactly the explore task's semantics. The pieces:
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict
 from typing import Any
 
 import pandas as pd
 
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evaluator import BACKENDS, Evaluator, Timing, run_chunk
 from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import METRIC_COLUMNS, EpisodeResult, Scene, Simulator
 
@@ -59,28 +54,35 @@ def _as_table(controller: Controller | Sequence[int], n_sensors: int) -> tuple[i
 
 def evaluate(
     controllers: Iterable[Controller | Sequence[int]],
-    layout: str | SensorLayout = "101000010000010",
-    arena: str = "maze",
-    runs: int = 10,
-    steps: int = 600,
-    seed: int = 0,
+    scene: Scene,
+    episodes: int = 10,
     backend: str = "process",
     *,
-    workers: int | None = None,
-    arena_seed: int = 0,
-    task: TaskConfig | None = None,
-    robot: RobotConfig | None = None,
-    arena_config: ArenaConfig | None = None,
+    seed: int = 0,
     purpose: str = "evaluate",
     epoch: int = 0,
+    workers: int | None = None,
     address: str | None = None,
     evaluator: Evaluator | None = None,
-    fidelity: str = "wheeled",
 ) -> pd.DataFrame:
-    """Metrics of controllers: one row per (controller, run), plus each controller's fitness.
+    """Metrics of controllers in ``scene``: one row per (controller, episode), plus each
+    controller's fitness.
 
-    Episode ``r`` uses the seed ``episode_seed(seed, purpose, epoch, r)``. The
-    frame's ``attrs["timing"]`` holds the backend's timing (kept out of the rows,
+    Args:
+        controllers: Controllers or 2^N-entry tables, N the scene layout's sensors.
+        scene: Layout, arena, episode (``task.decisions`` decisions each), robot, fidelity.
+        episodes: How many episodes: episode ``r`` uses the seed
+            ``episode_seed(seed, purpose, epoch, r)`` (the rows' ``run`` is ``r``).
+        backend: ``serial``, ``process``, ``batch`` or ``ray``; results do not depend on it.
+        seed: Root seed of the episodes.
+        purpose: Seed purpose (``evaluate`` for unseen episodes, ``fitness`` for a run's own).
+        epoch: Seed epoch.
+        workers: Worker count of the backend.
+        address: Ray cluster address.
+        evaluator: An open evaluator of ``scene`` to use (then ``backend``, ``workers`` and
+            ``address`` are its own).
+
+    The frame's ``attrs["timing"]`` holds the backend's timing (kept out of the rows,
     so that two backends' frames compare equal).
 
     Returns:
@@ -88,31 +90,17 @@ def evaluate(
         critical_decisions, encountered_cases, decisions, fitness, failed,
         controller_fitness``.
     """
-    if runs < 1:
-        raise ValueError(f"runs must be at least 1, got {runs}")
-    if steps < 1:
-        raise ValueError(f"steps must be at least 1, got {steps}")
-    lay = parse_layout(layout)
-    task_cfg = task or TaskConfig()
-    if task_cfg.decisions != steps:
-        task_cfg = TaskConfig(**{**asdict(task_cfg), "decisions": steps})
-    scene = Scene(
-        lay.spec,
-        arena,
-        arena_seed,
-        task_cfg,
-        robot or RobotConfig(),
-        arena_config or ArenaConfig(),
-        fidelity=fidelity,
-    )
-    tables = [_as_table(c, lay.n_sensors) for c in controllers]
-    seeds = episode_seeds(seed, purpose, epoch, runs)
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer of at least 1, got {episodes!r}")
+    n_sensors = scene.sensor_layout.n_sensors
+    tables = [_as_table(c, n_sensors) for c in controllers]
+    seeds = episode_seeds(seed, purpose, epoch, episodes)
     own = evaluator is None
     ev = evaluator or Evaluator(scene, backend=backend, workers=workers, address=address)
     try:
         rows = []
-        for i, (fit, episodes) in enumerate(ev.fitness(tables, seeds)):
-            for r, res in enumerate(episodes):
+        for i, (fit, results) in enumerate(ev.fitness(tables, seeds)):
+            for r, res in enumerate(results):
                 rows.append({"controller": i, "run": r, **res.row(), "controller_fitness": fit})
     finally:
         if own:
@@ -131,30 +119,17 @@ def mean_metrics(frame: pd.DataFrame) -> pd.DataFrame:
 
 def evaluate_report(
     controller: Controller,
-    arena: str = "maze",
-    arena_seed: int = 0,
-    runs: int = 10,
-    steps: int = 600,
-    seed: int = 0,
+    scene: Scene,
+    episodes: int = 10,
     backend: str = "process",
+    *,
+    seed: int = 0,
     workers: int | None = None,
     address: str | None = None,
-    fidelity: str = "wheeled",
 ) -> dict[str, Any]:
-    """What ``mkalpha evaluate --json`` prints: everything but ``timing`` is backend-independent."""
-    frame = evaluate(
-        [controller],
-        controller.layout,
-        arena,
-        runs,
-        steps,
-        seed,
-        backend,
-        workers=workers,
-        arena_seed=arena_seed,
-        address=address,
-        fidelity=fidelity,
-    )
+    """What ``mkalpha evaluate --json`` prints: everything but ``timing`` is backend-independent
+    (:func:`evaluate` of ``controller`` in ``scene``, ``episodes`` episodes of root ``seed``)."""
+    frame = evaluate([controller], scene, episodes, backend, seed=seed, workers=workers, address=address)
     rows = frame.drop(columns=["controller", "controller_fitness"]).to_dict(orient="records")
     mean = mean_metrics(frame).iloc[0].to_dict()
     return {
@@ -165,12 +140,12 @@ def evaluate_report(
             "expr": controller.expr,
         },
         "scene": {
-            "arena": arena,
-            "arena_seed": arena_seed,
-            "runs": runs,
-            "steps": steps,
+            "arena": scene.arena,
+            "arena_seed": scene.arena_seed,
+            "runs": episodes,
+            "steps": scene.task.decisions,
             "seed": seed,
-            "fidelity": fidelity,
+            "fidelity": scene.fidelity,
         },
         "runs": [{k: (v.item() if hasattr(v, "item") else v) for k, v in r.items()} for r in rows],
         "mean": {k: float(v) for k, v in mean.items()},
@@ -196,19 +171,4 @@ def score_unseen(
     own settings (task, robot, arena), one row per episode.
     """
     with Evaluator(scene, backend=backend, workers=workers) as ev:
-        return evaluate(
-            [controller],
-            scene.layout,
-            scene.arena,
-            n_episodes,
-            scene.task.decisions,
-            seed,
-            backend,
-            arena_seed=scene.arena_seed,
-            task=scene.task,
-            robot=scene.robot,
-            arena_config=scene.arena_config,
-            purpose="evaluate",
-            epoch=0,
-            evaluator=ev,
-        )
+        return evaluate([controller], scene, n_episodes, seed=seed, purpose="evaluate", evaluator=ev)

@@ -22,7 +22,7 @@ import functools
 import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import mujoco
@@ -93,6 +93,12 @@ class Scene:
         if self.fidelity not in FIDELITIES:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
         substeps(self.task, self.robot, self.timestep_s)
+
+    def with_decisions(self, decisions: int) -> Scene:
+        """This scene with episodes of ``decisions`` decisions (its ``task.decisions``)."""
+        if decisions == self.task.decisions:
+            return self
+        return replace(self, task=replace(self.task, decisions=decisions))
 
     @property
     def planar_config(self) -> PlanarConfig | None:

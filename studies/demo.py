@@ -191,16 +191,15 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
 
 def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
     """Stage 3: the best controller in arenas it never saw (``unseen_arenas.csv``)."""
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.rollout import Scene, evaluate_report
 
     controller = demo.notes["gp"]["controller"]
     runs, steps = DEMO_BUDGETS[demo.budget]["runs"], DEMO_BUDGETS[demo.budget]["steps"]
     rows: list[dict[str, Any]] = []
     means: list[dict[str, Any]] = []
     for arena, arena_seed, what in ARENAS:
-        report = evaluate_report(
-            controller, arena, arena_seed, runs, steps, demo.seed, backend, workers=workers
-        )
+        scene = Scene(controller.layout.spec, arena, arena_seed).with_decisions(steps)
+        report = evaluate_report(controller, scene, runs, backend, seed=demo.seed, workers=workers)
         for r in report["runs"]:
             rows.append({"arena": arena, "arena_seed": arena_seed, **r})
         means.append({"arena": arena, "arena_seed": arena_seed, "what": what, **report["mean"]})

@@ -27,6 +27,7 @@ import argparse
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -90,21 +91,8 @@ def _unseen(
                 names.append(name if len(group) == 1 else f"{name}_{i}")
                 tables.append(t)
         cfg = mine[0].config
-        frame = rollout.evaluate(
-            tables,
-            ARMS[arm],
-            cfg.scene.arena,
-            runs,
-            steps,
-            seed,
-            backend,
-            workers=workers,
-            arena_seed=cfg.scene.arena_seed,
-            task=cfg.scene.task,
-            robot=cfg.scene.robot,
-            arena_config=cfg.scene.arena_config,
-            purpose="evaluate",
-        )
+        scene = replace(cfg.scene, layout=ARMS[arm]).with_decisions(steps)
+        frame = rollout.evaluate(tables, scene, runs, backend, seed=seed, workers=workers, purpose="evaluate")
         frame.insert(0, "name", [names[i] for i in frame["controller"]])
         frame.insert(0, "arm", arm)
         frames.append(frame.drop(columns=["controller"]))
@@ -292,17 +280,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         pcfg, pseed = load_config(args.paper_run)
         again = rollout.evaluate(
             [status["controller"]],
-            pcfg.scene.layout,
-            pcfg.scene.arena,
+            pcfg.scene,
             pcfg.runs,
-            pcfg.steps,
-            pseed,
             args.backend,
+            seed=pseed,
             workers=args.workers,
-            arena_seed=pcfg.scene.arena_seed,
-            task=pcfg.scene.task,
-            robot=pcfg.scene.robot,
-            arena_config=pcfg.scene.arena_config,
             purpose="fitness",
         )
         status["resimulated"] = float(again["controller_fitness"].iloc[0])

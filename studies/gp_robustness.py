@@ -161,19 +161,20 @@ def _evaluate(
     for sc in cases:
         for arm, rows in tests.items():
             say(f"robustness: {sc.name}, {arm} layout, {len(rows)} controllers x {runs} episodes")
+            scene = replace(
+                config.scene,
+                layout=ARMS[arm],
+                arena=sc.arena,
+                arena_seed=sc.arena_seed,
+                arena_config=sc.arena_config(config.scene.arena_config),
+            )
             frame = rollout.evaluate(
                 [t for _, _, t in rows],
-                ARMS[arm],
-                sc.arena,
+                scene.with_decisions(steps),
                 runs,
-                steps,
-                seed,
                 backend,
+                seed=seed,
                 workers=workers,
-                arena_seed=sc.arena_seed,
-                task=config.scene.task,
-                robot=config.scene.robot,
-                arena_config=sc.arena_config(config.scene.arena_config),
                 purpose="evaluate",
             )
             frame.insert(0, "name", [rows[i][1] for i in frame["controller"]])

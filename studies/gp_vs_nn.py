@@ -42,7 +42,7 @@ from mkalpha_mj import comparisons, stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.rollout import evaluate
+from mkalpha_mj.rollout import Scene, evaluate
 from mkalpha_mj.studies_common import (
     FIGURE_DPI,
     HelpFormatter,
@@ -144,9 +144,8 @@ def _test_table(records: list[RunRecord], n: int, backend: str, workers: int | N
             "train_fitness": float(rec.final["best_fitness"]),
         }
         for arena in TEST_ARENAS:
-            frame = evaluate(
-                [ctl], ctl.layout, arena, n, 600, rec.seed, backend, workers=workers, epoch=TEST_EPOCH
-            )
+            scene = Scene(ctl.layout.spec, arena).with_decisions(600)
+            frame = evaluate([ctl], scene, n, backend, seed=rec.seed, workers=workers, epoch=TEST_EPOCH)
             row[f"{arena}_fitness"] = float(frame["fitness"].mean())
             row[f"{arena}_area_cells"] = float(frame["area_cells"].mean())
             row[f"{arena}_collisions"] = float(frame["collisions"].mean())

@@ -314,6 +314,9 @@ def _configs(logs: Path, is_kind: Callable[[dict[str, Any]], bool]) -> list[tupl
         except (OSError, json.JSONDecodeError):
             continue
         cfg = data.get("config") if isinstance(data, dict) else None
+        if isinstance(cfg, dict) and isinstance(cfg.get("scene"), dict):  # read the scene's keys flat
+            cfg = {**{k: v for k, v in cfg.items() if k != "scene"}, **cfg["scene"]}
+            data = {**data, "config": cfg}
         if isinstance(cfg, dict) and is_kind(cfg):
             found.append((path, data))
     return found

@@ -157,7 +157,7 @@ def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
     for name, penalty in (("a", 10.0), ("b", 5.0)):
         cfg = EvolutionConfig.preset("gp", "smoke")
         data = cfg.to_json()
-        data["task"]["collision_penalty"] = penalty
+        data["scene"]["task"]["collision_penalty"] = penalty
         (logs / name).mkdir()
         (logs / name / "config.json").write_text(json.dumps({"config": data, "seed": 0}))
     (logs / "bench.json").write_text(json.dumps({"raw_steps_per_s": 71234.6, "workers": 2}))

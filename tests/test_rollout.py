@@ -55,10 +55,10 @@ def test_batch_backend_gives_the_serial_frames(fidelity: str) -> None:
     byte-identical frames, in each fidelity."""
     tables = [*_tables(5, seed=2), WANDER]
     for arena in ("maze", "box", "complex"):
-        kw = {"runs": 3, "steps": 60, "seed": 5, "arena": arena, "fidelity": fidelity}
-        base = evaluate(tables, backend="serial", **kw).to_csv().encode()
+        scene = Scene(arena=arena, fidelity=fidelity).with_decisions(60)
+        base = evaluate(tables, scene, 3, "serial", seed=5).to_csv().encode()
         for workers in (1, 2):
-            frame = evaluate(tables, backend="batch", workers=workers, **kw)
+            frame = evaluate(tables, scene, 3, "batch", seed=5, workers=workers)
             assert frame.to_csv().encode() == base, (arena, workers)
             assert frame.attrs["timing"]["backend"] == "batch"
 
@@ -66,13 +66,13 @@ def test_batch_backend_gives_the_serial_frames(fidelity: str) -> None:
 def test_backends_and_worker_counts_give_identical_frames() -> None:
     """serial, process with 1 and 2 workers, batch, and ray: byte-identical results (timing aside)."""
     tables = [*_tables(4), WANDER]
-    kw = {"runs": 3, "steps": 60, "seed": 4}
-    frames = [evaluate(tables, backend="serial", **kw)]
-    frames.append(evaluate(tables, backend="process", workers=1, **kw))
-    frames.append(evaluate(tables, backend="process", workers=2, **kw))
-    frames.append(evaluate(tables, backend="batch", workers=2, **kw))
+    scene = Scene().with_decisions(60)
+    frames = [evaluate(tables, scene, 3, "serial", seed=4)]
+    frames.append(evaluate(tables, scene, 3, "process", seed=4, workers=1))
+    frames.append(evaluate(tables, scene, 3, "process", seed=4, workers=2))
+    frames.append(evaluate(tables, scene, 3, "batch", seed=4, workers=2))
     pytest.importorskip("ray")
-    frames.append(evaluate(tables, backend="ray", workers=2, **kw))
+    frames.append(evaluate(tables, scene, 3, "ray", seed=4, workers=2))
     base = frames[0].to_csv().encode()
     for frame in frames[1:]:
         assert frame.to_csv().encode() == base
@@ -144,7 +144,7 @@ def test_a_physics_blow_up_is_caught_and_scored_worst() -> None:
     """An unstable robot (a servo far too stiff for the timestep) diverges: the episode is marked
     failed and scored the documented worst fitness, not averaged in."""
     unstable = RobotConfig(motor_kp=500.0, motor_kv=0.0001, motor_timeconst_s=0.0)
-    frame = evaluate([(0,) * 16], runs=2, steps=40, backend="serial", robot=unstable)
+    frame = evaluate([(0,) * 16], Scene(robot=unstable).with_decisions(40), 2, "serial")
     assert frame["failed"].all()
     assert (frame["fitness"] == failed_fitness(TaskConfig(decisions=40))).all()
 
@@ -194,22 +194,25 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> 
     ("kwargs", "match"),
     [
         ({"backend": "gpu"}, "unknown backend"),
-        ({"runs": 0}, "runs"),
+        ({"episodes": 0}, "episodes must be an integer of at least 1, got 0"),
         ({"arena": "kitchen"}, "unknown arena"),
+        ({"steps": 0}, "decisions must be a positive integer, got 0"),
     ],
 )
 def test_bad_evaluation_options(kwargs: dict, match: str) -> None:
-    """Unknown backends, impossible run counts and arenas are one-line errors."""
+    """Unknown backends, impossible episode counts, arenas and episode lengths are one-line errors."""
+    given = {"arena": "maze", "steps": 10, "episodes": 1, "backend": "serial", **kwargs}
     with pytest.raises(ValueError, match=match):
-        evaluate([WANDER], steps=10, **{"runs": 1, **kwargs})
+        scene = Scene(arena=given["arena"]).with_decisions(given["steps"])
+        evaluate([WANDER], scene, given["episodes"], given["backend"])
 
 
 def test_bad_tables_are_refused() -> None:
     """A table of the wrong length or with a command outside 0..3 is refused by name."""
     with pytest.raises(ValueError, match="15 entries, expected 16"):
-        evaluate([WANDER[:15]], runs=1, steps=10, backend="serial")
+        evaluate([WANDER[:15]], Scene().with_decisions(10), 1, "serial")
     with pytest.raises(ValueError, match="entry 3"):
-        evaluate([(0, 0, 0, 7) + (0,) * 12], runs=1, steps=10, backend="serial")
+        evaluate([(0, 0, 0, 7) + (0,) * 12], Scene().with_decisions(10), 1, "serial")
 
 
 def test_evaluate_cli_bad_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

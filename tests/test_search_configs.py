@@ -229,7 +229,7 @@ def test_score_unseen_uses_test_episodes_of_the_scene() -> None:
     res = EvolutionConfig.preset("gp", "smoke", protocol="resampled").resampling(9)
     assert res is not None
     assert not set(frame["seed"]) & (set(res.validation_seeds()) | set(episode_seeds(9, "fitness", 0, 10)))
-    again = evaluate([(0,) * 16], scene.layout, "maze", 4, 20, 9, "serial", task=scene.task)
+    again = evaluate([(0,) * 16], scene, 4, "serial", seed=9)
     assert frame.equals(again)
 
 

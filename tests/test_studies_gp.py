@@ -83,29 +83,9 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
         d = run_dir(runs, "smoke", row["arm"], int(row["seed"]))
         config, seed = load_config(d)
         best = load_controller(d / "best_controller.json")
-        train = rollout.evaluate(
-            [best],
-            config.scene.layout,
-            config.scene.arena,
-            config.runs,
-            config.steps,
-            seed,
-            "serial",
-            task=config.scene.task,
-            purpose="fitness",
-        )
+        train = rollout.evaluate([best], config.scene, config.runs, "serial", seed=seed, purpose="fitness")
         assert train["controller_fitness"].iloc[0] == pytest.approx(row["train_fitness"], abs=1e-9)
-        unseen = rollout.evaluate(
-            [best],
-            config.scene.layout,
-            config.scene.arena,
-            4,
-            config.steps,
-            0,
-            "serial",
-            task=config.scene.task,
-            purpose="evaluate",
-        )
+        unseen = rollout.evaluate([best], config.scene, 4, "serial", seed=0, purpose="evaluate")
         assert unseen["fitness"].mean() == pytest.approx(row["unseen_fitness"], abs=1e-9)
         assert json.loads((d / "run_info.json").read_text())["wall_s"] > 0
     neighbours = pd.read_csv(out / "neighbours.csv").merge(final, on=["arm", "seed"])

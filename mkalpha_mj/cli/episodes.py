@@ -46,20 +46,18 @@ def add_evaluate(sub: Any) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.rollout import Scene, evaluate_report
 
     controller = load_controller(args.controller)
+    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
     report = evaluate_report(
         controller,
-        arena=args.arena,
-        arena_seed=args.arena_seed,
-        runs=args.runs,
-        steps=args.steps,
+        scene.with_decisions(args.steps),
+        args.runs,
+        args.backend,
         seed=args.seed,
-        backend=args.backend,
         workers=args.workers,
         address=args.address,
-        fidelity=args.fidelity,
     )
     if args.json:
         print(json.dumps(report, sort_keys=True))
