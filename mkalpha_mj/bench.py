@@ -230,7 +230,7 @@ def run(
 
     from mkalpha_mj import tasks
 
-    env = tasks.explore(layout=scene.layout, arena=scene.arena, seed=seed)
+    env = tasks.explore(scene, seed)
     raw, raw_decision, closed, dmc = [], [], [], []
     for r in range(rounds):
         say(f"bench: physics round {r + 1}/{rounds}")

@@ -14,9 +14,10 @@ by :func:`load`::
 ``SUITE`` holds one task per arena, each with a noiseless twin: ``explore`` (the
 paper's training maze), ``explore_box``, ``explore_complex``, and
 ``explore_noiseless``, ``explore_box_noiseless``, ``explore_complex_noiseless``.
-:func:`load` takes dm_control.suite.load's arguments; ``task_kwargs`` go to
-:func:`explore`, the factory the library itself calls (``layout``, ``arena_seed``,
-``task_config``, ...).
+:func:`load` takes dm_control.suite.load's arguments; ``task_kwargs`` name the scene's
+settings (``layout``, ``arena_seed``, ``task_config``, ...: :func:`suite_scene`) for
+:func:`explore`, the factory the library itself calls with a whole
+:class:`~mkalpha_mj.simulator.Scene`.
 
 **Observation**: ``percepts``, the noisy digital percept of each sensor (0/1,
 layout order; bounded 0..1), and ``ranges``, the rangefinder readings in metres
@@ -53,7 +54,7 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import Arena, ArenaConfig
 from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
@@ -74,8 +75,9 @@ from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seed
+from mkalpha_mj.simulator import Scene
 
-__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load"]
+__all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load", "suite_scene"]
 
 DOMAIN = "mkalpha"
 SUITE = containers.TaggedTasks()
@@ -363,34 +365,37 @@ def make_physics(
 
 
 def explore(
-    layout: str | SensorLayout = "101000010000010",
-    arena: str | Arena = "maze",
+    scene: Scene | None = None,
     seed: int = 0,
-    arena_seed: int = 0,
-    task_config: TaskConfig | None = None,
-    robot_config: RobotConfig | None = None,
-    arena_config: ArenaConfig | None = None,
+    *,
+    arena: Arena | None = None,
     environment_kwargs: dict[str, Any] | None = None,
     random: int | np.random.RandomState | None = None,
-    fidelity: str = "wheeled",
-    planar_config: PlanarConfig | None = None,
 ) -> control.Environment:
-    """The explore task in one arena (the paper's training maze by default).
+    """The explore task in ``scene`` (the paper's training maze by default).
 
-    ``random`` (the suite's name), when given, replaces ``seed``: an integer is the
-    same as ``seed``, a ``RandomState`` draws each episode's seed from itself.
-    ``fidelity`` is ``wheeled`` (the reference) or ``planar`` (:mod:`mkalpha_mj.planar`,
-    with ``planar_config`` or its defaults).
+    Args:
+        scene: Layout, arena, episode, robot and arena settings, fidelity (``wheeled``, the
+            reference, or ``planar``, :mod:`mkalpha_mj.planar`).
+        seed: Root seed of the episodes: episode ``k`` is ``episode_seed(seed, "task", k)``.
+        arena: Hand-built arena geometry in place of the scene's (its ``arena`` and
+            ``arena_seed`` are then unused).
+        environment_kwargs: Keyword arguments of ``control.Environment``.
+        random: The suite's name for the seed: when given, it replaces ``seed``; an integer
+            is the same as ``seed``, a ``RandomState`` draws each episode's seed from itself.
     """
-    if fidelity not in FIDELITIES:
-        raise ValueError(f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
-    lay = parse_layout(layout)
-    scene = arena if isinstance(arena, Arena) else build_arena(arena, arena_seed, arena_config)
-    task_cfg = task_config or TaskConfig()
-    robot_cfg = robot_config or RobotConfig()
-    planar = (planar_config or PlanarConfig()) if fidelity == "planar" else None
-    physics = make_physics(lay, scene, robot_cfg, planar)
-    task = Explore(lay, scene, task_cfg, robot_cfg, seed=seed if random is None else random, planar=planar)
+    scene = scene if scene is not None else Scene()
+    geometry = arena if arena is not None else scene.build_arena()
+    task_cfg, robot_cfg, planar = scene.task, scene.robot, scene.planar_config
+    physics = make_physics(scene.sensor_layout, geometry, robot_cfg, planar)
+    task = Explore(
+        scene.sensor_layout,
+        geometry,
+        task_cfg,
+        robot_cfg,
+        seed=seed if random is None else random,
+        planar=planar,
+    )
     n = substeps(task_cfg, robot_cfg, None if planar is None else planar.timestep_s)
     time_limit = (task_cfg.decisions - 0.5) * task_cfg.decision_period_s
     return control.Environment(
@@ -403,6 +408,34 @@ def explore(
     )
 
 
+def suite_scene(
+    arena: str | Arena = "maze",
+    *,
+    layout: str | SensorLayout = "101000010000010",
+    arena_seed: int = 0,
+    task_config: TaskConfig | None = None,
+    robot_config: RobotConfig | None = None,
+    arena_config: ArenaConfig | None = None,
+    fidelity: str = "wheeled",
+    planar_config: PlanarConfig | None = None,
+) -> tuple[Scene, Arena | None]:
+    """The scene (and hand-built geometry, if ``arena`` is one) of a suite task's ``task_kwargs``:
+    the names :func:`load` and the Gymnasium environments take (``layout``, ``task_config``, ...)."""
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
+    scene = Scene(
+        parse_layout(layout).spec,
+        "maze" if isinstance(arena, Arena) else arena,
+        arena_seed,
+        task_config or TaskConfig(),
+        robot_config or RobotConfig(),
+        arena_config or ArenaConfig(),
+        fidelity=fidelity,
+        planar=planar_config or PlanarConfig(),
+    )
+    return scene, arena if isinstance(arena, Arena) else None
+
+
 def _suite_task(arena: str, noisy: bool) -> Any:
     def factory(
         random: int | np.random.RandomState | None = None,
@@ -410,13 +443,10 @@ def _suite_task(arena: str, noisy: bool) -> Any:
         **task_kwargs: Any,
     ) -> control.Environment:
         cfg = task_kwargs.pop("task_config", None) or TaskConfig()
-        return explore(
-            arena=task_kwargs.pop("arena", arena),
-            task_config=cfg if noisy else cfg.noiseless(),
-            environment_kwargs=environment_kwargs,
-            random=random,
-            **task_kwargs,
+        scene, geometry = suite_scene(
+            task_kwargs.pop("arena", arena), task_config=cfg if noisy else cfg.noiseless(), **task_kwargs
         )
+        return explore(scene, arena=geometry, environment_kwargs=environment_kwargs, random=random)
 
     name = "explore" + ("" if arena == "maze" else f"_{arena}") + ("" if noisy else "_noiseless")
     factory.__name__ = factory.__qualname__ = name
@@ -443,8 +473,8 @@ def load(
     Args:
         domain_name: ``"mkalpha"``.
         task_name: A name in ``SUITE`` (``explore``, ``explore_box``, ...).
-        task_kwargs: Keyword arguments of :func:`explore` (``random`` the seed, ``layout``,
-            ``arena_seed``, ``task_config``, ...).
+        task_kwargs: ``random`` (the seed) and the scene's settings by :func:`suite_scene`'s
+            names (``layout``, ``arena``, ``arena_seed``, ``task_config``, ...).
         environment_kwargs: Keyword arguments of ``control.Environment``.
         visualize_reward: Stored on the task, as the suite does (no geom changes colour).
     """

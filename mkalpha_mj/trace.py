@@ -259,15 +259,15 @@ def trace_recorded_episode(
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be a positive integer, got {steps!r}")
     cfg = replace(task_config or TaskConfig(), decisions=steps)
-    env = tasks.explore(
+    scene, geometry = tasks.suite_scene(
+        arena,
         layout=layout,
-        arena=arena,
-        seed=episode_seed(seed, "record", 0),
         arena_seed=arena_seed,
         task_config=cfg,
         robot_config=robot_config,
         fidelity=fidelity,
     )
+    env = tasks.explore(scene, episode_seed(seed, "record", 0), arena=geometry)
     return trace_episode(env, table)
 
 

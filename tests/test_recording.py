@@ -24,6 +24,7 @@ from mkalpha_mj import cli, recording, tasks, trace
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.seeding import episode_seed
+from mkalpha_mj.simulator import Scene
 
 LAYOUT = "101000010000010"
 FORWARD = [0] * 16  # always forward: it runs into the walls of the box
@@ -100,12 +101,7 @@ def test_trace_is_the_episode_the_task_runs() -> None:
     """Tracing does not perturb the episode: the same env seed under the same table gives
     the same trajectory and collisions through tasks.run_table as through the trace."""
     tr = trace.trace_recorded_episode(FORWARD, LAYOUT, "box", seed=0, steps=200)
-    env = tasks.explore(
-        layout=LAYOUT,
-        arena="box",
-        seed=episode_seed(0, "record", 0),
-        task_config=TaskConfig(decisions=200),
-    )
+    env = tasks.explore(Scene(LAYOUT, "box", task=TaskConfig(decisions=200)), episode_seed(0, "record", 0))
     m = tasks.run_table(env, FORWARD)
     np.testing.assert_array_equal(tr.pose, m.trajectory)
     assert tr.metrics.collisions == m.collisions

@@ -30,8 +30,9 @@ def test_fast_path_equals_the_dm_control_task(arena: str, fidelity: str) -> None
     identical metrics, trajectory, commands, percepts and collision steps (noise on, moving
     obstacles on)."""
     config = TaskConfig(decisions=150)
-    env = tasks.explore(arena=arena, seed=9, task_config=config, fidelity=fidelity)
-    sim = Simulator(Scene(arena=arena, task=config, fidelity=fidelity))
+    scene = Scene(arena=arena, task=config, fidelity=fidelity)
+    env = tasks.explore(scene, 9)
+    sim = Simulator(scene)
     for episode in range(2):
         slow = tasks.run_table(env, WANDER)
         fast = sim.run(WANDER, episode_seed(9, "task", episode), full=True)

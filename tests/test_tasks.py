@@ -12,6 +12,7 @@ from mkalpha_mj.arenas import open_floor
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.placement import EpisodePlacement
+from mkalpha_mj.simulator import Scene
 
 SHORT = TaskConfig(decisions=40)
 
@@ -19,7 +20,7 @@ SHORT = TaskConfig(decisions=40)
 @pytest.mark.parametrize("arena", ["maze", "box", "complex"])
 def test_observations_match_their_spec_and_are_finite(arena: str) -> None:
     """Every observation of an episode has the spec's shape and dtype and is finite."""
-    env = tasks.explore(arena=arena, seed=1, task_config=SHORT)
+    env = tasks.explore(Scene(arena=arena, task=SHORT), 1)
     spec = env.observation_spec()
     ts = env.reset()
     rng = np.random.default_rng(0)
@@ -36,7 +37,7 @@ def test_observations_match_their_spec_and_are_finite(arena: str) -> None:
 
 
 def _rollout(seed: int, actions: list[int]) -> tuple[np.ndarray, list[float]]:
-    env = tasks.explore(seed=seed, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), seed)
     ts = env.reset()
     rewards = []
     for a in actions:
@@ -58,7 +59,7 @@ def test_same_seed_and_actions_give_the_same_trajectory() -> None:
 
 def test_reset_restores_the_start() -> None:
     """Replaying an episode (seek) restores its start exactly: pose, obstacles, observation."""
-    env = tasks.explore(seed=2, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 2)
     first = env.reset()
     qpos0, mocap0 = env.physics.data.qpos.copy(), env.physics.data.mocap_pos.copy()
     for _ in range(10):
@@ -74,7 +75,7 @@ def test_reset_restores_the_start() -> None:
 
 def test_an_episode_lasts_its_decisions_and_returns_its_fitness() -> None:
     """600 decisions by default (here 40); the summed reward equals the episode's fitness."""
-    env = tasks.explore(seed=0, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 0)
     ts = env.reset()
     total, steps = 0.0, 0
     while not ts.last():
@@ -87,7 +88,7 @@ def test_an_episode_lasts_its_decisions_and_returns_its_fitness() -> None:
 
 
 def _env_at_rest(config: TaskConfig) -> tuple[object, tasks.Explore]:
-    env = tasks.explore(arena=open_floor(), seed=0, task_config=config.noiseless())
+    env = tasks.explore(Scene(task=config.noiseless()), 0, arena=open_floor())
     env.reset()
     return env, env.task
 
@@ -132,7 +133,7 @@ def test_driving_into_a_wall_counts_exactly_one_collision() -> None:
 
     box = build_arena("box")
     config = TaskConfig(decisions=60).noiseless()
-    env = tasks.explore(arena=box, seed=0, task_config=config)
+    env = tasks.explore(Scene(task=config), 0, arena=box)
     env.reset()
     # put the robot 10 cm from the east wall, facing it
     placement = env.task._draws.placement  # type: ignore[union-attr]
@@ -159,7 +160,7 @@ def test_moving_obstacles_move_deterministically_in_the_task() -> None:
     """In the training maze the movers change place during an episode, identically per seed."""
 
     def mocap_track(seed: int) -> np.ndarray:
-        env = tasks.explore(seed=seed, task_config=SHORT)
+        env = tasks.explore(Scene(task=SHORT), seed)
         env.reset()
         out = []
         for _ in range(20):
@@ -175,7 +176,7 @@ def test_moving_obstacles_move_deterministically_in_the_task() -> None:
 @pytest.mark.parametrize("bad", [4, -1, 1.5, [0, 1]])
 def test_bad_commands_are_refused(bad: object) -> None:
     """A command outside 0..3 (or not one integer) is a ValueError naming it."""
-    env = tasks.explore(seed=0, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 0)
     env.reset()
     with pytest.raises(ValueError, match="command"):
         env.step(bad)
@@ -190,13 +191,13 @@ def test_bad_options_are_refused() -> None:
     with pytest.raises(ValueError, match="RandomState"):
         tasks.explore(random=1.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="genes"):
-        tasks.explore(layout=PAPER_GENOME + "0")
+        tasks.explore(Scene(layout=PAPER_GENOME + "0"))
     with pytest.raises(ValueError, match="unknown arena"):
-        tasks.explore(arena="kitchen")
+        tasks.explore(Scene(arena="kitchen"))
     with pytest.raises(ValueError, match="probability"):
         TaskConfig(sensor_error_prob=1.5)
     with pytest.raises(ValueError, match="whole number"):
-        tasks.explore(task_config=TaskConfig(decision_period_s=0.21))
+        tasks.explore(Scene(task=TaskConfig(decision_period_s=0.21)))
 
 
 # ------------------------------------------------------------ suite conventions
@@ -211,9 +212,9 @@ WANDER = [0, 1, 2, 1, 2, 1, 2, 1, 3, 1, 2, 1, 2, 1, 2, 1]
 def test_load_takes_the_suite_signature_and_an_integer_random_is_the_seed() -> None:
     """tasks.load(domain, task, task_kwargs=..., environment_kwargs=...) as dm_control.suite.load;
     task_kwargs={"random": 7} gives episode k = episode_seed(7, "task", k), exactly the episode
-    the library's own factory tasks.explore(seed=7) runs."""
+    the library's own factory tasks.explore(scene, 7) runs."""
     env = tasks.load("mkalpha", "explore", task_kwargs={"random": 7, "task_config": SHORT})
-    ref = tasks.explore(seed=7, task_config=SHORT)
+    ref = tasks.explore(Scene(task=SHORT), 7)
     for _ in range(2):
         a, b = _metrics_under(env, WANDER), _metrics_under(ref, WANDER)
         np.testing.assert_array_equal(a[0], b[0])
@@ -251,7 +252,7 @@ def test_specs_are_bounded_and_the_action_is_discrete() -> None:
     """The action is DiscreteArray(4); percepts are bounded 0..1 and ranges 0..cutoff."""
     from dm_env import specs
 
-    env = tasks.explore(seed=0, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 0)
     action = env.action_spec()
     assert isinstance(action, specs.DiscreteArray) and action.num_values == 4
     obs = env.observation_spec()
@@ -266,12 +267,12 @@ def test_ranges_read_the_cutoff_when_nothing_is_in_range() -> None:
     """Where a rangefinder sees nothing within its cutoff (MuJoCo: -cutoff with nothing beyond,
     +cutoff with a surface beyond), the observation reads the cutoff, one value; elsewhere it
     reads the distance itself."""
-    env = tasks.explore(arena=open_floor(), seed=0, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 0, arena=open_floor())
     ts = env.reset()
     raw = env.physics.ranges()
     assert np.all(raw < 0)  # an open floor: nothing anywhere
     np.testing.assert_array_equal(ts.observation["ranges"], 0.10)
-    env = tasks.explore(seed=0, task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), 0)
     seen_near = False
     ts = env.reset()
     for _ in range(40):
@@ -289,7 +290,7 @@ def test_a_random_state_draws_the_episode_and_reseeding_reproduces_it() -> None:
     """random=RandomState(s): reseeding the task's state with the same s gives the same
     episode, another s another one; replacing the state of an integer-seeded task (what
     shimmy's reset(seed=...) does) switches it to drawing from that state."""
-    env = tasks.explore(random=np.random.RandomState(3), task_config=SHORT)
+    env = tasks.explore(Scene(task=SHORT), random=np.random.RandomState(3))
     a = _metrics_under(env, WANDER)
     env.task._random = np.random.RandomState(3)
     b = _metrics_under(env, WANDER)
@@ -299,6 +300,6 @@ def test_a_random_state_draws_the_episode_and_reseeding_reproduces_it() -> None:
     assert not np.array_equal(a[0], c[0])
     with pytest.raises(ValueError, match="integer seed"):
         env.task.seek(0)
-    seeded = tasks.explore(seed=5, task_config=SHORT)
+    seeded = tasks.explore(Scene(task=SHORT), 5)
     seeded.task._random = np.random.RandomState(3)
     np.testing.assert_array_equal(_metrics_under(seeded, WANDER)[0], a[0])

@@ -87,15 +87,7 @@ class _Life:
         from mkalpha_mj import tasks
 
         self.config = config
-        self.env = tasks.explore(
-            layout=config.scene.layout,
-            arena=config.scene.arena,
-            seed=episode_seed(seed, "online", 0),
-            arena_seed=config.scene.arena_seed,
-            task_config=config.scene.task,
-            robot_config=config.scene.robot,
-            arena_config=config.scene.arena_config,
-        )
+        self.env = tasks.explore(config.scene, episode_seed(seed, "online", 0))
         self.env.reset()
         self.task = self.env.task
         self.physics = self.env.physics
