@@ -163,6 +163,8 @@ def test_every_committed_config_json_reads_back_equal() -> None:
             assert config == controller_run.load_config(path.parent)[0], path
         elif cls is climb_config.ClimbConfig:
             assert config == climb_run.load_climb(path.parent)[0], path
+        elif cls is codesign_config.CodesignConfig:
+            assert config == codesign.load_codesign(path.parent)[0], path
         elif cls is SensorGAConfig:
             assert config == SensorGAConfig.from_json(meta["config"]), path
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, ClassVar
 
-from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
+from mkalpha_mj.evolve.config_tree import check_counts, flat_scene_json, split_scene
 from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.simulator import Scene
 
@@ -60,11 +60,7 @@ class ClimbConfig:
     def __post_init__(self) -> None:
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
-        if min(self.evaluations, self.runs, self.steps, self.batch_size, self.checkpoint_every) < 1:
-            raise ValueError(
-                "evaluations, runs, steps, batch_size and checkpoint_every must be positive, got "
-                f"{self.evaluations}, {self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}"
-            )
+        check_counts(self, 1, "evaluations", "runs", "steps", "batch_size", "checkpoint_every")
         if self.scene.task.decisions != self.steps:
             task = replace(self.scene.task, decisions=self.steps)
             object.__setattr__(self, "scene", replace(self.scene, task=task))

@@ -12,9 +12,11 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.codesign_ops import genome_of
+from mkalpha_mj.evolve.config_tree import check_counts, check_probabilities
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
@@ -101,20 +103,10 @@ class CodesignConfig:
                 f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
                 f"1..{ROBOT_SENSORS}"
             )
-        if min(self.runs, self.steps, self.batch_size, self.checkpoint_every, self.reseed_after) < 1:
-            raise ValueError(
-                "runs, steps, batch_size, checkpoint_every and reseed_after must be positive, got "
-                f"{self.runs}, {self.steps}, {self.batch_size}, {self.checkpoint_every}, {self.reseed_after}"
-            )
-        for name in (
-            "layout_crossover_prob",
-            "layout_mutation_prob",
-            "crossover_prob",
-            "table_mutation_prob",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name} = {short(value)} is outside [0, 1]")
+        check_counts(self, 1, "runs", "steps", "batch_size", "checkpoint_every", "reseed_after")
+        check_probabilities(
+            self, "layout_crossover_prob", "layout_mutation_prob", "crossover_prob", "table_mutation_prob"
+        )
         if self.evaluations < self.gp.population_size:
             raise ValueError(
                 f"budget of {self.evaluations} evaluations is smaller than the population "
@@ -196,15 +188,10 @@ def parse_sensors(text: str) -> tuple[int, int]:
 
 def config_from_json(data: dict[str, Any]) -> CodesignConfig:
     """Rebuild a config saved by :meth:`CodesignConfig.to_json`."""
+    if not isinstance(data, dict) or not all(k in data for k in ("budget", "controller", "gp")):
+        raise ValueError("config.json is not a codesign config (budget, controller or gp missing)")
     try:
-        values = dict(data)
-        values["gp"] = gp.GPConfig.from_dict(values["gp"])
-        values["task"] = TaskConfig(**values["task"])
-        values["robot"] = RobotConfig(**values["robot"])
-        values["arena_config"] = ArenaConfig(**values["arena_config"])
-        if "planar" in values:
-            values["planar"] = PlanarConfig(**values["planar"])
-        config = CodesignConfig(**values)
+        config = apply_tree(CodesignConfig(), data, "config.json")
         _check_field_types(config, CodesignConfig(), "config")
         return config
     except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:

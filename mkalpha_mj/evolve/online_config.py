@@ -6,14 +6,11 @@ says what each does), with its stated default; it is saved whole in the run's ``
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, ClassVar
 
-import numpy as np
-
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.evolve.config_tree import flat_scene_json
+from mkalpha_mj.evolve.config_tree import check_counts, check_non_negative, flat_scene_json
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.simulator import Scene
 
@@ -71,12 +68,8 @@ class OnlineConfig:
     scene: Scene = field(default_factory=lambda: Scene(PAPER_GENOME, "complex"))
 
     def __post_init__(self) -> None:
-        for name in ("minutes", "population", "tournament_size", "slice_decisions", "best_min_evaluations"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ValueError(f"{name} must be an integer, got {value!r}")
-        if self.minutes < 1:
-            raise ValueError(f"minutes must be at least 1, got {self.minutes}")
+        check_counts(self, 1, "minutes", "slice_decisions", "best_min_evaluations")
+        check_counts(self, 0, "population", "tournament_size")  # the bounds: a tournament, below
         if self.scene.fidelity != "wheeled":
             raise ValueError(
                 f"the on-line life runs in the wheeled model only, got fidelity {self.scene.fidelity!r}"
@@ -90,20 +83,9 @@ class OnlineConfig:
             raise ValueError(
                 f"population {self.population} is smaller than a tournament of {self.tournament_size}"
             )
-        if self.slice_decisions < 1:
-            raise ValueError(f"slice_decisions must be at least 1, got {self.slice_decisions}")
-        if self.best_min_evaluations < 1:
-            raise ValueError(f"best_min_evaluations must be at least 1, got {self.best_min_evaluations}")
-        for name in (
-            "forward_pleasure",
-            "backward_pleasure",
-            "sensor_pain",
-            "contact_pain",
-            "collision_pain",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+        check_non_negative(
+            self, "forward_pleasure", "backward_pleasure", "sensor_pain", "contact_pain", "collision_pain"
+        )
         task = self.scene.task
         per_minute = 60.0 / task.decision_period_s
         if abs(per_minute - round(per_minute)) > 1e-9:
