@@ -127,7 +127,9 @@ def test_breeding_gives_designs_whose_controller_fits_their_layout() -> None:
     for controller in ("table", "gp"):
         for lo in (4, 1):
             config = _config(controller=controller, min_sensors=lo, layout_mutation_prob=0.9)
-            problem = CodesignProblem(config, Evaluator(config.scene((0, 1, 2, 3)), backend="serial"), (1,))
+            problem = CodesignProblem(
+                config, Evaluator(config.design_scene((0, 1, 2, 3)), backend="serial"), (1,)
+            )
             rng = np.random.default_rng(1)
             pop = [problem.random_individual(rng, i) for i in range(20)]
             fitness = np.arange(20, dtype=float)

@@ -127,7 +127,7 @@ def test_online_and_codesign_take_sets(tmp_path: Path) -> None:
     argv += ["--set", "controller=gp", "-o", str(design)]
     assert _quiet_main(argv) == 0
     config = codesign.load_codesign(design)[0]
-    assert (config.runs, config.steps, config.task.decisions, config.controller) == (1, 10, 10, "gp")
+    assert (config.runs, config.steps, config.scene.task.decisions, config.controller) == (1, 10, 10, "gp")
     assert config.gp.population_size == 10
 
 
@@ -260,7 +260,7 @@ def test_bad_overrides_are_one_line(
         (["ga", "--budget", "smoke", "--set", "variants=literal,nope"], "unknown variant 'nope'"),
         (["online", "--set", "gp.population_size=40"], "gp.population_size is set from other settings"),
         (["online", "--set", "arena=kitchen"], "unknown arena 'kitchen'"),
-        (["evolve", "codesign", "--set", "layout=uniform"], "unknown key 'layout' in the config"),
+        (["evolve", "codesign", "--set", "layout=uniform"], "cannot be set: co-design evolves the layout"),
         (["evolve", "climb", "--set", "random_starts=no"], "random_starts must be true or false"),
         (["evolve", "nn", "--set", "nn.hidden=0"], "hidden must be at least 1"),
     ],

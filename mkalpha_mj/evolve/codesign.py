@@ -108,7 +108,7 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
         "budget": config.budget,
         "evaluations": config.evaluations,
         "checkpoint_every": config.checkpoint_every,
-        "fidelity": config.fidelity,
+        "fidelity": config.scene.fidelity,
         "controller": config.controller,
         "sensors": (config.min_sensors, config.max_sensors),
     }
@@ -174,7 +174,7 @@ def run_codesign(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
     loop = config.loop()
-    first_scene = config.scene(tuple(range(config.min_sensors)))
+    first_scene = config.design_scene(tuple(range(config.min_sensors)))
     ev = Evaluator(first_scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -208,7 +208,8 @@ def run_codesign(
             seed,
             checkpoint_dir=ckpt_dir,
             resume=resume,
-            fingerprint={"kind": "codesign", "config": config.to_json()},
+            # the flat form, as before the scene was nested: a checkpoint made then still resumes
+            fingerprint={"kind": "codesign", "config": config.legacy_json()},
             progress_fn=report,
         )
         simulated = ev.timing.episodes_simulated
@@ -224,15 +225,15 @@ def run_codesign(
             "controller": config.controller,
             "evaluations": result.evaluations,
             "fitness": result.best_fitness,
-            "arena": config.arena,
-            "arena_seed": config.arena_seed,
+            "arena": config.scene.arena,
+            "arena_seed": config.scene.arena_seed,
             "runs": config.runs,
             "steps": config.steps,
             "sensors": config.sensors,
-            "scene": config.scene(best.slots).key,
+            "scene": config.design_scene(best.slots).key,
         }
-        if config.fidelity != "wheeled":
-            provenance["fidelity"] = config.fidelity
+        if config.scene.fidelity != "wheeled":
+            provenance["fidelity"] = config.scene.fidelity
         if isinstance(best.controller, gp.Tree):
             controller = Controller.from_tree(best.controller, genome, provenance)
         else:

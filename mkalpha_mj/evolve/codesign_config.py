@@ -9,19 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from typing import Any, ClassVar
 
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.codesign_ops import genome_of
-from mkalpha_mj.evolve.config_tree import check_counts, check_probabilities
+from mkalpha_mj.evolve.config_tree import check_counts, check_probabilities, flat_scene_json, split_scene
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Scene
 from mkalpha_mj.safe_io import short
 
@@ -33,7 +29,6 @@ __all__ = [
 ]
 
 CONTROLLERS = ("table", "gp")
-FIDELITIES = ("wheeled", "planar")
 
 
 @dataclass(frozen=True)
@@ -47,9 +42,7 @@ class CodesignConfig:
         max_sensors: Most sensors of a layout (4; at most 4, the scene's limit).
         evaluations: Fitness evaluations in all, as the GP counts them.
         runs: Training episodes per evaluation (10, §4).
-        steps: Decisions per episode (600, §4).
-        arena: The training arena (the maze, §4).
-        arena_seed: Which maze.
+        steps: Decisions per episode (600, §4; the scene's ``task.decisions`` follows it).
         batch_size: Children bred per batch (a loop setting, never the worker count).
         reseed_after: Evaluations without a new best before reseeding (the GP's).
         checkpoint_every: Evaluations between checkpoints (results do not depend on it).
@@ -61,12 +54,14 @@ class CodesignConfig:
         table_mutation_prob: Chance of one one-entry change per table child (our choice: 0.5;
             a table has no other source of new commands).
         gp: GP settings (Table 3): population, tournament, tree variation.
-        task: Episode settings.
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-        fidelity: ``wheeled`` (the reference) or ``planar``.
-        planar: The planar fidelity's settings.
+        scene: The scene of every design but its layout, which each design sets
+            (:meth:`design_scene`; ``scene.layout`` stays at its default and is not saved):
+            the training arena (the maze, §4) and its seed, episode, robot and arena
+            settings, and the fidelity (``wheeled``, the reference, or ``planar``).
     """
+
+    FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
+    """``--set fidelity=planar`` and ``--set task.x=...`` set the scene's keys."""
 
     budget: str = "quick"
     controller: str = "table"
@@ -75,8 +70,6 @@ class CodesignConfig:
     evaluations: int = 1000
     runs: int = 10
     steps: int = 600
-    arena: str = "maze"
-    arena_seed: int = 0
     batch_size: int = 10
     reseed_after: int = 1000
     checkpoint_every: int = 250
@@ -85,19 +78,17 @@ class CodesignConfig:
     crossover_prob: float = 0.95
     table_mutation_prob: float = 0.5
     gp: gp.GPConfig = field(default_factory=gp.GPConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-    planar: PlanarConfig = field(default_factory=PlanarConfig)
+    scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
         if self.budget not in (*BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose {' or '.join(CONTROLLERS)}")
-        if self.fidelity not in FIDELITIES:
-            raise ValueError(f"unknown fidelity {self.fidelity!r}; choose {' or '.join(FIDELITIES)}")
+        if self.scene.layout != Scene().layout:
+            raise ValueError(
+                f"scene.layout {short(self.scene.layout)} cannot be set: co-design evolves the layout"
+            )
         if not 1 <= self.min_sensors <= self.max_sensors <= ROBOT_SENSORS:
             raise ValueError(
                 f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
@@ -112,8 +103,8 @@ class CodesignConfig:
                 f"budget of {self.evaluations} evaluations is smaller than the population "
                 f"({self.gp.population_size})"
             )
-        if self.task.decisions != self.steps:
-            object.__setattr__(self, "task", replace(self.task, decisions=self.steps))
+        if self.scene.task.decisions != self.steps:
+            object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
 
     @classmethod
     def preset(cls, budget: str, **overrides: Any) -> CodesignConfig:
@@ -122,7 +113,7 @@ class CodesignConfig:
             raise ValueError(f"unknown budget {budget!r}; choose {', '.join(BUDGETS)}")
         values: dict[str, Any] = {"budget": budget, **BUDGETS[budget]}
         values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
+        return cls(**split_scene(values))
 
     @property
     def n_slots(self) -> int:
@@ -136,18 +127,9 @@ class CodesignConfig:
             return str(self.min_sensors)
         return f"{self.min_sensors}-{self.max_sensors}"
 
-    def scene(self, slots: Sequence[int]) -> Scene:
+    def design_scene(self, slots: Sequence[int]) -> Scene:
         """The scene of a design with sensors on ``slots``."""
-        return Scene(
-            genome_of(slots, self.n_slots),
-            self.arena,
-            self.arena_seed,
-            self.task,
-            self.robot,
-            self.arena_config,
-            fidelity=self.fidelity,
-            planar=self.planar,
-        )
+        return replace(self.scene, layout=genome_of(slots, self.n_slots))
 
     def loop(self) -> SteadyStateConfig:
         """The steady-state loop's settings (the GP's)."""
@@ -162,13 +144,19 @@ class CodesignConfig:
         )
 
     def to_json(self) -> dict[str, Any]:
-        """The whole config as JSON-ready data."""
+        """The whole config as JSON-ready data, the scene nested (without its unused layout)."""
         data = asdict(self)
         data["gp"] = self.gp.to_dict()
-        data["robot"] = self.robot.to_json()
-        if self.fidelity == "wheeled":
-            del data["planar"]
+        data["scene"] = {k: v for k, v in self.scene.to_json().items() if k != "layout"}
         return data
+
+    def legacy_json(self) -> dict[str, Any]:
+        """The flat form of runs made before the scene was nested (the checkpoint fingerprint
+        uses it, so a run checkpointed then still resumes)."""
+        data = {k: v for k, v in self.to_json().items() if k != "scene"}
+        flat = flat_scene_json(self.scene)
+        del flat["layout"]
+        return {**data, **flat}
 
 
 def parse_sensors(text: str) -> tuple[int, int]:

@@ -56,7 +56,7 @@ class CodesignProblem(ControllerProblem):
         """The scene of a layout (memoised)."""
         scene = self._scenes.get(slots)
         if scene is None:
-            scene = self._scenes[slots] = self.config.scene(slots)
+            scene = self._scenes[slots] = self.config.design_scene(slots)
         return scene
 
     def table(self, individual: Design) -> tuple[int, ...]:
