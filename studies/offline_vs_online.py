@@ -77,7 +77,7 @@ to the end of the life (``minutes_below(min_left=...)``): a rate first reached i
 minutes has not been shown to settle."""
 CONVERGED_MINUTES = 10
 """The converged rate is the mean over the life's last 10 minutes."""
-VARIANTS: dict[str, dict[str, int]] = {
+VARIANTS: dict[str, dict[str, Any]] = {
     "online": {},
     "online_slice25": {"slice_decisions": 25},
     "online_pop50": {"population": 50},
