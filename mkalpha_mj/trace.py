@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from dm_control.rl import control
@@ -34,6 +34,7 @@ from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, cell_of
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
+from mkalpha_mj.simulator import Scene
 
 __all__ = ["EpisodeTrace", "trace_episode", "trace_recorded_episode"]
 
@@ -228,46 +229,19 @@ def trace_episode(env: control.Environment, table: Sequence[int]) -> EpisodeTrac
     return tr
 
 
-def trace_recorded_episode(
-    table: Sequence[int],
-    layout: SensorLayout | str,
-    arena: str | Arena = "maze",
-    *,
-    arena_seed: int = 0,
-    seed: int = 0,
-    steps: int = 600,
-    task_config: TaskConfig | None = None,
-    robot_config: RobotConfig | None = None,
-    fidelity: str = "wheeled",
-) -> EpisodeTrace:
-    """Trace the recorded episode of a controller: episode seed ``episode_seed(seed, "record", 0)``.
+def trace_recorded_episode(table: Sequence[int], scene: Scene, seed: int = 0) -> EpisodeTrace:
+    """Trace the recorded episode of a controller in ``scene``: episode seed
+    ``episode_seed(seed, "record", 0)``, ``scene.task.decisions`` decisions.
 
     Args:
-        table: The controller's percept-to-command table.
-        layout: Its sensor layout (a genome string or a :class:`SensorLayout`).
-        arena: ``maze``, ``box``, ``complex`` or an :class:`Arena`.
-        arena_seed: Seed of the arena's geometry (the maze layout).
+        table: The controller's percept-to-command table (2^N entries, N the scene layout's sensors).
+        scene: Layout, arena, episode, robot and arena settings, fidelity.
         seed: Root seed of the recording.
-        steps: Decisions in the episode (the paper's 600 by default).
-        task_config: Task settings (defaults: the paper's); ``steps`` replaces its ``decisions``.
-        robot_config: Robot settings.
-        fidelity: ``wheeled`` or ``planar``.
 
     Raises:
-        ValueError: On a bad table, layout, arena, seed or step count.
+        ValueError: On a bad table or seed.
     """
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-        raise ValueError(f"steps must be a positive integer, got {steps!r}")
-    cfg = replace(task_config or TaskConfig(), decisions=steps)
-    scene, geometry = tasks.suite_scene(
-        arena,
-        layout=layout,
-        arena_seed=arena_seed,
-        task_config=cfg,
-        robot_config=robot_config,
-        fidelity=fidelity,
-    )
-    env = tasks.explore(scene, episode_seed(seed, "record", 0), arena=geometry)
+    env = tasks.explore(scene, episode_seed(seed, "record", 0))
     return trace_episode(env, table)
 
 

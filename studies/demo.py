@@ -219,13 +219,13 @@ def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
 def stage_record(demo: Demo) -> str:
     """Stage 4: ``episode.rrd`` in the complex arena and its headless screenshot."""
     from mkalpha_mj import recording, trace
+    from mkalpha_mj.simulator import Scene
 
     controller = demo.notes["gp"]["controller"]
     arena, arena_seed = RECORD_ARENA
     steps = DEMO_BUDGETS[demo.budget]["steps"]
-    tr = trace.trace_recorded_episode(
-        controller.table, controller.layout, arena, arena_seed=arena_seed, seed=demo.seed, steps=steps
-    )
+    scene = Scene(controller.layout.spec, arena, arena_seed).with_decisions(steps)
+    tr = trace.trace_recorded_episode(controller.table, scene, demo.seed)
     rrd = recording.write_episode(tr, demo.out / "episode.rrd")
     m = tr.metrics
     note = {

@@ -23,6 +23,7 @@ import pytest
 from mkalpha_mj import cli, safe_io
 from mkalpha_mj.evolve.checkpoints import content_digest
 from mkalpha_mj.lifecycle import lock_directory
+from mkalpha_mj.simulator import Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", "PYTHONHASHSEED": "0"}
@@ -327,7 +328,7 @@ def test_busy_viewer_port_is_one_line(tmp_path: Path) -> None:
     from mkalpha_mj import recording, trace
 
     rrd = tmp_path / "r.rrd"
-    recording.write_episode(trace.trace_recorded_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    recording.write_episode(trace.trace_recorded_episode([0] * 16, Scene(arena="box").with_decisions(5)), rrd)
     with socket.socket() as s:
         try:
             s.bind(("127.0.0.1", 9876))
@@ -356,7 +357,7 @@ def test_view_web_stops_its_viewer(tmp_path: Path, sig: int) -> None:
     if _listening(9090) or _listening(9876):
         pytest.skip("a rerun viewer is already running here")
     rrd = tmp_path / "r.rrd"
-    recording.write_episode(trace.trace_recorded_episode([0] * 16, "101000010000010", "box", steps=5), rrd)
+    recording.write_episode(trace.trace_recorded_episode([0] * 16, Scene(arena="box").with_decisions(5)), rrd)
     argv = [sys.executable, "-m", "mkalpha_mj.cli", "view", "--web", str(rrd)]
     proc = subprocess.Popen(argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:

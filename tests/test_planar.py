@@ -198,10 +198,9 @@ def test_a_planar_runs_recorded_best_episode_is_planar() -> None:
     table = reference_tables(scene.layout)["hand_reactive"][0]
     best = Controller.from_table(table, scene.layout)
     got = _best_episode(config, 3, best)
-    kw = {"arena_seed": scene.arena_seed, "seed": 3, "steps": config.steps, "task_config": scene.task}
-    want = trace.trace_recorded_episode(table, scene.layout, scene.arena, fidelity="planar", **kw)
+    want = trace.trace_recorded_episode(table, scene, 3)
     np.testing.assert_array_equal(got.metrics.trajectory, want.metrics.trajectory)
-    wheeled = trace.trace_recorded_episode(table, scene.layout, scene.arena, **kw)
+    wheeled = trace.trace_recorded_episode(table, dataclasses.replace(scene, fidelity="wheeled"), 3)
     assert not np.array_equal(got.metrics.trajectory, wheeled.metrics.trajectory)
 
 

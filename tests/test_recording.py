@@ -70,7 +70,7 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], command: str) -> str:
 
 @pytest.fixture(scope="module")
 def box_trace() -> trace.EpisodeTrace:
-    tr = trace.trace_recorded_episode(FORWARD, LAYOUT, "box", seed=0)
+    tr = trace.trace_recorded_episode(FORWARD, Scene(LAYOUT, "box"), 0)
     assert tr.metrics.collisions >= 2, "the fixture must really collide"
     return tr
 
@@ -82,7 +82,7 @@ def box_rrd(box_trace: trace.EpisodeTrace, tmp_path_factory: pytest.TempPathFact
 
 @pytest.fixture(scope="module")
 def maze_trace() -> trace.EpisodeTrace:
-    return trace.trace_recorded_episode(MIXED, LAYOUT, "maze", seed=3)
+    return trace.trace_recorded_episode(MIXED, Scene(LAYOUT, "maze"), 3)
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +100,7 @@ def controller_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_trace_is_the_episode_the_task_runs() -> None:
     """Tracing does not perturb the episode: the same env seed under the same table gives
     the same trajectory and collisions through tasks.run_table as through the trace."""
-    tr = trace.trace_recorded_episode(FORWARD, LAYOUT, "box", seed=0, steps=200)
+    tr = trace.trace_recorded_episode(FORWARD, Scene(LAYOUT, "box").with_decisions(200), 0)
     env = tasks.explore(Scene(LAYOUT, "box", task=TaskConfig(decisions=200)), episode_seed(0, "record", 0))
     m = tasks.run_table(env, FORWARD)
     np.testing.assert_array_equal(tr.pose, m.trajectory)
@@ -130,9 +130,9 @@ def test_trace_running_metrics_are_monotone_and_end_at_the_metrics(
 def test_trace_rejects_a_bad_table() -> None:
     """A table of the wrong length or with a command outside 0..3 is a ValueError."""
     with pytest.raises(ValueError, match="16 entries"):
-        trace.trace_recorded_episode([0] * 8, LAYOUT, "box", steps=5)
+        trace.trace_recorded_episode([0] * 8, Scene(LAYOUT, "box").with_decisions(5))
     with pytest.raises(ValueError, match=r"0\.\.3"):
-        trace.trace_recorded_episode([4] * 16, LAYOUT, "box", steps=5)
+        trace.trace_recorded_episode([4] * 16, Scene(LAYOUT, "box").with_decisions(5))
 
 
 # ----------------------------------------------------------------- the file
@@ -256,7 +256,7 @@ def test_trajectory_is_logged_every_k_steps(maze_rrd: Path, maze_trace: trace.Ep
 def test_long_recording_stays_small(tmp_path: Path, maze_rrd: Path, maze_trace: trace.EpisodeTrace) -> None:
     """A 6,000-decision recording stays under 4 MB (measured 2.5 MB with rerun 0.41) and
     grows at most linearly: ten times the steps, under twelve times the 600-step file."""
-    long = trace.trace_recorded_episode(MIXED, LAYOUT, "maze", seed=3, steps=LONG_STEPS)
+    long = trace.trace_recorded_episode(MIXED, Scene(LAYOUT, "maze").with_decisions(LONG_STEPS), 3)
     path = recording.write_episode(long, tmp_path / "long.rrd")
     size, short = path.stat().st_size, maze_rrd.stat().st_size
     assert maze_trace.decisions * 10 == LONG_STEPS

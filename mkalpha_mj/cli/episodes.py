@@ -112,21 +112,15 @@ def add_record(sub: Any) -> None:
 def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
     from mkalpha_mj.controllers.files import load_controller
+    from mkalpha_mj.simulator import Scene
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
     controller = load_controller(args.controller)
     show = progress_printer(not args.quiet)
     show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    tr = trace.trace_recorded_episode(
-        controller.table,
-        controller.layout,
-        args.arena,
-        arena_seed=args.arena_seed,
-        seed=args.seed,
-        steps=args.steps,
-        fidelity=args.fidelity,
-    )
+    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    tr = trace.trace_recorded_episode(controller.table, scene.with_decisions(args.steps), args.seed)
     recording.write_episode(tr, out, live=viewer_url(args, str(out)))
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")

@@ -26,7 +26,7 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -200,18 +200,7 @@ def _best_episode(config: EvolutionConfig, seed: int, best: Controller) -> Episo
     """The recorded episode of the run's best controller (``trace.trace_recorded_episode``)."""
     from mkalpha_mj import trace
 
-    scene = config.scene
-    return trace.trace_recorded_episode(
-        best.table,
-        best.layout,
-        scene.arena,
-        arena_seed=scene.arena_seed,
-        seed=seed,
-        steps=config.steps,
-        task_config=scene.task,
-        robot_config=scene.robot,
-        fidelity=scene.fidelity,
-    )
+    return trace.trace_recorded_episode(best.table, replace(config.scene, layout=best.layout.spec), seed)
 
 
 def run_evolution(

@@ -69,6 +69,7 @@ from mkalpha_mj.evolve.online_life import LifeResult, _Life, life_seed
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import split_streams
+from mkalpha_mj.simulator import Scene
 
 if TYPE_CHECKING:
     from mkalpha_mj.trace import EpisodeTrace
@@ -194,9 +195,8 @@ def best_episode(controller: Controller, config: OnlineConfig, seed: int) -> Epi
     decisions of the default task and robot."""
     from mkalpha_mj import trace
 
-    return trace.trace_recorded_episode(
-        controller.table, controller.layout, config.scene.arena, arena_seed=config.scene.arena_seed, seed=seed
-    )
+    scene = Scene(controller.layout.spec, config.scene.arena, config.scene.arena_seed)
+    return trace.trace_recorded_episode(controller.table, scene, seed)
 
 
 def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineResult:
