@@ -426,13 +426,12 @@ def _damage(run: Path, draw: st.DrawFn) -> None:
         key = draw(
             st.sampled_from(["seed", "evaluations", "runs", "steps", "layout", "kind", "gp", "arena_seed"])
         )
-        value = draw(
-            json_values.filter(lambda v: v != (data["seed"] if key == "seed" else data["config"][key]))
-        )
+        group = data["config"]["scene"] if key in ("layout", "arena_seed") else data["config"]
+        value = draw(json_values.filter(lambda v: v != (data["seed"] if key == "seed" else group[key])))
         if key == "seed":
             data["seed"] = value
         else:
-            data["config"][key] = value
+            group[key] = value
         path.write_text(json.dumps(data))
     elif target == "journal":
         path = run / "checkpoint" / "cache.jsonl"
