@@ -7,7 +7,7 @@ the algorithm is :func:`mkalpha_mj.evolve.hill_climb.hill_climb`, the run that w
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
 from mkalpha_mj.evolve.config_tree import check_counts, flat_scene_json, split_scene
@@ -62,8 +62,7 @@ class ClimbConfig:
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
         check_counts(self, 1, "evaluations", "runs", "steps", "batch_size", "checkpoint_every")
         if self.scene.task.decisions != self.steps:
-            task = replace(self.scene.task, decisions=self.steps)
-            object.__setattr__(self, "scene", replace(self.scene, task=task))
+            object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
 
     @classmethod
     def preset(cls, budget: str, **overrides: Any) -> ClimbConfig:

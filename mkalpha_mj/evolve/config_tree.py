@@ -1,8 +1,8 @@
 """The scene inside a run config, the flat form of runs made before it was nested, and the
 range checks the run configs share (issue 11).
 
-A run config (``EvolutionConfig``, ``ClimbConfig``, ``OnlineConfig``) holds the
-:class:`~mkalpha_mj.simulator.Scene` its episodes run in as one ``scene`` field. Runs committed
+A run config (``EvolutionConfig``, ``ClimbConfig``, ``CodesignConfig``, ``OnlineConfig``) holds
+the :class:`~mkalpha_mj.simulator.Scene` its episodes run in as one ``scene`` field. Runs committed
 before that wrote the scene's fields at the config's own top level (``"layout"``, ``"task"``,
 ...): :func:`flat_scene_json` gives that flat form back (checkpoint fingerprints and the reuse
 of committed runs are computed from it, so they do not change), and

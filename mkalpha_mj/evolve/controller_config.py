@@ -28,7 +28,7 @@ results were made with it, and its ``config.json`` is unchanged):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from typing import Any, ClassVar
 
 from mkalpha_mj.config_override import apply_tree
@@ -153,8 +153,7 @@ class EvolutionConfig:
                 f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
             )
         if self.scene.task.decisions != self.steps:
-            task = replace(self.scene.task, decisions=self.steps)
-            object.__setattr__(self, "scene", replace(self.scene, task=task))
+            object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
 
     @property
     def population(self) -> int:

@@ -96,8 +96,7 @@ class OnlineConfig:
             object.__setattr__(self, "gp", replace(self.gp, population_size=self.population))
         decisions = self.minutes * round(per_minute)
         if task.decisions != decisions:
-            scene = replace(self.scene, task=replace(task, decisions=decisions))
-            object.__setattr__(self, "scene", scene)
+            object.__setattr__(self, "scene", self.scene.with_decisions(decisions))
 
     @property
     def decisions_per_minute(self) -> int:
