@@ -22,7 +22,7 @@ import functools
 import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import mujoco
@@ -63,6 +63,8 @@ class Scene:
         task: Episode settings.
         robot: Robot and physics settings.
         arena_config: Arena settings.
+        fidelity: The physics model, ``wheeled`` (the reference) or ``planar``.
+        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
     """
 
     layout: str = "101000010000010"
@@ -82,20 +84,11 @@ class Scene:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
         substeps(self.task, self.robot, self.timestep_s)
 
-    @classmethod
-    def of(cls, config: Any) -> Scene:
-        """The scene of a run config that holds the scene's fields (``EvolutionConfig``,
-        ``ClimbConfig``; one without ``planar`` settings gets the defaults)."""
-        return cls(
-            config.layout,
-            config.arena,
-            config.arena_seed,
-            config.task,
-            config.robot,
-            config.arena_config,
-            fidelity=config.fidelity,
-            planar=getattr(config, "planar", PlanarConfig()),
-        )
+    def with_decisions(self, decisions: int) -> Scene:
+        """This scene with episodes of ``decisions`` decisions (its ``task.decisions``)."""
+        if decisions == self.task.decisions:
+            return self
+        return replace(self, task=replace(self.task, decisions=decisions))
 
     @property
     def planar_config(self) -> PlanarConfig | None:

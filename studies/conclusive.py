@@ -183,7 +183,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k, m, role, c in rows
         ]
     ).to_csv(out / "comparisons.csv", index=False, float_format="%.6g")
-    sweep = weight_sweep(test, budget, used[0].config.task, evolved)
+    sweep = weight_sweep(test, budget, used[0].config.scene.task, evolved)
     sweep.to_csv(out / "collision_weight.csv", index=False, float_format="%.6g")
     cells = cell_sizes(final, budget)
     cells.to_csv(out / "cell_size.csv", index=False, float_format="%.6g")

@@ -178,7 +178,7 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
         "command": "mkalpha " + " ".join(a for a in argv if a != "--quiet"),
         "controller": controller,
         "history": history,
-        "task": config.task,
+        "task": config.scene.task,
         "fitness": float(last["best_fitness"]),
         "evaluations": int(last["evaluations"]),
         "area": float(last["best_area_covered"]),
@@ -193,16 +193,15 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
 
 def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
     """Stage 3: the best controller in arenas it never saw (``unseen_arenas.csv``)."""
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.rollout import Scene, evaluate_report
 
     controller = demo.notes["gp"]["controller"]
     runs, steps = DEMO_BUDGETS[demo.budget]["runs"], DEMO_BUDGETS[demo.budget]["steps"]
     rows: list[dict[str, Any]] = []
     means: list[dict[str, Any]] = []
     for arena, arena_seed, what in ARENAS:
-        report = evaluate_report(
-            controller, arena, arena_seed, runs, steps, demo.seed, backend, workers=workers
-        )
+        scene = Scene(controller.layout.spec, arena, arena_seed).with_decisions(steps)
+        report = evaluate_report(controller, scene, runs, backend, seed=demo.seed, workers=workers)
         for r in report["runs"]:
             rows.append({"arena": arena, "arena_seed": arena_seed, **r})
         means.append({"arena": arena, "arena_seed": arena_seed, "what": what, **report["mean"]})
@@ -222,13 +221,13 @@ def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
 def stage_record(demo: Demo) -> str:
     """Stage 4: ``episode.rrd`` in the complex arena and its headless screenshot."""
     from mkalpha_mj import recording, trace
+    from mkalpha_mj.simulator import Scene
 
     controller = demo.notes["gp"]["controller"]
     arena, arena_seed = RECORD_ARENA
     steps = DEMO_BUDGETS[demo.budget]["steps"]
-    tr = trace.trace_recorded_episode(
-        controller.table, controller.layout, arena, arena_seed=arena_seed, seed=demo.seed, steps=steps
-    )
+    scene = Scene(controller.layout.spec, arena, arena_seed).with_decisions(steps)
+    tr = trace.trace_recorded_episode(controller.table, scene, demo.seed)
     rrd = recording.write_episode(tr, demo.out / "episode.rrd")
     m = tr.metrics
     note = {

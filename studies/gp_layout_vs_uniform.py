@@ -28,6 +28,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -94,21 +95,8 @@ def _unseen(
                 names.append(name if len(group) == 1 else f"{name}_{i}")
                 tables.append(t)
         cfg = mine[0].config
-        frame = rollout.evaluate(
-            tables,
-            ARMS[arm],
-            cfg.arena,
-            runs,
-            steps,
-            seed,
-            backend,
-            workers=workers,
-            arena_seed=cfg.arena_seed,
-            task=cfg.task,
-            robot=cfg.robot,
-            arena_config=cfg.arena_config,
-            purpose="evaluate",
-        )
+        scene = replace(cfg.scene, layout=ARMS[arm]).with_decisions(steps)
+        frame = rollout.evaluate(tables, scene, runs, backend, seed=seed, workers=workers, purpose="evaluate")
         frame.insert(0, "name", [names[i] for i in frame["controller"]])
         frame.insert(0, "arm", arm)
         frames.append(frame.drop(columns=["controller"]))
@@ -128,7 +116,7 @@ def _neighbours(records: Sequence[RunRecord], backend: str, workers: int | None)
         seeds = episode_seeds(r.seed, "fitness", 0, cfg.runs)
         changes = [(p, c) for p in range(len(best)) for c in range(4) if c != best[p]]
         tables = [(*best[:p], c, *best[p + 1 :]) for p, c in changes]
-        with rollout.Evaluator(cfg.scene(), backend=backend, workers=workers) as ev:
+        with rollout.Evaluator(cfg.scene, backend=backend, workers=workers) as ev:
             base = ev.fitness([best], seeds)[0][0]
             fits = [f for f, _ in ev.fitness(tables, seeds)]
         i = int(np.argmax(fits))
@@ -296,17 +284,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         pcfg, pseed = load_config(args.paper_run)
         again = rollout.evaluate(
             [status["controller"]],
-            pcfg.layout,
-            pcfg.arena,
+            pcfg.scene,
             pcfg.runs,
-            pcfg.steps,
-            pseed,
             args.backend,
+            seed=pseed,
             workers=args.workers,
-            arena_seed=pcfg.arena_seed,
-            task=pcfg.task,
-            robot=pcfg.robot,
-            arena_config=pcfg.arena_config,
             purpose="fitness",
         )
         status["resimulated"] = float(again["controller_fitness"].iloc[0])
@@ -388,7 +370,7 @@ def _summary(
     lines += [
         "",
         f"Means ± standard deviation across the {n_seeds} seeds; fitness = area cells - "
-        f"{cfg.task.collision_penalty:g} x collisions, mean of the run's {cfg.runs} training episodes.",
+        f"{cfg.scene.task.collision_penalty:g} x collisions, mean of the run's {cfg.runs} training episodes.",
         "",
         "## Each run's best, on its training episodes and on unseen ones (`final.csv`, `unseen.csv`)",
         "",

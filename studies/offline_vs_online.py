@@ -71,7 +71,7 @@ to the end of the life (``minutes_below(min_left=...)``): a rate first reached i
 minutes has not been shown to settle."""
 CONVERGED_MINUTES = 10
 """The converged rate is the mean over the life's last 10 minutes."""
-VARIANTS: dict[str, dict[str, int]] = {
+VARIANTS: dict[str, dict[str, Any]] = {
     "online": {},
     "online_slice25": {"slice_decisions": 25},
     "online_pop50": {"population": 50},
@@ -164,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "training_nominal_minutes": h["count_episodes"].sum() * steps / per_minute,
             },
         )
-        refs = reference_tables(base.layout, seed)
+        refs = reference_tables(base.scene.layout, seed)
         for name in ("always_forward", "hand_reactive"):
             table = refs[name][0]
             keep(name, seed, fixed_life(table, base, seed), {"controller": "".join(map(str, table))})
@@ -318,7 +318,7 @@ def _summary(
         f"`{args.budget}`, trained in the {args.fidelity} fidelity), {seconds:.0f} s for this invocation.",
         "",
         f"Every life is one dm-control episode in the `complex` arena; a decision lasts "
-        f"{base.task.decision_period_s:g} s of simulated time, so a minute is {per} decisions and "
+        f"{base.scene.task.decision_period_s:g} s of simulated time, so a minute is {per} decisions and "
         f"a life {base.decisions:,}. Per seed, all lives start from the same pose with the same "
         "noise draws. The on-line method's settings (`OnlineConfig` defaults, this project's "
         f"choices where the sources are silent): population {base.population}, tournaments of "

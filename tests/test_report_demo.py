@@ -157,7 +157,7 @@ def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
     for name, penalty in (("a", 10.0), ("b", 5.0)):
         cfg = EvolutionConfig.preset("gp", "smoke")
         data = cfg.to_json()
-        data["task"]["collision_penalty"] = penalty
+        data["scene"]["task"]["collision_penalty"] = penalty
         (logs / name).mkdir()
         (logs / name / "config.json").write_text(json.dumps({"config": data, "seed": 0}))
     (logs / "bench.json").write_text(json.dumps({"raw_steps_per_s": 71234.6, "workers": 2}))
@@ -176,7 +176,7 @@ def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
         in run_rows
     )
     assert any(ln.startswith("| `../logs/b` |") and "unfinished of 150" in ln for ln in run_rows)
-    assert f"| decision period (s) | {cfg.task.decision_period_s:.4g} |" in text
+    assert f"| decision period (s) | {cfg.scene.task.decision_period_s:.4g} |" in text
     assert "| region 0 starts at (deg) | -22.5 |" in text
     assert "0.7, 0.55, 0.4, 0.25, 0.1, 0.25, 0.4, 0.55 (1 run)" in text
 

@@ -46,20 +46,18 @@ def add_evaluate(sub: Any) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.rollout import Scene, evaluate_report
 
     controller = load_controller(args.controller)
+    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
     report = evaluate_report(
         controller,
-        arena=args.arena,
-        arena_seed=args.arena_seed,
-        runs=args.runs,
-        steps=args.steps,
+        scene.with_decisions(args.steps),
+        args.runs,
+        args.backend,
         seed=args.seed,
-        backend=args.backend,
         workers=args.workers,
         address=args.address,
-        fidelity=args.fidelity,
     )
     if args.json:
         print(json.dumps(report, sort_keys=True))
@@ -114,21 +112,15 @@ def add_record(sub: Any) -> None:
 def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
     from mkalpha_mj.controllers.files import load_controller
+    from mkalpha_mj.simulator import Scene
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
     controller = load_controller(args.controller)
     show = progress_printer(not args.quiet)
     show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    tr = trace.trace_recorded_episode(
-        controller.table,
-        controller.layout,
-        args.arena,
-        arena_seed=args.arena_seed,
-        seed=args.seed,
-        steps=args.steps,
-        fidelity=args.fidelity,
-    )
+    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    tr = trace.trace_recorded_episode(controller.table, scene.with_decisions(args.steps), args.seed)
     recording.write_episode(tr, out, live=viewer_url(args, str(out)))
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")

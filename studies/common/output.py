@@ -47,7 +47,7 @@ FIGURE_FORMATS = ("png", "svg", "pdf")
 
 def open_settings(config: EvolutionConfig) -> list[str]:
     """Markdown bullets: every setting the paper leaves open that matters, with the value used."""
-    t, a, g = config.task, config.arena_config, config.gp
+    t, a, g = config.scene.task, config.scene.arena_config, config.gp
     return [
         f"- Fitness weights (§4 says only 'weighted multi-objective'): `TaskConfig.area_weight` = "
         f"{t.area_weight:g} per cell, `TaskConfig.collision_penalty` = {t.collision_penalty:g} per "
@@ -64,7 +64,7 @@ def open_settings(config: EvolutionConfig) -> list[str]:
         f"{config.runs} episode seeds for every individual of a run (common random numbers), drawn "
         "from the run's seed.",
         f"- Training maze (the paper's is not given): labmaze {a.maze_rows} x {a.maze_cols} cells of "
-        f"{a.maze_cell_m:g} m, arena seed {config.arena_seed}, {a.fixed_obstacles} fixed and "
+        f"{a.maze_cell_m:g} m, arena seed {config.scene.arena_seed}, {a.fixed_obstacles} fixed and "
         f"{a.moving_obstacles} moving obstacles ({a.obstacle_speed_m_s:g} m/s over "
         f"{a.moving_path_m:g} m).",
         f"- Loop: population {g.population_size}, tournament {config.tournament_size}, crossover "

@@ -29,7 +29,7 @@ from typing import Any
 import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_run import run_evolution
 
 __all__ = [
@@ -99,9 +99,14 @@ def run_dir(runs: Path, budget: str, arm: str, seed: int) -> Path:
 
 
 def _same_config(out_dir: Path, config: EvolutionConfig, seed: int) -> bool:
+    """Whether the run's ``config.json`` (nested, or the flat form of runs made before the scene
+    was nested) holds ``config`` and ``seed``: the parsed configs are compared."""
     data = json.loads((out_dir / "config.json").read_text(encoding="utf-8"))
-    wanted = json.loads(json.dumps(config.to_json(), sort_keys=True, default=str))
-    return bool(data.get("config") == wanted and int(data.get("seed", -1)) == seed)
+    try:
+        saved = config_from_json(data.get("config"))
+    except ValueError:
+        return False
+    return bool(saved == config and int(data.get("seed", -1)) == seed)
 
 
 def history_frame(out_dir: Path) -> pd.DataFrame:
