@@ -39,7 +39,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
-from mkalpha_mj.safe_io import SEED_MAX, read_text_file, short
+from mkalpha_mj.safe_io import SEED_MAX, read_text_file, short, short_path
 
 __all__ = [
     "CONFIG_FILE_MAX_BYTES",
@@ -70,7 +70,7 @@ def read_tree(path: str | os.PathLike[str]) -> tuple[dict[str, Any], int | None]
     Raises:
         ValueError: ``--config FILE: ...``: unreadable, not TOML/JSON (with the line), not a table.
     """
-    where = f"--config {short(str(path), 80)}"
+    where = f"--config {short_path(path)}"
     text = read_text_file(path, CONFIG_FILE_MAX_BYTES, "--config file")
     suffix = Path(path).suffix.lower()
     if suffix == ".toml":

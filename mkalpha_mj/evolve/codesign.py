@@ -56,7 +56,13 @@ from mkalpha_mj.evolve.controller_run import write_history
 from mkalpha_mj.evolve.steady_state import CheckpointError, Progress, run
 from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache
-from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
+from mkalpha_mj.safe_io import (
+    atomic_write_text,
+    clean_leftover_temporaries,
+    read_json_file,
+    short,
+    short_path,
+)
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [
@@ -117,7 +123,7 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
             value = parse_sensors(value)
         if value != saved[name]:
             raise ValueError(
-                f"--resume {short(str(out_dir), 80)}: {RESUME_OPTIONS[name]} {short(value)} conflicts "
+                f"--resume {short_path(out_dir)}: {RESUME_OPTIONS[name]} {short(value)} conflicts "
                 f"with the saved run's {short(saved[name])}; omit it or give the saved value"
             )
     return config

@@ -40,7 +40,13 @@ from mkalpha_mj.evolve.steady_state import Progress, RunResult, run
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.rollout import BACKENDS, Evaluator, FitnessCache
-from mkalpha_mj.safe_io import atomic_write_text, clean_leftover_temporaries, read_json_file, short
+from mkalpha_mj.safe_io import (
+    atomic_write_text,
+    clean_leftover_temporaries,
+    read_json_file,
+    short,
+    short_path,
+)
 from mkalpha_mj.seeding import episode_seeds
 
 if TYPE_CHECKING:
@@ -125,7 +131,7 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
             option = RESUME_OPTIONS[name]
             shown = "given" if name == "relational" else short(value)
             raise ValueError(
-                f"--resume {short(str(out_dir), 80)}: {option} {shown} conflicts with the saved run's "
+                f"--resume {short_path(out_dir)}: {option} {shown} conflicts with the saved run's "
                 f"{short(saved[name])}; omit it or give the saved value"
             )
     return config
