@@ -167,7 +167,7 @@ def apply_options(
     """
     if config_file is not None:
         tree, file_seed = read_tree(config_file)
-        config = apply_tree(config, tree, f"--config {short(config_file, 80)}")
+        config = apply_tree(config, tree, f"--config {short_path(config_file)}")
         if file_seed is not None and not seed_given:
             seed = file_seed
     return apply_sets(config, sets), seed
