@@ -30,83 +30,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mkalpha_mj.arena_geometry import ObstacleSpec, Prism, Wall, points_in_polygon, polygon_distance
+from mkalpha_mj.config import ArenaConfig
 
 __all__ = [
     "ARENA_NAMES",
     "Arena",
-    "ArenaConfig",
     "build_arena",
     "open_floor",
 ]
 
 ARENA_NAMES = ("maze", "box", "complex")
-ROBOT_RADIUS_M = 0.05
-
-
-@dataclass(frozen=True)
-class ArenaConfig:
-    """Settings of the procedural arenas (the defaults are this project's choices;
-    the paper gives only the outer sizes of box and complex).
-
-    Attributes:
-        maze_rows: labmaze grid height in cells (odd).
-        maze_cols: labmaze grid width in cells (odd).
-        maze_cell_m: Cell size; corridors are one cell wide.
-        maze_rooms: Most rooms in the maze (3 to 5 cells a side).
-        wall_height_m: Height of every wall.
-        wall_thickness_m: Thickness of the box and complex arena walls.
-        fixed_obstacles: Fixed obstacles in the maze's rooms.
-        moving_obstacles: Obstacles sliding across the maze's rooms.
-        obstacle_radius_m: Radius of the maze's cylindrical obstacles.
-        obstacle_height_m: Height of obstacles (above the sensors at 5.5 cm).
-        obstacle_speed_m_s: Speed of moving obstacles.
-        moving_path_m: Length of a moving obstacle's path.
-        loose_objects: Loose objects in the complex arena.
-        start_clearance_m: Extra gap between the robot and anything at the start.
-    """
-
-    maze_rows: int = 11
-    maze_cols: int = 13
-    maze_cell_m: float = 0.20
-    maze_rooms: int = 3
-    wall_height_m: float = 0.15
-    wall_thickness_m: float = 0.02
-    fixed_obstacles: int = 3
-    moving_obstacles: int = 2
-    obstacle_radius_m: float = 0.03
-    obstacle_height_m: float = 0.12
-    obstacle_speed_m_s: float = 0.05
-    moving_path_m: float = 0.30
-    loose_objects: int = 3
-    start_clearance_m: float = 0.01
-
-    def __post_init__(self) -> None:
-        for name in ("maze_rows", "maze_cols"):
-            value = getattr(self, name)
-            if value < 5 or value % 2 == 0:
-                raise ValueError(f"{name} must be an odd number >= 5, got {value}")
-        positive = (
-            "maze_cell_m",
-            "wall_height_m",
-            "wall_thickness_m",
-            "obstacle_radius_m",
-            "obstacle_height_m",
-            "moving_path_m",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value}")
-        for name in ("maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects"):
-            value = getattr(self, name)
-            if value < 0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        if self.obstacle_speed_m_s < 0 or self.start_clearance_m < 0:
-            raise ValueError("obstacle_speed_m_s and start_clearance_m must be >= 0")
-        if self.maze_cell_m < 2 * ROBOT_RADIUS_M + 0.02:
-            raise ValueError(
-                f"maze_cell_m={self.maze_cell_m} leaves no room for the 10 cm robot in a corridor"
-            )
 
 
 @dataclass(frozen=True)

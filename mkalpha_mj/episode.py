@@ -45,8 +45,8 @@ from typing import Any
 import numpy as np
 
 from mkalpha_mj.arenas import Arena
+from mkalpha_mj.config import RobotConfig, TaskConfig
 from mkalpha_mj.placement import EpisodePlacement, moving_positions, place_episode
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import check_seed
 
 __all__ = [
@@ -56,101 +56,15 @@ __all__ = [
     "EpisodeDraws",
     "EpisodeMetrics",
     "EpisodeResult",
-    "TaskConfig",
     "command_increments",
     "draw_episode",
     "failed_fitness",
     "motion_metrics",
     "percept_number",
-    "substeps",
     "wheel_increments",
 ]
 
 COMMANDS = ("forward", "turn_right", "turn_left", "backward")
-
-
-@dataclass(frozen=True)
-class TaskConfig:
-    """Settings of the explore episode; the paper's numbers where it gives them.
-
-    Attributes:
-        decisions: Decisions per episode (600, §4 and §7).
-        decision_period_s: Simulated time one decision lasts (this project's choice,
-            0.25 s: 240 decisions a minute, 8 cm/s on average when moving; the
-            wheel servos need that long to finish a 2 cm stop-and-go step
-            cleanly at the 25 ms physics step).
-        step_m: Distance of one forward or backward step (this project's choice, 2 cm).
-        turn_deg_min: Smallest in-place turn per decision (10 degrees, §7).
-        turn_deg_max: Largest in-place turn per decision (20 degrees, §7).
-        min_range_m: Nearest distance the IR sensor detects (2 cm, §2).
-        sensor_error_prob: Probability that a percept bit flips (assumed 2%).
-        faulty_trigger_prob: Probability that a bit is spuriously set (assumed 1%).
-        actuator_error_prob: Probability that the command is replaced by a random one (assumed 2%).
-        cell_m: Side of an area cell (2 cm, one step: the unit of the paper's "area 254").
-        area_weight: Fitness per area cell.
-        collision_penalty: Fitness lost per collision (assumed 10 cells).
-    """
-
-    decisions: int = 600
-    decision_period_s: float = 0.25
-    step_m: float = 0.02
-    turn_deg_min: float = 10.0
-    turn_deg_max: float = 20.0
-    min_range_m: float = 0.02
-    sensor_error_prob: float = 0.02
-    faulty_trigger_prob: float = 0.01
-    actuator_error_prob: float = 0.02
-    cell_m: float = 0.02
-    area_weight: float = 1.0
-    collision_penalty: float = 10.0
-
-    def __post_init__(self) -> None:
-        if isinstance(self.decisions, bool) or not isinstance(self.decisions, int) or self.decisions < 1:
-            raise ValueError(f"decisions must be a positive integer, got {self.decisions!r}")
-        for name in ("decision_period_s", "step_m", "cell_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value!r}")
-        if not 0 < self.turn_deg_min <= self.turn_deg_max < 180:
-            raise ValueError(
-                f"turn range {self.turn_deg_min}..{self.turn_deg_max} deg must satisfy 0 < min <= max < 180"
-            )
-        for name in ("sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
-        if self.min_range_m < 0:
-            raise ValueError(f"min_range_m must be >= 0, got {self.min_range_m}")
-        for name in ("area_weight", "collision_penalty"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
-
-    def noiseless(self) -> TaskConfig:
-        """The same settings with every noise probability at zero."""
-        return TaskConfig(
-            **{
-                **self.__dict__,
-                "sensor_error_prob": 0.0,
-                "faulty_trigger_prob": 0.0,
-                "actuator_error_prob": 0.0,
-            }
-        )
-
-
-def substeps(task: TaskConfig, robot: RobotConfig, timestep_s: float | None = None) -> int:
-    """MuJoCo steps per decision; the decision period must be a whole number of timesteps.
-
-    ``timestep_s`` overrides the robot's (the planar fidelity has its own).
-    """
-    dt = robot.timestep_s if timestep_s is None else timestep_s
-    ratio = task.decision_period_s / dt
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-6:
-        raise ValueError(
-            f"decision_period_s={task.decision_period_s} is not a whole number of timesteps of {dt} s"
-        )
-    return int(n)
 
 
 def wheel_increments(task: TaskConfig, robot: RobotConfig) -> tuple[float, float]:

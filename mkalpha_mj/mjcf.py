@@ -44,17 +44,11 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.arenas import Arena
+from mkalpha_mj.config import PlanarConfig, RobotConfig
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf_arena import BIT_GROUND, BIT_OBSTACLE, add_arena, add_scene_dressing
 from mkalpha_mj.placement import EpisodePlacement, place_episode
-from mkalpha_mj.planar import (
-    PLANAR_JOINTS,
-    PlanarConfig,
-    add_planar_robot,
-    set_contact_times,
-    tune_planar_servos,
-)
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import PLANAR_JOINTS, add_planar_robot, set_contact_times, tune_planar_servos
 from mkalpha_mj.scene_runtime import (
     BUMPER,
     CONTACT_SENSOR,

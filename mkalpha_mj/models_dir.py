@@ -23,9 +23,9 @@ import numpy as np
 
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import ARENA_NAMES, build_arena
+from mkalpha_mj.config import PlanarConfig
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
 from mkalpha_mj.mjcf_arena import add_arena, add_scene_dressing
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.scene_runtime import ROBOT_BODY
 

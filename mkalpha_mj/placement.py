@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mkalpha_mj.arenas import ROBOT_RADIUS_M, Arena
+from mkalpha_mj.arenas import Arena
+from mkalpha_mj.config import ROBOT_RADIUS_M
 
 __all__ = ["ClearanceMap", "EpisodePlacement", "clearance_map", "moving_positions", "place_episode"]
 

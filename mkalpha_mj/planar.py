@@ -44,69 +44,21 @@ rank correlation):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 
+from mkalpha_mj.config import PlanarConfig
 from mkalpha_mj.layout import SensorLayout
 
 __all__ = [
-    "FIDELITIES",
     "PLANAR_JOINTS",
-    "PlanarConfig",
     "add_planar_robot",
     "planar_increments",
     "set_contact_times",
     "tune_planar_servos",
 ]
 
-FIDELITIES = ("wheeled", "planar")
 PLANAR_JOINTS = ("root_x", "root_y", "root_yaw")
-
-
-@dataclass(frozen=True)
-class PlanarConfig:
-    """Settings of the planar fidelity (this project's choices, calibrated against ``wheeled``).
-
-    Attributes:
-        timestep_s: MuJoCo timestep; the decision period must be a whole number of them.
-        omega: Natural frequency (rad/s) of the critically damped x, y and yaw servos.
-        damping_ratio: Their damping ratio (1: critical).
-        timeconst_s: Time constant of a first-order filter on each servo's target
-            (0 for none), as on the wheeled model's wheel servos: the target glides.
-        step_scale: A step moves the target by this share of ``TaskConfig.step_m``
-            (calibrated: the planar step then covers what a wheeled one does).
-        turn_scale: A turn moves the yaw target by this share of the drawn angle (calibrated).
-        contact_timeconst_s: Time constant of the bumper's contacts (0: MuJoCo's
-            default, which its safety clamp raises to twice the timestep). Set, it is
-            used as given (``mjDSBL_REFSAFE``): the wheeled model's contacts act at
-            2 x 25 ms = 50 ms, which a 50 ms planar step would otherwise double.
-        lateral_damping: Damping (N s/m) of the chassis' sideways velocity in its own frame
-            (0 for none): the wheels' grip, which keeps a wheeled robot from sliding
-            sideways along a wall it pushes against.
-    """
-
-    timestep_s: float = 0.05
-    omega: float = 20.0
-    damping_ratio: float = 1.0
-    timeconst_s: float = 0.0
-    step_scale: float = 0.919
-    turn_scale: float = 0.931
-    contact_timeconst_s: float = 0.05
-    lateral_damping: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"PlanarConfig.{name} must be a finite number, got {value!r}")
-            if value < 0 or (value == 0 and name not in _MAY_BE_ZERO):
-                need = ">= 0" if name in _MAY_BE_ZERO else "positive"
-                raise ValueError(f"PlanarConfig.{name} must be {need}, got {value!r}")
-        if self.timestep_s > 0.25:
-            raise ValueError(f"PlanarConfig.timestep_s={self.timestep_s} is above 0.25 s")
-
-
-_MAY_BE_ZERO = ("timeconst_s", "contact_timeconst_s", "lateral_damping")
 
 
 def planar_increments(planar: PlanarConfig, step_m: float) -> tuple[float, float]:

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mkalpha_mj.config import PlanarConfig
 from mkalpha_mj.episode import wheel_increments
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.scene_runtime import apply_placement
 from mkalpha_mj.simulator import Scene, Simulator
 

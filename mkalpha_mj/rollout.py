@@ -21,14 +21,13 @@ from typing import Any
 
 import pandas as pd
 
-from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config import ArenaConfig, RobotConfig, TaskConfig
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult, TaskConfig
+from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
 from mkalpha_mj.evaluator import BACKENDS, Evaluator, Timing, run_chunk
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator
 from mkalpha_mj.unseen import UNSEEN_PURPOSE

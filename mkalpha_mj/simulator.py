@@ -28,24 +28,22 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import Arena, build_arena
+from mkalpha_mj.config import FIDELITIES, ArenaConfig, PlanarConfig, RobotConfig, TaskConfig, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
     EpisodeResult,
-    TaskConfig,
     cell_of,
     draw_episode,
     failed_fitness,
-    substeps,
     trajectory_of,
     wheel_increments,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import apply_placement, step_decision
 
 __all__ = ["Scene", "Simulator"]

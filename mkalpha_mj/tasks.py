@@ -53,25 +53,23 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import Arena, build_arena
+from mkalpha_mj.config import FIDELITIES, ArenaConfig, PlanarConfig, RobotConfig, TaskConfig, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
-    TaskConfig,
     cell_of,
     command_increments,
     draw_episode,
     percept_number,
-    substeps,
     trajectory_of,
     wheel_increments,
     yaw_of,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seed
 

@@ -30,9 +30,9 @@ from dm_control.rl import control
 
 from mkalpha_mj import tasks
 from mkalpha_mj.arenas import Arena
-from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, cell_of
+from mkalpha_mj.config import RobotConfig, TaskConfig
+from mkalpha_mj.episode import EpisodeMetrics, cell_of
 from mkalpha_mj.layout import SensorLayout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = ["EpisodeTrace", "trace_episode", "trace_recorded_episode"]

@@ -94,9 +94,9 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.codesign import run_codesign
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.controller_config import EvolutionConfig

@@ -17,9 +17,9 @@ import pandas as pd
 from mkalpha_mj import stats
 from mkalpha_mj.claims import CLAIMS, paired_by
 from mkalpha_mj.comparisons import Comparison, compare
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.climb_run import run_climb
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig

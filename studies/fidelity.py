@@ -46,11 +46,10 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.config import PlanarConfig, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import calibrated
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene

@@ -36,8 +36,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import comparisons, rollout
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
+from mkalpha_mj.config import ArenaConfig
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig

@@ -45,10 +45,10 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.config import PlanarConfig
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.motion_scores import score_motion
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
 from mkalpha_mj.simulator import Scene
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds

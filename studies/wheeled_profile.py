@@ -36,10 +36,10 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.arenas import Arena, build_arena, open_floor
-from mkalpha_mj.episode import TaskConfig, draw_episode, substeps, wheel_increments, yaw_of
+from mkalpha_mj.config import RobotConfig, TaskConfig, substeps
+from mkalpha_mj.episode import draw_episode, wheel_increments, yaw_of
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator

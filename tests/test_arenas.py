@@ -5,12 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkalpha_mj.arenas import (
-    ARENA_NAMES,
-    ROBOT_RADIUS_M,
-    ArenaConfig,
-    build_arena,
-)
+from mkalpha_mj.arenas import ARENA_NAMES, build_arena
+from mkalpha_mj.config import ROBOT_RADIUS_M, ArenaConfig
 from mkalpha_mj.placement import clearance_map, moving_positions, place_episode
 
 

@@ -114,7 +114,7 @@ def test_firmware_constants_mirror_the_simulator() -> None:
     """Invariant: the firmware's decision period, step and turn range (mkalpha_config.h)
     are the simulator's defaults (mkalpha_mj.episode.TaskConfig), so the robot runs the
     controller under the conditions it was evolved in; each action fits in a period."""
-    from mkalpha_mj.episode import TaskConfig
+    from mkalpha_mj.config import TaskConfig
 
     cfg, task = _config(), TaskConfig()
     assert cfg["MKALPHA_DECISION_PERIOD_MS"] == round(task.decision_period_s * 1000)

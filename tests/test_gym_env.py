@@ -9,7 +9,7 @@ import pytest
 from conftest import require
 
 from mkalpha_mj import gym_env
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import TaskConfig
 
 
 @pytest.fixture(autouse=True)

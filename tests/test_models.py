@@ -14,11 +14,11 @@ import pytest
 
 from mkalpha_mj import cli, mjcf, models_dir, scene_runtime
 from mkalpha_mj.arena_geometry import Wall
-from mkalpha_mj.arenas import ARENA_NAMES, Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import ARENA_NAMES, Arena, build_arena
+from mkalpha_mj.config import ArenaConfig, RobotConfig
 from mkalpha_mj.episode import percept_number
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout
 from mkalpha_mj.placement import EpisodePlacement
-from mkalpha_mj.robot_config import RobotConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYOUTS = [PAPER_GENOME, "uniform", "100000000000000", "angles:10,100,200"]

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, motion_metrics
+from mkalpha_mj.config import TaskConfig
+from mkalpha_mj.episode import EpisodeMetrics, motion_metrics
 from mkalpha_mj.simulator import Scene, Simulator
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.motion_scores import MOTION_COLUMNS, score_motion
 from mkalpha_mj.rollout import score_unseen
 from mkalpha_mj.simulator import Scene

@@ -12,9 +12,8 @@ from conftest import load_study
 
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import build_arena
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import RobotConfig, TaskConfig
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.simulator import Scene, Simulator
 
 _EXACT_BITS = int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE | mujoco.mjtDisableBit.mjDSBL_ISLAND)

@@ -12,10 +12,9 @@ import pytest
 
 from mkalpha_mj import cli
 from mkalpha_mj.arenas import build_arena
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import PlanarConfig, TaskConfig
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.planar_calibration import calibrated, chain
 from mkalpha_mj.scene_runtime import apply_placement
 from mkalpha_mj.simulator import Scene, Simulator

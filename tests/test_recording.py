@@ -21,8 +21,8 @@ from conftest import require
 from rerun.chunk import RrdReader
 
 from mkalpha_mj import cli, recording, tasks, trace
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.seeding import episode_seed
 
 LAYOUT = "101000010000010"

@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 from conftest import load_study
 
-from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config import ArenaConfig
 from studies.common.options import study_out
 from studies.common.output import save_figure, write_study_config
 

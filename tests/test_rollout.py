@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import cli, tasks
+from mkalpha_mj.config import RobotConfig, TaskConfig
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.episode import TaskConfig, failed_fitness
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.episode import failed_fitness
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator, evaluate
 from mkalpha_mj.seeding import episode_seed, episode_seeds
 

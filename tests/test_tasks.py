@@ -9,7 +9,7 @@ import pytest
 
 from mkalpha_mj import tasks
 from mkalpha_mj.arenas import open_floor
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.placement import EpisodePlacement
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import TaskConfig
 from mkalpha_mj.rollout import score_unseen
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.simulator import Scene, Simulator

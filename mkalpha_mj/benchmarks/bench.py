@@ -42,7 +42,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mkalpha_mj.planar import FIDELITIES
+from mkalpha_mj.config import FIDELITIES
 from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene, Simulator
 from mkalpha_mj.scene_runtime import step_decision
 from mkalpha_mj.seeding import episode_seeds, tagged_rng

@@ -121,8 +121,8 @@ def add_mjcf(sub: Any) -> None:
 def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj import mjcf
     from mkalpha_mj.arenas import build_arena
+    from mkalpha_mj.config import PlanarConfig
     from mkalpha_mj.layout import parse_layout
-    from mkalpha_mj.planar import PlanarConfig
 
     out = output_file(args.out)
     layout = parse_layout(args.layout)

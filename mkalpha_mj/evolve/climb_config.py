@@ -10,10 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import ArenaConfig, RobotConfig, TaskConfig
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Scene
 
 __all__ = [

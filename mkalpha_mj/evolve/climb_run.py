@@ -15,13 +15,11 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from mkalpha_mj.arenas import ArenaConfig
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import ArenaConfig, RobotConfig, TaskConfig
 from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 

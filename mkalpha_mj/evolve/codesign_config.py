@@ -11,15 +11,12 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config import ArenaConfig, PlanarConfig, RobotConfig, TaskConfig
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.codesign_ops import genome_of
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Scene
 from mkalpha_mj.safe_io import short
 

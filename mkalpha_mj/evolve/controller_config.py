@@ -31,14 +31,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from typing import Any
 
-from mkalpha_mj.arenas import ArenaConfig
+from mkalpha_mj.config import ArenaConfig, PlanarConfig, RobotConfig, TaskConfig
 from mkalpha_mj.controllers import gp, neural
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.controller_problems import Resampling
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.rollout import Scene
 from mkalpha_mj.safe_io import short
 

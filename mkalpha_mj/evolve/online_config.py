@@ -12,11 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from mkalpha_mj.arenas import ARENA_NAMES, ArenaConfig
+from mkalpha_mj.arenas import ARENA_NAMES
+from mkalpha_mj.config import ArenaConfig, RobotConfig, TaskConfig
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.robot_config import RobotConfig
 
 __all__ = [
     "OnlineConfig",

@@ -1,0 +1,326 @@
+"""The one configuration tree (issue 11): every frozen setting that defines an episode.
+
+:class:`RobotConfig` (the robot and its physics step, paper §2), :class:`TaskConfig`
+(the explore episode, §4 and §7), :class:`ArenaConfig` (the procedural arenas, §4
+and §6) and :class:`PlanarConfig` (the planar fidelity's settings), held together by
+:class:`Scene`, which every evaluation takes whole; the run configs
+(``EvolutionConfig``, ``ClimbConfig``, ``OnlineConfig``, ``CodesignConfig``) nest a
+``Scene``. Plain data validated on construction, saved whole in every run's
+``config.json`` and read back by :mod:`mkalpha_mj.config_override`; it knows
+nothing of MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+ROBOT_RADIUS_M = 0.05
+"""The robot's radius (10 cm across, §2): an arena corridor must hold it."""
+
+__all__ = [
+    "FIDELITIES",
+    "ROBOT_RADIUS_M",
+    "ArenaConfig",
+    "PlanarConfig",
+    "RobotConfig",
+    "TaskConfig",
+    "substeps",
+]
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Physical settings of the simulated MKalpha (§2), and of the physics step.
+
+    The paper gives the body (about 10 cm across, 10 cm tall), the drive (two
+    DC motors, in-place turns) and the sensors (4 digital IR, 2 to 10 cm);
+    masses, wheel sizes and motor constants are this project's assumptions.
+
+    Attributes:
+        diameter_m: Body diameter.
+        height_m: Body height.
+        mass_kg: Mass of the body (battery and board included).
+        low_mass_share: Share of ``mass_kg`` in the motors and battery pack low in
+            the body (the rest is the shell); it sets the height of the centre of mass.
+        ground_clearance_m: Gap between the floor and the body's underside.
+        wheel_radius_m: Drive wheel radius.
+        wheel_track_m: Distance between the two wheel contact points.
+        wheel_mass_kg: Mass of each wheel.
+        wheel_armature: Reflected rotor inertia of each geared motor, added to its wheel joint.
+        motor_kp: Position-servo stiffness of each motor (N m / rad).
+        motor_kv: Position-servo damping of each motor (N m s / rad). With the
+            defaults the servo is critically damped at about 30 rad/s for the
+            wheel's total inertia (armature plus its share of the robot, about
+            1.4e-4 kg m^2), which the 25 ms step resolves.
+        motor_timeconst_s: Time constant of a first-order filter on each servo's
+            target (0 for none): the target glides to the commanded angle instead
+            of jumping there, so the motor torque stays small (peak about
+            0.013 N m) and the tyres do not slip.
+        sensor_height_m: Height of the IR sensors above the floor.
+        sensor_cutoff_m: Rangefinder cutoff: the sensor's 10 cm maximum range.
+        collision_release_m: Distance the bumper must clear before a collision ends.
+        timestep_s: MuJoCo timestep.
+        solver_warmstart: Start each step's constraint solve from the last step's
+            forces (MuJoCo's default). ``False`` sets ``mjDSBL_WARMSTART``: about
+            10% faster, positions differ by about 1e-7 m per episode, the motion
+            figures unchanged (``logs/bench_wheeled_profile.md``).
+        sleep: Let bodies at rest sleep (``mjENBL_SLEEP``): the loose objects of the
+            complex arena then cost nothing until something touches them (about
+            2x faster there); results differ where a sleeping object is touched.
+    """
+
+    diameter_m: float = 0.10
+    height_m: float = 0.10
+    mass_kg: float = 0.30
+    low_mass_share: float = 0.6
+    ground_clearance_m: float = 0.005
+    wheel_radius_m: float = 0.015
+    wheel_track_m: float = 0.06
+    wheel_mass_kg: float = 0.01
+    wheel_armature: float = 1e-4
+    motor_kp: float = 0.126
+    motor_kv: float = 0.0084
+    motor_timeconst_s: float = 0.05
+    sensor_height_m: float = 0.055
+    sensor_cutoff_m: float = 0.10
+    collision_release_m: float = 0.005
+    timestep_s: float = 0.025
+    solver_warmstart: bool = True
+    sleep: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.motor_timeconst_s) and self.motor_timeconst_s >= 0):
+            raise ValueError(f"RobotConfig.motor_timeconst_s must be >= 0, got {self.motor_timeconst_s!r}")
+        if not 0.0 <= self.low_mass_share < 1.0:
+            raise ValueError(f"RobotConfig.low_mass_share must be in [0, 1), got {self.low_mass_share!r}")
+        for name in ("solver_warmstart", "sleep"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"RobotConfig.{name} must be true or false, got {getattr(self, name)!r}")
+        for name, value in self.__dict__.items():
+            if name in ("low_mass_share", "motor_timeconst_s", "solver_warmstart", "sleep"):
+                continue
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"RobotConfig.{name} must be a positive number, got {value!r}")
+        radius = self.diameter_m / 2
+        if self.wheel_track_m / 2 + self.wheel_radius_m > radius:
+            raise ValueError(
+                f"wheels (track {self.wheel_track_m} m, radius {self.wheel_radius_m} m) "
+                f"stick out of the {self.diameter_m} m body"
+            )
+        if not self.ground_clearance_m < self.sensor_height_m < self.ground_clearance_m + self.height_m:
+            raise ValueError(f"sensor_height_m={self.sensor_height_m} is not on the body")
+        if self.timestep_s > 0.025:
+            raise ValueError(f"timestep_s={self.timestep_s} is above the stable limit of 0.025 s")
+
+    @property
+    def radius_m(self) -> float:
+        """Body radius."""
+        return self.diameter_m / 2
+
+    def to_json(self) -> dict[str, Any]:
+        """The settings as JSON-ready data; fields added after results were committed are left
+        out at their defaults, so earlier runs' ``config.json`` and scene keys still match."""
+        return {k: v for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
+
+
+_ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False}
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Settings of the explore episode; the paper's numbers where it gives them.
+
+    Attributes:
+        decisions: Decisions per episode (600, §4 and §7).
+        decision_period_s: Simulated time one decision lasts (this project's choice,
+            0.25 s: 240 decisions a minute, 8 cm/s on average when moving; the
+            wheel servos need that long to finish a 2 cm stop-and-go step
+            cleanly at the 25 ms physics step).
+        step_m: Distance of one forward or backward step (this project's choice, 2 cm).
+        turn_deg_min: Smallest in-place turn per decision (10 degrees, §7).
+        turn_deg_max: Largest in-place turn per decision (20 degrees, §7).
+        min_range_m: Nearest distance the IR sensor detects (2 cm, §2).
+        sensor_error_prob: Probability that a percept bit flips (assumed 2%).
+        faulty_trigger_prob: Probability that a bit is spuriously set (assumed 1%).
+        actuator_error_prob: Probability that the command is replaced by a random one (assumed 2%).
+        cell_m: Side of an area cell (2 cm, one step: the unit of the paper's "area 254").
+        area_weight: Fitness per area cell.
+        collision_penalty: Fitness lost per collision (assumed 10 cells).
+    """
+
+    decisions: int = 600
+    decision_period_s: float = 0.25
+    step_m: float = 0.02
+    turn_deg_min: float = 10.0
+    turn_deg_max: float = 20.0
+    min_range_m: float = 0.02
+    sensor_error_prob: float = 0.02
+    faulty_trigger_prob: float = 0.01
+    actuator_error_prob: float = 0.02
+    cell_m: float = 0.02
+    area_weight: float = 1.0
+    collision_penalty: float = 10.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.decisions, bool) or not isinstance(self.decisions, int) or self.decisions < 1:
+            raise ValueError(f"decisions must be a positive integer, got {self.decisions!r}")
+        for name in ("decision_period_s", "step_m", "cell_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive, got {value!r}")
+        if not 0 < self.turn_deg_min <= self.turn_deg_max < 180:
+            raise ValueError(
+                f"turn range {self.turn_deg_min}..{self.turn_deg_max} deg must satisfy 0 < min <= max < 180"
+            )
+        for name in ("sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
+        if self.min_range_m < 0:
+            raise ValueError(f"min_range_m must be >= 0, got {self.min_range_m}")
+        for name in ("area_weight", "collision_penalty"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+
+    def noiseless(self) -> TaskConfig:
+        """The same settings with every noise probability at zero."""
+        return TaskConfig(
+            **{
+                **self.__dict__,
+                "sensor_error_prob": 0.0,
+                "faulty_trigger_prob": 0.0,
+                "actuator_error_prob": 0.0,
+            }
+        )
+
+
+def substeps(task: TaskConfig, robot: RobotConfig, timestep_s: float | None = None) -> int:
+    """MuJoCo steps per decision; the decision period must be a whole number of timesteps.
+
+    ``timestep_s`` overrides the robot's (the planar fidelity has its own).
+    """
+    dt = robot.timestep_s if timestep_s is None else timestep_s
+    ratio = task.decision_period_s / dt
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-6:
+        raise ValueError(
+            f"decision_period_s={task.decision_period_s} is not a whole number of timesteps of {dt} s"
+        )
+    return int(n)
+
+
+@dataclass(frozen=True)
+class ArenaConfig:
+    """Settings of the procedural arenas (the defaults are this project's choices;
+    the paper gives only the outer sizes of box and complex).
+
+    Attributes:
+        maze_rows: labmaze grid height in cells (odd).
+        maze_cols: labmaze grid width in cells (odd).
+        maze_cell_m: Cell size; corridors are one cell wide.
+        maze_rooms: Most rooms in the maze (3 to 5 cells a side).
+        wall_height_m: Height of every wall.
+        wall_thickness_m: Thickness of the box and complex arena walls.
+        fixed_obstacles: Fixed obstacles in the maze's rooms.
+        moving_obstacles: Obstacles sliding across the maze's rooms.
+        obstacle_radius_m: Radius of the maze's cylindrical obstacles.
+        obstacle_height_m: Height of obstacles (above the sensors at 5.5 cm).
+        obstacle_speed_m_s: Speed of moving obstacles.
+        moving_path_m: Length of a moving obstacle's path.
+        loose_objects: Loose objects in the complex arena.
+        start_clearance_m: Extra gap between the robot and anything at the start.
+    """
+
+    maze_rows: int = 11
+    maze_cols: int = 13
+    maze_cell_m: float = 0.20
+    maze_rooms: int = 3
+    wall_height_m: float = 0.15
+    wall_thickness_m: float = 0.02
+    fixed_obstacles: int = 3
+    moving_obstacles: int = 2
+    obstacle_radius_m: float = 0.03
+    obstacle_height_m: float = 0.12
+    obstacle_speed_m_s: float = 0.05
+    moving_path_m: float = 0.30
+    loose_objects: int = 3
+    start_clearance_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("maze_rows", "maze_cols"):
+            value = getattr(self, name)
+            if value < 5 or value % 2 == 0:
+                raise ValueError(f"{name} must be an odd number >= 5, got {value}")
+        positive = (
+            "maze_cell_m",
+            "wall_height_m",
+            "wall_thickness_m",
+            "obstacle_radius_m",
+            "obstacle_height_m",
+            "moving_path_m",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive, got {value}")
+        for name in ("maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects"):
+            value = getattr(self, name)
+            if value < 0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if self.obstacle_speed_m_s < 0 or self.start_clearance_m < 0:
+            raise ValueError("obstacle_speed_m_s and start_clearance_m must be >= 0")
+        if self.maze_cell_m < 2 * ROBOT_RADIUS_M + 0.02:
+            raise ValueError(
+                f"maze_cell_m={self.maze_cell_m} leaves no room for the 10 cm robot in a corridor"
+            )
+
+
+FIDELITIES = ("wheeled", "planar")
+
+
+@dataclass(frozen=True)
+class PlanarConfig:
+    """Settings of the planar fidelity (this project's choices, calibrated against ``wheeled``).
+
+    Attributes:
+        timestep_s: MuJoCo timestep; the decision period must be a whole number of them.
+        omega: Natural frequency (rad/s) of the critically damped x, y and yaw servos.
+        damping_ratio: Their damping ratio (1: critical).
+        timeconst_s: Time constant of a first-order filter on each servo's target
+            (0 for none), as on the wheeled model's wheel servos: the target glides.
+        step_scale: A step moves the target by this share of ``TaskConfig.step_m``
+            (calibrated: the planar step then covers what a wheeled one does).
+        turn_scale: A turn moves the yaw target by this share of the drawn angle (calibrated).
+        contact_timeconst_s: Time constant of the bumper's contacts (0: MuJoCo's
+            default, which its safety clamp raises to twice the timestep). Set, it is
+            used as given (``mjDSBL_REFSAFE``): the wheeled model's contacts act at
+            2 x 25 ms = 50 ms, which a 50 ms planar step would otherwise double.
+        lateral_damping: Damping (N s/m) of the chassis' sideways velocity in its own frame
+            (0 for none): the wheels' grip, which keeps a wheeled robot from sliding
+            sideways along a wall it pushes against.
+    """
+
+    timestep_s: float = 0.05
+    omega: float = 20.0
+    damping_ratio: float = 1.0
+    timeconst_s: float = 0.0
+    step_scale: float = 0.919
+    turn_scale: float = 0.931
+    contact_timeconst_s: float = 0.05
+    lateral_damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"PlanarConfig.{name} must be a finite number, got {value!r}")
+            if value < 0 or (value == 0 and name not in _MAY_BE_ZERO):
+                need = ">= 0" if name in _MAY_BE_ZERO else "positive"
+                raise ValueError(f"PlanarConfig.{name} must be {need}, got {value!r}")
+        if self.timestep_s > 0.25:
+            raise ValueError(f"PlanarConfig.timestep_s={self.timestep_s} is above 0.25 s")
+
+
+_MAY_BE_ZERO = ("timeconst_s", "contact_timeconst_s", "lateral_damping")
