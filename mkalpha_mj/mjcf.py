@@ -25,7 +25,7 @@ Modelling choices, each one a measured fact of ``../shared/notes/mujoco.md``:
   target filter) and are critically damped at a speed the 25 ms step
   resolves: a forward step from rest covers 1.96 cm of its 2 cm, a turn from
   rest lands within 0.3 degrees of its drawn angle (measured; see README);
-* the bumper has ``gap`` = :attr:`~mkalpha_mj.robot_config.RobotConfig.collision_release_m`: MuJoCo 4
+* the bumper has ``gap`` = :attr:`~mkalpha_mj.config.RobotConfig.collision_release_m`: MuJoCo 4
   reports contacts up to that distance without forces, which gives the
   collision counter its release hysteresis (:mod:`mkalpha_mj.episode`).
 

@@ -1,6 +1,6 @@
 """How the planar fidelity's step and turn scales are found (issue 12): chains of primitives.
 
-:class:`mkalpha_mj.planar.PlanarConfig`'s ``step_scale`` and ``turn_scale`` make
+:class:`mkalpha_mj.config.PlanarConfig`'s ``step_scale`` and ``turn_scale`` make
 the planar robot's primitives as long as the wheeled robot's. Both robots start
 at rest in the middle of the open box and run a chain of equal commands (three
 forward steps; three 15-degree left turns), each through its own drive, exactly

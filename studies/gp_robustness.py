@@ -8,7 +8,7 @@ are run, with simple reference controllers of the same layout, in:
 
 * the training maze with new episodes (obstacles re-placed, new starts and noise);
 * the training maze with more moving obstacles, more fixed obstacles, faster movers
-  (:class:`mkalpha_mj.arenas.ArenaConfig` fields);
+  (:class:`mkalpha_mj.config.ArenaConfig` fields);
 * other mazes (arena seeds 1 and 2);
 * the 60 x 80 cm box and the 140 x 180 cm complex arena (§6).
 

@@ -17,7 +17,7 @@ Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
   the deepest wall penetration while pushing into the box's walls, and MuJoCo
   warnings.
 
-A variant is a :class:`~mkalpha_mj.robot_config.RobotConfig`; today's is its default.
+A variant is a :class:`~mkalpha_mj.config.RobotConfig`; today's is its default.
 Run: ``python studies/wheeled_profile.py`` (a few minutes on one core).
 """
 

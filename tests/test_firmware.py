@@ -112,7 +112,7 @@ def _avr_size(elf: Path) -> tuple[int, int]:
 
 def test_firmware_constants_mirror_the_simulator() -> None:
     """Invariant: the firmware's decision period, step and turn range (mkalpha_config.h)
-    are the simulator's defaults (mkalpha_mj.episode.TaskConfig), so the robot runs the
+    are the simulator's defaults (mkalpha_mj.config.TaskConfig), so the robot runs the
     controller under the conditions it was evolved in; each action fits in a period."""
     from mkalpha_mj.config import TaskConfig
 

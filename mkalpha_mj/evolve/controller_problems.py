@@ -4,7 +4,7 @@ Both searches score an individual the same way (§4): compile it to its
 percept table, run the 10 fitness episodes of the run (600 decisions each, in
 the training maze with moving obstacles and the noise model on) through the
 fast engine, and average the episodes' weighted fitness (area covered up,
-collisions down; :class:`mkalpha_mj.episode.TaskConfig` holds the weights).
+collisions down; :class:`mkalpha_mj.config.TaskConfig` holds the weights).
 Only the representation and the variation differ: equation trees with
 subtree crossover and point/subtree mutation (§4), or a float weight array
 with arithmetic/uniform crossover and swap/Gaussian mutation (§5). Population,
