@@ -33,10 +33,11 @@ from typing import Any
 
 import numpy as np
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.episode import EpisodeResult
 from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 
 __all__ = ["BACKENDS", "Evaluator", "Timing", "run_chunk"]
 

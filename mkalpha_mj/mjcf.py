@@ -25,7 +25,7 @@ Modelling choices, each one a measured fact of ``../shared/notes/mujoco.md``:
   target filter) and are critically damped at a speed the 25 ms step
   resolves: a forward step from rest covers 1.96 cm of its 2 cm, a turn from
   rest lands within 0.3 degrees of its drawn angle (measured; see README);
-* the bumper has ``gap`` = :attr:`~mkalpha_mj.robot_config.RobotConfig.collision_release_m`: MuJoCo 4
+* the bumper has ``gap`` = :attr:`~mkalpha_mj.config.RobotConfig.collision_release_m`: MuJoCo 4
   reports contacts up to that distance without forces, which gives the
   collision counter its release hysteresis (:mod:`mkalpha_mj.episode`).
 
@@ -44,17 +44,11 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.arenas import Arena
+from mkalpha_mj.config import PlanarConfig, RobotConfig
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.mjcf_arena import BIT_GROUND, BIT_OBSTACLE, add_arena, add_scene_dressing
 from mkalpha_mj.placement import EpisodePlacement, place_episode
-from mkalpha_mj.planar import (
-    PLANAR_JOINTS,
-    PlanarConfig,
-    add_planar_robot,
-    set_contact_times,
-    tune_planar_servos,
-)
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import PLANAR_JOINTS, add_planar_robot, set_contact_times, tune_planar_servos
 from mkalpha_mj.scene_runtime import (
     BUMPER,
     CONTACT_SENSOR,

@@ -23,9 +23,9 @@ from typing import Any
 
 import pandas as pd
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.episode import EpisodeMetrics, cell_of, motion_metrics
 from mkalpha_mj.lifecycle import die_with_parent
-from mkalpha_mj.simulator import Scene
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 
 __all__ = ["CELL_SIZES_M", "MOTION_COLUMNS", "score_motion"]

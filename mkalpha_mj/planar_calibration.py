@@ -1,6 +1,6 @@
 """How the planar fidelity's step and turn scales are found (issue 12): chains of primitives.
 
-:class:`mkalpha_mj.planar.PlanarConfig`'s ``step_scale`` and ``turn_scale`` make
+:class:`mkalpha_mj.config.PlanarConfig`'s ``step_scale`` and ``turn_scale`` make
 the planar robot's primitives as long as the wheeled robot's. Both robots start
 at rest in the middle of the open box and run a chain of equal commands (three
 forward steps; three 15-degree left turns), each through its own drive, exactly
@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mkalpha_mj.config import PlanarConfig, Scene
 from mkalpha_mj.episode import wheel_increments
-from mkalpha_mj.planar import PlanarConfig
 from mkalpha_mj.scene_runtime import apply_placement
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 
 __all__ = ["CHAIN", "TURN_DEG", "WALL_ANGLES_DEG", "WallSlide", "calibrated", "chain", "wall_slide"]
 

@@ -20,13 +20,14 @@ from typing import Any
 
 import pandas as pd
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
 from mkalpha_mj.evaluator import BACKENDS, Evaluator, Timing, run_chunk
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 from mkalpha_mj.unseen import UNSEEN_PURPOSE
 
 __all__ = [
@@ -35,7 +36,6 @@ __all__ = [
     "EpisodeResult",
     "Evaluator",
     "FitnessCache",
-    "Scene",
     "Simulator",
     "Timing",
     "evaluate",

@@ -18,131 +18,30 @@ never averaged in silently.
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field, replace
-from typing import Any
 
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, ArenaConfig, build_arena
+from mkalpha_mj.arenas import build_arena
+from mkalpha_mj.config import Scene, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
     EpisodeResult,
-    TaskConfig,
     cell_of,
     draw_episode,
     failed_fitness,
-    substeps,
     trajectory_of,
     wheel_increments,
 )
-from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import apply_placement, step_decision
 
-__all__ = ["Scene", "Simulator"]
-
-
-# ------------------------------------------------------------------------------ scene
-@dataclass(frozen=True)
-class Scene:
-    """Everything that defines an episode except the controller and the seed.
-
-    Attributes:
-        layout: Layout text form (genome, ``uniform`` or ``angles:...``).
-        arena: Arena name.
-        arena_seed: Arena seed (the maze layout).
-        task: Episode settings.
-        robot: Robot and physics settings.
-        arena_config: Arena settings.
-        fidelity: The physics model, ``wheeled`` (the reference) or ``planar``.
-        planar: The planar fidelity's settings (used when ``fidelity`` is ``planar``).
-    """
-
-    layout: str = "101000010000010"
-    arena: str = "maze"
-    arena_seed: int = 0
-    task: TaskConfig = field(default_factory=TaskConfig)
-    robot: RobotConfig = field(default_factory=RobotConfig)
-    arena_config: ArenaConfig = field(default_factory=ArenaConfig)
-    fidelity: str = "wheeled"
-    planar: PlanarConfig = field(default_factory=PlanarConfig)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
-        if self.arena not in ("maze", "box", "complex"):
-            raise ValueError(f"unknown arena {self.arena!r}; choose one of maze, box, complex")
-        if self.fidelity not in FIDELITIES:
-            raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
-        substeps(self.task, self.robot, self.timestep_s)
-
-    def with_decisions(self, decisions: int) -> Scene:
-        """This scene with episodes of ``decisions`` decisions (its ``task.decisions``)."""
-        if decisions == self.task.decisions:
-            return self
-        return replace(self, task=replace(self.task, decisions=decisions))
-
-    @property
-    def planar_config(self) -> PlanarConfig | None:
-        """The planar settings when the fidelity is ``planar``, else ``None``."""
-        return self.planar if self.fidelity == "planar" else None
-
-    @property
-    def timestep_s(self) -> float:
-        """The MuJoCo timestep of this fidelity."""
-        return self.planar.timestep_s if self.fidelity == "planar" else self.robot.timestep_s
-
-    @functools.cached_property
-    def key(self) -> str:
-        """A digest of the whole scene: the cache and the workers key on it (computed once: the
-        scene is frozen, and the evaluator asks for it per evaluation).
-
-        A wheeled scene's key is what it was before fidelities existed (committed
-        provenance records it): robot fields added since are left out at their
-        defaults; a planar scene's key adds the planar settings.
-        """
-        robot = self.robot.to_json()
-        parts: tuple[Any, ...] = (
-            self.layout,
-            self.arena,
-            self.arena_seed,
-            sorted(asdict(self.task).items()),
-            sorted(robot.items()),
-            sorted(asdict(self.arena_config).items()),
-        )
-        if self.fidelity != "wheeled":
-            parts = (*parts, self.fidelity, sorted(asdict(self.planar).items()))
-        return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
-
-    @property
-    def sensor_layout(self) -> SensorLayout:
-        """The parsed layout."""
-        return parse_layout(self.layout)
-
-    def build_arena(self) -> Arena:
-        """The arena geometry."""
-        return build_arena(self.arena, self.arena_seed, self.arena_config)
-
-    def to_json(self) -> dict[str, Any]:
-        """JSON-ready description."""
-        return {
-            "layout": self.layout,
-            "arena": self.arena,
-            "arena_seed": self.arena_seed,
-            "task": asdict(self.task),
-            "robot": self.robot.to_json(),
-            "arena_config": asdict(self.arena_config),
-            "fidelity": self.fidelity,
-            **({"planar": asdict(self.planar)} if self.fidelity == "planar" else {}),
-        }
+__all__ = ["Simulator"]
 
 
 # -------------------------------------------------------------------------- simulator
@@ -152,7 +51,7 @@ class Simulator:
     def __init__(self, scene: Scene, draw_cache: int = 64) -> None:
         self.scene = scene
         self.layout = scene.sensor_layout
-        self.arena = scene.build_arena()
+        self.arena = build_arena(scene.arena, scene.arena_seed, scene.arena_config)
         self.model, self.index = build_model(self.layout, self.arena, scene.robot, scene.planar_config)
         self.data = mujoco.MjData(self.model)
         self.n_sub = substeps(scene.task, scene.robot, scene.timestep_s)

@@ -17,7 +17,7 @@ paper's training maze), ``explore_box``, ``explore_complex``, and
 :func:`load` takes dm_control.suite.load's arguments; ``task_kwargs`` name the scene's
 settings (``layout``, ``arena_seed``, ``task_config``, ...: :func:`suite_scene`) for
 :func:`explore`, the factory the library itself calls with a whole
-:class:`~mkalpha_mj.simulator.Scene`.
+:class:`~mkalpha_mj.config.Scene`.
 
 **Observation**: ``percepts``, the noisy digital percept of each sensor (0/1,
 layout order; bounded 0..1), and ``ranges``, the rangefinder readings in metres
@@ -54,28 +54,25 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from mkalpha_mj.arenas import Arena, ArenaConfig
+from mkalpha_mj.arenas import Arena, build_arena
+from mkalpha_mj.config import FIDELITIES, ArenaConfig, PlanarConfig, RobotConfig, Scene, TaskConfig, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
-    TaskConfig,
     cell_of,
     command_increments,
     draw_episode,
     percept_number,
-    substeps,
     trajectory_of,
     wheel_increments,
     yaw_of,
 )
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.planar import FIDELITIES, PlanarConfig, planar_increments
-from mkalpha_mj.robot_config import RobotConfig
+from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seed
-from mkalpha_mj.simulator import Scene
 
 __all__ = ["DOMAIN", "SUITE", "Explore", "Physics", "explore", "load", "suite_scene"]
 
@@ -385,7 +382,7 @@ def explore(
             is the same as ``seed``, a ``RandomState`` draws each episode's seed from itself.
     """
     scene = scene if scene is not None else Scene()
-    geometry = arena if arena is not None else scene.build_arena()
+    geometry = arena if arena is not None else build_arena(scene.arena, scene.arena_seed, scene.arena_config)
     task_cfg, robot_cfg, planar = scene.task, scene.robot, scene.planar_config
     physics = make_physics(scene.sensor_layout, geometry, robot_cfg, planar)
     task = Explore(

@@ -30,11 +30,10 @@ from dm_control.rl import control
 
 from mkalpha_mj import tasks
 from mkalpha_mj.arenas import Arena
-from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, cell_of
+from mkalpha_mj.config import RobotConfig, Scene, TaskConfig
+from mkalpha_mj.episode import EpisodeMetrics, cell_of
 from mkalpha_mj.layout import SensorLayout
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.seeding import episode_seed
-from mkalpha_mj.simulator import Scene
 
 __all__ = ["EpisodeTrace", "trace_episode", "trace_recorded_episode"]
 

@@ -24,9 +24,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.episode import EpisodeMetrics
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 
 __all__ = ["UNSEEN_PURPOSE", "unseen_episodes", "unseen_seeds"]
 

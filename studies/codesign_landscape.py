@@ -94,9 +94,9 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.codesign import run_codesign
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
@@ -106,7 +106,7 @@ from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_region
 from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS, SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.rollout import Evaluator, FitnessCache, Scene
+from mkalpha_mj.rollout import Evaluator, FitnessCache
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.unseen import unseen_seeds

@@ -17,16 +17,15 @@ import pandas as pd
 from mkalpha_mj import stats
 from mkalpha_mj.claims import CLAIMS, paired_by
 from mkalpha_mj.comparisons import Comparison, compare
+from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.climb_run import run_climb
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.motion_scores import score_motion
-from mkalpha_mj.simulator import Scene
 from studies.common.output import (
     PAPER_AREA,
     say,

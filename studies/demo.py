@@ -193,7 +193,8 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
 
 def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
     """Stage 3: the best controller in arenas it never saw (``unseen_arenas.csv``)."""
-    from mkalpha_mj.rollout import Scene, evaluate_report
+    from mkalpha_mj.config import Scene
+    from mkalpha_mj.rollout import evaluate_report
 
     controller = demo.notes["gp"]["controller"]
     runs, steps = DEMO_BUDGETS[demo.budget]["runs"], DEMO_BUDGETS[demo.budget]["steps"]
@@ -221,7 +222,7 @@ def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
 def stage_record(demo: Demo) -> str:
     """Stage 4: ``episode.rrd`` in the complex arena and its headless screenshot."""
     from mkalpha_mj import recording, trace
-    from mkalpha_mj.simulator import Scene
+    from mkalpha_mj.config import Scene
 
     controller = demo.notes["gp"]["controller"]
     arena, arena_seed = RECORD_ARENA

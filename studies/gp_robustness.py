@@ -8,7 +8,7 @@ are run, with simple reference controllers of the same layout, in:
 
 * the training maze with new episodes (obstacles re-placed, new starts and noise);
 * the training maze with more moving obstacles, more fixed obstacles, faster movers
-  (:class:`mkalpha_mj.arenas.ArenaConfig` fields);
+  (:class:`mkalpha_mj.config.ArenaConfig` fields);
 * other mazes (arena seeds 1 and 2);
 * the 60 x 80 cm box and the 140 x 180 cm complex arena (§6).
 
@@ -36,8 +36,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import comparisons, rollout
-from mkalpha_mj.arenas import ArenaConfig
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
+from mkalpha_mj.config import ArenaConfig
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig

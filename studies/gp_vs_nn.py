@@ -42,9 +42,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/
 
 from mkalpha_mj import comparisons, stats
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
+from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.rollout import Scene, evaluate
+from mkalpha_mj.rollout import evaluate
 from studies.common.options import HelpFormatter, add_figure_format, study_out
 from studies.common.output import FIGURE_DPI, open_settings, provenance_md, save_figure, write_study_config
 from studies.common.runs import RunRecord, ensure_run, long_history, run_dir, spread

@@ -17,7 +17,7 @@ Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
   the deepest wall penetration while pushing into the box's walls, and MuJoCo
   warnings.
 
-A variant is a :class:`~mkalpha_mj.robot_config.RobotConfig`; today's is its default.
+A variant is a :class:`~mkalpha_mj.config.RobotConfig`; today's is its default.
 Run: ``python studies/wheeled_profile.py`` (a few minutes on one core).
 """
 
@@ -36,13 +36,13 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.arenas import Arena, build_arena, open_floor
-from mkalpha_mj.episode import TaskConfig, draw_episode, substeps, wheel_increments, yaw_of
+from mkalpha_mj.config import RobotConfig, Scene, TaskConfig, substeps
+from mkalpha_mj.episode import draw_episode, wheel_increments, yaw_of
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.robot_config import RobotConfig
 from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 
 OUT = Path("logs/bench_wheeled_profile.md")
 LAYOUT = "101000010000010"

@@ -21,9 +21,9 @@ from pathlib import Path
 import pytest
 
 from mkalpha_mj import cli, safe_io
+from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.checkpoints import content_digest
 from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.simulator import Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", "PYTHONHASHSEED": "0"}

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkalpha_mj.episode import EpisodeMetrics, TaskConfig, motion_metrics
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.config import Scene, TaskConfig
+from mkalpha_mj.episode import EpisodeMetrics, motion_metrics
+from mkalpha_mj.simulator import Simulator
 
 
 def _episode(

@@ -12,10 +12,9 @@ from conftest import load_study
 
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import build_arena
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import RobotConfig, Scene, TaskConfig
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.robot_config import RobotConfig
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 
 _EXACT_BITS = int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE | mujoco.mjtDisableBit.mjDSBL_ISLAND)
 TABLES = [(0,) * 16, (0, 1, 2, 3, 0, 2, 1, 3, 2, 2, 1, 1, 0, 3, 3, 0)]

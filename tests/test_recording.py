@@ -21,10 +21,9 @@ from conftest import require
 from rerun.chunk import RrdReader
 
 from mkalpha_mj import cli, recording, tasks, trace
+from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.episode import TaskConfig
 from mkalpha_mj.seeding import episode_seed
-from mkalpha_mj.simulator import Scene
 
 LAYOUT = "101000010000010"
 FORWARD = [0] * 16  # always forward: it runs into the walls of the box

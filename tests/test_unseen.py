@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from mkalpha_mj.episode import TaskConfig
+from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.rollout import score_unseen
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Scene, Simulator
+from mkalpha_mj.simulator import Simulator
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 
 WANDER = (0, 1, 2, 3, 1, 2, 3, 0, 2, 3, 0, 1, 3, 0, 1, 2)

@@ -45,8 +45,9 @@ def add_evaluate(sub: Any) -> None:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.rollout import Scene, evaluate_report
+    from mkalpha_mj.rollout import evaluate_report
 
     controller = load_controller(args.controller)
     scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
@@ -111,8 +112,8 @@ def add_record(sub: Any) -> None:
 
 def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
+    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.simulator import Scene
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None

@@ -10,9 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
+from mkalpha_mj.config import PlanarConfig, Scene
 from mkalpha_mj.evolve.config_tree import check_counts, flat_scene_json, split_scene
-from mkalpha_mj.planar import PlanarConfig
-from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "CLIMB_BUDGETS",

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, ClassVar
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.evolve.codesign_ops import genome_of
@@ -18,7 +19,6 @@ from mkalpha_mj.evolve.config_tree import check_counts, check_probabilities, fla
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
-from mkalpha_mj.rollout import Scene
 from mkalpha_mj.safe_io import short
 
 __all__ = [

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.table import N_COMMANDS
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
@@ -30,7 +31,7 @@ from mkalpha_mj.evolve.codesign_ops import (
 )
 from mkalpha_mj.evolve.controller_problems import ControllerProblem
 from mkalpha_mj.evolve.steady_state import Evaluation
-from mkalpha_mj.rollout import Evaluator, Scene
+from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import short
 
 __all__ = [

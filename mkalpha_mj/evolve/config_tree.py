@@ -2,7 +2,7 @@
 range checks the run configs share (issue 11).
 
 A run config (``EvolutionConfig``, ``ClimbConfig``, ``CodesignConfig``, ``OnlineConfig``) holds
-the :class:`~mkalpha_mj.simulator.Scene` its episodes run in as one ``scene`` field. Runs committed
+the :class:`~mkalpha_mj.config.Scene` its episodes run in as one ``scene`` field. Runs committed
 before that wrote the scene's fields at the config's own top level (``"layout"``, ``"task"``,
 ...): :func:`flat_scene_json` gives that flat form back (checkpoint fingerprints and the reuse
 of committed runs are computed from it, so they do not change), and
@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.safe_io import short
-from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "SCENE_FIELDS",

@@ -31,13 +31,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from typing import Any, ClassVar
 
+from mkalpha_mj.config import Scene
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
 from mkalpha_mj.evolve.controller_problems import Resampling
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.safe_io import short
-from mkalpha_mj.simulator import Scene
 
 __all__ = [
     "BUDGETS",

@@ -61,6 +61,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mkalpha_mj import __version__
+from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
@@ -69,7 +70,6 @@ from mkalpha_mj.evolve.online_life import LifeResult, _Life, life_seed
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import split_streams
-from mkalpha_mj.simulator import Scene
 
 if TYPE_CHECKING:
     from mkalpha_mj.trace import EpisodeTrace
