@@ -140,3 +140,21 @@ def test_odd_tournaments_are_refused() -> None:
     """A tournament cannot be split into a breeding and a replaced half unless it is even."""
     with pytest.raises(ValueError, match="even"):
         OnlineConfig(tournament_size=3)
+
+
+def test_the_recorded_best_episode_runs_in_the_lifes_scene(life: tuple[OnlineResult, Path]) -> None:
+    """``online --record``'s episode of the best takes the life's task, robot and arena settings
+    (a ``--set`` override reaches it), with the best's layout and 600 decisions."""
+    from dataclasses import replace
+
+    from mkalpha_mj.evolve.online import RECORDED_DECISIONS, best_episode
+
+    res, _ = life
+    assert res.controller is not None
+    plain = best_episode(res.controller, CFG, SEED)
+    task = replace(CFG.scene.task, step_m=0.03, collision_penalty=20.0)
+    other = replace(CFG, scene=replace(CFG.scene, task=task))
+    moved = best_episode(res.controller, other, SEED)
+    assert len(plain.sim_time) == len(moved.sim_time) == RECORDED_DECISIONS + 1
+    assert moved.config.step_m == 0.03 and moved.config.collision_penalty == 20.0
+    assert plain.config.step_m == CFG.scene.task.step_m and moved.layout == res.controller.layout

@@ -84,6 +84,7 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
         assert unseen["fitness"].mean() == pytest.approx(row["unseen_fitness"], abs=1e-9)
         info = json.loads((d / "run_info.json").read_text())
         assert info["wall_s"] > 0 and info["source"].startswith("measured by studies.common.runs.ensure_run")
+        assert info["cpu_s"] > 0  # CPU time beside wall time (a shared machine inflates only the latter)
     neighbours = pd.read_csv(out / "neighbours.csv").merge(final, on=["arm", "seed"])
     assert list(neighbours["neighbours"]) == [48] * 3  # 16 percepts x 3 other commands
     assert np.allclose(neighbours["best_fitness"], neighbours["train_fitness"])

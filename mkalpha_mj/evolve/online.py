@@ -54,14 +54,13 @@ import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mkalpha_mj import __version__
-from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
@@ -189,13 +188,18 @@ def run_online(
     return result
 
 
+RECORDED_DECISIONS = 600
+"""Decisions of the recorded episode of an on-line run's best (§4's episode length)."""
+
+
 def best_episode(controller: Controller, config: OnlineConfig, seed: int) -> EpisodeTrace:
     """The recorded episode of an on-line run's final best (``mkalpha online --record``):
-    ``trace.trace_recorded_episode`` in the life's arena with root seed ``seed``, 600
-    decisions of the default task and robot."""
+    ``trace.trace_recorded_episode`` in the life's scene (its arena, task, robot and arena
+    settings, ``--set`` overrides included) with the best's layout and root seed ``seed``, 600
+    decisions (an offline episode's length, not the life's)."""
     from mkalpha_mj import trace
 
-    scene = Scene(controller.layout.spec, config.scene.arena, config.scene.arena_seed)
+    scene = replace(config.scene, layout=controller.layout.spec).with_decisions(RECORDED_DECISIONS)
     return trace.trace_recorded_episode(controller.table, scene, seed)
 
 
