@@ -400,7 +400,7 @@ def figures(frame: pd.DataFrame, marks: dict[str, str], uniform: float, out: Pat
     pax = fig.add_subplot(projection="polar")
     theta = np.radians([i * 360 / N_SLOTS for i in range(N_SLOTS)])
     pax.bar(theta, effect, width=np.radians(20), bottom=0.0, color=["C0" if e >= 0 else "C3" for e in effect])
-    pax.set_theta_zero_location("E")  # forward (+x) to the right, counter-clockwise as the robot's angles
+    pax.set_theta_zero_location("E")  # type: ignore[attr-defined]  # forward (+x) to the right, counter-clockwise as the robot's angles
     pax.set_title(
         "Marginal effect of a sensor on each slot\n"
         "(held-out fitness with minus without; the ring at 0 = no effect)",
@@ -816,7 +816,7 @@ def summary(
     ]
     agg = compare.groupby("arm")["heldout"].agg(["mean", "std", "count"]).reset_index()
     rows = [
-        [a, f"{m:.1f}", f"{s:.1f}" if math.isfinite(s) else "-", int(c)]
+        [a, f"{m:.1f}", f"{s:.1f}" if math.isfinite(s) else "-", str(int(c))]
         for a, m, s, c in agg.itertuples(index=False)
     ]
     rows.append(["ground truth (landscape best)", f"{best['best_heldout']:.1f}", "-", "-"])

@@ -402,7 +402,7 @@ def _summary(
     t = timing.groupby(["arena", "fidelity"])[["episodes", "wall_s"]].sum().reset_index()
     t["episodes_per_s"] = t["episodes"] / t["wall_s"]
     rows = [
-        [r.arena, r.fidelity, int(r.episodes), f"{r.wall_s:.0f}", f"{r.episodes_per_s:.1f}"]
+        [r.arena, r.fidelity, str(int(r.episodes)), f"{r.wall_s:.0f}", f"{r.episodes_per_s:.1f}"]
         for r in t.itertuples()
     ]
     lines += md_table(["arena", "fidelity", "episodes", "wall s", "episodes/s"], rows)

@@ -27,6 +27,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
@@ -45,7 +46,7 @@ from studies.common.output import provenance_md, write_study_config
 OUT = Path("logs/ga_sensor_layout")
 
 
-def _write_csv(path: Path, header: Sequence[str], rows: list[Sequence[object]]) -> None:
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(header)
@@ -147,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         share_rows,
     )
 
-    seed_rows: list[list[object]] = []
+    seed_rows: list[list[Any]] = []
     for s in range(args.seeds):
         for v in run_ga(SensorGAConfig.preset("quick"), s).variants:
             seed_rows.append(
@@ -206,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _summary(
     main_run: SensorGAResult,
     share_rows: list[list[object]],
-    seed_rows: list[list[object]],
+    seed_rows: list[list[Any]],
     mujoco_rows: list[list[object]],
     args: argparse.Namespace,
     seconds: float,
@@ -267,12 +268,14 @@ def _summary(
         if w.weights is None:
             continue
         parts = []
-        for r, (old, new) in w.changed.items():
+        for region, (old, new) in w.changed.items():
             same = [
-                REGION_NAMES[q] for q in range(len(w.weights)) if q != r and abs(w.weights[q] - new) < 1e-9
+                REGION_NAMES[q]
+                for q in range(len(w.weights))
+                if q != region and abs(w.weights[q] - new) < 1e-9
             ]
             parts.append(
-                f"{REGION_NAMES[r]} {old:g} -> {new:g}" + (f" (= {', '.join(same)})" if same else "")
+                f"{REGION_NAMES[region]} {old:g} -> {new:g}" + (f" (= {', '.join(same)})" if same else "")
             )
         lines.append(f"- {v.variant}: {'; '.join(parts) or 'no change'}.")
     lines += [

@@ -209,7 +209,7 @@ def eval_cpu(
             sim.draws(s)
     for table in tables:
         for s in seeds:
-            rng.shuffle(names)  # type: ignore[arg-type]
+            rng.shuffle(names)
             for name in names:
                 t0 = time.process_time()
                 sims[name].run(table, s)
@@ -266,7 +266,8 @@ def accuracy(v: Variant, commands: int = 300, rest_trials: int = 6, seed: int = 
         sign = -1.0 if c == 1 else 1.0
         return math.hypot(x1 - x0, y1 - y0), sign * turned - turn_deg
 
-    rest_steps, rest_turns = [], []
+    rest_steps: list[float] = []
+    rest_turns: list[float] = []
     for trial in range(rest_trials):
         draws = draw_episode(floor, layout.n_sensors, task, seed + trial)
         for c in (0, 1 + trial % 2):
@@ -277,7 +278,8 @@ def accuracy(v: Variant, commands: int = 300, rest_trials: int = 6, seed: int = 
     draws = draw_episode(floor, layout.n_sensors, task, seed + 100)
     apply_placement(model, data, index, floor, draws.placement)
     picks = np.random.default_rng(seed).integers(0, 4, size=commands).tolist()
-    steps_m, turn_errs = [], []
+    steps_m: list[float] = []
+    turn_errs: list[float] = []
     for t, c in enumerate(picks):
         dist, err = command(int(c), float(draws.turn_deg[t]))
         (steps_m if c in (0, 3) else turn_errs).append(dist if c in (0, 3) else err)
@@ -389,7 +391,7 @@ def measure(rounds: int, decisions: int, evals: int, seed: int) -> dict[str, obj
     ev: dict[str, list[float]] = {name: [] for name in sims}
     order = list(models)
     for _r in range(rounds):
-        rng.shuffle(order)  # type: ignore[arg-type]
+        rng.shuffle(order)
         for key in order:
             raw[key].append(raw_cpu_per_step(models[key], n_sub[key[0]], decisions, seed))
         tables = [tuple(int(c) for c in rng.integers(0, 4, size=16)) for _ in range(evals)]
