@@ -39,8 +39,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check mkalpha_mj tests studies
 	$(BIN)/mypy
 
+# one pytest worker per core (pytest-xdist), each test file on one worker so module fixtures run once
+PYTEST_WORKERS ?= auto
 test: setup lint
-	$(BIN)/python -m pytest -m "not fuzz_extra"
+	$(BIN)/python -m pytest -m "not fuzz_extra" -n $(PYTEST_WORKERS) --dist loadfile
 
 # the fuzz suite's extra cases (more of what make test already fuzzes)
 test-fuzz: setup
