@@ -4,10 +4,11 @@ Every experiment of the paper is a pile of fitness evaluations, each the mean
 of 10 episodes of 600 decisions. :func:`evaluate` runs them fast and in
 parallel with exactly the explore task's semantics. The pieces:
 
-* :mod:`mkalpha_mj.simulator`: :class:`Scene` (everything but controller and
-  seed) and :class:`Simulator`, the closed loop proven identical to the
-  dm-control task;
-* :mod:`mkalpha_mj.fitness_cache`: the exact :class:`FitnessCache`, and why the
+* :mod:`mkalpha_mj.config`: :class:`~mkalpha_mj.config.Scene` (everything but
+  controller and seed), which every call here takes whole;
+* :mod:`mkalpha_mj.simulator`: :class:`~mkalpha_mj.simulator.Simulator`, the
+  closed loop proven identical to the dm-control task;
+* :mod:`mkalpha_mj.fitness_cache`: the exact :class:`~mkalpha_mj.fitness_cache.FitnessCache`, and why the
   evaluation seeds make it exact;
 * :mod:`mkalpha_mj.evaluator`: :class:`Evaluator` and its ``serial``,
   ``process`` and ``ray`` backends, with identical results and fault handling.
@@ -23,27 +24,12 @@ import pandas as pd
 from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
-from mkalpha_mj.evaluator import BACKENDS, Evaluator, Timing, run_chunk
-from mkalpha_mj.fitness_cache import FitnessCache
+from mkalpha_mj.episode import METRIC_COLUMNS
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Simulator
 from mkalpha_mj.unseen import UNSEEN_PURPOSE
 
-__all__ = [
-    "BACKENDS",
-    "METRIC_COLUMNS",
-    "EpisodeResult",
-    "Evaluator",
-    "FitnessCache",
-    "Simulator",
-    "Timing",
-    "evaluate",
-    "evaluate_report",
-    "mean_metrics",
-    "run_chunk",
-    "score_unseen",
-]
+__all__ = ["evaluate", "evaluate_report", "mean_metrics", "score_unseen"]
 
 
 def _as_table(controller: Controller | Sequence[int], n_sensors: int) -> tuple[int, ...]:

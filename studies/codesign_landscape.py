@@ -97,6 +97,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/
 from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.codesign import run_codesign
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
@@ -105,8 +106,8 @@ from mkalpha_mj.evolve.hill_climb import hill_climb
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_regions
 from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS, SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
+from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import PAPER_GENOME, parse_layout
-from mkalpha_mj.rollout import Evaluator, FitnessCache
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.unseen import unseen_seeds

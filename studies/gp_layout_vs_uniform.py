@@ -40,6 +40,7 @@ from mkalpha_mj import rollout
 from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.controller_config import BUDGETS
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seeds
@@ -116,7 +117,7 @@ def _neighbours(records: Sequence[RunRecord], backend: str, workers: int | None)
         seeds = episode_seeds(r.seed, "fitness", 0, cfg.runs)
         changes = [(p, c) for p in range(len(best)) for c in range(4) if c != best[p]]
         tables = [(*best[:p], c, *best[p + 1 :]) for p, c in changes]
-        with rollout.Evaluator(cfg.scene, backend=backend, workers=workers) as ev:
+        with Evaluator(cfg.scene, backend=backend, workers=workers) as ev:
             base = ev.fitness([best], seeds)[0][0]
             fits = [f for f, _ in ev.fitness(tables, seeds)]
         i = int(np.argmax(fits))

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from mkalpha_mj import cli
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.codesign import run_codesign
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.codesign_ops import (
@@ -30,7 +31,6 @@ from mkalpha_mj.evolve.codesign_ops import (
 )
 from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import read_history
-from mkalpha_mj.rollout import Evaluator
 
 CLI = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evolve", "codesign"]
 N_SLOTS = 15

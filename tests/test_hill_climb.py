@@ -12,9 +12,9 @@ import pytest
 from mkalpha_mj.cli import main
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import hill_climb, neighbours
-from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.seeding import episode_seeds
 
 CONFIG = ClimbConfig.preset("smoke", steps=30)
@@ -159,7 +159,7 @@ def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
     returns the same best, history, climbs and cache counts as one that ran through; a
     checkpoint made under another budget is refused."""
     from mkalpha_mj.evolve.checkpoints import CheckpointError
-    from mkalpha_mj.rollout import FitnessCache
+    from mkalpha_mj.fitness_cache import FitnessCache
 
     def climb(ev: Evaluator, **kw: object):  # type: ignore[no-untyped-def]
         return hill_climb(ev, SEEDS, [("hand", HAND)], 150, 6, batch_size=4, checkpoint_every=20, **kw)  # type: ignore[arg-type]

@@ -15,7 +15,7 @@ from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.online import OnlineResult, run_online
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import MINUTE_COLUMNS, fixed_life, life_seed
-from mkalpha_mj.rollout import Simulator
+from mkalpha_mj.simulator import Simulator
 
 CFG = OnlineConfig(minutes=1)
 SEED = 0

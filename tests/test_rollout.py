@@ -16,8 +16,11 @@ from mkalpha_mj import cli, tasks
 from mkalpha_mj.config import RobotConfig, Scene, TaskConfig
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.episode import failed_fitness
-from mkalpha_mj.rollout import Evaluator, FitnessCache, Simulator, evaluate
+from mkalpha_mj.evaluator import Evaluator
+from mkalpha_mj.fitness_cache import FitnessCache
+from mkalpha_mj.rollout import evaluate
 from mkalpha_mj.seeding import episode_seed, episode_seeds
+from mkalpha_mj.simulator import Simulator
 
 WANDER = (0, 1, 2, 1, 2, 1, 2, 1, 1, 1, 2, 1, 2, 1, 2, 1)
 SHORT = TaskConfig(decisions=80)

@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.controller_config import GENERATION, EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_problems import GPProblem
 from mkalpha_mj.evolve.controller_run import read_history, run_evolution
 from mkalpha_mj.evolve.steady_state import run
-from mkalpha_mj.rollout import Evaluator, FitnessCache
+from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.seeding import episode_seeds
 
 LOGS = Path(__file__).resolve().parent.parent / "logs"

@@ -23,8 +23,8 @@ from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
-from mkalpha_mj.rollout import Simulator
 from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.simulator import Simulator
 from studies.common.runs import ARMS, _same_config, ensure_run, run_dir, spread
 
 

@@ -12,7 +12,7 @@ quoted from the medians of the rounds:
   as the closed loop steps), so the second ratio is the closed loop's own
   overhead alone, while ``closed_loop_over_raw`` also counts that saving;
 * ``closed_loop_steps_per_s``, ``closed_loop_over_raw``: the fast engine's
-  episodes (:class:`mkalpha_mj.rollout.Simulator`), MuJoCo steps per second;
+  episodes (:class:`mkalpha_mj.simulator.Simulator`), MuJoCo steps per second;
 * ``dm_control_over_raw``: the same episodes through dm-control's
   ``Environment.step``;
 * ``evals_per_s_1_worker``, ``evals_per_s_all_workers``, ``workers``,
@@ -43,9 +43,11 @@ import mujoco
 import numpy as np
 
 from mkalpha_mj.config import FIDELITIES, Scene
-from mkalpha_mj.rollout import Evaluator, FitnessCache, Simulator
+from mkalpha_mj.evaluator import Evaluator
+from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.scene_runtime import step_decision
 from mkalpha_mj.seeding import episode_seeds, tagged_rng
+from mkalpha_mj.simulator import Simulator
 
 __all__ = ["run"]
 

@@ -16,11 +16,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from mkalpha_mj.config_override import apply_tree
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
 __all__ = [
@@ -133,7 +133,7 @@ def run_climb(
     from mkalpha_mj import __version__
     from mkalpha_mj.controllers.files import Controller, save_controller
     from mkalpha_mj.controllers.table import table_text
-    from mkalpha_mj.rollout import FitnessCache
+    from mkalpha_mj.fitness_cache import FitnessCache
     from mkalpha_mj.seeding import episode_seeds
 
     out = Path(out_dir)

@@ -16,6 +16,7 @@ import numpy as np
 from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.table import N_COMMANDS
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.codesign_config import CodesignConfig
 from mkalpha_mj.evolve.codesign_ops import (
     Design,
@@ -31,7 +32,6 @@ from mkalpha_mj.evolve.codesign_ops import (
 )
 from mkalpha_mj.evolve.controller_problems import ControllerProblem
 from mkalpha_mj.evolve.steady_state import Evaluation
-from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import short
 
 __all__ = [

@@ -45,8 +45,8 @@ from pathlib import Path
 from typing import Any
 
 from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
+from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.checkpoints import CheckpointError, fingerprint_digest
-from mkalpha_mj.rollout import Evaluator
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import check_seed, split_streams
 
