@@ -176,7 +176,7 @@ def summary(
         adjusted = holm([r[3].test.pvalue for r in prim])
         lines += [f"## Claims at budget `{b}`", ""]
         lines += md_table(
-            [*head[:-1], f"p (Holm, {len(prim)} claims)", head[-1]],
+            [*head[:-1], f"p (Holm, {len(prim)} claim{'' if len(prim) == 1 else 's'})", head[-1]],
             [
                 [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
                 for (key, col, _, c), p in zip(prim, adjusted, strict=True)
