@@ -14,10 +14,16 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+from mkalpha_mj.checks import (
+    check_counts,
+    check_flags,
+    check_non_negative,
+    check_positive,
+    check_probabilities,
+)
 from mkalpha_mj.layout import SensorLayout, parse_layout
 
 ROBOT_RADIUS_M = 0.05
@@ -96,18 +102,13 @@ class RobotConfig:
     sleep: bool = False
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.motor_timeconst_s) and self.motor_timeconst_s >= 0):
-            raise ValueError(f"RobotConfig.motor_timeconst_s must be >= 0, got {self.motor_timeconst_s!r}")
-        if not 0.0 <= self.low_mass_share < 1.0:
-            raise ValueError(f"RobotConfig.low_mass_share must be in [0, 1), got {self.low_mass_share!r}")
-        for name in ("solver_warmstart", "sleep"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"RobotConfig.{name} must be true or false, got {getattr(self, name)!r}")
-        for name, value in self.__dict__.items():
-            if name in ("low_mass_share", "motor_timeconst_s", "solver_warmstart", "sleep"):
-                continue
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"RobotConfig.{name} must be a positive number, got {value!r}")
+        check_non_negative(self, "motor_timeconst_s")
+        check_probabilities(self, "low_mass_share")
+        if not self.low_mass_share < 1.0:
+            raise ValueError(f"low_mass_share must be in [0, 1), got {self.low_mass_share!r}")
+        check_flags(self, "solver_warmstart", "sleep")
+        _other = ("low_mass_share", "motor_timeconst_s", "solver_warmstart", "sleep")
+        check_positive(self, *(name for name in self.__dict__ if name not in _other))
         radius = self.diameter_m / 2
         if self.wheel_track_m / 2 + self.wheel_radius_m > radius:
             raise ValueError(
@@ -169,26 +170,14 @@ class TaskConfig:
     collision_penalty: float = 10.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.decisions, bool) or not isinstance(self.decisions, int) or self.decisions < 1:
-            raise ValueError(f"decisions must be a positive integer, got {self.decisions!r}")
-        for name in ("decision_period_s", "step_m", "cell_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value!r}")
+        check_counts(self, 1, "decisions")
+        check_positive(self, "decision_period_s", "step_m", "cell_m")
         if not 0 < self.turn_deg_min <= self.turn_deg_max < 180:
             raise ValueError(
                 f"turn range {self.turn_deg_min}..{self.turn_deg_max} deg must satisfy 0 < min <= max < 180"
             )
-        for name in ("sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
-        if self.min_range_m < 0:
-            raise ValueError(f"min_range_m must be >= 0, got {self.min_range_m}")
-        for name in ("area_weight", "collision_penalty"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+        check_probabilities(self, "sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob")
+        check_non_negative(self, "min_range_m", "area_weight", "collision_penalty")
 
     def noiseless(self) -> TaskConfig:
         """The same settings with every noise probability at zero."""
@@ -255,11 +244,12 @@ class ArenaConfig:
     start_clearance_m: float = 0.01
 
     def __post_init__(self) -> None:
+        check_counts(self, 5, "maze_rows", "maze_cols")
         for name in ("maze_rows", "maze_cols"):
-            value = getattr(self, name)
-            if value < 5 or value % 2 == 0:
-                raise ValueError(f"{name} must be an odd number >= 5, got {value}")
-        positive = (
+            if getattr(self, name) % 2 == 0:
+                raise ValueError(f"{name} must be an odd number >= 5, got {getattr(self, name)}")
+        check_positive(
+            self,
             "maze_cell_m",
             "wall_height_m",
             "wall_thickness_m",
@@ -267,16 +257,8 @@ class ArenaConfig:
             "obstacle_height_m",
             "moving_path_m",
         )
-        for name in positive:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value}")
-        for name in ("maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects"):
-            value = getattr(self, name)
-            if value < 0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        if self.obstacle_speed_m_s < 0 or self.start_clearance_m < 0:
-            raise ValueError("obstacle_speed_m_s and start_clearance_m must be >= 0")
+        check_counts(self, 0, "maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects")
+        check_non_negative(self, "obstacle_speed_m_s", "start_clearance_m")
         if self.maze_cell_m < 2 * ROBOT_RADIUS_M + 0.02:
             raise ValueError(
                 f"maze_cell_m={self.maze_cell_m} leaves no room for the 10 cm robot in a corridor"
@@ -318,12 +300,8 @@ class PlanarConfig:
     lateral_damping: float = 0.0
 
     def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"PlanarConfig.{name} must be a finite number, got {value!r}")
-            if value < 0 or (value == 0 and name not in _MAY_BE_ZERO):
-                need = ">= 0" if name in _MAY_BE_ZERO else "positive"
-                raise ValueError(f"PlanarConfig.{name} must be {need}, got {value!r}")
+        check_positive(self, *(name for name in self.__dict__ if name not in _MAY_BE_ZERO))
+        check_non_negative(self, *_MAY_BE_ZERO)
         if self.timestep_s > 0.25:
             raise ValueError(f"PlanarConfig.timestep_s={self.timestep_s} is above 0.25 s")
 

@@ -145,11 +145,12 @@ def test_planar_episodes_are_deterministic_and_differ_from_wheeled() -> None:
     ("kwargs", "match"),
     [
         ({"omega": 0}, "omega must be positive"),
-        ({"omega": float("nan")}, "omega must be a finite number"),
+        ({"omega": float("nan")}, "omega must be positive, got nan"),
         ({"timestep_s": 0.5}, "above 0.25"),
         ({"step_scale": -1.0}, "step_scale must be positive"),
         ({"lateral_damping": -3.0}, "lateral_damping must be >= 0"),
-        ({"turn_scale": True}, "turn_scale must be a finite number"),
+        ({"turn_scale": True}, "turn_scale must be positive, got True"),
+        ({"contact_timeconst_s": float("inf")}, "contact_timeconst_s must be >= 0, got inf"),
     ],
 )
 def test_bad_planar_settings_are_refused(kwargs: dict, match: str) -> None:

@@ -200,7 +200,7 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> 
         ({"backend": "gpu"}, "unknown backend"),
         ({"episodes": 0}, "episodes must be an integer of at least 1, got 0"),
         ({"arena": "kitchen"}, "unknown arena"),
-        ({"steps": 0}, "decisions must be a positive integer, got 0"),
+        ({"steps": 0}, "decisions must be an integer of at least 1, got 0"),
     ],
 )
 def test_bad_evaluation_options(kwargs: dict, match: str) -> None:

@@ -10,8 +10,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
+from mkalpha_mj.checks import check_counts
 from mkalpha_mj.config import PlanarConfig, Scene
-from mkalpha_mj.evolve.config_tree import check_counts, flat_scene_json, split_scene
+from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
 
 __all__ = [
     "CLIMB_BUDGETS",

@@ -11,11 +11,12 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, ClassVar
 
+from mkalpha_mj.checks import check_counts, check_probabilities
 from mkalpha_mj.config import Scene
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.evolve.codesign_ops import genome_of
-from mkalpha_mj.evolve.config_tree import check_counts, check_probabilities, flat_scene_json, split_scene
+from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots

@@ -15,21 +15,14 @@ the field and its value.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import asdict, fields, replace
 from typing import Any
 
-import numpy as np
-
 from mkalpha_mj.config import Scene
-from mkalpha_mj.safe_io import short
 
 __all__ = [
     "SCENE_FIELDS",
-    "check_counts",
-    "check_non_negative",
-    "check_probabilities",
     "flat_scene_json",
     "split_scene",
 ]
@@ -70,38 +63,3 @@ def flat_scene_json(scene: Scene, *, fidelity: bool = True, planar: bool = True)
 
 
 # ------------------------------------------------------------------------- range checks
-def check_counts(config: Any, low: int, *names: str) -> None:
-    """Each named field of ``config`` is an integer (not a bool) of at least ``low``.
-
-    Raises:
-        ValueError: ``NAME must be an integer of at least LOW, got VALUE`` for the first that is not.
-    """
-    for name in names:
-        value = getattr(config, name)
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer of at least {low}, got {short(value)}")
-
-
-def check_probabilities(config: Any, *names: str) -> None:
-    """Each named field of ``config`` is a number in [0, 1].
-
-    Raises:
-        ValueError: ``NAME = VALUE is outside [0, 1]`` for the first that is not.
-    """
-    for name in names:
-        value = getattr(config, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-            raise ValueError(f"{name} = {short(value)} is outside [0, 1]")
-
-
-def check_non_negative(config: Any, *names: str) -> None:
-    """Each named field of ``config`` is a finite number of at least 0.
-
-    Raises:
-        ValueError: ``NAME must be a non-negative number, got VALUE`` for the first that is not.
-    """
-    for name in names:
-        value = getattr(config, name)
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not (ok and math.isfinite(value) and value >= 0):
-            raise ValueError(f"{name} must be a non-negative number, got {short(value)}")

@@ -9,9 +9,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, ClassVar
 
+from mkalpha_mj.checks import check_counts, check_non_negative
 from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp
-from mkalpha_mj.evolve.config_tree import check_counts, check_non_negative, flat_scene_json
+from mkalpha_mj.evolve.config_tree import flat_scene_json
 from mkalpha_mj.layout import PAPER_GENOME
 
 __all__ = [
