@@ -262,7 +262,7 @@ def test_bad_overrides_are_one_line(
         (["online", "--set", "arena=kitchen"], "unknown arena 'kitchen'"),
         (["evolve", "codesign", "--set", "layout=uniform"], "cannot be set: co-design evolves the layout"),
         (["evolve", "climb", "--set", "random_starts=no"], "random_starts must be true or false"),
-        (["evolve", "nn", "--set", "nn.hidden=0"], "hidden must be at least 1"),
+        (["evolve", "nn", "--set", "nn.hidden=0"], "hidden must be an integer of at least 1, got 0"),
     ],
 )
 def test_every_run_command_checks_its_overrides(

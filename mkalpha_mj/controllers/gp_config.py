@@ -9,11 +9,11 @@ and says so.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from mkalpha_mj.checks import check_counts, check_non_negative, check_probabilities
 from mkalpha_mj.controllers.gp_tree import BINARY_OPS, CONST_MAX, RELATIONAL_OPS, UNARY_OPS
 
 __all__ = ["GPConfig"]
@@ -93,7 +93,8 @@ class GPConfig:
                 ok = isinstance(value, (int, float)) and not isinstance(value, bool)
             if not ok:
                 raise ValueError(f"GPConfig.{name} must be {expected.__name__}, got {value!r}")
-        for name in (
+        check_probabilities(
+            self,
             "crossover_prob",
             "mutation_prob",
             "subtree_mutation_prob",
@@ -102,20 +103,14 @@ class GPConfig:
             "const_leaf_prob",
             "complete_fraction",
             "crossover_leaf_prob",
-        ):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ValueError(f"GPConfig.{name} must be in [0, 1], got {value}")
-        if self.population_size < 2:
-            raise ValueError(f"GPConfig.population_size must be at least 2, got {self.population_size}")
+        )
+        check_counts(self, 2, "population_size")
         if not 0.0 < self.tournament_fraction <= 1.0:
             raise ValueError(
                 f"GPConfig.tournament_fraction must be in (0, 1], got {self.tournament_fraction}"
             )
-        if not (math.isfinite(self.mutation_fitness_gain) and self.mutation_fitness_gain >= 0):
-            raise ValueError(f"GPConfig.mutation_fitness_gain must be >= 0, got {self.mutation_fitness_gain}")
-        if self.depth_reference < 1:
-            raise ValueError(f"GPConfig.depth_reference must be at least 1, got {self.depth_reference}")
+        check_non_negative(self, "mutation_fitness_gain")
+        check_counts(self, 1, "depth_reference")
         if not 0 <= self.const_min <= self.const_max <= CONST_MAX:
             raise ValueError(
                 f"GPConfig constants need 0 <= const_min <= const_max <= {CONST_MAX}, "
@@ -132,8 +127,7 @@ class GPConfig:
                 f"{2**self.init_max_depth - 1} function nodes, more than "
                 f"max_function_nodes={self.max_function_nodes}"
             )
-        if self.subtree_max_depth < 0:
-            raise ValueError(f"GPConfig.subtree_max_depth must be >= 0, got {self.subtree_max_depth}")
+        check_counts(self, 0, "subtree_max_depth")
 
     @property
     def function_set(self) -> tuple[str, ...]:

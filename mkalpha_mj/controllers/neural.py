@@ -29,12 +29,13 @@ robot.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+
+from mkalpha_mj.checks import check_counts, check_positive, check_probabilities
 
 __all__ = [
     "NNConfig",
@@ -85,24 +86,12 @@ class NNConfig:
     tournament_size: int = 5
 
     def __post_init__(self) -> None:
-        if self.hidden < 1:
-            raise ValueError(f"hidden must be at least 1, got {self.hidden}")
-        for name in (
-            "crossover_prob",
-            "arithmetic_share",
-            "mutation_prob",
-            "swap_share",
-            "per_weight",
-        ):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ValueError(f"NNConfig.{name} must be a probability, got {value!r}")
-        for name in ("init_std", "sigma"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"NNConfig.{name} must be positive, got {value!r}")
-        if self.population < 2:
-            raise ValueError(f"population must be at least 2, got {self.population}")
+        check_counts(self, 1, "hidden")
+        check_probabilities(
+            self, "crossover_prob", "arithmetic_share", "mutation_prob", "swap_share", "per_weight"
+        )
+        check_positive(self, "init_std", "sigma")
+        check_counts(self, 2, "population")
         if not 1 <= self.tournament_size <= self.population:
             raise ValueError(
                 f"tournament_size {self.tournament_size} must be in 1..population={self.population}"
