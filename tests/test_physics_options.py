@@ -68,7 +68,7 @@ def test_option_fields_reach_the_model_and_its_xml() -> None:
 def test_option_fields_refuse_non_booleans(value: object) -> None:
     """The option fields take true or false only, naming the field."""
     for name in ("solver_warmstart", "sleep"):
-        with pytest.raises(ValueError, match=f"RobotConfig.{name} must be true or false"):
+        with pytest.raises(ValueError, match=f"^{name} must be true or false, got "):
             RobotConfig(**{name: value})  # type: ignore[arg-type]
 
 
