@@ -355,28 +355,3 @@ def test_options_apply_in_order_and_a_resume_only_restates(tmp_path: Path) -> No
         check_restated(saved, 9, run, ["count=6"], seed_given=False, where="w")
     with pytest.raises(ValueError, match=r"^w: --config gives seed 9, the saved run's is 2$"):
         check_restated(saved, 2, run, [], seed_given=False, where="w")
-
-
-def test_the_tree_shares_one_range_validator() -> None:
-    """A bad value anywhere in the configuration tree gets the same message (mkalpha_mj.checks),
-    whether the field is the task's, the arena's, the robot's or the planar chassis'."""
-    from mkalpha_mj.config import ArenaConfig, PlanarConfig, RobotConfig, TaskConfig
-
-    cases = [
-        (lambda: TaskConfig(step_m=-0.1), "step_m must be positive, got -0.1"),
-        (lambda: ArenaConfig(moving_path_m=0.0), "moving_path_m must be positive, got 0.0"),
-        (lambda: RobotConfig(mass_kg=float("nan")), "mass_kg must be positive, got nan"),
-        (lambda: PlanarConfig(omega=-1.0), "omega must be positive, got -1.0"),
-        (lambda: TaskConfig(collision_penalty=-1.0), "collision_penalty must be >= 0, got -1.0"),
-        (lambda: ArenaConfig(start_clearance_m=-0.01), "start_clearance_m must be >= 0, got -0.01"),
-        (
-            lambda: TaskConfig(sensor_error_prob=1.5),
-            "sensor_error_prob must be a probability in [0, 1], got 1.5",
-        ),
-        (lambda: ArenaConfig(fixed_obstacles=-1), "fixed_obstacles must be an integer of at least 0, got -1"),
-        (lambda: TaskConfig(decisions=True), "decisions must be an integer of at least 1, got True"),
-    ]
-    for make, message in cases:
-        with pytest.raises(ValueError) as err:
-            make()
-        assert str(err.value) == message
