@@ -13,11 +13,10 @@ from typing import Any, ClassVar
 
 from mkalpha_mj.checks import check_counts, check_probabilities
 from mkalpha_mj.config import Scene
-from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.evolve.codesign_ops import genome_of
-from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
-from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION, _check_field_types
+from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
+from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
 from mkalpha_mj.safe_io import short
@@ -177,11 +176,4 @@ def parse_sensors(text: str) -> tuple[int, int]:
 
 def config_from_json(data: dict[str, Any]) -> CodesignConfig:
     """Rebuild a config saved by :meth:`CodesignConfig.to_json`."""
-    if not isinstance(data, dict) or not all(k in data for k in ("budget", "controller", "gp")):
-        raise ValueError("config.json is not a codesign config (budget, controller or gp missing)")
-    try:
-        config = apply_tree(CodesignConfig(), data, "config.json")
-        _check_field_types(config, CodesignConfig(), "config")
-        return config
-    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
-        raise ValueError(f"config.json is not a codesign config ({short(str(exc), 120)})") from None
+    return read_config_tree(CodesignConfig(), data, ("budget", "controller", "gp"), "a codesign config")

@@ -15,15 +15,20 @@ the field and its value.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict, fields, replace
-from typing import Any
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, fields, is_dataclass, replace
+from typing import Any, TypeVar
 
 from mkalpha_mj.config import Scene
+from mkalpha_mj.config_override import apply_tree
+from mkalpha_mj.safe_io import short
+
+T = TypeVar("T")
 
 __all__ = [
     "SCENE_FIELDS",
     "flat_scene_json",
+    "read_config_tree",
     "split_scene",
 ]
 
@@ -63,3 +68,44 @@ def flat_scene_json(scene: Scene, *, fidelity: bool = True, planar: bool = True)
 
 
 # ------------------------------------------------------------------------- range checks
+
+
+def read_config_tree(default: T, data: Any, required: Sequence[str], what: str) -> T:
+    """A run config rebuilt from its saved ``config.json`` tree (nested, or the flat form of runs made
+    before the scene was nested) over ``default``, every scalar of its default's type.
+
+    Raises:
+        ValueError: ``config.json is not WHAT (...)`` when a ``required`` key is missing or a value
+            does not fit, one line.
+    """
+    if not isinstance(data, dict) or not all(k in data for k in required):
+        keys = f"{', '.join(required[:-1])} or {required[-1]}" if len(required) > 1 else required[0]
+        raise ValueError(f"config.json is not {what} ({keys} missing)")
+    try:
+        config = apply_tree(default, data, "config.json")
+        _check_field_types(config, default, "config")
+        return config
+    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
+        raise ValueError(f"config.json is not {what} ({short(str(exc), 120)})") from None
+
+
+def _check_field_types(value: Any, default: Any, where: str) -> None:
+    """Every scalar field of a saved config has its default's type (an int where an int goes:
+    a config read from a file is checked as strictly as one built from options)."""
+    for f in fields(value):
+        got, want = getattr(value, f.name), getattr(default, f.name)
+        name = f"{where}.{f.name}"
+        if is_dataclass(want):
+            _check_field_types(got, want, name)
+        elif isinstance(want, bool):
+            ok = isinstance(got, bool)
+        elif isinstance(want, int):
+            ok = isinstance(got, int) and not isinstance(got, bool)
+        elif isinstance(want, float):
+            ok = isinstance(got, (int, float)) and not isinstance(got, bool) and got == got  # not NaN
+        elif isinstance(want, str):
+            ok = isinstance(got, str)
+        else:
+            continue
+        if not is_dataclass(want) and not ok:
+            raise ValueError(f"{name} = {short(got)} is not of type {type(want).__name__}")

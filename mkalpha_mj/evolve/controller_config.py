@@ -28,13 +28,12 @@ results were made with it, and its ``config.json`` is unchanged):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
 from mkalpha_mj.config import Scene
-from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
-from mkalpha_mj.evolve.config_tree import flat_scene_json, split_scene
+from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
 from mkalpha_mj.evolve.controller_problems import Resampling
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 from mkalpha_mj.safe_io import short
@@ -228,33 +227,4 @@ class EvolutionConfig:
 def config_from_json(data: dict[str, Any]) -> EvolutionConfig:
     """Rebuild a config saved by :meth:`EvolutionConfig.to_json` (or the flat form of
     :meth:`~EvolutionConfig.legacy_json`, of runs made before the scene was nested)."""
-    if not isinstance(data, dict) or not all(k in data for k in ("kind", "budget", "gp", "nn")):
-        raise ValueError("config.json is not an evolution config (kind, budget, gp or nn missing)")
-    try:
-        config = apply_tree(EvolutionConfig(), data, "config.json")
-        _check_field_types(config, EvolutionConfig(), "config")
-        return config
-    except (KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
-        raise ValueError(f"config.json is not an evolution config ({short(str(exc), 120)})") from None
-
-
-def _check_field_types(value: Any, default: Any, where: str) -> None:
-    """Every scalar field of a saved config has its default's type (an int where an int goes:
-    a config read from a file is checked as strictly as one built from options)."""
-    for f in fields(value):
-        got, want = getattr(value, f.name), getattr(default, f.name)
-        name = f"{where}.{f.name}"
-        if is_dataclass(want):
-            _check_field_types(got, want, name)
-        elif isinstance(want, bool):
-            ok = isinstance(got, bool)
-        elif isinstance(want, int):
-            ok = isinstance(got, int) and not isinstance(got, bool)
-        elif isinstance(want, float):
-            ok = isinstance(got, (int, float)) and not isinstance(got, bool) and got == got  # not NaN
-        elif isinstance(want, str):
-            ok = isinstance(got, str)
-        else:
-            continue
-        if not is_dataclass(want) and not ok:
-            raise ValueError(f"{name} = {short(got)} is not of type {type(want).__name__}")
+    return read_config_tree(EvolutionConfig(), data, ("kind", "budget", "gp", "nn"), "an evolution config")
