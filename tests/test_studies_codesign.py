@@ -22,22 +22,37 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     out = tmp_path / "land"
     argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial"]
     assert study.main(argv) == 0
-    frame = pd.read_csv(out / "layouts.csv", dtype={"genome": str, "best_table": str, "screened_table": str})
+    frame = pd.read_csv(
+        out / "layouts.csv", dtype={"genome": str, "refined_table": str, "screened_table": str}
+    )
     n = study.BUDGETS["smoke"]["layouts"]
     assert len(frame) == n and frame["genome"].str.count("1").eq(4).all()
     for variant in ("literal", "fixed_count", "sensor_cost", "redundancy"):
         assert frame[f"formula_{variant}"].notna().all()
-    assert sorted(frame["rank"]) == sorted(
-        frame["best_heldout"].rank(ascending=False, method="min").astype(int)
+    assert list(frame["rank"]) == list(
+        frame["screened_heldout"].rank(ascending=False, method="min").astype(int)
     )
-    assert frame["refined_train"].notna().sum() >= study.BUDGETS["smoke"]["top_k"]
-    assert (frame["best_table"].str.len() == 16).all()
+    refined = frame.dropna(subset=["refined_heldout"])
+    assert len(refined) >= study.BUDGETS["smoke"]["top_k"] + study.BUDGETS["smoke"]["sample"]
+    assert frame["selected"].sum() == study.BUDGETS["smoke"]["top_k"]
+    assert frame["sampled"].sum() == study.BUDGETS["smoke"]["sample"]
+    assert (refined["refined_table"].str.len() == 16).all() and (
+        frame["screened_table"].str.len() == 16
+    ).all()
+    assert refined["wheeled_heldout"].notna().sum() >= study.BUDGETS["smoke"]["wheeled_top"]
+    journal_phases = [
+        json.loads(x)["phase"] for x in (out / "work" / "journal.jsonl").read_text().splitlines()
+    ]
+    assert {"screen", "refine", "wheeled", "confirm_planar", "confirm_wheeled", "compare"} <= set(
+        journal_phases
+    )
     compare = pd.read_csv(out / "compare.csv")
     assert set(compare["arm"]) == {"sequential", "codesign"}
     for name in ("ranked", "slots_polar", "screen_vs_refined"):
         assert (out / f"{name}.png").read_bytes().startswith(b"\x89PNG")
     summary = (out / "summary.md").read_text()
     assert "Spearman" in summary and "rank" in summary and not re.search(r"\bnan\b", summary)
+    assert "confirmation" in summary and "verdict" in summary and "## Cost" in summary
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["study_budget"] == "smoke" and cfg["fidelity"] == "planar"
 

@@ -1,0 +1,259 @@
+"""The co-design study's work (issue 14): its journal, the layouts, and the evaluations it journals.
+
+:mod:`studies.codesign_landscape` runs the study; this module holds what it
+runs on: :class:`Journal` (finished work, one JSON line each, surviving a
+kill), the layout sets (every genome of N sensors on the 15 slots of §3,
+formula (1) under each sensor-GA variant) and :class:`Landscape`, which
+screens, refines and scores layouts through one evaluator whose worker pool
+is kept across layouts.
+
+Episode sets (all seeded from ``--seed`` / ``--eval-seed``, shared by every
+layout: common random numbers):
+
+* training: ``episode_seeds(seed, "fitness", 0, runs)``, the only episodes a
+  climb sees;
+* screening held-out: ``unseen_seeds(eval_seed, heldout_runs)``;
+* refinement held-out: ``unseen_seeds(eval_seed, refine_heldout_runs)`` (the
+  same seeds first, more of them), used by every score after screening: the
+  refined layouts, the wheeled re-scores, the comparison runs' bests;
+* confirmation: ``episode_seeds(eval_seed, "evaluate", 1, confirm_runs)``,
+  epoch 1, disjoint from the held-out sets: the layouts chosen as best on the
+  refinement held-out set are scored again here, so a reported loss is not
+  inflated by having picked the best on the episodes that measure it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import os
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mkalpha_mj.config import Scene, TaskConfig
+from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.controllers.table import reactive_table, table_text
+from mkalpha_mj.evaluator import Evaluator
+from mkalpha_mj.evolve.hill_climb import hill_climb
+from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_regions
+from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
+from mkalpha_mj.fitness_cache import FitnessCache
+from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.safe_io import atomic_write_text
+from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.unseen import UNSEEN_PURPOSE, unseen_seeds
+
+N_SLOTS = 15
+N_SENSORS = 4
+CLIMB_BATCH = 10
+CONFIRM_EPOCH = 1
+"""Seed epoch of the confirmation episodes (the held-out sets are epoch 0)."""
+
+
+# --------------------------------------------------------------------------- journal
+class Journal:
+    """A JSON-lines file of finished work, keyed by ``(phase, layout)``; survives SIGKILL."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.done: dict[tuple[str, str], dict[str, Any]] = {}
+        if path.is_file():
+            with path.open("rb") as fh:
+                for raw in fh:
+                    if not raw.endswith(b"\n"):
+                        break  # a line cut by a kill: redone
+                    entry = json.loads(raw)
+                    self.done[(entry["phase"], entry["layout"])] = entry
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # drop a cut last line (atomically: a kill now loses nothing), then append
+        lines = [json.dumps(e, sort_keys=True) + "\n" for e in self.done.values()]
+        atomic_write_text(path, "".join(lines))
+        self._fh = path.open("a", encoding="utf-8")
+
+    def get(self, phase: str, layout: str) -> dict[str, Any] | None:
+        return self.done.get((phase, layout))
+
+    def add(self, entry: dict[str, Any]) -> dict[str, Any]:
+        self._fh.write(json.dumps(entry, sort_keys=True) + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self.done[(entry["phase"], entry["layout"])] = entry
+        return entry
+
+    def walls(self, phase: str) -> list[float]:
+        """Wall times of the entries of ``phase`` that recorded one."""
+        return [float(e["wall_s"]) for (p, _), e in self.done.items() if p == phase and "wall_s" in e]
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+# ---------------------------------------------------------------------------- layouts
+def all_layouts(n_sensors: int = N_SENSORS) -> list[str]:
+    """Every genome of ``n_sensors`` sensors on 15 slots, in lexicographic order of their slots."""
+    out = []
+    for slots in itertools.combinations(range(N_SLOTS), n_sensors):
+        out.append("".join("1" if i in slots else "0" for i in range(N_SLOTS)))
+    return out
+
+
+def chosen_layouts(n: int, must: Sequence[str], seed: int, n_sensors: int = N_SENSORS) -> list[str]:
+    """``n`` layouts: those in ``must`` (of ``n_sensors`` sensors) and a seeded sample of the rest."""
+    every = all_layouts(n_sensors)
+    if n >= len(every):
+        return every
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(14, 0, n_sensors)))
+    keep = [g for g in dict.fromkeys(must) if g in every]
+    rest = [g for g in every if g not in keep]
+    picked = rng.choice(len(rest), size=max(0, n - len(keep)), replace=False)
+    return sorted(keep + [rest[int(i)] for i in picked])
+
+
+def formula_scores(genomes: Sequence[str]) -> pd.DataFrame:
+    """Formula (1) of each genome under every variant: its expectation under the region weights."""
+    regions = slot_regions(N_SLOTS)
+    g = np.array([[int(c) for c in x] for x in genomes], dtype=float)
+    out = {}
+    for variant in VARIANTS:
+        model = FitnessModel.from_rates(variant, DEFAULT_REGION_WEIGHTS, regions, N_SENSORS)
+        out[f"formula_{variant}"] = model.fitness(g)
+    return pd.DataFrame(out, index=list(genomes))
+
+
+def stuck_table(table: Sequence[int], sensor: int, value: int) -> tuple[int, ...]:
+    """The table of a robot whose sensor ``sensor`` reads ``value`` at every decision (noise included):
+    every percept is looked up with bit ``sensor`` forced to ``value``."""
+    mask = 1 << sensor
+    return tuple(int(table[(p & ~mask) | (mask if value else 0)]) for p in range(len(table)))
+
+
+# ------------------------------------------------------------------------- the work
+class Landscape:
+    """Screens, refines and scores layouts through one evaluator (pool kept across layouts)."""
+
+    def __init__(self, args: argparse.Namespace, size: dict[str, Any], journal: Journal) -> None:
+        self.args = args
+        self.size = size
+        self.journal = journal
+        self.train = episode_seeds(args.seed, "fitness", 0, size["runs"])
+        self.heldout = unseen_seeds(args.eval_seed, size["heldout_runs"])
+        self.refine_heldout = unseen_seeds(args.eval_seed, size["refine_heldout_runs"])
+        self.confirm_seeds = episode_seeds(
+            args.eval_seed, UNSEEN_PURPOSE, CONFIRM_EPOCH, size["confirm_runs"]
+        )
+        self.task = TaskConfig(decisions=size["steps"])
+        self.ev = Evaluator(self.scene("uniform"), backend=args.backend, workers=args.workers)
+
+    def scene(self, layout: str, fidelity: str = "planar") -> Scene:
+        return Scene(layout, "maze", 0, self.task, fidelity=fidelity)
+
+    def close(self) -> None:
+        self.ev.close()
+
+    def _use(self, layout: str, fidelity: str = "planar") -> None:
+        self.ev.use_scene(self.scene(layout, fidelity))
+        self.ev.cache = FitnessCache()  # one layout at a time: a cache per layout keeps memory flat
+
+    def _score(self, table: Sequence[int], seeds: Sequence[int], episodes: bool = False) -> dict[str, Any]:
+        ((fit, results),) = self.ev.fitness([tuple(table)], seeds)
+        out: dict[str, Any] = {
+            "fitness": float(fit),
+            "area": float(np.mean([e.area_cells for e in results])),
+            "collisions": float(np.mean([e.collisions for e in results])),
+        }
+        if episodes:  # per episode, in seed order: paired comparisons across layouts
+            out["episode_fitness"] = [float(e.fitness) for e in results]
+        return out
+
+    def climb(
+        self, phase: str, layout: str, evals: int, extra: Sequence[tuple[str, Sequence[int]]] = ()
+    ) -> dict[str, Any]:
+        """One layout's climb of ``evals`` evaluations and its held-out score (journalled).
+
+        ``screen`` is scored on the screening held-out set, ``refine`` on the refinement one
+        (with each episode's fitness kept)."""
+        done = self.journal.get(phase, layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        self._use(layout)
+        lay = parse_layout(layout)
+        starts = [("hand_reactive", reactive_table(lay.angles_deg)), *[(a, tuple(t)) for a, t in extra]]
+        result = hill_climb(self.ev, self.train, starts, evals, self.args.seed, batch_size=CLIMB_BATCH)
+        refined = phase != "screen"
+        held = self._score(result.table, self.refine_heldout if refined else self.heldout, episodes=refined)
+        entry = {
+            "phase": phase,
+            "layout": layout,
+            "table": table_text(result.table),
+            "train": result.fitness,
+            "evaluations": result.evaluations,
+            "local_optimum": result.local_optimum,
+            "heldout": held["fitness"],
+            "area": held["area"],
+            "collisions": held["collisions"],
+            "episodes_simulated": result.episodes_simulated,
+            "wall_s": time.perf_counter() - t0,
+        }
+        if "episode_fitness" in held:
+            entry["episode_fitness"] = held["episode_fitness"]
+        return self.journal.add(entry)
+
+    def wheeled(self, layout: str, table: str) -> dict[str, Any]:
+        """A table's score on the refinement held-out set in the wheeled fidelity (journalled)."""
+        done = self.journal.get("wheeled", layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        self._use(layout, "wheeled")
+        held = self._score([int(c) for c in table], self.refine_heldout, episodes=True)
+        entry = {"phase": "wheeled", "layout": layout, "heldout": held["fitness"], "table": table}
+        entry.update(
+            area=held["area"], collisions=held["collisions"], episode_fitness=held["episode_fitness"]
+        )
+        entry["wall_s"] = time.perf_counter() - t0
+        return self.journal.add(entry)
+
+    def confirm(self, layout: str, table: str, fidelity: str) -> dict[str, Any]:
+        """A table's score on the confirmation episodes in ``fidelity`` (journalled)."""
+        phase = f"confirm_{fidelity}"
+        done = self.journal.get(phase, layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        self._use(layout, fidelity)
+        held = self._score([int(c) for c in table], self.confirm_seeds, episodes=True)
+        entry = {"phase": phase, "layout": layout, "table": table, **held, "wall_s": time.perf_counter() - t0}
+        return self.journal.add(entry)
+
+    def failures(self, layout: str, table: str) -> dict[str, Any]:
+        """Held-out fitness (refinement set) with each sensor stuck at 0 and at 1 (journalled)."""
+        done = self.journal.get("failure", layout)
+        if done is not None:
+            return done
+        self._use(layout)
+        base = tuple(int(c) for c in table)
+        scores = {}
+        for k in range(len(layout.replace("0", ""))):
+            for v in (0, 1):
+                scores[f"{k}_{v}"] = self._score(stuck_table(base, k, v), self.refine_heldout)["fitness"]
+        return self.journal.add({"phase": "failure", "layout": layout, "scores": scores})
+
+    def score_file(self, key: str, path: Path) -> dict[str, Any]:
+        """The refinement held-out score of a run's best controller (journalled under ``key``)."""
+        done = self.journal.get("compare", key)
+        if done is not None:
+            return done
+        ctl = load_controller(path)
+        self._use(ctl.layout.spec)
+        held = self._score(ctl.table, self.refine_heldout)
+        entry = {"phase": "compare", "layout": key, "design": ctl.layout.spec, **held}
+        entry["train"] = float(ctl.provenance.get("fitness", math.nan))
+        return self.journal.add(entry)
