@@ -80,6 +80,15 @@ class RobotConfig:
         sleep: Let bodies at rest sleep (``mjENBL_SLEEP``): the loose objects of the
             complex arena then cost nothing until something touches them (about
             2x faster there); results differ where a sleeping object is touched.
+        floor_friction: Sliding friction of the drive wheels on the floor (wheeled
+            fidelity; MuJoCo's coefficient, 1 as calibrated). Away from 1 the wheel
+            geoms get ``priority=1`` so that their value, not the larger of the
+            pair's, is the contact's: the robustness sweep's slippery and grippy floors
+            (issue 14).
+        motor_gain: Wheel rotation per commanded rotation (1: the motors turn the
+            wheels as commanded): a step or turn drives the wheels ``motor_gain``
+            times as far, the miscalibrated or weakening motor of the robustness
+            sweep (issue 14). Wheeled fidelity only (the planar chassis has no wheels).
     """
 
     diameter_m: float = 0.10
@@ -100,6 +109,8 @@ class RobotConfig:
     timestep_s: float = 0.025
     solver_warmstart: bool = True
     sleep: bool = False
+    floor_friction: float = 1.0
+    motor_gain: float = 1.0
 
     def __post_init__(self) -> None:
         check_non_negative(self, "motor_timeconst_s")
@@ -131,7 +142,12 @@ class RobotConfig:
         return {k: v for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
 
 
-_ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False}
+_ROBOT_ADDED_DEFAULTS: dict[str, Any] = {
+    "solver_warmstart": True,
+    "sleep": False,
+    "floor_friction": 1.0,
+    "motor_gain": 1.0,
+}
 
 
 @dataclass(frozen=True)

@@ -100,7 +100,9 @@ def _add_robot_defaults(spec: mujoco.MjSpec, cfg: RobotConfig) -> None:
     wheel.geom.conaffinity = BIT_GROUND
     wheel.geom.group = 3
     wheel.geom.condim = 3
-    wheel.geom.friction = [1.0, 0.005, 0.0001]
+    wheel.geom.friction = [cfg.floor_friction, 0.005, 0.0001]
+    if cfg.floor_friction != 1.0:  # the wheel's friction, not the larger of wheel's and floor's
+        wheel.geom.priority = 1
     wheel.joint.type = mujoco.mjtJoint.mjJNT_HINGE
     wheel.joint.axis = [0.0, 1.0, 0.0]
     wheel.joint.armature = cfg.wheel_armature

@@ -101,8 +101,16 @@ from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME
-from studies.codesign_summary import angles_text, count_md, failure_md, figures, summary
-from studies.codesign_work import N_SENSORS, N_SLOTS, Journal, Landscape, chosen_layouts, formula_scores
+from studies.codesign_summary import angles_text, count_md, failure_md, figures, robust_md, summary
+from studies.codesign_work import (
+    N_SENSORS,
+    N_SLOTS,
+    ROBUSTNESS,
+    Journal,
+    Landscape,
+    chosen_layouts,
+    formula_scores,
+)
 from studies.common.options import HelpFormatter, add_figure_format, study_out
 from studies.common.output import provenance_md, say, write_study_config
 from studies.common.runs import ARMS
@@ -124,6 +132,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "refine_heldout_runs": 3,
         "confirm_runs": 3,
         "confirm_top": 2,
+        "robust_runs": 2,
         "wheeled_top": 2,
         "compare_seeds": 1,
         "compare_evals": 50,
@@ -142,6 +151,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "refine_heldout_runs": 20,
         "confirm_runs": 20,
         "confirm_top": 3,
+        "robust_runs": 10,
         "wheeled_top": 5,
         "compare_seeds": 2,
         "compare_evals": 200,
@@ -160,6 +170,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "refine_heldout_runs": 30,
         "confirm_runs": 50,
         "confirm_top": 5,
+        "robust_runs": 20,
         "wheeled_top": 20,
         "compare_seeds": 5,
         "compare_evals": 200,
@@ -171,7 +182,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
 paper's and the GA variants' layouts, all of them at ``full``); ``*_evals``: evaluations
 per climb or run; ``runs`` x ``steps``: a training evaluation; ``heldout_runs``,
 ``refine_heldout_runs``, ``confirm_runs``: the screening, refinement and confirmation
-episode sets; ``confirm_top``: refined layouts confirmed besides the named ones;
+episode sets; ``confirm_top``: refined layouts confirmed besides the named ones; ``robust_runs``: episodes per
+point of the robustness sweep;
 ``compare_budget``: the preset the comparison runs take their episode sizes from."""
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~studies.common.options.study_out` orders budgets
@@ -191,6 +203,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         "--failures",
         action="store_true",
         help="future work: score the top layouts' tables with each sensor stuck at 0 and at 1",
+    )
+    ap.add_argument(
+        "--robustness",
+        action="store_true",
+        help="score the confirmed layouts' tables across the robustness sweep (wheeled fidelity)",
     )
     ap.add_argument(
         "--sensor-counts",
@@ -259,6 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         frame = landscape_frame(genomes, journal, top, sample)
         compare = comparison(args, size, land, ga_best["fixed_count"], work / "runs")
         failures = failure_frame(args, size, land, frame) if args.failures else None
+        confirmed = list(dict.fromkeys([*by_refined["genome"].head(size["confirm_top"]), *named]))
+        robust = robust_frame(land, confirmed, tables) if args.robustness else None
         counts = count_frame(args, size, land, frame) if args.counts != [N_SENSORS] else None
     finally:
         land.close()
@@ -287,12 +306,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         primary_metric="held-out fitness (cells - 10 x collisions), confirmation episodes for losses",
         ga_best=ga_best,
         failures=bool(args.failures),
+        robustness={k: list(v) for k, v in ROBUSTNESS.items()} if args.robustness else None,
         sensor_counts=args.counts,
     )
     text = summary(args, size, frame, compare, ga_best, uni, journal, best)
     if failures is not None:
         failures.to_csv(out / "failures.csv", index=False, float_format="%.6g")
         text += failure_md(failures)
+    if robust is not None:
+        robust.to_csv(out / "robustness.csv", index=False, float_format="%.6g")
+        text += robust_md(size, robust, best)
     if counts is not None:
         counts.to_csv(out / "counts.csv", index=False, float_format="%.6g")
         text += count_md(counts)
@@ -416,6 +439,27 @@ def failure_frame(
                     "drop": r.refined_heldout - fit,
                 }
             )
+    return pd.DataFrame(rows)
+
+
+def robust_frame(land: Landscape, layouts: Sequence[str], tables: dict[str, str]) -> pd.DataFrame:
+    """``robustness.csv``: each confirmed layout's refined table at every point of :data:`ROBUSTNESS`."""
+    rows = []
+    for g in layouts:
+        for setting, values in ROBUSTNESS.items():
+            for v in values:
+                e = land.robust(g, tables[g], setting, v)
+                rows.append(
+                    {
+                        "layout": g,
+                        "setting": setting,
+                        "value": v,
+                        "default": e["phase"] == "robust default",
+                        "fitness": e["fitness"],
+                        "area": e["area"],
+                        "collisions": e["collisions"],
+                    }
+                )
     return pd.DataFrame(rows)
 
 

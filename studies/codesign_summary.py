@@ -382,6 +382,40 @@ def cost_md(size: dict[str, Any], journal: Journal) -> list[str]:
     ]
 
 
+def robust_md(size: dict[str, Any], robust: pd.DataFrame, best: str) -> str:
+    """The summary's robustness section: per layout, its default score, each setting's worst point
+    and the mean over the whole sweep (most robust first)."""
+    settings = list(dict.fromkeys(robust["setting"]))
+    rows = []
+    for g, part in robust.groupby("layout", sort=False):
+        default = float(part.loc[part["default"], "fitness"].iloc[0])
+        cells = []
+        for st in settings:
+            worst = part[part["setting"] == st].sort_values(["fitness", "value"]).iloc[0]
+            cells.append(f"{worst['fitness']:.1f} at {worst['value']:g}")
+        label = f"{g} (best refined)" if g == best else str(g)
+        rows.append([label, f"{default:.1f}", *cells, f"{part['fitness'].mean():.1f}"])
+    rows.sort(key=lambda r: -float(r[-1]))
+    values = "; ".join(
+        f"`{st}` {', '.join(f'{v:g}' for v in robust.loc[robust['setting'] == st, 'value'].unique())}"
+        for st in settings
+    )
+    lines = [
+        "",
+        "## Robustness sweep (domain randomisation, wheeled fidelity)",
+        "",
+        f"The confirmed layouts' refined tables, one setting changed at a time, {size['robust_runs']} "
+        f"confirmation episodes per point (`robustness.csv`). Settings and values: {values}. Decision "
+        "jitter is not swept (the decision period is fixed in the engine and the task).",
+        "",
+        *md_table(["layout", "default", *[f"worst, {st}" for st in settings], "mean over the sweep"], rows),
+        "",
+        "Sorted by the mean over every point of the sweep (most robust first).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def failure_md(failures: pd.DataFrame) -> str:
     """The summary's section on a failed sensor: worst and mean drop per layout."""
     agg = (

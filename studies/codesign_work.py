@@ -25,6 +25,7 @@ layout: common random numbers):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import itertools
 import json
 import math
@@ -55,6 +56,16 @@ N_SENSORS = 4
 CLIMB_BATCH = 10
 CONFIRM_EPOCH = 1
 """Seed epoch of the confirmation episodes (the held-out sets are epoch 0)."""
+ROBUSTNESS: dict[str, tuple[float, ...]] = {
+    "robot.sensor_cutoff_m": (0.06, 0.08, 0.10, 0.12, 0.15),
+    "task.sensor_error_prob": (0.0, 0.02, 0.05, 0.10),
+    "robot.floor_friction": (0.1, 0.3, 1.0, 2.0),
+    "robot.motor_gain": (0.8, 0.9, 1.0, 1.1, 1.2),
+}
+"""The robustness sweep (issue 14, item 4; domain randomisation one factor at a time, in the
+wheeled fidelity): sensor range (the 10 cm cutoff of §2), sensor noise (a percept bit's flip
+probability, 0.02 by default), the wheels' floor friction (1 as calibrated) and the motor gain
+(wheel rotation per commanded rotation). Each list holds the default."""
 
 
 # --------------------------------------------------------------------------- journal
@@ -231,6 +242,26 @@ class Landscape:
         self._use(layout, fidelity)
         held = self._score([int(c) for c in table], self.confirm_seeds, episodes=True)
         entry = {"phase": phase, "layout": layout, "table": table, **held, "wall_s": time.perf_counter() - t0}
+        return self.journal.add(entry)
+
+    def robust(self, layout: str, table: str, setting: str, value: float) -> dict[str, Any]:
+        """A table's wheeled score with one setting of :data:`ROBUSTNESS` changed, on the first
+        ``robust_runs`` confirmation episodes (journalled under ``robust <setting>=<value>``, the
+        default point once, under ``robust default``)."""
+        group, name = setting.split(".")
+        base = self.scene(layout, "wheeled")
+        default = getattr(getattr(base, group), name) == value
+        phase = "robust default" if default else f"robust {setting}={value:g}"  # the default once
+        done = self.journal.get(phase, layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        part = dataclasses.replace(getattr(base, group), **{name: value})
+        self.ev.use_scene(dataclasses.replace(base, **{group: part}))
+        self.ev.cache = FitnessCache()
+        held = self._score([int(c) for c in table], self.confirm_seeds[: self.size["robust_runs"]])
+        entry = {"phase": phase, "layout": layout, "setting": setting, "value": value, **held}
+        entry["wall_s"] = time.perf_counter() - t0
         return self.journal.add(entry)
 
     def failures(self, layout: str, table: str) -> dict[str, Any]:

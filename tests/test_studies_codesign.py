@@ -64,7 +64,7 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
     (out / "layouts.csv").unlink()
     # the resumed invocation also runs the future-work variants (their phases are new journal work)
-    assert study.main([*argv, "--failures", "--sensor-counts", "1,2,4"]) == 0
+    assert study.main([*argv, "--failures", "--robustness", "--sensor-counts", "1,2,4"]) == 0
     after = pd.read_csv(out / "layouts.csv", dtype=str)
     kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
     walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
@@ -77,7 +77,16 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     counts = pd.read_csv(out / "counts.csv", dtype={"best_genome": str})
     assert list(counts["sensors"]) == [1, 2, 4]
     assert (counts["best_genome"].str.count("1") == counts["sensors"]).all()
+    robust = pd.read_csv(out / "robustness.csv", dtype={"layout": str})
+    assert set(robust["setting"]) == set(study.ROBUSTNESS)
+    assert (
+        robust.groupby("layout")["default"].sum() == len(study.ROBUSTNESS)
+    ).all()  # scored once, listed 4x
+    one = robust[robust["default"]].groupby("layout")["fitness"].nunique()
+    assert (one == 1).all()
+    assert robust.groupby(["layout", "setting"])["fitness"].nunique().max() > 1  # the settings matter
     summary = (out / "summary.md").read_text()
+    assert "Robustness sweep" in summary
     assert (
         "stuck at 0 or at 1" in summary and "extra sensor" in summary and not re.search(r"\bnan\b", summary)
     )
