@@ -141,13 +141,14 @@ class RobotConfig:
         out at their defaults, so earlier runs' ``config.json`` and scene keys still match."""
         return {k: v for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
 
+    def every_field_json(self) -> dict[str, Any]:
+        """Every field (the on-line runs' flat form), except those added for the robustness
+        sweep while at their defaults: committed on-line configs predate them."""
+        return {k: v for k, v in asdict(self).items() if _ROBUSTNESS_DEFAULTS.get(k, ...) != v}
 
-_ROBOT_ADDED_DEFAULTS: dict[str, Any] = {
-    "solver_warmstart": True,
-    "sleep": False,
-    "floor_friction": 1.0,
-    "motor_gain": 1.0,
-}
+
+_ROBUSTNESS_DEFAULTS: dict[str, Any] = {"floor_friction": 1.0, "motor_gain": 1.0}
+_ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False, **_ROBUSTNESS_DEFAULTS}
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,16 @@ STUDIES: tuple[Study, ...] = (
         "primitive shows where the two models part.",
         ("walls.png",),
     ),
+    Study(
+        "codesign",
+        "Sensor layout x controller: the ground truth of 1,365 layouts, and co-evolution (ours, issue 14)",
+        "(Not in the paper, which designs in two stages: the GA picks the layout by formula (1), §3, then "
+        "the GP evolves its controller, §4.) How good is that sequential choice against the best layout "
+        "for the task, how well does formula (1) rank layouts, and does evolving layout and controller "
+        "together do better at an equal budget?",
+        ("ranked.png", "slots_polar.png", "screen_vs_refined.png"),
+        "python studies/codesign_landscape.py --budget full --failures --robustness",
+    ),
 )
 
 BENCH_CLAIM = (

@@ -135,7 +135,7 @@ def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
     assert "ga_sensor_layout/default_weights/convergence.png" in links
     assert all((logs / link).is_file() for link in links)
     for study in report.STUDIES[1:]:
-        assert f"not run yet: `python studies/{study.key}.py`" in text
+        assert f"not run yet: `{study.command}`" in text
     assert "not run yet: `make bench`" in text
     assert "not run yet: `make demo`" in text
 

@@ -121,4 +121,4 @@ class OnlineConfig:
         level, every robot field, no fidelity)."""
         data = {k: v for k, v in self.to_json().items() if k != "scene"}
         flat = flat_scene_json(self.scene, fidelity=False, planar=False)
-        return {**data, **flat, "robot": asdict(self.scene.robot)}
+        return {**data, **flat, "robot": self.scene.robot.every_field_json()}
