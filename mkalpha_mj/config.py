@@ -24,7 +24,7 @@ from mkalpha_mj.checks import (
     check_positive,
     check_probabilities,
 )
-from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.layout import ROBOT_SENSORS, SIMULATED_MAX_SENSORS, SensorLayout, parse_layout
 
 ROBOT_RADIUS_M = 0.05
 """The robot's radius (10 cm across, §2): an arena corridor must hold it."""
@@ -331,7 +331,9 @@ class Scene:
     """Everything that defines an episode except the controller and the seed.
 
     Attributes:
-        layout: Layout text form (genome, ``uniform`` or ``angles:...``).
+        layout: Layout text form (genome, ``uniform`` or ``angles:...``), of at most
+            :data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS` sensors; the run configs hold
+            theirs to the robot's 4 (:meth:`check_robot_sensors`).
         arena: Arena name.
         arena_seed: Arena seed (the maze layout).
         task: Episode settings.
@@ -351,7 +353,7 @@ class Scene:
     planar: PlanarConfig = field(default_factory=PlanarConfig)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "layout", parse_layout(self.layout).spec)
+        object.__setattr__(self, "layout", parse_layout(self.layout, SIMULATED_MAX_SENSORS).spec)
         if self.arena not in ("maze", "box", "complex"):
             raise ValueError(f"unknown arena {self.arena!r}; choose one of maze, box, complex")
         if self.fidelity not in FIDELITIES:
@@ -396,10 +398,24 @@ class Scene:
             parts = (*parts, self.fidelity, sorted(asdict(self.planar).items()))
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
+    def check_robot_sensors(self, owner: str) -> None:
+        """Refuse a layout of more sensors than the robot carries, for ``owner`` (a run config:
+        its controllers, files and firmware read a 4-bit percept).
+
+        Raises:
+            ValueError: Naming the layout and its sensor count.
+        """
+        n = self.sensor_layout.n_sensors
+        if n > ROBOT_SENSORS:
+            raise ValueError(
+                f"{owner}: layout {self.layout!r} has {n} sensors; the robot carries at most "
+                f"{ROBOT_SENSORS} (only the co-design study's screening simulates more)"
+            )
+
     @functools.cached_property
     def sensor_layout(self) -> SensorLayout:
         """The parsed layout (parsed once: the scene is frozen)."""
-        return parse_layout(self.layout)
+        return parse_layout(self.layout, SIMULATED_MAX_SENSORS)
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready description."""

@@ -28,6 +28,7 @@ __all__ = [
     "ROBOT_DIAMETER_M",
     "ROBOT_SENSORS",
     "SENSOR_UNIT_M",
+    "SIMULATED_MAX_SENSORS",
     "SensorLayout",
     "n_slots",
     "parse_layout",
@@ -41,7 +42,13 @@ SENSOR_UNIT_M = 0.02
 """Width ``l`` of one sensor unit on the rim (paper §3)."""
 
 ROBOT_SENSORS = 4
-"""The robot carries four infrared sensors (paper §2)."""
+"""The robot carries four infrared sensors (paper §2): the limit of every controller, run
+configuration, controller file and firmware (the percept is a 4-bit number)."""
+
+SIMULATED_MAX_SENSORS = 6
+"""The most sensors a simulated :class:`~mkalpha_mj.config.Scene` may carry: the paper's future
+work (§8) asks what more sensors buy, so the co-design study screens table controllers of 5 and 6
+sensors. Nothing else accepts more than :data:`ROBOT_SENSORS`."""
 
 PAPER_GENOME = "101000010000010"
 """The GA's reported best layout, slots 0, 2, 7, 13 = 0, 48, 168, 312 deg (paper §3)."""

@@ -43,14 +43,18 @@ figures and the summary in :mod:`studies.codesign_summary`.
 
 Future-work variants of the paper (§8), as options:
 
+* ``--robustness``: the confirmed layouts' tables across :data:`~studies.codesign_work.ROBUSTNESS`
+  (sensor range and noise, floor friction, motor gain; wheeled fidelity): ``robustness.csv``;
 * ``--failures``: the top ``wheeled_top`` refined layouts' tables (and the
   paper's and our GA's) with each sensor stuck at 0 and at 1 at every
   decision, noise included (the table looked up with that bit forced):
   ``failures.csv`` and which layouts degrade gracefully;
-* ``--sensor-counts 1,2,3,4``: the layouts of each other count screened as the
-  4-sensor ones: ``counts.csv``, what each extra sensor buys. 5 and 6 sensors
-  need the scene's 4-sensor limit (``layout.ROBOT_SENSORS`` through ``Scene``)
-  lifted: not done;
+* ``--sensor-counts 1,2,3,4,5,6``: the layouts of each other count screened as the
+  4-sensor ones (all 15 single sensors; a seeded sample of ``count_layouts`` of
+  the 105 pairs, 455 triples, 3,003 quintuples and 5,005 sextuples):
+  ``counts.csv``, what each extra sensor buys. 5 and 6 sensors are simulated
+  only (:data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS`): the robot and every
+  run config carry 4;
 * evolved motion (step length and turn range as genes): not done, since the
   planar fidelity was calibrated at the 2 cm step and 10-20 degree turns only.
 
@@ -100,7 +104,7 @@ from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
-from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
 from studies.codesign_summary import angles_text, count_md, failure_md, figures, robust_md, summary
 from studies.codesign_work import (
     N_SENSORS,
@@ -133,6 +137,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_runs": 3,
         "confirm_top": 2,
         "robust_runs": 2,
+        "count_layouts": 8,
         "wheeled_top": 2,
         "compare_seeds": 1,
         "compare_evals": 50,
@@ -152,6 +157,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_runs": 20,
         "confirm_top": 3,
         "robust_runs": 10,
+        "count_layouts": 30,
         "wheeled_top": 5,
         "compare_seeds": 2,
         "compare_evals": 200,
@@ -171,6 +177,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_runs": 50,
         "confirm_top": 5,
         "robust_runs": 20,
+        "count_layouts": 40,
         "wheeled_top": 20,
         "compare_seeds": 5,
         "compare_evals": 200,
@@ -183,7 +190,8 @@ paper's and the GA variants' layouts, all of them at ``full``); ``*_evals``: eva
 per climb or run; ``runs`` x ``steps``: a training evaluation; ``heldout_runs``,
 ``refine_heldout_runs``, ``confirm_runs``: the screening, refinement and confirmation
 episode sets; ``confirm_top``: refined layouts confirmed besides the named ones; ``robust_runs``: episodes per
-point of the robustness sweep;
+point of the robustness sweep; ``count_layouts``: layouts screened per other sensor count (all of
+them where there are fewer);
 ``compare_budget``: the preset the comparison runs take their episode sizes from."""
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~studies.common.options.study_out` orders budgets
@@ -212,7 +220,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument(
         "--sensor-counts",
         default="4",
-        help="future work: comma-separated sensor counts within 1..4 to screen (4 is the landscape)",
+        help="future work: comma-separated sensor counts within 1..6 to screen (4 is the landscape)",
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
@@ -220,8 +228,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         args.counts = sorted({int(c) for c in args.sensor_counts.split(",")})
     except ValueError:
         raise SystemExit(f"error: --sensor-counts {args.sensor_counts!r} is not a list of integers") from None
-    if not all(1 <= c <= N_SENSORS for c in args.counts):
-        raise SystemExit(f"error: --sensor-counts must lie within 1..{N_SENSORS} (the scene's limit)")
+    if not all(1 <= c <= SIMULATED_MAX_SENSORS for c in args.counts):
+        raise SystemExit(
+            f"error: --sensor-counts must lie within 1..{SIMULATED_MAX_SENSORS} (the scene's limit)"
+        )
     size = BUDGETS[args.budget]
     try:
         args.out = study_out(OUT, "paper", RESULTS_BUDGET[args.budget], args.out, size["compare_seeds"])
@@ -475,7 +485,7 @@ def count_frame(
             screened = len(frame)
         else:
             k = math.comb(N_SLOTS, n)
-            genomes = chosen_layouts(min(size["layouts"], k), [], args.seed, n)
+            genomes = chosen_layouts(min(size["count_layouts"], k), [], args.seed, n)
             entries = [land.climb("screen", g, size["screen_evals"]) for g in genomes]
             held = pd.Series([e["heldout"] for e in entries])
             best = genomes[int(held.idxmax())]

@@ -21,7 +21,7 @@ import pandas as pd
 from mkalpha_mj.comparisons import Comparison, compare
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS
 from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
-from mkalpha_mj.layout import PAPER_GENOME, parse_layout
+from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS, parse_layout
 from studies.codesign_work import N_SENSORS, N_SLOTS, Journal
 from studies.common.output import md_table, save_figure
 
@@ -44,7 +44,7 @@ def _rho(value: float) -> str:
 
 def angles_text(genome: str) -> str:
     """The genome's sensor angles in degrees, space-separated."""
-    return " ".join(f"{a:g}" for a in parse_layout(genome).angles_deg)
+    return " ".join(f"{a:g}" for a in parse_layout(genome, SIMULATED_MAX_SENSORS).angles_deg)
 
 
 # --------------------------------------------------------------------------- figures
@@ -455,8 +455,9 @@ def count_md(counts: pd.DataFrame) -> str:
         "",
         "## What each extra sensor buys (future work)",
         "",
-        "Screened layouts of each count (held-out fitness of the screened best table; 5 and 6 sensors "
-        "need the scene's 4-sensor limit lifted, not done).",
+        "Screened layouts of each count (held-out fitness of the screened best table, the same screening "
+        "budget for every count; 5 and 6 sensors are simulated only: the robot, its controllers and its "
+        "firmware carry 4).",
         "",
         *md_table(["sensors", "layouts", "best layout", "best", "mean", "gain over one fewer listed"], rows),
         "",

@@ -46,7 +46,7 @@ from mkalpha_mj.evolve.hill_climb import hill_climb
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_regions
 from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
 from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.layout import SIMULATED_MAX_SENSORS, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import episode_seeds
 from mkalpha_mj.unseen import UNSEEN_PURPOSE, unseen_seeds
@@ -195,7 +195,7 @@ class Landscape:
             return done
         t0 = time.perf_counter()
         self._use(layout)
-        lay = parse_layout(layout)
+        lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
         starts = [("hand_reactive", reactive_table(lay.angles_deg)), *[(a, tuple(t)) for a, t in extra]]
         result = hill_climb(self.ev, self.train, starts, evals, self.args.seed, batch_size=CLIMB_BATCH)
         refined = phase != "screen"

@@ -64,7 +64,7 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
     (out / "layouts.csv").unlink()
     # the resumed invocation also runs the future-work variants (their phases are new journal work)
-    assert study.main([*argv, "--failures", "--robustness", "--sensor-counts", "1,2,4"]) == 0
+    assert study.main([*argv, "--failures", "--robustness", "--sensor-counts", "1,2,4,5"]) == 0
     after = pd.read_csv(out / "layouts.csv", dtype=str)
     kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
     walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
@@ -75,7 +75,7 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     fail = pd.read_csv(out / "failures.csv", dtype={"genome": str})
     assert set(fail["stuck_at"]) == {0, 1} and (fail.groupby("genome").size() == 8).all()
     counts = pd.read_csv(out / "counts.csv", dtype={"best_genome": str})
-    assert list(counts["sensors"]) == [1, 2, 4]
+    assert list(counts["sensors"]) == [1, 2, 4, 5]
     assert (counts["best_genome"].str.count("1") == counts["sensors"]).all()
     robust = pd.read_csv(out / "robustness.csv", dtype={"layout": str})
     assert set(robust["setting"]) == set(study.ROBUSTNESS)

@@ -58,6 +58,7 @@ class ClimbConfig:
     scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
+        self.scene.check_robot_sensors("ClimbConfig")
         if self.budget not in (*CLIMB_BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(CLIMB_BUDGETS)}")
         check_counts(self, 1, "evaluations", "runs", "steps", "batch_size", "checkpoint_every")

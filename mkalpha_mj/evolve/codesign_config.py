@@ -81,6 +81,7 @@ class CodesignConfig:
     scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
+        self.scene.check_robot_sensors("CodesignConfig")
         if self.budget not in (*BUDGETS, "custom"):
             raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(BUDGETS)} or custom")
         if self.controller not in CONTROLLERS:

@@ -126,6 +126,7 @@ class EvolutionConfig:
     scene: Scene = field(default_factory=Scene)
 
     def __post_init__(self) -> None:
+        self.scene.check_robot_sensors("EvolutionConfig")
         if self.kind not in KINDS:
             raise ValueError(f"unknown controller kind {self.kind!r}; choose gp or nn")
         if self.budget not in (*BUDGETS, "custom"):

@@ -69,6 +69,7 @@ class OnlineConfig:
     scene: Scene = field(default_factory=lambda: Scene(PAPER_GENOME, "complex"))
 
     def __post_init__(self) -> None:
+        self.scene.check_robot_sensors("OnlineConfig")
         check_counts(self, 1, "minutes", "slice_decisions", "best_min_evaluations")
         check_counts(self, 0, "population", "tournament_size")  # the bounds: a tournament, below
         if self.scene.fidelity != "wheeled":
