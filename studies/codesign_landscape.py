@@ -55,8 +55,12 @@ Future-work variants of the paper (§8), as options:
   ``counts.csv``, what each extra sensor buys. 5 and 6 sensors are simulated
   only (:data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS`): the robot and every
   run config carry 4;
-* evolved motion (step length and turn range as genes): not done, since the
-  planar fidelity was calibrated at the 2 cm step and 10-20 degree turns only.
+* ``--motion``: evolved motion, step length and turn range as genes: the best
+  refined layout's, our GA's and the paper's tables climbed again at every point
+  of a grid (:data:`~studies.codesign_work.MOTION_STEPS_M` x
+  :data:`~studies.codesign_work.MOTION_TURNS_DEG`) in the wheeled fidelity (the
+  planar one was calibrated at the 2 cm step and 10-20 degree turns only):
+  ``motion.csv``; the grid is searched whole, the table by the climb at each point.
 
 Outputs under ``logs/codesign/`` (or ``--out``): ``layouts.csv`` (one row per
 layout: genome, angles, formula (1) per variant, screened and refined
@@ -105,8 +109,10 @@ from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
-from studies.codesign_summary import angles_text, count_md, failure_md, figures, robust_md, summary
+from studies.codesign_summary import angles_text, count_md, failure_md, figures, motion_md, robust_md, summary
 from studies.codesign_work import (
+    MOTION_STEPS_M,
+    MOTION_TURNS_DEG,
     N_SENSORS,
     N_SLOTS,
     ROBUSTNESS,
@@ -138,6 +144,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_top": 2,
         "robust_runs": 2,
         "count_layouts": 8,
+        "motion_evals": 6,
         "wheeled_top": 2,
         "compare_seeds": 1,
         "compare_evals": 50,
@@ -158,6 +165,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_top": 3,
         "robust_runs": 10,
         "count_layouts": 30,
+        "motion_evals": 20,
         "wheeled_top": 5,
         "compare_seeds": 2,
         "compare_evals": 200,
@@ -178,6 +186,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_top": 5,
         "robust_runs": 20,
         "count_layouts": 40,
+        "motion_evals": 40,
         "wheeled_top": 20,
         "compare_seeds": 5,
         "compare_evals": 200,
@@ -191,7 +200,8 @@ per climb or run; ``runs`` x ``steps``: a training evaluation; ``heldout_runs``,
 ``refine_heldout_runs``, ``confirm_runs``: the screening, refinement and confirmation
 episode sets; ``confirm_top``: refined layouts confirmed besides the named ones; ``robust_runs``: episodes per
 point of the robustness sweep; ``count_layouts``: layouts screened per other sensor count (all of
-them where there are fewer);
+them where there are fewer); ``motion_evals``: the table climb at each point of the
+evolved-motion grid;
 ``compare_budget``: the preset the comparison runs take their episode sizes from."""
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~studies.common.options.study_out` orders budgets
@@ -211,6 +221,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         "--failures",
         action="store_true",
         help="future work: score the top layouts' tables with each sensor stuck at 0 and at 1",
+    )
+    ap.add_argument(
+        "--motion",
+        action="store_true",
+        help="future work: step length and turn range as genes (a grid, the table climbed at each point)",
     )
     ap.add_argument(
         "--robustness",
@@ -288,6 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         failures = failure_frame(args, size, land, frame) if args.failures else None
         confirmed = list(dict.fromkeys([*by_refined["genome"].head(size["confirm_top"]), *named]))
         robust = robust_frame(land, confirmed, tables) if args.robustness else None
+        moved = [best, *[g for g in (ga_best["fixed_count"], PAPER_GENOME) if g in tables]]
+        motion = motion_frame(land, list(dict.fromkeys(moved)), tables) if args.motion else None
         counts = count_frame(args, size, land, frame) if args.counts != [N_SENSORS] else None
     finally:
         land.close()
@@ -317,12 +334,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         ga_best=ga_best,
         failures=bool(args.failures),
         robustness={k: list(v) for k, v in ROBUSTNESS.items()} if args.robustness else None,
+        motion={"step_m": list(MOTION_STEPS_M), "turn_deg": [list(t) for t in MOTION_TURNS_DEG]}
+        if args.motion
+        else None,
         sensor_counts=args.counts,
     )
     text = summary(args, size, frame, compare, ga_best, uni, journal, best)
     if failures is not None:
         failures.to_csv(out / "failures.csv", index=False, float_format="%.6g")
         text += failure_md(failures)
+    if motion is not None:
+        motion.to_csv(out / "motion.csv", index=False, float_format="%.6g")
+        text += motion_md(size, motion, best)
     if robust is not None:
         robust.to_csv(out / "robustness.csv", index=False, float_format="%.6g")
         text += robust_md(size, robust, best)
@@ -465,6 +488,29 @@ def robust_frame(land: Landscape, layouts: Sequence[str], tables: dict[str, str]
                         "setting": setting,
                         "value": v,
                         "default": e["phase"] == "robust default",
+                        "fitness": e["fitness"],
+                        "area": e["area"],
+                        "collisions": e["collisions"],
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def motion_frame(land: Landscape, layouts: Sequence[str], tables: dict[str, str]) -> pd.DataFrame:
+    """``motion.csv``: each layout's table climbed again at every point of the motion grid."""
+    rows = []
+    for g in layouts:
+        for step in MOTION_STEPS_M:
+            for turns in MOTION_TURNS_DEG:
+                e = land.motion(g, tables[g], step, turns)
+                rows.append(
+                    {
+                        "layout": g,
+                        "step_m": step,
+                        "turn_deg_min": turns[0],
+                        "turn_deg_max": turns[1],
+                        "table": e["table"],
+                        "train": e["train"],
                         "fitness": e["fitness"],
                         "area": e["area"],
                         "collisions": e["collisions"],

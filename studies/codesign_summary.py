@@ -394,7 +394,8 @@ def robust_md(size: dict[str, Any], robust: pd.DataFrame, best: str) -> str:
             worst = part[part["setting"] == st].sort_values(["fitness", "value"]).iloc[0]
             cells.append(f"{worst['fitness']:.1f} at {worst['value']:g}")
         label = f"{g} (best refined)" if g == best else str(g)
-        rows.append([label, f"{default:.1f}", *cells, f"{part['fitness'].mean():.1f}"])
+        points = pd.concat([part[~part["default"]], part[part["default"]].head(1)])  # the default once
+        rows.append([label, f"{default:.1f}", *cells, f"{points['fitness'].mean():.1f}"])
     rows.sort(key=lambda r: -float(r[-1]))
     values = "; ".join(
         f"`{st}` {', '.join(f'{v:g}' for v in robust.loc[robust['setting'] == st, 'value'].unique())}"
@@ -411,6 +412,40 @@ def robust_md(size: dict[str, Any], robust: pd.DataFrame, best: str) -> str:
         *md_table(["layout", "default", *[f"worst, {st}" for st in settings], "mean over the sweep"], rows),
         "",
         "Sorted by the mean over every point of the sweep (most robust first).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def motion_md(size: dict[str, Any], motion: pd.DataFrame, best: str) -> str:
+    """The summary's evolved-motion section: each layout's fitness at every (step, turn) point."""
+    pairs = zip(motion["turn_deg_min"], motion["turn_deg_max"], strict=True)
+    motion = motion.assign(turns=[f"{a:g}-{b:g}" for a, b in pairs])
+    turns = list(dict.fromkeys(motion["turns"]))
+    rows = []
+    for (g, step), part in motion.groupby(["layout", "step_m"], sort=False):
+        cells = [f"{part.loc[part['turns'] == t, 'fitness'].iloc[0]:.1f}" for t in turns]
+        rows.append([f"{g} (best refined)" if g == best else str(g), f"{step * 100:g} cm", *cells])
+    tops = []
+    for g, part in motion.groupby("layout", sort=False):
+        top = part.sort_values(["fitness", "step_m"], ascending=[False, True]).iloc[0]
+        base = part[(part["step_m"] == 0.02) & (part["turns"] == "10-20")]
+        ref = f"{base['fitness'].iloc[0]:.1f}" if len(base) else "n/a (not in the grid)"
+        tops.append(
+            f"* {g}: best {top['step_m'] * 100:g} cm, {top['turns']} deg: {top['fitness']:.1f} "
+            f"(default {ref})"
+        )
+    lines = [
+        "",
+        "## Evolved motion: step length and turn range as genes (future work)",
+        "",
+        f"Each layout's refined table climbed again ({size['motion_evals']} evaluations from it and the hand "
+        f"rule, wheeled fidelity, the training episodes) at every point of the grid, scored on "
+        f"{size['robust_runs']} confirmation episodes (`motion.csv`). Turn range in degrees across:",
+        "",
+        *md_table(["layout", "step", *[f"turns {t}" for t in turns]], rows),
+        "",
+        *tops,
         "",
     ]
     return "\n".join(lines)

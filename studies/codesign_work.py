@@ -66,6 +66,10 @@ ROBUSTNESS: dict[str, tuple[float, ...]] = {
 wheeled fidelity): sensor range (the 10 cm cutoff of §2), sensor noise (a percept bit's flip
 probability, 0.02 by default), the wheels' floor friction (1 as calibrated) and the motor gain
 (wheel rotation per commanded rotation). Each list holds the default."""
+MOTION_STEPS_M: tuple[float, ...] = (0.01, 0.02, 0.03, 0.04)
+"""Step lengths of the evolved-motion variant (issue 14, item 3; 2 cm is this project's default)."""
+MOTION_TURNS_DEG: tuple[tuple[float, float], ...] = ((5.0, 10.0), (10.0, 20.0), (20.0, 40.0))
+"""Turn-angle ranges of the evolved-motion variant (§7: 10 to 20 degrees)."""
 
 
 # --------------------------------------------------------------------------- journal
@@ -262,6 +266,41 @@ class Landscape:
         held = self._score([int(c) for c in table], self.confirm_seeds[: self.size["robust_runs"]])
         entry = {"phase": phase, "layout": layout, "setting": setting, "value": value, **held}
         entry["wall_s"] = time.perf_counter() - t0
+        return self.journal.add(entry)
+
+    def motion(self, layout: str, table: str, step_m: float, turns: tuple[float, float]) -> dict[str, Any]:
+        """The motion genes' variant at one point: the table climbed again (``motion_evals``
+        evaluations from ``table`` and the hand rule, wheeled fidelity, the training episodes) with
+        step length ``step_m`` and turns drawn in ``turns`` degrees, scored on the first
+        ``robust_runs`` confirmation episodes (journalled)."""
+        phase = f"motion step={step_m:g} turn={turns[0]:g}-{turns[1]:g}"
+        done = self.journal.get(phase, layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        task = dataclasses.replace(self.task, step_m=step_m, turn_deg_min=turns[0], turn_deg_max=turns[1])
+        self.ev.use_scene(dataclasses.replace(self.scene(layout, "wheeled"), task=task))
+        self.ev.cache = FitnessCache()
+        lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
+        starts = [
+            ("refined", tuple(int(c) for c in table)),
+            ("hand_reactive", reactive_table(lay.angles_deg)),
+        ]
+        result = hill_climb(
+            self.ev, self.train, starts, self.size["motion_evals"], self.args.seed, batch_size=CLIMB_BATCH
+        )
+        held = self._score(result.table, self.confirm_seeds[: self.size["robust_runs"]])
+        entry = {
+            "phase": phase,
+            "layout": layout,
+            "step_m": step_m,
+            "turn_deg_min": turns[0],
+            "turn_deg_max": turns[1],
+            "table": table_text(result.table),
+            "train": result.fitness,
+            **held,
+            "wall_s": time.perf_counter() - t0,
+        }
         return self.journal.add(entry)
 
     def failures(self, layout: str, table: str) -> dict[str, Any]:

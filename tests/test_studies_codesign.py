@@ -64,7 +64,7 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
     (out / "layouts.csv").unlink()
     # the resumed invocation also runs the future-work variants (their phases are new journal work)
-    assert study.main([*argv, "--failures", "--robustness", "--sensor-counts", "1,2,4,5"]) == 0
+    assert study.main([*argv, "--failures", "--robustness", "--motion", "--sensor-counts", "1,2,4,5"]) == 0
     after = pd.read_csv(out / "layouts.csv", dtype=str)
     kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
     walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
@@ -85,8 +85,10 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     one = robust[robust["default"]].groupby("layout")["fitness"].nunique()
     assert (one == 1).all()
     assert robust.groupby(["layout", "setting"])["fitness"].nunique().max() > 1  # the settings matter
+    motion = pd.read_csv(out / "motion.csv", dtype={"layout": str, "table": str})
+    assert len(motion) == motion["layout"].nunique() * len(study.MOTION_STEPS_M) * len(study.MOTION_TURNS_DEG)
     summary = (out / "summary.md").read_text()
-    assert "Robustness sweep" in summary
+    assert "Robustness sweep" in summary and "Evolved motion" in summary
     assert (
         "stuck at 0 or at 1" in summary and "extra sensor" in summary and not re.search(r"\bnan\b", summary)
     )
