@@ -51,7 +51,7 @@ Future-work variants of the paper (§8), as options:
   ``failures.csv`` and which layouts degrade gracefully;
 * ``--sensor-counts 1,2,3,4,5,6``: the layouts of each other count screened as the
   4-sensor ones (all 15 single sensors; a seeded sample of ``count_layouts`` of
-  the 105 pairs, 455 triples, 3,003 quintuples and 5,005 sextuples):
+  the 105 pairs, 455 triples, 3,003 quintuples and 5,005 sextuples; 20 each at ``full``):
   ``counts.csv``, what each extra sensor buys. 5 and 6 sensors are simulated
   only (:data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS`): the robot and every
   run config carry 4;
@@ -185,8 +185,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "confirm_runs": 50,
         "confirm_top": 5,
         "robust_runs": 20,
-        "count_layouts": 40,
-        "motion_evals": 40,
+        "count_layouts": 20,
+        "motion_evals": 20,
         "wheeled_top": 20,
         "compare_seeds": 5,
         "compare_evals": 200,

@@ -137,7 +137,7 @@ STUDIES: tuple[Study, ...] = (
         "for the task, how well does formula (1) rank layouts, and does evolving layout and controller "
         "together do better at an equal budget?",
         ("ranked.png", "slots_polar.png", "screen_vs_refined.png"),
-        "python studies/codesign_landscape.py --budget full --failures --robustness "
+        "python studies/codesign_landscape.py --budget full --failures --robustness --motion "
         "--sensor-counts 1,2,3,4,5,6",
     ),
 )
