@@ -45,7 +45,7 @@ Future-work variants of the paper (§8), as options:
 
 * ``--robustness``: the confirmed layouts' tables across :data:`~studies.codesign_work.ROBUSTNESS`
   (sensor range and noise, floor friction, motor gain; wheeled fidelity): ``robustness.csv``;
-* ``--failures``: the top ``wheeled_top`` refined layouts' tables (and the
+* ``--failures``: the top ``wheeled_top // 2`` refined layouts' tables (and the
   paper's and our GA's) with each sensor stuck at 0 and at 1 at every
   decision, noise included (the table looked up with that bit forced):
   ``failures.csv`` and which layouts degrade gracefully;
@@ -56,7 +56,7 @@ Future-work variants of the paper (§8), as options:
   only (:data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS`): the robot and every
   run config carry 4;
 * ``--motion``: evolved motion, step length and turn range as genes: the best
-  refined layout's, our GA's and the paper's tables climbed again at every point
+  refined layout's and the paper's tables climbed again at every point
   of a grid (:data:`~studies.codesign_work.MOTION_STEPS_M` x
   :data:`~studies.codesign_work.MOTION_TURNS_DEG`) in the wheeled fidelity (the
   planar one was calibrated at the 2 cm step and 10-20 degree turns only):
@@ -175,7 +175,7 @@ BUDGETS: dict[str, dict[str, Any]] = {
     "full": {
         "layouts": 1365,
         "screen_evals": 11,
-        "refine_evals": 150,
+        "refine_evals": 100,
         "top_k": 20,
         "sample": 20,
         "runs": 5,
@@ -303,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         failures = failure_frame(args, size, land, frame) if args.failures else None
         confirmed = list(dict.fromkeys([*by_refined["genome"].head(size["confirm_top"]), *named]))
         robust = robust_frame(land, confirmed, tables) if args.robustness else None
-        moved = [best, *[g for g in (ga_best["fixed_count"], PAPER_GENOME) if g in tables]]
+        moved = [best, *[g for g in (PAPER_GENOME,) if g in tables]]
         motion = motion_frame(land, list(dict.fromkeys(moved)), tables) if args.motion else None
         counts = count_frame(args, size, land, frame) if args.counts != [N_SENSORS] else None
     finally:
@@ -451,7 +451,7 @@ def failure_frame(
 ) -> pd.DataFrame:
     """``failures.csv``: the top refined layouts (and the paper's and our GA's) with one sensor stuck."""
     refined = frame.dropna(subset=["refined_heldout"])
-    chosen = refined.sort_values("refined_heldout", ascending=False).head(size["wheeled_top"])
+    chosen = refined.sort_values("refined_heldout", ascending=False).head(size["wheeled_top"] // 2)
     extra = refined[refined["genome"].isin([PAPER_GENOME, ARM_OUR_GA])]
     rows = []
     for r in pd.concat([chosen, extra]).drop_duplicates("genome").itertuples():
