@@ -138,7 +138,7 @@ def test_foreign_or_corrupt_checkpoints_are_refused_and_nothing_is_overwritten(
     ("args", "match"),
     [
         (["gp", "--budget", "smoke", "--evaluations", "10"], "smaller than the population"),
-        (["gp", "--layout", "111110000000000"], "max_sensors"),
+        (["gp", "--layout", "111110000000000"], "the robot carries at most 4"),
         (["gp", "--resume", "/nonexistent/run"], "config.json is missing"),
         (["gp", "--budget", "smoke", "--backend", "gpu"], "unknown backend"),
     ],
