@@ -422,13 +422,29 @@ def comparison(
         seq_dir = runs / "sequential" / f"seed_{seed}"
         co_dir = runs / "codesign" / f"seed_{seed}"
         if not (seq_dir / "best_controller.json").is_file():
+            t0 = time.perf_counter()
             config = EvolutionConfig.preset("gp", preset, layout=ga_layout, **common)
             resume = (seq_dir / "checkpoint" / "checkpoint.json").is_file()
             run_evolution(config, seed, seq_dir, resume=resume, backend=args.backend, workers=args.workers)
+            land.journal.add(
+                {
+                    "phase": "compare_run",
+                    "layout": f"sequential/seed_{seed}",
+                    "wall_s": time.perf_counter() - t0,
+                }
+            )
         if not (co_dir / "best_controller.json").is_file():
+            t0 = time.perf_counter()
             cconfig = CodesignConfig.preset(preset, controller="gp", **common)
             resume = (co_dir / "config.json").is_file()
             run_codesign(cconfig, seed, co_dir, resume=resume, backend=args.backend, workers=args.workers)
+            land.journal.add(
+                {
+                    "phase": "compare_run",
+                    "layout": f"codesign/seed_{seed}",
+                    "wall_s": time.perf_counter() - t0,
+                }
+            )
         for arm, d in (("sequential", seq_dir), ("codesign", co_dir)):
             e = land.score_file(f"{arm}/seed_{seed}", d / "best_controller.json")
             rows.append(

@@ -77,11 +77,12 @@ def figures(frame: pd.DataFrame, marks: dict[str, str], uniform: float, out: Pat
         ax.axhline(
             uniform, ls="--", color="k", lw=1, label="uniform, screened (0/90/180/270, not a slot genome)"
         )
-    ax.set_xlabel("rank by screened held-out fitness (1 = best)")
-    ax.set_ylabel("held-out fitness (cells - 10 x collisions)")
     ax.set_title("Every 4-sensor layout, the best table its screening found")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    _finish(
+        fig,
+        ax,
+        ("rank by screened held-out fitness (1 = best)", "held-out fitness (cells - 10 x collisions)"),
+    )
     save_figure(fig, out, "ranked", fmt)
     plt.close(fig)
 
@@ -105,12 +106,16 @@ def figures(frame: pd.DataFrame, marks: dict[str, str], uniform: float, out: Pat
     for flag, colour, label in ((True, "C1", "random sample"), (False, "C0", "top, named")):
         part = both[both["sampled"] == flag]
         ax.scatter(part["screened_heldout"], part["refined_heldout"], s=12, color=colour, label=label)
-    ax.set_xlabel("screened held-out fitness")
-    ax.set_ylabel("refined held-out fitness")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    _finish(fig, ax, ("screened held-out fitness", "refined held-out fitness"))
     save_figure(fig, out, "screen_vs_refined", fmt)
     plt.close(fig)
+
+
+def _finish(fig: Any, ax: Any, labels: tuple[str, str]) -> None:
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.legend(fontsize=7)
+    fig.tight_layout()
 
 
 def slot_effects(frame: pd.DataFrame) -> np.ndarray:
@@ -366,10 +371,20 @@ def co_evolution_md(size: dict[str, Any], frame: pd.DataFrame, cmp: pd.DataFrame
 def cost_md(size: dict[str, Any], journal: Journal) -> list[str]:
     """Measured wall time of each phase, from the journal."""
     rows = []
-    for phase in ("screen", "refine", "wheeled", "confirm_planar", "confirm_wheeled"):
-        walls = journal.walls(phase)
+    phases = dict.fromkeys(p.split(" ")[0] for p, _ in journal.done)  # robust/motion points as one
+    total = 0.0
+    for phase in phases:
+        walls = [
+            w
+            for (p, _), e in journal.done.items()
+            if p.split(" ")[0] == phase
+            for w in [e.get("wall_s")]
+            if w
+        ]
         if walls:
+            total += sum(walls)
             rows.append([phase, str(len(walls)), f"{np.median(walls):.1f}", f"{sum(walls) / 60:.1f}"])
+    rows.append(["all journalled work", "", "", f"{total / 60:.1f}"])
     return [
         "## Cost",
         "",
