@@ -76,10 +76,9 @@ def wheel_increments(task: TaskConfig, robot: RobotConfig) -> tuple[float, float
         ``(+a, -a) * per_deg`` (turn right) or ``(-a, +a) * per_deg`` (turn left),
         both times :attr:`RobotConfig.motor_gain`.
     """
-    step = task.step_m / robot.wheel_radius_m
-    per_deg = math.radians(1.0) * (robot.wheel_track_m / 2) / robot.wheel_radius_m
-    if robot.motor_gain != 1.0:  # the robustness sweep's miscalibrated motors (x 1.0 would be exact too)
-        step, per_deg = step * robot.motor_gain, per_deg * robot.motor_gain
+    gain = robot.motor_gain  # 1.0 by default: x 1.0 is exact, so default results are unchanged
+    step = task.step_m / robot.wheel_radius_m * gain
+    per_deg = math.radians(1.0) * (robot.wheel_track_m / 2) / robot.wheel_radius_m * gain
     return step, per_deg
 
 

@@ -172,9 +172,10 @@ class Landscape:
     def close(self) -> None:
         self.ev.close()
 
-    def _use(self, layout: str, fidelity: str = "planar") -> None:
-        self.ev.use_scene(self.scene(layout, fidelity))
-        self.ev.cache = FitnessCache()  # one layout at a time: a cache per layout keeps memory flat
+    def _use(self, layout: str | Scene, fidelity: str = "planar") -> None:
+        """Point the evaluator at a layout (in ``fidelity``) or at a whole scene."""
+        self.ev.use_scene(layout if isinstance(layout, Scene) else self.scene(layout, fidelity))
+        self.ev.cache = FitnessCache()  # one scene at a time: a cache per scene keeps memory flat
 
     def _score(self, table: Sequence[int], seeds: Sequence[int], episodes: bool = False) -> dict[str, Any]:
         ((fit, results),) = self.ev.fitness([tuple(table)], seeds)
@@ -261,8 +262,7 @@ class Landscape:
             return done
         t0 = time.perf_counter()
         part = dataclasses.replace(getattr(base, group), **{name: value})
-        self.ev.use_scene(dataclasses.replace(base, **{group: part}))
-        self.ev.cache = FitnessCache()
+        self._use(dataclasses.replace(base, **{group: part}))
         held = self._score([int(c) for c in table], self.confirm_seeds[: self.size["robust_runs"]])
         entry = {"phase": phase, "layout": layout, "setting": setting, "value": value, **held}
         entry["wall_s"] = time.perf_counter() - t0
@@ -279,8 +279,7 @@ class Landscape:
             return done
         t0 = time.perf_counter()
         task = dataclasses.replace(self.task, step_m=step_m, turn_deg_min=turns[0], turn_deg_max=turns[1])
-        self.ev.use_scene(dataclasses.replace(self.scene(layout, "wheeled"), task=task))
-        self.ev.cache = FitnessCache()
+        self._use(dataclasses.replace(self.scene(layout, "wheeled"), task=task))
         lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
         starts = [
             ("refined", tuple(int(c) for c in table)),
