@@ -13,7 +13,8 @@ The results are byte-identical to the serial engine's (``tests/test_rollout.py``
   :func:`mkalpha_mj.scene_runtime.apply_placement` on a scratch ``MjData``, the same extra
   ``mj_forward``), copied into its simulation as MuJoCo's full integration state;
 * a decision is ``nsub - 1`` steps with sensors disabled and one with them, as
-  :func:`mkalpha_mj.scene_runtime.step_decision`;
+  :func:`mkalpha_mj.scene_runtime.step_decision` (under decision jitter, the
+  simulations of each decision's length are stepped together);
 * every value that feeds the physics is computed with the same floating-point
   operations (elementwise ``+``, ``*``, comparisons are exact in numpy; the
   planar fidelity's ``cos``/``sin`` use :mod:`math`, as the serial loop does);
@@ -114,7 +115,10 @@ class BatchRunner:
         radr = list(index.range_adr)
         cadr = index.contact_adr
         qa = index.qpos_adr
-        lo, hi = task.min_range_m, robot.sensor_cutoff_m
+        lo = task.min_range_m
+        hi = np.array(robot.thresholds(n_sensors))
+        plans = [sim.substep_plan(seed) for _table, seed in jobs]
+        plan = None if plans[0] is None else np.stack([pl for pl in plans if pl is not None])
         weights = (1 << np.arange(n_sensors)).astype(np.int64)
         planar = scene.planar_config
         step, per_deg = wheel_increments(task, robot)
@@ -171,7 +175,15 @@ class BatchRunner:
             if mover_xy is not None:
                 for j, row in enumerate(mocap_rows):
                     mocap_pos[:n, row, :2] = mover_xy[:, t, j]
-            live = self._step_decision(batch, live, base_flags, sim.n_sub, failed)
+            if plan is None:
+                live = self._step_decision(batch, live, base_flags, sim.n_sub, failed)
+            else:  # decision jitter: the live simulations stepped in groups of equal length
+                steps_now = plan[live, t]
+                kept = [
+                    self._step_decision(batch, live[steps_now == k], base_flags, int(k), failed)
+                    for k in np.unique(steps_now).tolist()
+                ]
+                live = np.sort(np.concatenate(kept)) if kept else live
             sd = sensordata[:n]
             found, dist = sd[:, cadr], sd[:, cadr + 1]
             onset = ~in_contact & (found > 0) & (dist <= 0)

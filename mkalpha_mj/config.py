@@ -89,6 +89,18 @@ class RobotConfig:
             wheels as commanded): a step or turn drives the wheels ``motor_gain``
             times as far, the miscalibrated or weakening motor of the robustness
             sweep (issue 14). Wheeled fidelity only (the planar chassis has no wheels).
+        decision_jitter: Share by which each decision's duration varies (0: every decision
+            lasts ``TaskConfig.decision_period_s``): a decision lasts the period times
+            ``1 + u``, ``u`` uniform in ``[-decision_jitter, decision_jitter]`` drawn per
+            decision from the episode seed, rounded to whole timesteps (at least one). The
+            uneven control loop of the robustness sweep (issue 14); the moving obstacles keep
+            their nominal schedule. The fast engines (``Simulator``, ``batch``) only.
+        sensor_thresholds_m: One detection distance per sensor, in layout order (empty: every
+            sensor triggers below ``sensor_cutoff_m``, the digital sensor of §2). The analog
+            sensors of the paper's future work (§8, issue 14): each sensor reads a distance
+            up to ``sensor_cutoff_m`` and its percept bit is set below its own threshold, so
+            the percept stays digital on the robot. Each must be in
+            ``(0, sensor_cutoff_m]``; the scene checks their count against its layout.
     """
 
     diameter_m: float = 0.10
@@ -111,14 +123,31 @@ class RobotConfig:
     sleep: bool = False
     floor_friction: float = 1.0
     motor_gain: float = 1.0
+    decision_jitter: float = 0.0
+    sensor_thresholds_m: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        check_non_negative(self, "motor_timeconst_s")
+        object.__setattr__(self, "sensor_thresholds_m", _thresholds(self.sensor_thresholds_m))
+        check_non_negative(self, "motor_timeconst_s", "decision_jitter")
+        if not self.decision_jitter < 1.0:
+            raise ValueError(f"decision_jitter must be in [0, 1), got {self.decision_jitter!r}")
+        for k, v in enumerate(self.sensor_thresholds_m):
+            if not 0.0 < v <= self.sensor_cutoff_m:
+                raise ValueError(
+                    f"sensor_thresholds_m[{k}]={v!r} must be in (0, sensor_cutoff_m={self.sensor_cutoff_m}]"
+                )
         check_probabilities(self, "low_mass_share")
         if not self.low_mass_share < 1.0:
             raise ValueError(f"low_mass_share must be in [0, 1), got {self.low_mass_share!r}")
         check_flags(self, "solver_warmstart", "sleep")
-        _other = ("low_mass_share", "motor_timeconst_s", "solver_warmstart", "sleep")
+        _other = (
+            "low_mass_share",
+            "motor_timeconst_s",
+            "solver_warmstart",
+            "sleep",
+            "decision_jitter",
+            "sensor_thresholds_m",
+        )
         check_positive(self, *(name for name in self.__dict__ if name not in _other))
         radius = self.diameter_m / 2
         if self.wheel_track_m / 2 + self.wheel_radius_m > radius:
@@ -136,18 +165,50 @@ class RobotConfig:
         """Body radius."""
         return self.diameter_m / 2
 
+    def thresholds(self, n_sensors: int) -> tuple[float, ...]:
+        """Each sensor's detection distance: ``sensor_thresholds_m``, or the cutoff for all."""
+        if not self.sensor_thresholds_m:
+            return (self.sensor_cutoff_m,) * n_sensors
+        if len(self.sensor_thresholds_m) != n_sensors:
+            raise ValueError(
+                f"sensor_thresholds_m has {len(self.sensor_thresholds_m)} values for {n_sensors} sensors"
+            )
+        return self.sensor_thresholds_m
+
     def to_json(self) -> dict[str, Any]:
         """The settings as JSON-ready data; fields added after results were committed are left
         out at their defaults, so earlier runs' ``config.json`` and scene keys still match."""
-        return {k: v for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
+        return {k: _plain(v) for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
 
     def every_field_json(self) -> dict[str, Any]:
         """Every field (the on-line runs' flat form), except those added for the robustness
         sweep while at their defaults: committed on-line configs predate them."""
-        return {k: v for k, v in asdict(self).items() if _ROBUSTNESS_DEFAULTS.get(k, ...) != v}
+        return {k: _plain(v) for k, v in asdict(self).items() if _ROBUSTNESS_DEFAULTS.get(k, ...) != v}
 
 
-_ROBUSTNESS_DEFAULTS: dict[str, Any] = {"floor_friction": 1.0, "motor_gain": 1.0}
+def _thresholds(value: Any) -> tuple[float, ...]:
+    """``sensor_thresholds_m`` as a tuple of floats (a JSON file gives a list)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise ValueError(f"sensor_thresholds_m must be a list of distances in metres, got {value!r}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"sensor_thresholds_m must hold numbers, got {v!r}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _plain(value: Any) -> Any:
+    """A field's JSON form (tuples as lists, so a file read back compares equal)."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+_ROBUSTNESS_DEFAULTS: dict[str, Any] = {
+    "floor_friction": 1.0,
+    "motor_gain": 1.0,
+    "decision_jitter": 0.0,
+    "sensor_thresholds_m": (),
+}
 _ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False, **_ROBUSTNESS_DEFAULTS}
 
 
@@ -359,6 +420,7 @@ class Scene:
         if self.fidelity not in FIDELITIES:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
         substeps(self.task, self.robot, self.timestep_s)
+        self.robot.thresholds(self.sensor_layout.n_sensors)  # one per sensor, if any
 
     def with_decisions(self, decisions: int) -> Scene:
         """This scene with episodes of ``decisions`` decisions (its ``task.decisions``)."""

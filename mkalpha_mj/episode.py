@@ -39,6 +39,7 @@ episode is a pure function of (controller, layout, arena, configs, seed).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -47,7 +48,7 @@ import numpy as np
 from mkalpha_mj.arenas import Arena
 from mkalpha_mj.config import RobotConfig, TaskConfig
 from mkalpha_mj.placement import EpisodePlacement, moving_positions, place_episode
-from mkalpha_mj.seeding import check_seed
+from mkalpha_mj.seeding import check_seed, tagged_rng
 
 __all__ = [
     "COMMANDS",
@@ -58,6 +59,7 @@ __all__ = [
     "EpisodeResult",
     "command_increments",
     "draw_episode",
+    "draw_substeps",
     "failed_fitness",
     "motion_metrics",
     "percept_number",
@@ -92,13 +94,33 @@ def command_increments(command: int, turn_deg: float, step: float, per_deg: floa
     return (w, -w) if command == 1 else (-w, w)
 
 
-def percept_number(ranges: np.ndarray, min_range: float, cutoff: float) -> int:
-    """The noiseless percept number of rangefinder readings (bit k = sensor k)."""
+def percept_number(ranges: np.ndarray, min_range: float, cutoff: float | Sequence[float]) -> int:
+    """The noiseless percept number of rangefinder readings (bit k = sensor k): sensor ``k``
+    triggers at ``min_range <= d < cutoff`` (one cutoff, or one per sensor:
+    :meth:`~mkalpha_mj.config.RobotConfig.thresholds`)."""
+    cut = [float(cutoff)] * len(ranges) if isinstance(cutoff, (int, float)) else list(cutoff)
     p = 0
     for k, d in enumerate(ranges):
-        if min_range <= d < cutoff:
+        if min_range <= d < cut[k]:
             p |= 1 << k
     return p
+
+
+JITTER_TAG = 14
+"""Tag of the decision-jitter stream (``SeedSequence([seed, 14])``): drawn apart from
+:func:`draw_episode`'s stream, so a scene without jitter draws exactly as before."""
+
+
+def draw_substeps(seed: int, n_sub: int, jitter: float, decisions: int) -> np.ndarray | None:
+    """MuJoCo steps of each decision under decision jitter (``None`` without jitter).
+
+    Decision ``t`` lasts ``max(1, round(n_sub * (1 + u_t)))`` steps, ``u_t`` uniform in
+    ``[-jitter, jitter]`` (:attr:`~mkalpha_mj.config.RobotConfig.decision_jitter`).
+    """
+    if jitter == 0:
+        return None
+    u = tagged_rng(check_seed(seed, "episode seed"), JITTER_TAG).uniform(-jitter, jitter, size=decisions)
+    return np.maximum(1, np.rint(n_sub * (1.0 + u))).astype(np.int64)
 
 
 @dataclass(frozen=True)

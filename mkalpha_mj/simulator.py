@@ -33,6 +33,7 @@ from mkalpha_mj.episode import (
     EpisodeResult,
     cell_of,
     draw_episode,
+    draw_substeps,
     failed_fitness,
     trajectory_of,
     wheel_increments,
@@ -68,6 +69,11 @@ class Simulator:
             self._draws[seed] = d
         return d
 
+    def substep_plan(self, seed: int) -> np.ndarray | None:
+        """Each decision's MuJoCo steps under the robot's decision jitter (``None``: ``n_sub``)."""
+        jitter = self.scene.robot.decision_jitter
+        return draw_substeps(seed, self.n_sub, jitter, self.scene.task.decisions) if jitter else None
+
     def run(self, table: Sequence[int], seed: int, full: bool = False) -> EpisodeMetrics:
         """One episode under ``table``; ``full`` also keeps the per-decision arrays.
 
@@ -88,7 +94,9 @@ class Simulator:
         if planar is not None:  # the planar chassis: x, y, yaw servos (mkalpha_mj.planar)
             step, per_deg = planar_increments(planar, task.step_m)
             ax, ay, ath = index.planar_actuators
-        lo, hi = task.min_range_m, robot.sensor_cutoff_m
+        lo = task.min_range_m
+        his = robot.thresholds(self.layout.n_sensors)
+        plan = self.substep_plan(seed)
         radr = index.range_adr
         cadr = index.contact_adr
         qa = index.qpos_adr
@@ -124,7 +132,7 @@ class Simulator:
             poses[0] = _pose(q, qa, planar is not None)
         true = 0
         for k, a in enumerate(radr):
-            if lo <= sd[a] < hi:
+            if lo <= sd[a] < his[k]:
                 true |= 1 << k
         p = (true ^ flip[0]) | spur[0]
         for t in range(decisions):
@@ -164,7 +172,7 @@ class Simulator:
             if movers:
                 for j, row in enumerate(mocap_rows):
                     mocap_pos[row, :2] = mover_xy[t, j]
-            step_decision(m, d, n_sub)
+            step_decision(m, d, n_sub if plan is None else int(plan[t]))
             sd = d.sensordata.tolist()
             if tracker.update(sd[cadr], sd[cadr + 1]):
                 onsets.append(t)
@@ -176,7 +184,7 @@ class Simulator:
                 poses[t + 1] = _pose(q, qa, planar is not None)
             true = 0
             for k, a in enumerate(radr):
-                if lo <= sd[a] < hi:
+                if lo <= sd[a] < his[k]:
                     true |= 1 << k
             p = (true ^ flip[t + 1]) | spur[t + 1]
         failed = _blew_up(d)

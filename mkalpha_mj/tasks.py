@@ -155,6 +155,12 @@ class Explore(base.Task):
         self.arena = arena
         self.config = task or TaskConfig()
         self.robot = robot or RobotConfig()
+        if self.robot.decision_jitter:
+            raise ValueError(
+                f"decision_jitter={self.robot.decision_jitter}: dm-control steps every decision for the "
+                "same time; decision jitter runs on the fast engines only (evaluate, not explore)"
+            )
+        self._thresholds = self.robot.thresholds(layout.n_sensors)
         self.planar = planar
         self._step, self._per_deg = wheel_increments(self.config, self.robot)
         if planar is not None:  # the planar chassis' increments (mkalpha_mj.planar)
@@ -207,7 +213,7 @@ class Explore(base.Task):
 
     def _noisy_percept(self, physics: Physics) -> int:
         assert self._draws is not None
-        true = percept_number(physics.ranges(), self.config.min_range_m, self.robot.sensor_cutoff_m)
+        true = percept_number(physics.ranges(), self.config.min_range_m, self._thresholds)
         t = self._t
         return int((true ^ self._draws.flip_mask[t]) | self._draws.spurious_mask[t])
 

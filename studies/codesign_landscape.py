@@ -34,17 +34,23 @@ with the best layouts re-scored in the wheeled one:
 5. **compare** at equal evaluation budgets (``compare_evals`` per run,
    ``compare_seeds`` seeds, paired by seed): the sequential design (our sensor
    GA's ``fixed_count`` layout, then ``mkalpha evolve gp`` on it), co-evolution
-   (``mkalpha evolve codesign --controller gp``: trees, as the GP), and the
-   ground truth (the best refined layout's table, found with the whole
-   landscape's evaluations), every best scored on the refinement held-out set.
+   of the layout with a GP tree (``mkalpha evolve codesign --controller gp``)
+   and with a command table (``--controller table``), and the ground truth
+   (the best refined layout's table, found with the whole landscape's
+   evaluations), every best scored on the refinement held-out set.
 
 The episode sets and the work are in :mod:`studies.codesign_work`, the
-figures and the summary in :mod:`studies.codesign_summary`.
+figures and the summary in :mod:`studies.codesign_summary`, the future-work
+variants' tables and sections in :mod:`studies.codesign_variants`.
 
 Future-work variants of the paper (§8), as options:
 
 * ``--robustness``: the confirmed layouts' tables across :data:`~studies.codesign_work.ROBUSTNESS`
-  (sensor range and noise, floor friction, motor gain; wheeled fidelity): ``robustness.csv``;
+  (sensor range and noise, floor friction, motor gain, decision jitter; wheeled fidelity):
+  ``robustness.csv``;
+* ``--analog``: analog sensors, a detection threshold per sensor
+  (:data:`~studies.codesign_work.ANALOG_THRESHOLDS_M`) searched with the confirmed layouts'
+  tables, against a digital control given the same evaluations: ``analog.csv``;
 * ``--failures``: the top ``wheeled_top // 2`` refined layouts' tables (and the
   paper's and our GA's) with each sensor stuck at 0 and at 1 at every
   decision, noise included (the table looked up with that bit forced):
@@ -109,12 +115,24 @@ from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
-from studies.codesign_summary import angles_text, count_md, failure_md, figures, motion_md, robust_md, summary
+from studies.codesign_summary import angles_text, figures, summary
+from studies.codesign_variants import (
+    analog_frame,
+    analog_md,
+    count_frame,
+    count_md,
+    failure_frame,
+    failure_md,
+    motion_frame,
+    motion_md,
+    robust_frame,
+    robust_md,
+)
 from studies.codesign_work import (
+    ANALOG_THRESHOLDS_M,
     MOTION_STEPS_M,
     MOTION_TURNS_DEG,
     N_SENSORS,
-    N_SLOTS,
     ROBUSTNESS,
     Journal,
     Landscape,
@@ -123,7 +141,6 @@ from studies.codesign_work import (
 )
 from studies.common.options import HelpFormatter, add_figure_format, study_out
 from studies.common.output import provenance_md, say, write_study_config
-from studies.common.runs import ARMS
 
 STUDY = "codesign_landscape"
 OUT = Path("logs/codesign")
@@ -145,6 +162,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "robust_runs": 2,
         "count_layouts": 8,
         "motion_evals": 6,
+        "analog_rounds": 1,
+        "analog_evals": 6,
         "wheeled_top": 2,
         "compare_seeds": 1,
         "compare_evals": 50,
@@ -166,6 +185,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "robust_runs": 10,
         "count_layouts": 30,
         "motion_evals": 20,
+        "analog_rounds": 2,
+        "analog_evals": 20,
         "wheeled_top": 5,
         "compare_seeds": 2,
         "compare_evals": 200,
@@ -187,8 +208,10 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "robust_runs": 20,
         "count_layouts": 20,
         "motion_evals": 20,
+        "analog_rounds": 2,
+        "analog_evals": 40,
         "wheeled_top": 20,
-        "compare_seeds": 5,
+        "compare_seeds": 10,
         "compare_evals": 200,
         "compare_budget": "quick",
         "ga_budget": "paper",
@@ -201,12 +224,18 @@ per climb or run; ``runs`` x ``steps``: a training evaluation; ``heldout_runs``,
 episode sets; ``confirm_top``: refined layouts confirmed besides the named ones; ``robust_runs``: episodes per
 point of the robustness sweep; ``count_layouts``: layouts screened per other sensor count (all of
 them where there are fewer); ``motion_evals``: the table climb at each point of the
-evolved-motion grid;
+evolved-motion grid; ``analog_rounds`` x (threshold pass + ``analog_evals``): the analog-sensor
+variant's search;
 ``compare_budget``: the preset the comparison runs take their episode sizes from."""
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~studies.common.options.study_out` orders budgets
 (``full`` is the committed one, ``logs/codesign/``)."""
-ARM_OUR_GA = ARMS["our_ga"]
+COMPARE_ARMS: dict[str, str] = {
+    "sequential": "our sensor GA's fixed_count layout, then `mkalpha evolve gp` on it",
+    "codesign": "`mkalpha evolve codesign --controller gp` (layout + GP tree)",
+    "codesign_table": "`mkalpha evolve codesign --controller table` (layout + command table)",
+}
+"""The arms of the equal-budget comparison, each run at ``compare_seeds`` seeds (paired by seed)."""
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -226,6 +255,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         "--motion",
         action="store_true",
         help="future work: step length and turn range as genes (a grid, the table climbed at each point)",
+    )
+    ap.add_argument(
+        "--analog",
+        action="store_true",
+        help="future work: a detection threshold per sensor evolved with the table (confirmed layouts)",
     )
     ap.add_argument(
         "--robustness",
@@ -306,6 +340,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         moved = [best, *[g for g in (PAPER_GENOME,) if g in tables]]
         motion = motion_frame(land, list(dict.fromkeys(moved)), tables) if args.motion else None
         counts = count_frame(args, size, land, frame) if args.counts != [N_SENSORS] else None
+        analog = analog_frame(land, confirmed, tables) if args.analog else None
     finally:
         land.close()
         journal.close()
@@ -338,6 +373,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.motion
         else None,
         sensor_counts=args.counts,
+        analog_thresholds_m=list(ANALOG_THRESHOLDS_M) if args.analog else None,
+        compare_arms=COMPARE_ARMS,
     )
     text = summary(args, size, frame, compare, ga_best, uni, journal, best)
     if failures is not None:
@@ -352,6 +389,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if counts is not None:
         counts.to_csv(out / "counts.csv", index=False, float_format="%.6g")
         text += count_md(counts)
+    if analog is not None:
+        analog.drop(columns=["planar_episodes", "wheeled_episodes"]).to_csv(
+            out / "analog.csv", index=False, float_format="%.6g"
+        )
+        text += analog_md(size, analog, best)
     (out / "summary.md").write_text(text + provenance_md(STUDY, argv, seconds), encoding="utf-8")
     say(f"{STUDY}: wrote {out / 'summary.md'}")
     return 0
@@ -412,41 +454,34 @@ def landscape_frame(
 def comparison(
     args: argparse.Namespace, size: dict[str, Any], land: Landscape, ga_layout: str, runs: Path
 ) -> pd.DataFrame:
-    """Sequential (GA layout, then GP) against co-evolution (GP trees) at equal budgets, per seed."""
+    """The arms of :data:`COMPARE_ARMS` at equal budgets, per seed (each run resumes from its own
+    checkpoint; each best scored on the refinement held-out set)."""
     rows = []
     preset = size["compare_budget"]
     common = {"evaluations": size["compare_evals"], "steps": size["steps"], "fidelity": "planar"}
     if preset == "smoke":
         common["runs"] = size["runs"]
     for seed in range(size["compare_seeds"]):
-        seq_dir = runs / "sequential" / f"seed_{seed}"
-        co_dir = runs / "codesign" / f"seed_{seed}"
-        if not (seq_dir / "best_controller.json").is_file():
-            t0 = time.perf_counter()
-            config = EvolutionConfig.preset("gp", preset, layout=ga_layout, **common)
-            resume = (seq_dir / "checkpoint" / "checkpoint.json").is_file()
-            run_evolution(config, seed, seq_dir, resume=resume, backend=args.backend, workers=args.workers)
-            land.journal.add(
-                {
-                    "phase": "compare_run",
-                    "layout": f"sequential/seed_{seed}",
-                    "wall_s": time.perf_counter() - t0,
-                }
-            )
-        if not (co_dir / "best_controller.json").is_file():
-            t0 = time.perf_counter()
-            cconfig = CodesignConfig.preset(preset, controller="gp", **common)
-            resume = (co_dir / "config.json").is_file()
-            run_codesign(cconfig, seed, co_dir, resume=resume, backend=args.backend, workers=args.workers)
-            land.journal.add(
-                {
-                    "phase": "compare_run",
-                    "layout": f"codesign/seed_{seed}",
-                    "wall_s": time.perf_counter() - t0,
-                }
-            )
-        for arm, d in (("sequential", seq_dir), ("codesign", co_dir)):
-            e = land.score_file(f"{arm}/seed_{seed}", d / "best_controller.json")
+        for arm in COMPARE_ARMS:
+            run_dir = runs / arm / f"seed_{seed}"
+            if not (run_dir / "best_controller.json").is_file():
+                t0 = time.perf_counter()
+                if arm == "sequential":
+                    config = EvolutionConfig.preset("gp", preset, layout=ga_layout, **common)
+                    resume = (run_dir / "checkpoint" / "checkpoint.json").is_file()
+                    run_evolution(
+                        config, seed, run_dir, resume=resume, backend=args.backend, workers=args.workers
+                    )
+                else:
+                    controller = "gp" if arm == "codesign" else "table"
+                    cconfig = CodesignConfig.preset(preset, controller=controller, **common)
+                    resume = (run_dir / "config.json").is_file()
+                    run_codesign(
+                        cconfig, seed, run_dir, resume=resume, backend=args.backend, workers=args.workers
+                    )
+                wall = time.perf_counter() - t0
+                land.journal.add({"phase": "compare_run", "layout": f"{arm}/seed_{seed}", "wall_s": wall})
+            e = land.score_file(f"{arm}/seed_{seed}", run_dir / "best_controller.json")
             rows.append(
                 {
                     "arm": arm,
@@ -460,111 +495,6 @@ def comparison(
                 }
             )
     return pd.DataFrame(rows)
-
-
-def failure_frame(
-    args: argparse.Namespace, size: dict[str, Any], land: Landscape, frame: pd.DataFrame
-) -> pd.DataFrame:
-    """``failures.csv``: the top refined layouts (and the paper's and our GA's) with one sensor stuck."""
-    refined = frame.dropna(subset=["refined_heldout"])
-    chosen = refined.sort_values("refined_heldout", ascending=False).head(size["wheeled_top"] // 2)
-    extra = refined[refined["genome"].isin([PAPER_GENOME, ARM_OUR_GA])]
-    rows = []
-    for r in pd.concat([chosen, extra]).drop_duplicates("genome").itertuples():
-        e = land.failures(r.genome, r.refined_table)
-        slots = [i for i, c in enumerate(r.genome) if c == "1"]
-        for key, fit in e["scores"].items():
-            k, v = (int(x) for x in key.split("_"))
-            rows.append(
-                {
-                    "genome": r.genome,
-                    "refined_rank": r.refined_rank,
-                    "sensor": k,
-                    "slot": slots[k],
-                    "angle_deg": slots[k] * 360 / N_SLOTS,
-                    "stuck_at": v,
-                    "intact_heldout": r.refined_heldout,
-                    "heldout": fit,
-                    "drop": r.refined_heldout - fit,
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def robust_frame(land: Landscape, layouts: Sequence[str], tables: dict[str, str]) -> pd.DataFrame:
-    """``robustness.csv``: each confirmed layout's refined table at every point of :data:`ROBUSTNESS`."""
-    rows = []
-    for g in layouts:
-        for setting, values in ROBUSTNESS.items():
-            for v in values:
-                e = land.robust(g, tables[g], setting, v)
-                rows.append(
-                    {
-                        "layout": g,
-                        "setting": setting,
-                        "value": v,
-                        "default": e["phase"] == "robust default",
-                        "fitness": e["fitness"],
-                        "area": e["area"],
-                        "collisions": e["collisions"],
-                    }
-                )
-    return pd.DataFrame(rows)
-
-
-def motion_frame(land: Landscape, layouts: Sequence[str], tables: dict[str, str]) -> pd.DataFrame:
-    """``motion.csv``: each layout's table climbed again at every point of the motion grid."""
-    rows = []
-    for g in layouts:
-        for step in MOTION_STEPS_M:
-            for turns in MOTION_TURNS_DEG:
-                e = land.motion(g, tables[g], step, turns)
-                rows.append(
-                    {
-                        "layout": g,
-                        "step_m": step,
-                        "turn_deg_min": turns[0],
-                        "turn_deg_max": turns[1],
-                        "table": e["table"],
-                        "train": e["train"],
-                        "fitness": e["fitness"],
-                        "area": e["area"],
-                        "collisions": e["collisions"],
-                    }
-                )
-    return pd.DataFrame(rows)
-
-
-def count_frame(
-    args: argparse.Namespace, size: dict[str, Any], land: Landscape, frame: pd.DataFrame
-) -> pd.DataFrame:
-    """``counts.csv``: per sensor count, the screened layouts' best and mean held-out fitness."""
-    rows = []
-    for n in args.counts:
-        if n == N_SENSORS:
-            held = frame["screened_heldout"]
-            best = frame.loc[held.idxmax(), "genome"]
-            screened = len(frame)
-        else:
-            k = math.comb(N_SLOTS, n)
-            genomes = chosen_layouts(min(size["count_layouts"], k), [], args.seed, n)
-            entries = [land.climb("screen", g, size["screen_evals"]) for g in genomes]
-            held = pd.Series([e["heldout"] for e in entries])
-            best = genomes[int(held.idxmax())]
-            screened = len(genomes)
-        rows.append(
-            {
-                "sensors": n,
-                "layouts": screened,
-                "of": math.comb(N_SLOTS, n),
-                "best_heldout": float(held.max()),
-                "best_genome": best,
-                "mean_heldout": float(held.mean()),
-            }
-        )
-    out = pd.DataFrame(rows)
-    out["gain_over_one_fewer"] = out["best_heldout"].diff()
-    return out
 
 
 if __name__ == "__main__":

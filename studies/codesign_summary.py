@@ -319,27 +319,39 @@ def summary(
     return "\n".join(lines)
 
 
+CO_ARMS: tuple[tuple[str, str], ...] = (
+    ("codesign", "co-evolution (layout + GP tree)"),
+    ("codesign_table", "co-evolution (layout + command table)"),
+)
+"""The co-evolution arms compared with the sequential design, and their labels."""
+
+
 def co_evolution_md(size: dict[str, Any], frame: pd.DataFrame, cmp: pd.DataFrame, best: str) -> list[str]:
-    """Co-evolution against the sequential design, paired by seed, and the ground truth beside them."""
+    """Each co-evolution arm against the sequential design, paired by seed, and the ground truth
+    beside them (an arm absent from ``compare.csv`` is left out)."""
     seq = cmp[cmp["arm"] == "sequential"].sort_values("seed")
-    co = cmp[cmp["arm"] == "codesign"].sort_values("seed")
-    comp = compare(
-        co["heldout"].to_numpy(),
-        seq["heldout"].to_numpy(),
-        paired=True,
-        direction="greater",
-        names=("codesign", "sequential"),
-        metric="held-out fitness (refinement set)",
-    )
+    arms = [(arm, label, cmp[cmp["arm"] == arm].sort_values("seed")) for arm, label in CO_ARMS]
+    arms = [a for a in arms if len(a[2])]
+    claims = []
+    for arm, label, co in arms:
+        comp = compare(
+            co["heldout"].to_numpy(),
+            seq["heldout"].to_numpy(),
+            paired=True,
+            direction="greater",
+            names=(arm, "sequential"),
+            metric="held-out fitness (refinement set)",
+        )
+        claims.append(_claim_row(f"{label} minus sequential (paired by seed)", comp))
     truth = float(frame.loc[frame["genome"] == best, "refined_heldout"].iloc[0])
     rows = [
         [
-            a,
+            label,
             f"{part['heldout'].mean():.1f}",
             f"{part['heldout'].std():.1f}" if len(part) > 1 else "-",
             str(len(part)),
         ]
-        for a, part in (("sequential (GA layout, then GP)", seq), ("co-evolution (layout + GP tree)", co))
+        for label, part in (("sequential (GA layout, then GP)", seq), *[(lb, co) for _a, lb, co in arms])
     ]
     rows.append(["ground truth (best refined layout's table)", f"{truth:.1f}", "-", "-"])
     lines = [
@@ -347,7 +359,7 @@ def co_evolution_md(size: dict[str, Any], frame: pd.DataFrame, cmp: pd.DataFrame
         f"## Co-evolution vs sequential vs ground truth ({size['compare_evals']} evaluations per run)",
         "",
         f"Each run's best scored on the {size['refine_heldout_runs']} refinement held-out episodes. Equal "
-        f"budgets: both arms spend {size['compare_evals']} "
+        f"budgets: every arm spends {size['compare_evals']} "
         "simulated evaluations (the sequential GA's formula "
         "evaluations simulate nothing). The ground truth spent the whole landscape's evaluations.",
         "",
@@ -355,16 +367,19 @@ def co_evolution_md(size: dict[str, Any], frame: pd.DataFrame, cmp: pd.DataFrame
         "",
         *md_table(
             ["claim: co-evolution beats sequential", "difference [95% CI]", "tests", "effect", "verdict"],
-            [_claim_row("codesign minus sequential (paired by seed)", comp)],
-        ),
-        "",
-        "Layouts co-evolution settled on: "
-        + ", ".join(
-            f"{r.layout} (screened: {_rank_text(frame, r.layout, 'screened_heldout', 'rank')})"
-            for r in co.itertuples()
+            claims,
         ),
         "",
     ]
+    for _arm, label, co in arms:
+        lines += [
+            f"Layouts {label} settled on: "
+            + ", ".join(
+                f"{r.layout} (screened: {_rank_text(frame, r.layout, 'screened_heldout', 'rank')})"
+                for r in co.itertuples()
+            ),
+            "",
+        ]
     return lines
 
 
@@ -395,121 +410,3 @@ def cost_md(size: dict[str, Any], journal: Journal) -> list[str]:
         "of wall time at the median rate (the 2-worker pool of this machine).",
         "",
     ]
-
-
-def robust_md(size: dict[str, Any], robust: pd.DataFrame, best: str) -> str:
-    """The summary's robustness section: per layout, its default score, each setting's worst point
-    and the mean over the whole sweep (most robust first)."""
-    settings = list(dict.fromkeys(robust["setting"]))
-    rows = []
-    for g, part in robust.groupby("layout", sort=False):
-        default = float(part.loc[part["default"], "fitness"].iloc[0])
-        cells = []
-        for st in settings:
-            worst = part[part["setting"] == st].sort_values(["fitness", "value"]).iloc[0]
-            cells.append(f"{worst['fitness']:.1f} at {worst['value']:g}")
-        label = f"{g} (best refined)" if g == best else str(g)
-        points = pd.concat([part[~part["default"]], part[part["default"]].head(1)])  # the default once
-        rows.append([label, f"{default:.1f}", *cells, f"{points['fitness'].mean():.1f}"])
-    rows.sort(key=lambda r: -float(r[-1]))
-    values = "; ".join(
-        f"`{st}` {', '.join(f'{v:g}' for v in robust.loc[robust['setting'] == st, 'value'].unique())}"
-        for st in settings
-    )
-    lines = [
-        "",
-        "## Robustness sweep (domain randomisation, wheeled fidelity)",
-        "",
-        f"The confirmed layouts' refined tables, one setting changed at a time, {size['robust_runs']} "
-        f"confirmation episodes per point (`robustness.csv`). Settings and values: {values}. Decision "
-        "jitter is not swept (the decision period is fixed in the engine and the task).",
-        "",
-        *md_table(["layout", "default", *[f"worst, {st}" for st in settings], "mean over the sweep"], rows),
-        "",
-        "Sorted by the mean over every point of the sweep (most robust first).",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def motion_md(size: dict[str, Any], motion: pd.DataFrame, best: str) -> str:
-    """The summary's evolved-motion section: each layout's fitness at every (step, turn) point."""
-    pairs = zip(motion["turn_deg_min"], motion["turn_deg_max"], strict=True)
-    motion = motion.assign(turns=[f"{a:g}-{b:g}" for a, b in pairs])
-    turns = list(dict.fromkeys(motion["turns"]))
-    rows = []
-    for (g, step), part in motion.groupby(["layout", "step_m"], sort=False):
-        cells = [f"{part.loc[part['turns'] == t, 'fitness'].iloc[0]:.1f}" for t in turns]
-        rows.append([f"{g} (best refined)" if g == best else str(g), f"{step * 100:g} cm", *cells])
-    tops = []
-    for g, part in motion.groupby("layout", sort=False):
-        top = part.sort_values(["fitness", "step_m"], ascending=[False, True]).iloc[0]
-        base = part[(part["step_m"] == 0.02) & (part["turns"] == "10-20")]
-        ref = f"{base['fitness'].iloc[0]:.1f}" if len(base) else "n/a (not in the grid)"
-        tops.append(
-            f"* {g}: best {top['step_m'] * 100:g} cm, {top['turns']} deg: {top['fitness']:.1f} "
-            f"(default {ref})"
-        )
-    lines = [
-        "",
-        "## Evolved motion: step length and turn range as genes (future work)",
-        "",
-        f"Each layout's refined table climbed again ({size['motion_evals']} evaluations from it and the hand "
-        f"rule, wheeled fidelity, the training episodes) at every point of the grid, scored on "
-        f"{size['robust_runs']} confirmation episodes (`motion.csv`). Turn range in degrees across:",
-        "",
-        *md_table(["layout", "step", *[f"turns {t}" for t in turns]], rows),
-        "",
-        *tops,
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def failure_md(failures: pd.DataFrame) -> str:
-    """The summary's section on a failed sensor: worst and mean drop per layout."""
-    agg = (
-        failures.groupby(["genome", "refined_rank", "intact_heldout"])["drop"]
-        .agg(["max", "mean"])
-        .reset_index()
-        .sort_values("max")
-    )
-    rows = [[g, int(k), f"{i:.1f}", f"{m:.1f}", f"{a:.1f}"] for g, k, i, m, a in agg.itertuples(index=False)]
-    lines = [
-        "",
-        "## One sensor failing after evolution (future work)",
-        "",
-        "Each layout's refined table with one sensor stuck at 0 or at 1 at every decision (noise "
-        "included), on the refinement held-out episodes; sorted by the worst drop (most graceful first).",
-        "",
-        *md_table(["layout", "refined rank", "intact", "worst drop", "mean drop"], rows),
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def count_md(counts: pd.DataFrame) -> str:
-    """The summary's section on what each extra sensor buys (screened fitness)."""
-    rows = [
-        [
-            int(r.sensors),
-            f"{int(r.layouts)} of {int(r.of)}",
-            r.best_genome,
-            f"{r.best_heldout:.1f}",
-            f"{r.mean_heldout:.1f}",
-            "-" if not math.isfinite(r.gain_over_one_fewer) else f"{r.gain_over_one_fewer:+.1f}",
-        ]
-        for r in counts.itertuples()
-    ]
-    lines = [
-        "",
-        "## What each extra sensor buys (future work)",
-        "",
-        "Screened layouts of each count (held-out fitness of the screened best table, the same screening "
-        "budget for every count; 5 and 6 sensors are simulated only: the robot, its controllers and its "
-        "firmware carry 4).",
-        "",
-        *md_table(["sensors", "layouts", "best layout", "best", "mean", "gain over one fewer listed"], rows),
-        "",
-    ]
-    return "\n".join(lines)

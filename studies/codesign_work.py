@@ -31,7 +31,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -61,11 +61,20 @@ ROBUSTNESS: dict[str, tuple[float, ...]] = {
     "task.sensor_error_prob": (0.0, 0.02, 0.05, 0.10),
     "robot.floor_friction": (0.1, 0.3, 1.0, 2.0),
     "robot.motor_gain": (0.8, 0.9, 1.0, 1.1, 1.2),
+    "robot.decision_jitter": (0.0, 0.1, 0.2, 0.4),
 }
 """The robustness sweep (issue 14, item 4; domain randomisation one factor at a time, in the
 wheeled fidelity): sensor range (the 10 cm cutoff of §2), sensor noise (a percept bit's flip
-probability, 0.02 by default), the wheels' floor friction (1 as calibrated) and the motor gain
-(wheel rotation per commanded rotation). Each list holds the default."""
+probability, 0.02 by default), the wheels' floor friction (1 as calibrated), the motor gain
+(wheel rotation per commanded rotation) and the decision jitter (each decision's length varied
+uniformly by up to that share of the 0.25 s period: at the 25 ms step, up to 1, 2 or 4 steps).
+Each list holds the default."""
+ANALOG_RANGE_M = 0.15
+"""Range of the analog variant's sensors (a reading up to 15 cm; the digital sensor's is 10 cm)."""
+DIGITAL_THRESHOLD_M = 0.10
+"""The digital sensor's detection distance (§2), every analog threshold's start."""
+ANALOG_THRESHOLDS_M: tuple[float, ...] = (0.04, 0.06, 0.08, 0.10, 0.12, 0.15)
+"""The detection distances an analog sensor's threshold gene takes (issue 14, item 3)."""
 MOTION_STEPS_M: tuple[float, ...] = (0.01, 0.02, 0.03, 0.04)
 """Step lengths of the evolved-motion variant (issue 14, item 3; 2 cm is this project's default)."""
 MOTION_TURNS_DEG: tuple[tuple[float, float], ...] = ((5.0, 10.0), (10.0, 20.0), (20.0, 40.0))
@@ -188,6 +197,16 @@ class Landscape:
             out["episode_fitness"] = [float(e.fitness) for e in results]
         return out
 
+    def _journalled(self, phase: str, layout: str, work: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        """The journal's entry for ``(phase, layout)``, or ``work()``'s, timed and journalled."""
+        done = self.journal.get(phase, layout)
+        if done is not None:
+            return done
+        t0 = time.perf_counter()
+        entry = {"phase": phase, "layout": layout, **work()}
+        entry["wall_s"] = time.perf_counter() - t0
+        return self.journal.add(entry)
+
     def climb(
         self, phase: str, layout: str, evals: int, extra: Sequence[tuple[str, Sequence[int]]] = ()
     ) -> dict[str, Any]:
@@ -195,59 +214,46 @@ class Landscape:
 
         ``screen`` is scored on the screening held-out set, ``refine`` on the refinement one
         (with each episode's fitness kept)."""
-        done = self.journal.get(phase, layout)
-        if done is not None:
-            return done
-        t0 = time.perf_counter()
-        self._use(layout)
-        lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
-        starts = [("hand_reactive", reactive_table(lay.angles_deg)), *[(a, tuple(t)) for a, t in extra]]
-        result = hill_climb(self.ev, self.train, starts, evals, self.args.seed, batch_size=CLIMB_BATCH)
-        refined = phase != "screen"
-        held = self._score(result.table, self.refine_heldout if refined else self.heldout, episodes=refined)
-        entry = {
-            "phase": phase,
-            "layout": layout,
-            "table": table_text(result.table),
-            "train": result.fitness,
-            "evaluations": result.evaluations,
-            "local_optimum": result.local_optimum,
-            "heldout": held["fitness"],
-            "area": held["area"],
-            "collisions": held["collisions"],
-            "episodes_simulated": result.episodes_simulated,
-            "wall_s": time.perf_counter() - t0,
-        }
-        if "episode_fitness" in held:
-            entry["episode_fitness"] = held["episode_fitness"]
-        return self.journal.add(entry)
+
+        def work() -> dict[str, Any]:
+            self._use(layout)
+            lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
+            starts = [("hand_reactive", reactive_table(lay.angles_deg)), *[(a, tuple(t)) for a, t in extra]]
+            result = hill_climb(self.ev, self.train, starts, evals, self.args.seed, batch_size=CLIMB_BATCH)
+            refined = phase != "screen"
+            held = self._score(
+                result.table, self.refine_heldout if refined else self.heldout, episodes=refined
+            )
+            return {
+                "table": table_text(result.table),
+                "train": result.fitness,
+                "evaluations": result.evaluations,
+                "local_optimum": result.local_optimum,
+                "heldout": held.pop("fitness"),
+                **held,
+                "episodes_simulated": result.episodes_simulated,
+            }
+
+        return self._journalled(phase, layout, work)
 
     def wheeled(self, layout: str, table: str) -> dict[str, Any]:
         """A table's score on the refinement held-out set in the wheeled fidelity (journalled)."""
-        done = self.journal.get("wheeled", layout)
-        if done is not None:
-            return done
-        t0 = time.perf_counter()
-        self._use(layout, "wheeled")
-        held = self._score([int(c) for c in table], self.refine_heldout, episodes=True)
-        entry = {"phase": "wheeled", "layout": layout, "heldout": held["fitness"], "table": table}
-        entry.update(
-            area=held["area"], collisions=held["collisions"], episode_fitness=held["episode_fitness"]
-        )
-        entry["wall_s"] = time.perf_counter() - t0
-        return self.journal.add(entry)
+
+        def work() -> dict[str, Any]:
+            self._use(layout, "wheeled")
+            held = self._score([int(c) for c in table], self.refine_heldout, episodes=True)
+            return {"table": table, "heldout": held.pop("fitness"), **held}
+
+        return self._journalled("wheeled", layout, work)
 
     def confirm(self, layout: str, table: str, fidelity: str) -> dict[str, Any]:
         """A table's score on the confirmation episodes in ``fidelity`` (journalled)."""
-        phase = f"confirm_{fidelity}"
-        done = self.journal.get(phase, layout)
-        if done is not None:
-            return done
-        t0 = time.perf_counter()
-        self._use(layout, fidelity)
-        held = self._score([int(c) for c in table], self.confirm_seeds, episodes=True)
-        entry = {"phase": phase, "layout": layout, "table": table, **held, "wall_s": time.perf_counter() - t0}
-        return self.journal.add(entry)
+
+        def work() -> dict[str, Any]:
+            self._use(layout, fidelity)
+            return {"table": table, **self._score([int(c) for c in table], self.confirm_seeds, episodes=True)}
+
+        return self._journalled(f"confirm_{fidelity}", layout, work)
 
     def robust(self, layout: str, table: str, setting: str, value: float) -> dict[str, Any]:
         """A table's wheeled score with one setting of :data:`ROBUSTNESS` changed, on the first
@@ -257,63 +263,149 @@ class Landscape:
         base = self.scene(layout, "wheeled")
         default = getattr(getattr(base, group), name) == value
         phase = "robust default" if default else f"robust {setting}={value:g}"  # the default once
-        done = self.journal.get(phase, layout)
-        if done is not None:
-            return done
-        t0 = time.perf_counter()
-        part = dataclasses.replace(getattr(base, group), **{name: value})
-        self._use(dataclasses.replace(base, **{group: part}))
-        held = self._score([int(c) for c in table], self.confirm_seeds[: self.size["robust_runs"]])
-        entry = {"phase": phase, "layout": layout, "setting": setting, "value": value, **held}
-        entry["wall_s"] = time.perf_counter() - t0
-        return self.journal.add(entry)
+
+        def work() -> dict[str, Any]:
+            part = dataclasses.replace(getattr(base, group), **{name: value})
+            self._use(dataclasses.replace(base, **{group: part}))
+            held = self._score([int(c) for c in table], self.confirm_seeds[: self.size["robust_runs"]])
+            return {"setting": setting, "value": value, **held}
+
+        return self._journalled(phase, layout, work)
 
     def motion(self, layout: str, table: str, step_m: float, turns: tuple[float, float]) -> dict[str, Any]:
         """The motion genes' variant at one point: the table climbed again (``motion_evals``
         evaluations from ``table`` and the hand rule, wheeled fidelity, the training episodes) with
         step length ``step_m`` and turns drawn in ``turns`` degrees, scored on the first
         ``robust_runs`` confirmation episodes (journalled)."""
-        phase = f"motion step={step_m:g} turn={turns[0]:g}-{turns[1]:g}"
-        done = self.journal.get(phase, layout)
-        if done is not None:
-            return done
-        t0 = time.perf_counter()
-        task = dataclasses.replace(self.task, step_m=step_m, turn_deg_min=turns[0], turn_deg_max=turns[1])
-        self._use(dataclasses.replace(self.scene(layout, "wheeled"), task=task))
-        lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
-        starts = [
-            ("refined", tuple(int(c) for c in table)),
-            ("hand_reactive", reactive_table(lay.angles_deg)),
-        ]
-        result = hill_climb(
-            self.ev, self.train, starts, self.size["motion_evals"], self.args.seed, batch_size=CLIMB_BATCH
+
+        def work() -> dict[str, Any]:
+            task = dataclasses.replace(self.task, step_m=step_m, turn_deg_min=turns[0], turn_deg_max=turns[1])
+            self._use(dataclasses.replace(self.scene(layout, "wheeled"), task=task))
+            lay = parse_layout(layout, SIMULATED_MAX_SENSORS)
+            starts = [
+                ("refined", tuple(int(c) for c in table)),
+                ("hand_reactive", reactive_table(lay.angles_deg)),
+            ]
+            evals = self.size["motion_evals"]
+            result = hill_climb(self.ev, self.train, starts, evals, self.args.seed, batch_size=CLIMB_BATCH)
+            held = self._score(result.table, self.confirm_seeds[: self.size["robust_runs"]])
+            return {
+                "step_m": step_m,
+                "turn_deg_min": turns[0],
+                "turn_deg_max": turns[1],
+                "table": table_text(result.table),
+                "train": result.fitness,
+                **held,
+            }
+
+        return self._journalled(f"motion step={step_m:g} turn={turns[0]:g}-{turns[1]:g}", layout, work)
+
+    def analog_scene(self, layout: str, thresholds: Sequence[float], fidelity: str = "planar") -> Scene:
+        """``layout``'s scene with analog sensors: readings up to :data:`ANALOG_RANGE_M`, sensor ``k``
+        triggering below ``thresholds[k]``."""
+        robot = dataclasses.replace(
+            self.scene(layout).robot, sensor_cutoff_m=ANALOG_RANGE_M, sensor_thresholds_m=tuple(thresholds)
         )
-        held = self._score(result.table, self.confirm_seeds[: self.size["robust_runs"]])
-        entry = {
-            "phase": phase,
-            "layout": layout,
-            "step_m": step_m,
-            "turn_deg_min": turns[0],
-            "turn_deg_max": turns[1],
-            "table": table_text(result.table),
-            "train": result.fitness,
-            **held,
-            "wall_s": time.perf_counter() - t0,
-        }
-        return self.journal.add(entry)
+        return dataclasses.replace(self.scene(layout, fidelity), robot=robot)
+
+    def analog(self, layout: str, table: str, arm: str) -> dict[str, Any]:
+        """The analog-sensor variant (§8's future work, issue 14): thresholds evolved with the table.
+
+        Both arms start from ``table`` with every threshold at the digital sensor's 10 cm and
+        spend the same evaluations on the training episodes (planar fidelity):
+
+        * ``analog``: ``analog_rounds`` rounds of a first-improvement pass over each sensor's
+          threshold in :data:`ANALOG_THRESHOLDS_M` (one sensor changed at a time), then
+          ``analog_evals`` evaluations of the table climb under the thresholds found;
+        * ``digital`` (the control): the thresholds stay at 10 cm, and the table climb gets all
+          the evaluations the analog arm spent.
+
+        The result is scored on the confirmation episodes in both fidelities (journalled under
+        ``analog <arm>``)."""
+        if arm not in ("analog", "digital"):
+            raise ValueError(f"unknown analog arm {arm!r}")
+
+        def work() -> dict[str, Any]:
+            n = parse_layout(layout, SIMULATED_MAX_SENSORS).n_sensors
+            best_table = tuple(int(c) for c in table)
+            thresholds = [DIGITAL_THRESHOLD_M] * n
+            spent = 0
+            if arm == "analog":
+                best = self._train(layout, best_table, thresholds)
+                spent += 1
+                for _ in range(self.size["analog_rounds"]):
+                    for k in range(n):
+                        current = thresholds[k]
+                        for v in ANALOG_THRESHOLDS_M:
+                            if v == current:  # each other value once: the pass costs the same every time
+                                continue
+                            trial = [*thresholds[:k], v, *thresholds[k + 1 :]]
+                            fit = self._train(layout, best_table, trial)
+                            spent += 1
+                            if fit > best:
+                                best, thresholds = fit, trial
+                    self._use(self.analog_scene(layout, thresholds))
+                    climbed = hill_climb(
+                        self.ev,
+                        self.train,
+                        [("current", best_table)],
+                        self.size["analog_evals"],
+                        self.args.seed,
+                        batch_size=CLIMB_BATCH,
+                    )
+                    spent += climbed.evaluations
+                    best_table, best = climbed.table, climbed.fitness
+            else:
+                self._use(self.analog_scene(layout, thresholds))
+                evals = self.analog_budget(n)
+                climbed = hill_climb(
+                    self.ev,
+                    self.train,
+                    [("current", best_table)],
+                    evals,
+                    self.args.seed,
+                    batch_size=CLIMB_BATCH,
+                )
+                spent, best_table, best = climbed.evaluations, climbed.table, climbed.fitness
+            entry: dict[str, Any] = {
+                "arm": arm,
+                "thresholds_m": thresholds,
+                "table": table_text(best_table),
+                "train": best,
+                "evaluations": spent,
+            }
+            for fidelity in ("planar", "wheeled"):
+                self._use(self.analog_scene(layout, thresholds, fidelity))
+                held = self._score(best_table, self.confirm_seeds, episodes=True)
+                entry[fidelity] = held
+            return entry
+
+        return self._journalled(f"analog {arm}", layout, work)
+
+    def analog_budget(self, n_sensors: int) -> int:
+        """Evaluations of either analog arm: the start, each round's threshold pass and table climb."""
+        per_pass = n_sensors * (len(ANALOG_THRESHOLDS_M) - 1)
+        return 1 + self.size["analog_rounds"] * (per_pass + self.size["analog_evals"])
+
+    def _train(self, layout: str, table: Sequence[int], thresholds: Sequence[float]) -> float:
+        """Training fitness of ``table`` under analog ``thresholds`` (planar fidelity)."""
+        self._use(self.analog_scene(layout, thresholds))
+        ((fit, _),) = self.ev.fitness([tuple(table)], self.train)
+        return float(fit)
 
     def failures(self, layout: str, table: str) -> dict[str, Any]:
         """Held-out fitness (refinement set) with each sensor stuck at 0 and at 1 (journalled)."""
-        done = self.journal.get("failure", layout)
-        if done is not None:
-            return done
-        self._use(layout)
-        base = tuple(int(c) for c in table)
-        scores = {}
-        for k in range(len(layout.replace("0", ""))):
-            for v in (0, 1):
-                scores[f"{k}_{v}"] = self._score(stuck_table(base, k, v), self.refine_heldout)["fitness"]
-        return self.journal.add({"phase": "failure", "layout": layout, "scores": scores})
+
+        def work() -> dict[str, Any]:
+            self._use(layout)
+            base = tuple(int(c) for c in table)
+            scores = {}
+            for k in range(len(layout.replace("0", ""))):
+                for v in (0, 1):
+                    scores[f"{k}_{v}"] = self._score(stuck_table(base, k, v), self.refine_heldout)["fitness"]
+            return {"scores": scores}
+
+        return self._journalled("failure", layout, work)
 
     def score_file(self, key: str, path: Path) -> dict[str, Any]:
         """The refinement held-out score of a run's best controller (journalled under ``key``)."""

@@ -138,7 +138,7 @@ STUDIES: tuple[Study, ...] = (
         "together do better at an equal budget?",
         ("ranked.png", "slots_polar.png", "screen_vs_refined.png"),
         "python studies/codesign_landscape.py --budget full --failures --robustness --motion "
-        "--sensor-counts 1,2,3,4,5,6",
+        "--analog --sensor-counts 1,2,3,4,5,6",
     ),
 )
 

@@ -17,7 +17,8 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     at the end) continues where it stopped: the layouts already done are not redone, and the
     results are those of the uninterrupted run. The future-work variants (--failures: every sensor
     stuck at 0 and at 1 for the top layouts; --sensor-counts: other counts screened) write their
-    tables and summary sections."""
+    tables and summary sections, as does --analog (thresholds searched against a digital control
+    at equal evaluations)."""
     study = load_study("codesign_landscape")
     out = tmp_path / "land"
     argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial"]
@@ -47,7 +48,7 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
         journal_phases
     )
     compare = pd.read_csv(out / "compare.csv")
-    assert set(compare["arm"]) == {"sequential", "codesign"}
+    assert set(compare["arm"]) == {"sequential", "codesign", "codesign_table"}
     for name in ("ranked", "slots_polar", "screen_vs_refined"):
         assert (out / f"{name}.png").read_bytes().startswith(b"\x89PNG")
     summary = (out / "summary.md").read_text()
@@ -64,7 +65,8 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     before = pd.read_csv(out / "layouts.csv", dtype=str).drop(columns=["screen_wall_s"])
     (out / "layouts.csv").unlink()
     # the resumed invocation also runs the future-work variants (their phases are new journal work)
-    assert study.main([*argv, "--failures", "--robustness", "--motion", "--sensor-counts", "1,2,4,5"]) == 0
+    variants = ["--failures", "--robustness", "--motion", "--analog", "--sensor-counts", "1,2,4,5"]
+    assert study.main([*argv, *variants]) == 0
     after = pd.read_csv(out / "layouts.csv", dtype=str)
     kept = {json.loads(x)["layout"]: json.loads(x)["wall_s"] for x in keep}
     walls = dict(zip(after["genome"], after["screen_wall_s"].astype(float), strict=True))
@@ -87,8 +89,16 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     assert robust.groupby(["layout", "setting"])["fitness"].nunique().max() > 1  # the settings matter
     motion = pd.read_csv(out / "motion.csv", dtype={"layout": str, "table": str})
     assert len(motion) == motion["layout"].nunique() * len(study.MOTION_STEPS_M) * len(study.MOTION_TURNS_DEG)
+    analog = pd.read_csv(out / "analog.csv", dtype={"layout": str, "thresholds_cm": str})
+    assert (analog.groupby("layout")["arm"].apply(set) == {"analog", "digital"}).all()
+    assert analog.groupby("layout")["evaluations"].nunique().eq(1).all()  # equal budgets
+    digital = analog[analog["arm"] == "digital"]
+    assert (digital["thresholds_cm"] == "10 10 10 10").all()
+    grid = {f"{100 * t:g}" for t in study.ANALOG_THRESHOLDS_M}
+    assert all(set(t.split()) <= grid for t in analog["thresholds_cm"])
     summary = (out / "summary.md").read_text()
-    assert "Robustness sweep" in summary and "Evolved motion" in summary
+    assert "Robustness sweep" in summary and "Evolved motion" in summary and "Analog sensors" in summary
+    assert "command table" in summary
     assert (
         "stuck at 0 or at 1" in summary and "extra sensor" in summary and not re.search(r"\bnan\b", summary)
     )
