@@ -30,13 +30,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mkalpha_mj.arena_geometry import ObstacleSpec, Prism, Wall, points_in_polygon, polygon_distance
-from mkalpha_mj.config import ArenaConfig
+from mkalpha_mj.config import ArenaConfig, Scene
 
 __all__ = [
     "ARENA_NAMES",
     "Arena",
     "build_arena",
     "open_floor",
+    "scene_arena",
 ]
 
 ARENA_NAMES = ("maze", "box", "complex")
@@ -149,6 +150,11 @@ def build_arena(name: str, seed: int = 0, config: ArenaConfig | None = None) -> 
     if name == "box":
         return _box(int(seed), cfg)
     return _complex(int(seed), cfg)
+
+
+def scene_arena(scene: Scene) -> Arena:
+    """The geometry of ``scene``'s arena (its name, seed and settings)."""
+    return build_arena(scene.arena, scene.arena_seed, scene.arena_config)
 
 
 def _maze(seed: int, cfg: ArenaConfig) -> Arena:

@@ -178,12 +178,16 @@ class RobotConfig:
     def to_json(self) -> dict[str, Any]:
         """The settings as JSON-ready data; fields added after results were committed are left
         out at their defaults, so earlier runs' ``config.json`` and scene keys still match."""
-        return {k: _plain(v) for k, v in asdict(self).items() if _ROBOT_ADDED_DEFAULTS.get(k, ...) != v}
+        return self._json(_ROBOT_ADDED_DEFAULTS)
 
     def every_field_json(self) -> dict[str, Any]:
         """Every field (the on-line runs' flat form), except those added for the robustness
         sweep while at their defaults: committed on-line configs predate them."""
-        return {k: _plain(v) for k, v in asdict(self).items() if _ROBUSTNESS_DEFAULTS.get(k, ...) != v}
+        return self._json(_ROBUSTNESS_DEFAULTS)
+
+    def _json(self, omitted: dict[str, Any]) -> dict[str, Any]:
+        """Every field as JSON-ready data except those of ``omitted`` at their value there."""
+        return {k: _plain(v) for k, v in asdict(self).items() if omitted.get(k, ...) != v}
 
 
 def _thresholds(value: Any) -> tuple[float, ...]:

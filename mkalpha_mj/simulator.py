@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import build_arena
+from mkalpha_mj.arenas import scene_arena
 from mkalpha_mj.config import Scene, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
@@ -52,7 +52,7 @@ class Simulator:
     def __init__(self, scene: Scene, draw_cache: int = 64) -> None:
         self.scene = scene
         self.layout = scene.sensor_layout
-        self.arena = build_arena(scene.arena, scene.arena_seed, scene.arena_config)
+        self.arena = scene_arena(scene)
         self.model, self.index = build_model(self.layout, self.arena, scene.robot, scene.planar_config)
         self.data = mujoco.MjData(self.model)
         self.n_sub = substeps(scene.task, scene.robot, scene.timestep_s)

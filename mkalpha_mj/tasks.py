@@ -54,7 +54,7 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from mkalpha_mj.arenas import Arena, build_arena
+from mkalpha_mj.arenas import Arena, scene_arena
 from mkalpha_mj.config import FIDELITIES, ArenaConfig, PlanarConfig, RobotConfig, Scene, TaskConfig, substeps
 from mkalpha_mj.episode import (
     CollisionTracker,
@@ -388,7 +388,7 @@ def explore(
             is the same as ``seed``, a ``RandomState`` draws each episode's seed from itself.
     """
     scene = scene if scene is not None else Scene()
-    geometry = arena if arena is not None else build_arena(scene.arena, scene.arena_seed, scene.arena_config)
+    geometry = arena if arena is not None else scene_arena(scene)
     task_cfg, robot_cfg, planar = scene.task, scene.robot, scene.planar_config
     physics = make_physics(scene.sensor_layout, geometry, robot_cfg, planar)
     task = Explore(
