@@ -293,9 +293,12 @@ def analog_md(size: dict[str, Any], analog: pd.DataFrame, best: str) -> str:
     """The summary's analog-sensor section: per layout, analog minus digital on the confirmation
     episodes (paired by episode), in both fidelities."""
     rows = []
+    verdicts: dict[str, list[str]] = {"planar": [], "wheeled": []}
+    moved = 0
     for g, part in analog.groupby("layout", sort=False):
         dig = part[part["arm"] == "digital"].iloc[0]
         ana = part[part["arm"] == "analog"].iloc[0]
+        moved += ana["thresholds_cm"] != dig["thresholds_cm"]
         cells = [f"{g} (best refined)" if g == best else str(g), ana["thresholds_cm"]]
         for fidelity in ("planar", "wheeled"):
             comp = compare(
@@ -307,7 +310,12 @@ def analog_md(size: dict[str, Any], analog: pd.DataFrame, best: str) -> str:
                 metric=f"{fidelity} fitness on the confirmation episodes",
             )
             cells += [f"{dig[fidelity]:.1f}", f"{ana[fidelity]:.1f}", comp.ci_text(), comp.verdict]
+            verdicts[fidelity].append(comp.verdict)
         rows.append(cells)
+    tally = "; ".join(
+        f"{fidelity}: " + ", ".join(f"{v} {vs.count(v)}" for v in ("agrees", "disagrees", "inconclusive"))
+        for fidelity, vs in verdicts.items()
+    )
     evals = int(analog["evaluations"].max())
     lines = [
         "",
@@ -338,6 +346,11 @@ def analog_md(size: dict[str, Any], analog: pd.DataFrame, best: str) -> str:
             ],
             rows,
         ),
+        "",
+        f"The threshold search moved a threshold away from 10 cm on {moved} of {len(rows)} layouts. "
+        f'Verdicts of analog minus digital over the layouts ({tally}); "agrees" means analog '
+        "sensors scored higher. The thresholds are chosen on the training episodes only, so a "
+        "threshold that fits them can lose on the confirmation episodes.",
         "",
     ]
     return "\n".join(lines)
