@@ -103,6 +103,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run only these arms' jobs (runners on disjoint arms can share the machine)",
     )
     ap.add_argument(
+        "--seeds",
+        nargs="+",
+        type=int,
+        default=None,
+        help="run only these seeds' jobs (runners on disjoint seeds of one arm can share the machine)",
+    )
+    ap.add_argument(
         "--fidelity",
         choices=["planar", "wheeled"],
         default=FIDELITY,
@@ -111,6 +118,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
+    if args.seeds is not None and args.phase != "runs":
+        raise SystemExit("conclusive: error: --seeds selects runs only; give it with --phase runs")
     evolved = args.fidelity
     if args.ceiling_seeds is None:
         args.ceiling_seeds = 3 if evolved == FIDELITY else 0
@@ -129,7 +138,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     home = OUT if evolved == FIDELITY else OUT / f"{evolved}_evolved"
     default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / runs_name
     runs = args.runs or default_runs
-    jobs = [j for j in plan(plan_seeds) if args.arms is None or j.arm in args.arms]
+    jobs = [
+        j
+        for j in plan(plan_seeds)
+        if (args.arms is None or j.arm in args.arms) and (args.seeds is None or j.seed in args.seeds)
+    ]
     records = run_jobs(
         jobs, runs, fidelity=args.fidelity, backend=args.backend, workers=args.workers, deadline=deadline
     )

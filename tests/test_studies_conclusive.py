@@ -8,6 +8,7 @@ import re
 from pathlib import Path
 
 import pandas as pd
+import pytest
 from conftest import load_study
 
 from studies import conclusive_plan as plan
@@ -91,3 +92,17 @@ def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
     )
     assert "Not computed at budget `smoke`" in summary and "`gp_vs_nn_scale`" in summary
     assert not re.search(r"\bnan\b", summary)
+
+
+def test_conclusive_runs_can_be_split_by_seed(tmp_path: Path) -> None:
+    """``--phase runs --arms A --seeds S``: only those jobs run (two runners on one arm share the
+    machine); ``--seeds`` without ``--phase runs`` is refused in one line (an analysis of some
+    seeds would look like the whole study)."""
+    study = load_study("conclusive")
+    out = tmp_path / "s"
+    argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial", "--arms", "gp_uniform"]
+    assert study.main([*argv, "--phase", "runs", "--seeds", "1"]) == 0
+    done = sorted(p.parent.name for p in (out / "runs").rglob("best_controller.json"))
+    assert done == ["seed_1"]
+    with pytest.raises(SystemExit, match="--seeds selects runs only"):
+        study.main([*argv, "--seeds", "1"])
