@@ -28,7 +28,7 @@ import pandas as pd
 
 from mkalpha_mj import comparisons, stats
 
-__all__ = ["CLAIMS", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
+__all__ = ["CLAIMS", "MIN_VALUES", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
 
 
 @dataclass(frozen=True)
@@ -180,6 +180,21 @@ CLAIMS: tuple[Claim, ...] = (
         _scale("gp_paper_ga", "nn_paper_ga"),
     ),
     Claim(
+        "layout_strong_scale",
+        "conclusive",
+        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
+        "under our stronger GP search (population 100, reseeding after 200 evaluations without a new "
+        "best, no repeated tables), 10 seeds at 200 GE",
+        "better, shown over 1000 GE (no number)",
+        _SCALE_METRIC,
+        "final.csv",
+        "gp_paper_ga_strong",
+        "gp_uniform_strong",
+        "greater",
+        "seed",
+        _scale("gp_paper_ga_strong", "gp_uniform_strong"),
+    ),
+    Claim(
         "layout",
         "gp_layout_vs_uniform",
         "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6)",
@@ -286,6 +301,11 @@ CLAIMS: tuple[Claim, ...] = (
     ),
 )
 """Every claim the studies judge, in report order."""
+
+
+MIN_VALUES = 2
+"""Values per arm (pairs, when they pair) a claim needs before the report gives it a verdict: a
+claim whose arms have not run is not computed, never called inconclusive."""
 
 
 def claims_of(study: str) -> list[Claim]:

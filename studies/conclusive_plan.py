@@ -18,8 +18,13 @@ RUN_ARMS: dict[str, tuple[str, str]] = {
     "gp_uniform": ("gp", "uniform"),
     "gp_our_ga": ("gp", "our_ga"),
     "nn_paper_ga": ("nn", "paper_ga"),
+    "gp_paper_ga_strong": ("gp", "paper_ga"),
+    "gp_uniform_strong": ("gp", "uniform"),
 }
 """Each arm's controller kind and layout (a key of :data:`studies.common.runs.ARMS`)."""
+SEARCH: dict[str, str] = {"gp_paper_ga_strong": "strong", "gp_uniform_strong": "strong"}
+"""The arms run with our ``strong`` search (issue 13, item 4: population 100, reseeding after 200
+evaluations without a new best, no repeated tables); every other arm uses the paper's Table 3."""
 PLAN: dict[str, int] = {"scale": 10, "paper": 3}
 """Seeds per arm at each budget (issue 13, item 7)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}
@@ -46,15 +51,28 @@ class Job:
     seed: int
 
     def config(self, fidelity: str = FIDELITY) -> EvolutionConfig:
-        """The run's config: the budget preset, the paper's search and protocol, the arm's layout."""
+        """The run's config: the budget preset, the arm's search (:data:`SEARCH`), the paper's
+        protocol, the arm's layout."""
         kind, layout = RUN_ARMS[self.arm]
-        return EvolutionConfig.preset(kind, self.budget, layout=ARMS[layout], fidelity=fidelity)
+        return EvolutionConfig.preset(
+            kind, self.budget, search_of(self.arm), layout=ARMS[layout], fidelity=fidelity
+        )
 
 
-ORDER: tuple[tuple[str, ...], ...] = (("gp_paper_ga", "gp_uniform"), ("nn_paper_ga",), ("gp_our_ga",))
+def search_of(arm: str) -> str:
+    """The GP search an arm runs: ``strong`` for the arms of :data:`SEARCH`, else ``paper``."""
+    return SEARCH.get(arm, "paper")
+
+
+ORDER: tuple[tuple[str, ...], ...] = (
+    ("gp_paper_ga", "gp_uniform"),
+    ("nn_paper_ga",),
+    ("gp_our_ga",),
+    ("gp_paper_ga_strong", "gp_uniform_strong"),
+)
 """Which arms run first: the paper's own layout claim (§6) seed by seed, then the network of the GP
-against NN claim (§7), then our GA's layout; so a study stopped early has whole pairs of the
-paper's claims."""
+against NN claim (§7), then our GA's layout, then the layout claim again under our stronger search;
+so a study stopped early has whole pairs of the paper's claims."""
 
 
 def plan(budgets: dict[str, int]) -> list[Job]:

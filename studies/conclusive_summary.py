@@ -142,10 +142,12 @@ def summary(
         f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
         f"Every run evolves in {model[evolved]} with the paper's "
         "search (Table 3: population 50, tournaments, subtree crossover and mutation, reseeding after 1000 "
-        "evaluations without a new best) and training protocol (10 fixed episodes of 600 decisions per "
-        f"evaluation); each seed's best is tested on **{n_test} unseen maze episodes** (seed purpose "
-        f"`evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the {other}** "
-        "fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
+        "evaluations without a new best; the `_strong` arms instead run our stronger search, clearly "
+        "not the paper's: population 100, reseeding after 200 evaluations without a new best, no two "
+        "members with the same table) and the paper's training protocol (10 fixed episodes of 600 "
+        f"decisions per evaluation); each seed's best is tested on **{n_test} unseen maze episodes** "
+        f"(seed purpose `evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the "
+        f"{other}** fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
         "training episodes.",
         "",
         "## Primary metrics (stated in `config.json` before any number)",

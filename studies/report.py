@@ -385,9 +385,10 @@ def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None
 def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[str]:
     """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all)."""
     from mkalpha_mj import comparisons, stats
-    from mkalpha_mj.claims import CLAIMS, evaluate_claim
+    from mkalpha_mj.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
     done = [(c, evaluate_claim(c, logs / c.study)) for c in CLAIMS]
+    done = [(c, r if r is not None and min(r.n_a, r.n_b) >= MIN_VALUES else None) for c, r in done]
     have = [(c, r) for c, r in done if r is not None]
     adjusted = comparisons.holm_family([r for _, r in have])
     by_key = {c.key: r for (c, _), r in zip(have, adjusted, strict=True)}
@@ -412,7 +413,10 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
         budget = found.get(c.study, (None, ""))[0] or "unknown"
         head = f"| `{c.key}`: {c.text} | `{c.study}` ({budget}) | {c.paper} | {c.metric} |"
         if r is None:
-            lines.append(f"{head} not computed: `{c.study}/{c.source}` missing | | | n/a |")
+            lines.append(
+                f"{head} not computed: `{c.study}/{c.source}` missing, or fewer than "
+                f"{MIN_VALUES} values per arm | | | n/a |"
+            )
             continue
         sign = ">" if c.direction == "greater" else "<"
         pairing = f"paired by {c.pairing}" if c.pairing else "unpaired"

@@ -26,6 +26,13 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert all(c["primary_metric"] for c in cfg["claims"])
     final = pd.read_csv(out / "final.csv")
     assert len(final) == 2 * len(plan.RUN_ARMS)
+    for arm in plan.RUN_ARMS:  # the `_strong` arms run our search (issue 13, item 4), the rest Table 3's
+        run_cfg = json.loads((out / "runs" / "smoke" / arm / "seed_0" / "config.json").read_text())["config"]
+        strong = arm.endswith("_strong")
+        assert run_cfg.get("search", "paper") == plan.search_of(arm) == ("strong" if strong else "paper")
+        assert run_cfg.get("unique_tables", False) == strong
+        if run_cfg["kind"] == "gp":
+            assert run_cfg["gp"]["population_size"] == (100 if strong else 50)
     assert final[["test_fitness", "wheeled_fitness", "test_forward_area_cells"]].notna().all().all()
     assert (final["test_forward_area_cells"] <= final["test_area_cells"] + 1e-9).all()
     test = pd.read_csv(out / "test.csv", dtype={"budget": str})
