@@ -132,7 +132,7 @@ def study_section(number: int, study: Study, logs: Path, report_dir: Path) -> tu
 
     for c in claims_of(study.key):
         head += [f"**Primary metric of claim `{c.key}`:** {c.metric} (`{c.source}`).", ""]
-    if claims_of(study.key) and "verdict (interval rule" not in text:
+    if claims_of(study.key) and "verdict (interval rule" not in text.lower():
         head += [
             "*This `summary.md` was written before the computed verdict rule; where its own verdict "
             "words differ from the table of claims at the top, the table (computed from the same "

@@ -214,3 +214,22 @@ def test_demo_at_another_budget_goes_beside_the_committed_one(tmp_path: Path, mo
     with pytest.raises(ValueError, match="stopped"):
         demo.main(["--budget", "quick"])
     assert seen["out"] == Path("logs/demo")
+
+
+def test_report_from_the_committed_logs_has_no_stale_summary(tmp_path: Path) -> None:
+    """Every committed summary that judges a claim carries the computed verdict (issue 13, item 5), so
+    the report flags none as written before the rule; a claim whose arms never ran is 'not computed'
+    in the table of claims, never 'inconclusive'."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    for study in ("conclusive", "gp_layout_vs_uniform", "gp_exploration", "gp_robustness", "gp_vs_nn"):
+        shutil.copytree(LOGS / study, logs / study, ignore=shutil.ignore_patterns("runs*", "work"))
+    text = report.render_report(logs, logs)
+    assert "written before the computed verdict rule" not in text
+    final = pd.read_csv(logs / "conclusive" / "final.csv")
+    final = final[~final["arm"].astype(str).str.endswith("_strong")]
+    final.to_csv(logs / "conclusive" / "final.csv", index=False)
+    row = next(
+        line for line in report.render_report(logs, logs).splitlines() if "`layout_strong_scale`" in line
+    )
+    assert "not computed" in row and "inconclusive" not in row
