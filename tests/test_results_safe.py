@@ -91,9 +91,13 @@ def test_report_states_budgets_and_refuses_a_required_one(tmp_path: Path) -> Non
     it; with --budget, a study at another budget is an error (exit 2), not a silent mix."""
     report = load_study("report")
     logs = tmp_path / "logs"
-    shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs"))
+    # without its config.json the committed gp_vs_nn exercises the fallback: its summary's command line
+    shutil.copytree(
+        LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs", "config.json")
+    )
     _results(logs / "gp_layout_vs_uniform", "smoke", seeds=1)
     text = report.render_report(logs, logs)
+    assert report.study_budget(LOGS / "gp_vs_nn") == ("quick", "config.json")
     assert "`gp_vs_nn` quick (from summary.md" in text and "`gp_layout_vs_uniform` smoke" in text
     assert "different budgets" in text
     assert report.main(["--logs", str(logs), "--budget", "quick", "--out", str(tmp_path / "r.md")]) == 2
