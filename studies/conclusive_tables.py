@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from mkalpha_mj import stats
-from mkalpha_mj.claims import CLAIMS, paired_by
+from mkalpha_mj.claims import CLAIMS, MIN_VALUES, paired_by
 from mkalpha_mj.comparisons import Comparison, compare
 from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
@@ -196,7 +196,7 @@ def secondary(evolved: str = FIDELITY) -> tuple[tuple[str, str, stats.Direction]
     return ((f"{other}_fitness", f"fitness re-scored in the {other} fidelity", "greater"), *SECONDARY)
 
 
-MIN_PAIRS = 2
+MIN_PAIRS = MIN_VALUES
 """Seeds both arms of a claim need before it is compared (fewer: listed as not computed)."""
 
 
