@@ -117,8 +117,9 @@ class BatchRunner:
         qa = index.qpos_adr
         lo = task.min_range_m
         hi = np.array(robot.thresholds(n_sensors))
-        plans = [sim.substep_plan(seed) for _table, seed in jobs]
-        plan = None if plans[0] is None else np.stack([pl for pl in plans if pl is not None])
+        # Jitter is a scene setting: every job of the batch has a plan, or none has.
+        plans = [pl for _table, seed in jobs if (pl := sim.substep_plan(seed)) is not None]
+        plan = np.stack(plans) if plans else None
         weights = (1 << np.arange(n_sensors)).astype(np.int64)
         planar = scene.planar_config
         step, per_deg = wheel_increments(task, robot)

@@ -57,6 +57,7 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self.n_sub = substeps(scene.task, scene.robot, scene.timestep_s)
         self._draws: dict[int, EpisodeDraws] = {}
+        self._plans: dict[int, np.ndarray | None] = {}
         self._draw_cache = draw_cache
 
     def draws(self, seed: int) -> EpisodeDraws:
@@ -70,9 +71,21 @@ class Simulator:
         return d
 
     def substep_plan(self, seed: int) -> np.ndarray | None:
-        """Each decision's MuJoCo steps under the robot's decision jitter (``None``: ``n_sub``)."""
+        """Each decision's MuJoCo steps under the robot's decision jitter (``None``: ``n_sub``).
+
+        Memoised like :meth:`draws` (the plan depends only on the seed).
+        """
         jitter = self.scene.robot.decision_jitter
-        return draw_substeps(seed, self.n_sub, jitter, self.scene.task.decisions) if jitter else None
+        if not jitter:
+            return None
+        if seed not in self._plans:
+            if len(self._plans) >= self._draw_cache:
+                self._plans.pop(next(iter(self._plans)))
+            plan = draw_substeps(seed, self.n_sub, jitter, self.scene.task.decisions)
+            if plan is not None:
+                plan.flags.writeable = False  # shared by every episode of this seed
+            self._plans[seed] = plan
+        return self._plans[seed]
 
     def run(self, table: Sequence[int], seed: int, full: bool = False) -> EpisodeMetrics:
         """One episode under ``table``; ``full`` also keeps the per-decision arrays.

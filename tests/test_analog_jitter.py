@@ -129,6 +129,10 @@ def test_the_jitter_plan_is_seeded_bounded_and_apart_from_the_episode_draws() ->
     a, b = base.draws(4), jit.draws(4)
     np.testing.assert_array_equal(a.placement.robot_xy, b.placement.robot_xy)
     np.testing.assert_array_equal(a.flip_mask, b.flip_mask)
+    assert base.substep_plan(4) is None
+    memo = jit.substep_plan(4)  # memoised per seed, read-only since every episode of the seed shares it
+    assert memo is not None and memo is jit.substep_plan(4) and not memo.flags.writeable
+    np.testing.assert_array_equal(memo, draw_substeps(4, jit.n_sub, 0.3, 60))
 
 
 @pytest.mark.parametrize("fidelity", ["planar", "wheeled"])
