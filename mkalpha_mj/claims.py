@@ -195,6 +195,22 @@ CLAIMS: tuple[Claim, ...] = (
         _scale("gp_paper_ga_strong", "gp_uniform_strong"),
     ),
     Claim(
+        "protocol_scale",
+        "conclusive",
+        "training on fresh episodes every generation equivalent, the best chosen on held-out "
+        "validation episodes (our `resampled` protocol), gives bests that do better on unseen episodes "
+        "than the paper's 10 fixed training episodes (ours, issue 13: overfitting), paper layout, "
+        "10 seeds at 200 GE",
+        "(not in the paper)",
+        _SCALE_METRIC,
+        "final.csv",
+        "gp_paper_ga_resampled",
+        "gp_paper_ga",
+        "greater",
+        "seed",
+        _scale("gp_paper_ga_resampled", "gp_paper_ga"),
+    ),
+    Claim(
         "layout",
         "gp_layout_vs_uniform",
         "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6)",

@@ -16,8 +16,11 @@ text below takes it.
 
 Arms: ``gp_paper_ga``, ``gp_uniform``, ``gp_our_ga`` (GP on each layout of
 :data:`studies.common.runs.ARMS`) and ``nn_paper_ga`` (the GA-evolved
-network on the paper's layout). Seeds pair across arms: seed ``s`` gives every
-arm the same training episodes.
+network on the paper's layout); ``gp_paper_ga_strong`` and ``gp_uniform_strong``
+(our stronger search, issue 13 item 4) and ``gp_paper_ga_resampled`` (our
+``resampled`` training protocol, item 2). Seeds pair across arms: seed ``s``
+gives every paper-protocol arm the same training episodes, and every arm the
+same unseen test episodes.
 
 Runs live under ``<runs>/<budget>/<arm>/seed_<n>/`` (default
 ``logs/conclusive/runs``), are reused when finished with the same config,
@@ -58,7 +61,9 @@ from studies.conclusive_plan import (
     RUN_ARMS,
     SMOKE_PLAN,
     plan,
+    protocol_of,
     run_jobs,
+    search_of,
 )
 from studies.conclusive_summary import figure, summary
 from studies.conclusive_tables import (
@@ -171,6 +176,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         rescored_in=RESCORE[evolved],
         protocol="paper",
         search="paper",
+        arm_settings={
+            arm: {"search": search_of(arm), "protocol": protocol_of(arm)}
+            for arm in RUN_ARMS
+            if (search_of(arm), protocol_of(arm)) != ("paper", "paper")
+        },
         test_episodes=n_test,
         eval_seed=args.eval_seed,
         claims=[claim_json(c, evolved) for c in study_claims()],

@@ -20,11 +20,16 @@ RUN_ARMS: dict[str, tuple[str, str]] = {
     "nn_paper_ga": ("nn", "paper_ga"),
     "gp_paper_ga_strong": ("gp", "paper_ga"),
     "gp_uniform_strong": ("gp", "uniform"),
+    "gp_paper_ga_resampled": ("gp", "paper_ga"),
 }
 """Each arm's controller kind and layout (a key of :data:`studies.common.runs.ARMS`)."""
 SEARCH: dict[str, str] = {"gp_paper_ga_strong": "strong", "gp_uniform_strong": "strong"}
 """The arms run with our ``strong`` search (issue 13, item 4: population 100, reseeding after 200
 evaluations without a new best, no repeated tables); every other arm uses the paper's Table 3."""
+PROTOCOL: dict[str, str] = {"gp_paper_ga_resampled": "resampled"}
+"""The arms trained under our ``resampled`` protocol (issue 13, item 2: fresh training episodes every
+generation equivalent, the reported best chosen on held-out validation episodes, never on test ones);
+every other arm uses the paper's 10 fixed episodes."""
 PLAN: dict[str, int] = {"scale": 10, "paper": 3}
 """Seeds per arm at each budget (issue 13, item 7)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}
@@ -51,11 +56,16 @@ class Job:
     seed: int
 
     def config(self, fidelity: str = FIDELITY) -> EvolutionConfig:
-        """The run's config: the budget preset, the arm's search (:data:`SEARCH`), the paper's
-        protocol, the arm's layout."""
+        """The run's config: the budget preset, the arm's search (:data:`SEARCH`), its training
+        protocol (:data:`PROTOCOL`), its layout."""
         kind, layout = RUN_ARMS[self.arm]
         return EvolutionConfig.preset(
-            kind, self.budget, search_of(self.arm), layout=ARMS[layout], fidelity=fidelity
+            kind,
+            self.budget,
+            search_of(self.arm),
+            layout=ARMS[layout],
+            fidelity=fidelity,
+            protocol=protocol_of(self.arm),
         )
 
 
@@ -64,15 +74,22 @@ def search_of(arm: str) -> str:
     return SEARCH.get(arm, "paper")
 
 
+def protocol_of(arm: str) -> str:
+    """The training protocol an arm runs: ``resampled`` for the arms of :data:`PROTOCOL`, else ``paper``."""
+    return PROTOCOL.get(arm, "paper")
+
+
 ORDER: tuple[tuple[str, ...], ...] = (
     ("gp_paper_ga", "gp_uniform"),
     ("nn_paper_ga",),
     ("gp_our_ga",),
     ("gp_paper_ga_strong", "gp_uniform_strong"),
+    ("gp_paper_ga_resampled",),
 )
 """Which arms run first: the paper's own layout claim (§6) seed by seed, then the network of the GP
-against NN claim (§7), then our GA's layout, then the layout claim again under our stronger search;
-so a study stopped early has whole pairs of the paper's claims."""
+against NN claim (§7), then our GA's layout, then the layout claim again under our stronger search,
+then the paper layout under our resampled protocol; so a study stopped early has whole pairs of the
+paper's claims."""
 
 
 def plan(budgets: dict[str, int]) -> list[Job]:

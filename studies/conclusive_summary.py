@@ -145,7 +145,10 @@ def summary(
         "evaluations without a new best; the `_strong` arms instead run our stronger search, clearly "
         "not the paper's: population 100, reseeding after 200 evaluations without a new best, no two "
         "members with the same table) and the paper's training protocol (10 fixed episodes of 600 "
-        f"decisions per evaluation); each seed's best is tested on **{n_test} unseen maze episodes** "
+        "decisions per evaluation; the `_resampled` arm instead runs our protocol, also clearly not the "
+        "paper's: 10 fresh training episodes every generation equivalent, and the reported best is the "
+        "validation champion, chosen on held-out validation episodes, never on test ones); "
+        f"each seed's best is tested on **{n_test} unseen maze episodes** "
         f"(seed purpose `evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the "
         f"{other}** fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
         "training episodes.",

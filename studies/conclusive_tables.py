@@ -179,7 +179,7 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str =
 
 
 # ------------------------------------------------------------- comparisons
-CLAIM_KEYS = ("layout_scale", "our_layout_scale", "gp_vs_nn_scale", "layout_strong_scale")
+CLAIM_KEYS = ("layout_scale", "our_layout_scale", "gp_vs_nn_scale", "layout_strong_scale", "protocol_scale")
 """The claims of this study, defined in :data:`mkalpha_mj.claims.CLAIMS` (primary metric ``test_fitness``)."""
 SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
     ("test_forward_area_cells", "forward-only area (cells)", "greater"),
@@ -350,8 +350,9 @@ def ceiling_climbs(
     out = []
     for seed in seeds:
         for r in records:
-            if r.seed != seed or _budget(r) != budget or r.config.kind != "gp" or r.config.search != "paper":
-                continue  # the ceiling measures the paper's search
+            paper = r.config.search == "paper" and r.config.protocol == "paper"
+            if r.seed != seed or _budget(r) != budget or r.config.kind != "gp" or not paper:
+                continue  # the ceiling measures the paper's search and protocol
             d = run_dir(runs, f"climb_{climb_budget}", r.arm, seed)
             others = [  # the NN best of the same seed and layout: a second start (issue 13, item 1)
                 o.out_dir / "best_controller.json"

@@ -33,6 +33,16 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
         assert run_cfg.get("unique_tables", False) == strong
         if run_cfg["kind"] == "gp":
             assert run_cfg["gp"]["population_size"] == (100 if strong else 50)
+        resampled = arm.endswith("_resampled")  # our protocol (item 2), the rest the paper's
+        assert run_cfg.get("protocol", "paper") == plan.protocol_of(arm)
+        assert plan.protocol_of(arm) == ("resampled" if resampled else "paper")
+    assert cfg["arm_settings"] == {
+        "gp_paper_ga_strong": {"search": "strong", "protocol": "paper"},
+        "gp_uniform_strong": {"search": "strong", "protocol": "paper"},
+        "gp_paper_ga_resampled": {"search": "paper", "protocol": "resampled"},
+    }
+    resampled_hist = pd.read_csv(out / "runs" / "smoke" / "gp_paper_ga_resampled" / "seed_0" / "history.csv")
+    assert resampled_hist["validation_fitness"].notna().any()  # the best is chosen on validation episodes
     assert final[["test_fitness", "wheeled_fitness", "test_forward_area_cells"]].notna().all().all()
     assert (final["test_forward_area_cells"] <= final["test_area_cells"] + 1e-9).all()
     test = pd.read_csv(out / "test.csv", dtype={"budget": str})
