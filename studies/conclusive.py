@@ -61,6 +61,7 @@ from studies.conclusive_plan import (
     RUN_ARMS,
     SMOKE_PLAN,
     plan,
+    progress_lines,
     protocol_of,
     run_jobs,
     search_of,
@@ -85,7 +86,12 @@ from studies.conclusive_tables import (
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--phase", choices=["runs", "all"], default="all", help="runs only, or runs and analysis")
+    ap.add_argument(
+        "--phase",
+        choices=["runs", "all", "status"],
+        default="all",
+        help="runs only, runs and analysis, or status: what the plan has finished and what is left",
+    )
     ap.add_argument("--budget", choices=["smoke", "full"], default="full", help="smoke: 2 seeds, smoke size")
     ap.add_argument("--runs", type=Path, default=None, help="where the runs live (default <out>/runs)")
     ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at full size)")
@@ -123,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    if args.seeds is not None and args.phase != "runs":
+    if args.seeds is not None and args.phase == "all":
         raise SystemExit("conclusive: error: --seeds selects runs only; give it with --phase runs")
     evolved = args.fidelity
     if args.ceiling_seeds is None:
@@ -148,6 +154,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         for j in plan(plan_seeds)
         if (args.arms is None or j.arm in args.arms) and (args.seeds is None or j.seed in args.seeds)
     ]
+    if args.phase == "status":
+        print(f"conclusive: {runs}", *progress_lines(jobs, runs, args.fidelity), sep="\n")
+        return 0
     records = run_jobs(
         jobs, runs, fidelity=args.fidelity, backend=args.backend, workers=args.workers, deadline=deadline
     )

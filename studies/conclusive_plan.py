@@ -139,3 +139,55 @@ def run_jobs(
         )
         records.append(rec)
     return records
+
+
+def run_state(out: Path) -> tuple[str, int | None, float | None]:
+    """A job's state on disk: (``finished``, ``checkpoint`` or ``missing``; evaluations done at the
+    checkpoint; CPU seconds of a finished run measured in one go, ``None`` when not recorded or
+    resumed)."""
+    import json
+
+    if (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+        info_path = out / "run_info.json"
+        info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.is_file() else {}
+        cpu = info.get("cpu_s") if info.get("resumed_from") is None else None
+        return "finished", None, None if cpu is None else float(cpu)
+    ckpt = out / "checkpoint" / "checkpoint.json"
+    if ckpt.is_file():
+        return "checkpoint", int(json.loads(ckpt.read_text(encoding="utf-8"))["evaluations"]), None
+    return "missing", None, None
+
+
+def progress_lines(jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY) -> list[str]:
+    """The plan's progress per budget and arm: runs finished, checkpoints and how far they got, the
+    median CPU time of the finished runs measured in one go, and the CPU hours left at that rate
+    (``--phase status``; reads the run folders only)."""
+    import statistics
+
+    rows = ["budget  arm                     finished  checkpoints (evaluations)  CPU min/run  CPU h left"]
+    groups: dict[tuple[str, str], list[Job]] = {}
+    known, unknown = 0.0, 0
+    for job in jobs:
+        groups.setdefault((job.budget, job.arm), []).append(job)
+    for (budget, arm), group in groups.items():
+        states = [run_state(run_dir(runs, budget, arm, j.seed)) for j in group]
+        done = [s for s in states if s[0] == "finished"]
+        partial = [(j.seed, s[1]) for j, s in zip(group, states, strict=True) if s[0] == "checkpoint"]
+        cpus = [s[2] for s in done if s[2] is not None]
+        per_run = statistics.median(cpus) if cpus else None
+        total = group[0].config(fidelity).evaluations
+        left_runs = len(group) - len(done) - sum(int(e or 0) / total for _s, e in partial)
+        ckpts = ", ".join(f"seed {s} at {e:,}" for s, e in partial) or "-"
+        rate = f"{per_run / 60:.0f}" if per_run is not None else "?"
+        left = f"{left_runs * per_run / 3600:.1f}" if per_run is not None else "?"
+        if per_run is not None:
+            known += left_runs * per_run / 3600
+        elif left_runs > 0:
+            unknown += 1
+        head = f"{budget:7s} {arm:23s} {len(done):2d} of {len(group):<3d}"
+        rows.append(f"{head}  {ckpts:25s}  {rate:>11s}  {left:>10s}")
+    rows.append(
+        f"CPU hours left: {known:.1f} at the measured rates"
+        + (f", plus {unknown} row(s) with no run measured in one go ('?')" if unknown else "")
+    )
+    return rows
