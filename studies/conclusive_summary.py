@@ -150,8 +150,8 @@ def summary(
         "validation champion, chosen on held-out validation episodes, never on test ones); "
         f"each seed's best is tested on **{n_test} unseen maze episodes** "
         f"(seed purpose `evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the "
-        f"{other}** fidelity on the same episodes. Seeds pair across arms: seed *s* gives every arm the same "
-        "training episodes.",
+        f"{other}** fidelity on the same episodes. Seeds pair across arms: seed *s* gives every "
+        "paper-protocol arm the same training episodes, and every arm the same test episodes.",
         "",
         "## Primary metrics (stated in `config.json` before any number)",
         "",
