@@ -3,6 +3,8 @@ go in, and running (or reusing, or resuming) each one. ``studies/conclusive.py``
 
 from __future__ import annotations
 
+import json
+import statistics
 import sys
 import time
 from collections.abc import Sequence
@@ -118,7 +120,7 @@ def run_jobs(
     for job in jobs:
         out = run_dir(runs, job.budget, job.arm, job.seed)
         if deadline is not None and time.time() > deadline:
-            if (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+            if _finished(out):
                 records.append(load_run(out, job.arm))  # past the deadline: finished runs only
             continue
         t0 = time.perf_counter()
@@ -141,13 +143,16 @@ def run_jobs(
     return records
 
 
+def _finished(out: Path) -> bool:
+    """Whether a run folder holds a finished run (its best and its history)."""
+    return (out / "best_controller.json").is_file() and (out / "history.csv").is_file()
+
+
 def run_state(out: Path) -> tuple[str, int | None, float | None]:
     """A job's state on disk: (``finished``, ``checkpoint`` or ``missing``; evaluations done at the
     checkpoint; CPU seconds of a finished run measured in one go, ``None`` when not recorded or
     resumed)."""
-    import json
-
-    if (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+    if _finished(out):
         info_path = out / "run_info.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.is_file() else {}
         cpu = info.get("cpu_s") if info.get("resumed_from") is None else None
@@ -162,8 +167,6 @@ def progress_lines(jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY) ->
     """The plan's progress per budget and arm: runs finished, checkpoints and how far they got, the
     median CPU time of the finished runs measured in one go, and the CPU hours left at that rate
     (``--phase status``; reads the run folders only)."""
-    import statistics
-
     rows = ["budget  arm                     finished  checkpoints (evaluations)  CPU min/run  CPU h left"]
     groups: dict[tuple[str, str], list[Job]] = {}
     known, unknown = 0.0, 0
