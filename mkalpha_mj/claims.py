@@ -47,6 +47,10 @@ class Claim:
         direction: ``greater`` (claim: ``a`` above ``b``) or ``less``.
         pairing: How values pair (``seed``, ``episode``), or ``""`` when they do not.
         values: Reads ``(a, b)`` from the source frame; paired values aligned.
+        budget: The run budget the claim is judged at, when the study runs several (the
+            conclusive study's ``scale`` and ``paper``); ``""``: the study's own budget.
+        superseded_by: The key of a claim that tests the same statement at a larger budget and
+            more seeds (the report says so beside the verdict), or ``""``.
     """
 
     key: str
@@ -60,6 +64,8 @@ class Claim:
     direction: stats.Direction
     pairing: str
     values: Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]
+    budget: str = ""
+    superseded_by: str = ""
 
     def to_json(self) -> dict[str, Any]:
         """The claim's definition (without the reader), for a study's ``config.json``."""
@@ -73,6 +79,7 @@ class Claim:
             "b": self.b,
             "direction": self.direction,
             "paired_by": self.pairing or "unpaired",
+            **({"budget": self.budget} if self.budget else {}),
         }
 
 
@@ -124,16 +131,28 @@ def _lives(col: str, a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarra
     return read
 
 
-def _scale(a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+def _at(budget: str, a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
     def read(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-        return paired_by(df[df["budget"].astype(str) == "scale"], "test_fitness", "arm", a, b)
+        return paired_by(df[df["budget"].astype(str) == budget], "test_fitness", "arm", a, b)
 
     return read
+
+
+def _scale(a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+    return _at("scale", a, b)
+
+
+def _paper(a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+    return _at("paper", a, b)
 
 
 _SCALE_METRIC = (
     "fitness of each seed's best on 100 unseen maze episodes, planar fidelity (`final.csv` "
     "test_fitness, budget scale: 200 GE)"
+)
+_PAPER_METRIC = (
+    "fitness of each seed's best on 100 unseen maze episodes, planar fidelity (`final.csv` "
+    "test_fitness, budget paper: the paper's 1000 GE)"
 )
 
 CLAIMS: tuple[Claim, ...] = (
@@ -150,6 +169,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _scale("gp_paper_ga", "gp_uniform"),
+        "scale",
     ),
     Claim(
         "our_layout_scale",
@@ -164,6 +184,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _scale("gp_our_ga", "gp_uniform"),
+        "scale",
     ),
     Claim(
         "gp_vs_nn_scale",
@@ -178,6 +199,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _scale("gp_paper_ga", "nn_paper_ga"),
+        "scale",
     ),
     Claim(
         "layout_strong_scale",
@@ -193,6 +215,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _scale("gp_paper_ga_strong", "gp_uniform_strong"),
+        "scale",
     ),
     Claim(
         "protocol_scale",
@@ -209,6 +232,52 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _scale("gp_paper_ga_resampled", "gp_paper_ga"),
+        "scale",
+    ),
+    Claim(
+        "layout_paper",
+        "conclusive",
+        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
+        "3 seeds at the paper's 1000 GE",
+        "better, shown over 1000 GE (no number)",
+        _PAPER_METRIC,
+        "final.csv",
+        "gp_paper_ga",
+        "gp_uniform",
+        "greater",
+        "seed",
+        _paper("gp_paper_ga", "gp_uniform"),
+        "paper",
+    ),
+    Claim(
+        "our_layout_paper",
+        "conclusive",
+        "our sensor GA's layout gives a better average fitness than the uniform one (ours, §3 with "
+        "our fitness variant), 3 seeds at the paper's 1000 GE",
+        "(not in the paper)",
+        _PAPER_METRIC,
+        "final.csv",
+        "gp_our_ga",
+        "gp_uniform",
+        "greater",
+        "seed",
+        _paper("gp_our_ga", "gp_uniform"),
+        "paper",
+    ),
+    Claim(
+        "gp_vs_nn_paper",
+        "conclusive",
+        "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b), "
+        "3 seeds at the paper's 1000 GE",
+        "GP above NN over 1000 GE (curves, no number)",
+        _PAPER_METRIC,
+        "final.csv",
+        "gp_paper_ga",
+        "nn_paper_ga",
+        "greater",
+        "seed",
+        _paper("gp_paper_ga", "nn_paper_ga"),
+        "paper",
     ),
     Claim(
         "layout",
@@ -222,6 +291,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _layout,
+        superseded_by="layout_scale",
     ),
     Claim(
         "gp_vs_nn",
@@ -235,6 +305,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _gp_nn,
+        superseded_by="gp_vs_nn_scale",
     ),
     Claim(
         "collisions_fall",

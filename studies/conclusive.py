@@ -203,11 +203,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     test = test_frame(used, climbs, out, n_test, args.eval_seed, workers)
     final = final_frame(used, test, evolved)
     final.to_csv(out / "final.csv", index=False, float_format="%.6g")
-    comps = {
-        b: comparisons(final, b, evolved)
-        for b in plan_seeds
-        if len(pairs(seeds[b], "gp_paper_ga", "gp_uniform")) >= 2
-    }
+    comps = {b: comparisons(final, b, evolved) for b in plan_seeds}  # a claim short of pairs is skipped
     pd.DataFrame(
         [
             {"budget": b, "claim": k, "metric": m, "role": role, **comparison_row(c)}

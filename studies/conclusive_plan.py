@@ -34,6 +34,10 @@ generation equivalent, the reported best chosen on held-out validation episodes,
 every other arm uses the paper's 10 fixed episodes."""
 PLAN: dict[str, int] = {"scale": 10, "paper": 3}
 """Seeds per arm at each budget (issue 13, item 7)."""
+PLAN_ARMS: dict[str, tuple[str, ...]] = {"paper": ("gp_paper_ga", "gp_uniform", "nn_paper_ga", "gp_our_ga")}
+"""The arms a budget runs, where not all (issue 13, item 7 asks the paper's 1000 GE of the layout
+claim's three layouts and of GP against NN, under the paper's search and protocol; our strong
+search and resampled protocol run at ``scale`` only)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}
 FIDELITY = "planar"
 """The default evolution fidelity (the committed ``logs/conclusive`` analysis)."""
@@ -95,13 +99,15 @@ paper's claims."""
 
 
 def plan(budgets: dict[str, int]) -> list[Job]:
-    """Every job, budget by budget (smallest first), then by :data:`ORDER`, seed-major within a group."""
+    """Every job, budget by budget (smallest first), then by :data:`ORDER`, seed-major within a group;
+    a budget of :data:`PLAN_ARMS` runs only its arms."""
     return [
         Job(arm, budget, seed)
         for budget, seeds in budgets.items()
         for group in ORDER
         for seed in range(seeds)
         for arm in group
+        if arm in PLAN_ARMS.get(budget, RUN_ARMS)
     ]
 
 

@@ -106,6 +106,77 @@ def _models_part(evolved: str) -> list[str]:
     ]
 
 
+FEW_PAIRS = 5
+"""At this many pairs or fewer the summary says how often the interval rule fires with no effect."""
+
+
+def _few_pairs_note(prim: Sequence[Comparison]) -> list[str]:
+    """A caveat for claims with few pairs: the paired percentile bootstrap of n pairs excludes 0
+    whenever all n differences share a sign, which with no effect (differences symmetric about 0)
+    happens with probability 2 * 0.5**n = 1/2**(n-1) (n = 3: 1 in 4), a lower bound of the rule's
+    false-verdict rate. The verdict rule stays the one declared; this line says how much such a
+    verdict weighs."""
+    ns = sorted({c.n_a for c in prim if 2 <= c.n_a <= FEW_PAIRS})
+    if not ns:
+        return []
+    chances = ", ".join(f"n = {n}: 1 in {2 ** (n - 1)}" for n in ns)
+    return [
+        "",
+        "Few pairs: with n pairs the paired percentile bootstrap interval excludes 0 whenever all n "
+        "differences share a sign, so with no effect it gives a verdict at least 2^(1-n) of the time "
+        f"({chances}); a verdict from so few seeds is descriptive, and the Holm-adjusted paired t "
+        "p-value beside it is the test.",
+    ]
+
+
+def _budgets_part(final: pd.DataFrame, short: str = "scale", long: str = "paper") -> list[str]:
+    """The same seeds at 200 GE and at the paper's 1000 GE (issue 13, item 7): does the longer search
+    change the best? Per arm and seed, training and test fitness at both budgets (a paper-budget run
+    repeats its scale run's first 10,000 evaluations, so the difference is what the last 800 GE add)."""
+    per = final.set_index(["arm", "seed", "budget"])
+    rows = []
+    for (arm, seed), _ in final[final["budget"] == long].groupby(["arm", "seed"], sort=False):
+        if (arm, seed, short) not in per.index:
+            continue
+        s, p = per.loc[(arm, seed, short)], per.loc[(arm, seed, long)]
+        same = "yes" if str(s.get("table", "")) == str(p.get("table", "")) != "" else "no"
+        rows.append(
+            [
+                arm,
+                seed,
+                _f(s["train_fitness"]),
+                _f(p["train_fitness"]),
+                _f(s["test_fitness"]),
+                _f(p["test_fitness"]),
+                _f(p["test_fitness"] - s["test_fitness"]),
+                same,
+            ]
+        )
+    if not rows:
+        return []
+    return [
+        f"## `{short}` (200 GE) against `{long}` (the paper's 1000 GE), same seeds",
+        "",
+        f"Each `{long}` run starts as its seed's `{short}` run and searches 800 GE more; its best is "
+        "tested on the same unseen episodes.",
+        "",
+        *md_table(
+            [
+                "arm",
+                "seed",
+                f"training, {short}",
+                f"training, {long}",
+                f"test, {short}",
+                f"test, {long}",
+                f"test, {long} - {short}",
+                "same best table",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
 def summary(
     out: Path,
     *,
@@ -173,31 +244,31 @@ def summary(
         "A12",
         "verdict",
     ]
-    for b in comps:
-        rows = comps[b]
-        if not rows:
-            continue
+    for b in plan_seeds:
+        rows = comps.get(b, [])
         prim = [r for r in rows if r[2] == "primary"]
-        adjusted = holm([r[3].test.pvalue for r in prim])
-        lines += [f"## Claims at budget `{b}`", ""]
-        lines += md_table(
-            [*head[:-1], f"p (Holm, {len(prim)} claim{'' if len(prim) == 1 else 's'})", head[-1]],
-            [
-                [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
-                for (key, col, _, c), p in zip(prim, adjusted, strict=True)
-            ],
-        )
-        lines += [
-            "",
-            f"Secondary metrics at budget `{b}` (not in the Holm family; each row's verdict in the "
-            "direction that favours `a`):",
-            "",
-        ]
-        lines += md_table(
-            head, [[key, col, *_comp_cells(c)] for key, col, kind, c in rows if kind == "secondary"]
-        )
-        lines.append("")
-        missing = [c for c in study_claims() if c.key not in {r[0] for r in prim}]
+        if prim:
+            adjusted = holm([r[3].test.pvalue for r in prim])
+            lines += [f"## Claims at budget `{b}`", ""]
+            lines += md_table(
+                [*head[:-1], f"p (Holm, {len(prim)} claim{'' if len(prim) == 1 else 's'})", head[-1]],
+                [
+                    [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
+                    for (key, col, _, c), p in zip(prim, adjusted, strict=True)
+                ],
+            )
+            lines += _few_pairs_note([c for _, _, _, c in prim])
+            lines += [
+                "",
+                f"Secondary metrics at budget `{b}` (not in the Holm family; each row's verdict in the "
+                "direction that favours `a`):",
+                "",
+            ]
+            lines += md_table(
+                head, [[key, col, *_comp_cells(c)] for key, col, kind, c in rows if kind == "secondary"]
+            )
+            lines.append("")
+        missing = [c for c in study_claims(b) if c.key not in {r[0] for r in prim}]
         if missing:
             lines += [
                 f"Not computed at budget `{b}` (fewer than {MIN_PAIRS} seeds with both arms finished): "
@@ -251,6 +322,7 @@ def summary(
                 f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the {evolved} verdict {same}."
             )
         lines += ["", *_models_part(evolved), ""]
+    lines += _budgets_part(final)
     lines += [f"## How the bests move (test episodes, {evolved}; mean over seeds)", ""]
     mcols = [
         "test_fitness",

@@ -34,6 +34,7 @@ from studies.common.runs import ARMS, RunRecord, run_dir
 from studies.conclusive_plan import (
     COLLISION_WEIGHTS,
     FIDELITY,
+    PLAN_ARMS,
     REFERENCES,
     REGION_STARTS,
     RESCORE,
@@ -43,13 +44,15 @@ from studies.conclusive_plan import (
 
 # ---------------------------------------------------------------- analysis
 def finished_seeds(records: Sequence[RunRecord], budget: str) -> dict[str, list[int]]:
-    """Per arm, the seeds whose run at ``budget`` is finished (a claim pairs the seeds both its arms have)."""
-    return {arm: sorted(r.seed for r in records if r.arm == arm and _budget(r) == budget) for arm in RUN_ARMS}
+    """Per arm the budget plans (:data:`PLAN_ARMS`), the seeds whose run at ``budget`` is finished (a
+    claim pairs the seeds both its arms have)."""
+    arms = PLAN_ARMS.get(budget, tuple(RUN_ARMS))
+    return {arm: sorted(r.seed for r in records if r.arm == arm and _budget(r) == budget) for arm in arms}
 
 
 def pairs(seeds: dict[str, list[int]], a: str, b: str) -> list[int]:
-    """The seeds both arms finished."""
-    return sorted(set(seeds[a]) & set(seeds[b]))
+    """The seeds both arms finished (none for an arm the budget does not plan)."""
+    return sorted(set(seeds.get(a, ())) & set(seeds.get(b, ())))
 
 
 def _budget(rec: RunRecord) -> str:
@@ -179,7 +182,17 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str =
 
 
 # ------------------------------------------------------------- comparisons
-CLAIM_KEYS = ("layout_scale", "our_layout_scale", "gp_vs_nn_scale", "layout_strong_scale", "protocol_scale")
+SCALE_CLAIM_KEYS = (
+    "layout_scale",
+    "our_layout_scale",
+    "gp_vs_nn_scale",
+    "layout_strong_scale",
+    "protocol_scale",
+)
+"""The claims judged at the ``scale`` budget (and, for the smoke study, at ``smoke``)."""
+PAPER_CLAIM_KEYS = ("layout_paper", "our_layout_paper", "gp_vs_nn_paper")
+"""The claims judged at the paper's 1000 GE (issue 13, item 7: 3 seeds per arm)."""
+CLAIM_KEYS = SCALE_CLAIM_KEYS + PAPER_CLAIM_KEYS
 """The claims of this study, defined in :data:`mkalpha_mj.claims.CLAIMS` (primary metric ``test_fitness``)."""
 SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
     ("test_forward_area_cells", "forward-only area (cells)", "greater"),
@@ -200,8 +213,12 @@ MIN_PAIRS = MIN_VALUES
 """Seeds both arms of a claim need before it is compared (fewer: listed as not computed)."""
 
 
-def study_claims() -> list[Any]:
-    return [c for c in CLAIMS if c.key in CLAIM_KEYS]
+def study_claims(budget: str | None = None) -> list[Any]:
+    """The study's claims (all of them), or those judged at ``budget``: the paper-budget claims at
+    ``paper``, the scale claims at any other budget (the smoke study stands in for ``scale``)."""
+    keys = CLAIM_KEYS if budget is None else PAPER_CLAIM_KEYS if budget == "paper" else SCALE_CLAIM_KEYS
+    by_key = {c.key: c for c in CLAIMS}
+    return [by_key[k] for k in keys]
 
 
 def _pairs(a: np.ndarray, b: np.ndarray) -> int:
@@ -227,7 +244,7 @@ def comparisons(
     """Every claim's comparison at ``budget`` on its primary metric, then on each secondary metric."""
     out = []
     sub = final[final["budget"] == budget]
-    for c in study_claims():
+    for c in study_claims(budget):
         a, b = paired_by(sub, "test_fitness", "arm", c.a, c.b)
         if _pairs(a, b) < MIN_PAIRS:
             continue
@@ -261,7 +278,7 @@ def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str
     for w in COLLISION_WEIGHTS:
         best["fitness_w"] = task.area_weight * best["area_cells"] - w * best["collisions"]
         per_run = best.groupby(["arm", "seed"])["fitness_w"].mean().reset_index()
-        for c in study_claims():
+        for c in study_claims(budget):
             a, b = paired_by(per_run, "fitness_w", "arm", c.a, c.b)
             if _pairs(a, b) < MIN_PAIRS:
                 continue

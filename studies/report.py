@@ -401,8 +401,9 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
         "and computed (`mkalpha_mj.claims`): **agrees** when the interval excludes 0 in the claimed "
         "direction, **disagrees** when it excludes 0 in the other, **inconclusive** otherwise; the "
         f"paired t-test's p-value is Holm-adjusted across the {len(have)} claims computed here and "
-        "shown beside it (the verdict does not require it; with 5 seeds the percentile interval is "
-        "narrower than a t interval, so a verdict whose Holm p is above 0.05 is a weak one).",
+        "shown beside it (the verdict does not require it; with 3 to 6 seeds the percentile interval is "
+        "narrower than a t interval, and at 3 it excludes 0 whenever the three differences share a "
+        "sign, 1 time in 4 with no effect; so a verdict whose Holm p is above 0.05 is a weak one).",
         "",
         "| claim | study (budget) | the paper | primary metric | ours: a vs b; a - b [95% CI] | test "
         "(Holm p) | effect size | verdict |",
@@ -410,7 +411,7 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
     ]
     for c, _ in done:
         r = by_key.get(c.key)
-        budget = found.get(c.study, (None, ""))[0] or "unknown"
+        budget = c.budget or found.get(c.study, (None, ""))[0] or "unknown"
         head = f"| `{c.key}`: {c.text} | `{c.study}` ({budget}) | {c.paper} | {c.metric} |"
         if r is None:
             lines.append(
@@ -423,9 +424,19 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
         lines.append(
             f"{head} {c.a} {stats.fmt(r.mean_a, 2)} vs {c.b} {stats.fmt(r.mean_b, 2)} (n = {r.n_a}, "
             f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
-            f"**{r.verdict}** (claim: {c.a} {sign} {c.b}) |"
+            f"**{r.verdict}** (claim: {c.a} {sign} {c.b})" + _superseded(c, by_key) + " |"
         )
     return [*lines, "", *models_table(logs)]
+
+
+def _superseded(claim: Any, by_key: dict[str, Any]) -> str:
+    """`` superseded by ...`` when a larger study tests the same statement (:attr:`Claim.superseded_by`)."""
+    key = claim.superseded_by
+    if not key:
+        return ""
+    later = by_key.get(key)
+    now = f": **{later.verdict}** there" if later is not None else " (not computed yet)"
+    return f"; superseded by `{key}` (more seeds, 10x the budget){now}"
 
 
 MODEL_VIEWS = (
@@ -446,12 +457,15 @@ def models_table(logs: Path) -> list[str]:
         path = logs / rel
         if path.is_file():
             f = pd.read_csv(path, dtype={"budget": str})
-            frames[label] = f[(f["metric"] == metric) & (f["budget"] == "scale")].set_index("claim")
+            frames[label] = f[(f["metric"] == metric) & f["budget"].isin(["scale", "paper"])].set_index(
+                "claim"
+            )
     if not frames:
         return []
     claims = list(next(iter(frames.values())).index)
     lines = [
-        "The conclusive claims in each physics model (`scale`, 200 GE; difference a - b [95% CI], n "
+        "The conclusive claims in each physics model (`_scale`: 200 GE, `_paper`: the paper's 1000 GE; "
+        "difference a - b [95% CI], n "
         "paired seeds, verdict by the same rule). The planar column is the declared primary metric; the "
         "wheeled columns say whether the robot model agrees (`logs/conclusive/`, "
         "`logs/conclusive/wheeled_evolved/`, `logs/planar_walls/`):",

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -120,6 +121,19 @@ def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
     assert "nan" not in row.replace("n/a", "")
     missing = next(line for line in text.splitlines() if line.startswith("| `layout`"))
     assert "not computed" in missing
+    # the 20-GE claim points to the conclusive study's claim of the same statement, not yet computed here
+    assert "superseded by `gp_vs_nn_scale` (more seeds, 10x the budget) (not computed yet)" in row
+    shutil.copytree(
+        LOGS / "conclusive", logs / "conclusive", ignore=shutil.ignore_patterns("runs*", "wheeled*")
+    )
+    text = report.render_report(logs, logs)
+    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
+    later = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn_scale`"))
+    verdict = re.search(r"\*\*(agrees|disagrees|inconclusive)\*\* \(claim", later)
+    assert (
+        verdict
+        and f"superseded by `gp_vs_nn_scale` (more seeds, 10x the budget): **{verdict[1]}** there" in row
+    )
 
 
 def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> None:

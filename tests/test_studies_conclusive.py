@@ -7,10 +7,12 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from conftest import load_study
 
+from mkalpha_mj import claims
 from studies import conclusive_plan as plan
 from studies import conclusive_tables as tables
 
@@ -50,7 +52,7 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert test.groupby(tables.KEY).size().eq(4).all()  # 4 unseen episodes per controller at smoke
     comps = pd.read_csv(out / "comparisons.csv")
     prim = comps[comps["role"] == "primary"]
-    assert list(prim["claim"]) == list(tables.CLAIM_KEYS)
+    assert list(prim["claim"]) == list(tables.SCALE_CLAIM_KEYS)
     assert set(comps["verdict"]) <= {"agrees", "disagrees", "inconclusive"}
     sweep = pd.read_csv(out / "collision_weight.csv")
     assert sorted(set(sweep["collision_weight"])) == [5, 10, 20, 40]
@@ -130,3 +132,119 @@ def test_conclusive_runs_can_be_split_by_seed(tmp_path: Path, capsys: pytest.Cap
     assert sorted(p.parent.name for p in (out / "runs").rglob("best_controller.json")) == ["seed_1"]
     with pytest.raises(SystemExit, match="--seeds selects runs only"):
         study.main([*argv, "--seeds", "1"])
+
+
+def test_paper_budget_plan_and_claims() -> None:
+    """The paper's 1000 GE (issue 13, item 7): 3 seeds of the four paper-search arms only, and its
+    claims are judged on the paper-budget rows alone, the same number in the study and the report."""
+    jobs = plan.plan(plan.PLAN)
+    paper = [j for j in jobs if j.budget == "paper"]
+    assert {j.arm for j in paper} == {"gp_paper_ga", "gp_uniform", "nn_paper_ga", "gp_our_ga"}
+    assert len(paper) == 4 * plan.PLAN["paper"]
+    assert {j.arm for j in jobs if j.budget == "scale"} == set(plan.RUN_ARMS)
+    assert [c.key for c in tables.study_claims("paper")] == list(tables.PAPER_CLAIM_KEYS)
+    assert [c.key for c in tables.study_claims("smoke")] == list(tables.SCALE_CLAIM_KEYS)
+    assert all(c.budget == "paper" for c in tables.study_claims("paper"))
+    rng = np.random.default_rng(0)
+    rows = [
+        {"arm": arm, "budget": budget, "seed": seed}
+        for budget, seeds in (("scale", 4), ("paper", 3))
+        for arm in plan.RUN_ARMS
+        for seed in range(seeds)
+    ]
+    final = pd.DataFrame(rows)
+    for col in ["test_fitness", *(c for c, _, _ in tables.secondary())]:
+        final[col] = rng.normal(100, 10, len(final))
+    final.loc[final["budget"] == "paper", "test_fitness"] += 1000  # a scale row in a paper claim shows
+    paper_comps = tables.comparisons(final, "paper")
+    assert [k for k, _, role, _ in paper_comps if role == "primary"] == list(tables.PAPER_CLAIM_KEYS)
+    for key, _, role, comp in paper_comps:
+        if role != "primary":
+            continue
+        claim = next(c for c in tables.study_claims("paper") if c.key == key)
+        want = final[(final["budget"] == "paper") & (final["arm"] == claim.a)].sort_values("seed")
+        assert comp.n_a == 3 and comp.mean_a == pytest.approx(want["test_fitness"].mean())
+        again = claims.evaluate_claim(claim, Path("."), final)  # the report's reading of final.csv
+        assert again is not None and again.difference == pytest.approx(comp.difference)
+    scale = [k for k, _, role, _ in tables.comparisons(final, "scale") if role == "primary"]
+    assert scale == list(tables.SCALE_CLAIM_KEYS)
+
+
+def test_budgets_part_pairs_each_paper_run_with_its_scale_run() -> None:
+    """The summary's 200 GE against 1000 GE table: one row per paper-budget run that has its seed's
+    scale run, with the change in test fitness and whether the best table is the same."""
+    from studies.conclusive_summary import _budgets_part
+
+    final = pd.DataFrame(
+        [
+            {
+                "arm": "gp_paper_ga",
+                "seed": 0,
+                "budget": "scale",
+                "train_fitness": 175.8,
+                "test_fitness": 148.6,
+                "table": "0101",
+            },
+            {
+                "arm": "gp_paper_ga",
+                "seed": 0,
+                "budget": "paper",
+                "train_fitness": 175.8,
+                "test_fitness": 148.6,
+                "table": "0101",
+            },
+            {
+                "arm": "gp_uniform",
+                "seed": 0,
+                "budget": "scale",
+                "train_fitness": 162.0,
+                "test_fitness": 104.3,
+                "table": "0111",
+            },
+            {
+                "arm": "gp_uniform",
+                "seed": 0,
+                "budget": "paper",
+                "train_fitness": 170.0,
+                "test_fitness": 110.3,
+                "table": "0011",
+            },
+            {
+                "arm": "gp_uniform",
+                "seed": 1,
+                "budget": "paper",
+                "train_fitness": 150.0,
+                "test_fitness": 90.0,
+                "table": "0011",
+            },
+        ]
+    )
+    lines = _budgets_part(final)
+    rows = [line for line in lines if line.startswith("| gp_")]
+    assert rows == [
+        "| gp_paper_ga | 0 | 175.8 | 175.8 | 148.6 | 148.6 | 0.0 | yes |",
+        "| gp_uniform | 0 | 162.0 | 170.0 | 104.3 | 110.3 | 6.0 | no |",
+    ]  # seed 1 of gp_uniform has no scale run: no row
+    assert _budgets_part(final[final["budget"] == "scale"]) == []
+
+
+def test_few_pairs_note_states_the_chance_of_a_verdict_with_no_effect() -> None:
+    """At 3 pairs, all differences share a sign a quarter of the time with no effect, and then the
+    paired percentile interval excludes 0: the summary says so beside such claims, never at 10 pairs."""
+    from mkalpha_mj.comparisons import compare
+    from studies.conclusive_summary import _few_pairs_note
+
+    three = compare([3.0, 2.0, 5.0], [1.0, 1.5, 1.0], paired=True, direction="greater")
+    assert three.verdict == "agrees"  # all three differences positive: the interval is above 0
+    note = " ".join(_few_pairs_note([three]))
+    assert "n = 3: 1 in 4" in note
+    ten = compare(list(range(10)), [v - 1.0 for v in range(10)], paired=True, direction="greater")
+    assert _few_pairs_note([ten]) == []
+    rng = np.random.default_rng(1)  # the bound, measured: no effect, 3 pairs
+    null = [
+        compare(
+            rng.normal(size=3), rng.normal(size=3), paired=True, direction="greater", resamples=500
+        ).verdict
+        for _ in range(400)
+    ]
+    assert sum(v != "inconclusive" for v in null) / len(null) >= 0.2
