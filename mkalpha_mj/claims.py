@@ -159,8 +159,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "layout_scale",
         "conclusive",
-        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
-        "10 seeds at 200 GE",
+        "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), at 200 GE",
         "better, shown over 1000 GE (no number)",
         _SCALE_METRIC,
         "final.csv",
@@ -175,7 +174,7 @@ CLAIMS: tuple[Claim, ...] = (
         "our_layout_scale",
         "conclusive",
         "our sensor GA's layout gives a better average fitness than the uniform one (ours, §3 with "
-        "our fitness variant), 10 seeds at 200 GE",
+        "our fitness variant), at 200 GE",
         "(not in the paper)",
         _SCALE_METRIC,
         "final.csv",
@@ -189,8 +188,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gp_vs_nn_scale",
         "conclusive",
-        "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b), "
-        "10 seeds at 200 GE",
+        "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b), at 200 GE",
         "GP above NN over 1000 GE (curves, no number)",
         _SCALE_METRIC,
         "final.csv",
@@ -206,7 +204,7 @@ CLAIMS: tuple[Claim, ...] = (
         "conclusive",
         "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
         "under our stronger GP search (population 100, reseeding after 200 evaluations without a new "
-        "best, no repeated tables), 10 seeds at 200 GE",
+        "best, no repeated tables), at 200 GE",
         "better, shown over 1000 GE (no number)",
         _SCALE_METRIC,
         "final.csv",
@@ -223,7 +221,7 @@ CLAIMS: tuple[Claim, ...] = (
         "training on fresh episodes every generation equivalent, the best chosen on held-out "
         "validation episodes (our `resampled` protocol), gives bests that do better on unseen episodes "
         "than the paper's 10 fixed training episodes (ours, issue 13: overfitting), paper layout, "
-        "10 seeds at 200 GE",
+        "at 200 GE",
         "(not in the paper)",
         _SCALE_METRIC,
         "final.csv",
@@ -238,7 +236,7 @@ CLAIMS: tuple[Claim, ...] = (
         "layout_paper",
         "conclusive",
         "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6), "
-        "3 seeds at the paper's 1000 GE",
+        "at the paper's 1000 GE",
         "better, shown over 1000 GE (no number)",
         _PAPER_METRIC,
         "final.csv",
@@ -253,7 +251,7 @@ CLAIMS: tuple[Claim, ...] = (
         "our_layout_paper",
         "conclusive",
         "our sensor GA's layout gives a better average fitness than the uniform one (ours, §3 with "
-        "our fitness variant), 3 seeds at the paper's 1000 GE",
+        "our fitness variant), at the paper's 1000 GE",
         "(not in the paper)",
         _PAPER_METRIC,
         "final.csv",
@@ -268,7 +266,7 @@ CLAIMS: tuple[Claim, ...] = (
         "gp_vs_nn_paper",
         "conclusive",
         "GP gives a better control strategy than the evolved neural controller (§7, Fig. 3b), "
-        "3 seeds at the paper's 1000 GE",
+        "at the paper's 1000 GE",
         "GP above NN over 1000 GE (curves, no number)",
         _PAPER_METRIC,
         "final.csv",

@@ -26,6 +26,7 @@ from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.motion_scores import score_motion
+from mkalpha_mj.unseen import unseen_seeds
 from studies.common.output import (
     PAPER_AREA,
     say,
@@ -115,7 +116,9 @@ def test_frame(
     """Every tested controller on ``episodes`` unseen maze episodes, one row per episode (``test.csv``).
 
     Rows already in ``out/test.csv`` (same key, same number of episodes) are reused,
-    so a rerun after more runs finished simulates only the new controllers.
+    so a rerun after more runs finished simulates only the new controllers. The file is that cache:
+    it is written at full precision, and ``episode_seed`` is rewritten from ``run`` as the exact
+    integer ``unseen_seeds(eval_seed, episodes)[run]`` (an earlier file held it as a rounded float).
     """
     labels, jobs = test_jobs(records, climbs)
     path = out / "test.csv"
@@ -130,11 +133,13 @@ def test_frame(
         new = pd.concat([lab.iloc[new["job"]].reset_index(drop=True), scores], axis=1)
         keep = old.merge(labels, on=KEY, how="inner") if len(old) else old
         keep = keep[~keep.set_index(KEY).index.isin(lab.set_index(KEY).index)]
-        frame = pd.concat([keep, new], ignore_index=True)
+        frame = pd.concat([keep, new], ignore_index=True) if len(keep) else new  # no empty-frame dtype loss
     else:
         frame = old.merge(labels, on=KEY, how="inner")
     frame = frame.sort_values([*KEY, "run"], kind="stable").reset_index(drop=True)
-    frame.to_csv(path, index=False, float_format="%.6g")
+    seeds = np.asarray(unseen_seeds(eval_seed, episodes), dtype=np.int64)
+    frame["episode_seed"] = seeds[frame["run"].to_numpy(dtype=np.int64)]
+    frame.to_csv(path, index=False)
     return frame
 
 

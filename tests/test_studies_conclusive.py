@@ -13,6 +13,7 @@ import pytest
 from conftest import load_study
 
 from mkalpha_mj import claims
+from mkalpha_mj.unseen import unseen_seeds
 from studies import conclusive_plan as plan
 from studies import conclusive_tables as tables
 
@@ -50,6 +51,9 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     test = pd.read_csv(out / "test.csv", dtype={"budget": str})
     assert set(test["fidelity"]) == {"planar", "wheeled"}
     assert test.groupby(tables.KEY).size().eq(4).all()  # 4 unseen episodes per controller at smoke
+    # the file is the test cache: episode seeds exact integers, metrics at full precision
+    assert test["episode_seed"].dtype == np.int64
+    assert list(test["episode_seed"]) == [unseen_seeds(0, 4)[r] for r in test["run"]]
     comps = pd.read_csv(out / "comparisons.csv")
     prim = comps[comps["role"] == "primary"]
     assert list(prim["claim"]) == list(tables.SCALE_CLAIM_KEYS)
