@@ -69,6 +69,7 @@ from studies.conclusive_plan import (
 from studies.conclusive_summary import figure, summary
 from studies.conclusive_tables import (
     ceiling_climbs,
+    ceiling_methods,
     ceiling_table,
     cell_sizes,
     claim_json,
@@ -217,6 +218,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells.to_csv(out / "cell_size.csv", index=False, float_format="%.6g")
     ceiling = ceiling_table(climbs, test, final, budget, evolved)
     ceiling.to_csv(out / "ceiling.csv", index=False, float_format="%.6g")
+    methods = ceiling_methods(climbs, test, budget, evolved)
+    methods.to_csv(out / "ceiling_methods.csv", index=False, float_format="%.6g")
     ga = ga_alignment(0, "smoke" if smoke else "paper")
     ga.to_csv(out / "ga_alignment.csv", index=False)
     figure(final, sweep, budget, out, args.format, evolved)
@@ -228,6 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sweep=sweep,
         cells=cells,
         ceiling=ceiling,
+        methods=methods,
         ga=ga,
         seeds=seeds,
         plan_seeds=plan_seeds,

@@ -22,7 +22,7 @@ from studies.common.output import (
     save_figure,
 )
 from studies.conclusive_plan import FIDELITY, RESCORE, RUN_ARMS
-from studies.conclusive_tables import MIN_PAIRS, metric_text, study_claims
+from studies.conclusive_tables import MIN_PAIRS, START_METHODS, metric_text, study_claims
 
 
 def figure(
@@ -186,6 +186,7 @@ def summary(
     sweep: pd.DataFrame,
     cells: pd.DataFrame,
     ceiling: pd.DataFrame,
+    methods: pd.DataFrame,
     ga: pd.DataFrame,
     seeds: dict[str, dict[str, list[int]]],
     plan_seeds: dict[str, int],
@@ -410,6 +411,8 @@ def summary(
             ],
         )
         lines.append("")
+    if len(methods):
+        lines += _methods_part(methods, config.evaluations)
     lines += [
         "## Sensitivity to the collision weight (issue 13, item 6)",
         "",
@@ -508,3 +511,63 @@ def summary(
     )
     lines.append(provenance_md("conclusive", argv, seconds))
     return "\n".join(lines)
+
+
+def _methods_part(methods: pd.DataFrame, gp_evaluations: int) -> list[str]:
+    """Each method's gap to the best table its seed's climbs found (issue 13, item 1), mean over seeds
+    (and over random starts), on training and on the test episodes."""
+    per_seed = methods.groupby(["gp_arm", "seed"])["evaluations"].sum()
+    spent = f"{int(per_seed.min()):,}"
+    if per_seed.max() != per_seed.min():
+        spent += f" to {int(per_seed.max()):,}"
+    lines = [
+        "Each method's gap to the best table found (`ceiling_methods.csv`): per layout, the mean over "
+        "seeds of the best table of all that seed's climbs minus each start (a start's own climb may "
+        "end below the best; random starts are first averaged within their seed). The climbs of one "
+        f"seed spent {spent} evaluations in all, counted as the GP counts its {gp_evaluations:,} "
+        "(one evaluation: one table on the run's 10 training episodes, cache hits included). Random "
+        "starts are not tested.",
+        "",
+    ]
+    cols = [
+        "start_train_fitness",
+        "climbed_train_fitness",
+        "best_train_fitness",
+        "train_gap",
+        "start_test_fitness",
+        "best_test_fitness",
+        "test_gap",
+    ]
+    order = {m: i for i, m in enumerate(START_METHODS)}
+    rows = []
+    for (arm, method), g in sorted(
+        methods.groupby(["gp_arm", "method"], sort=False), key=lambda kv: order.get(kv[0][1], 99)
+    ):
+        m = g.groupby("seed")[cols].mean().mean()  # a seed's random starts count once
+        rows.append(
+            (
+                arm,
+                method,
+                len(g),
+                *(_f(m[c]) if pd.notna(m[c]) else "-" for c in cols),
+            )
+        )
+    arms = list(dict.fromkeys(methods["gp_arm"]))
+    rows.sort(key=lambda r: arms.index(str(r[0])))
+    lines += md_table(
+        [
+            "layout (GP arm)",
+            "start",
+            "climbs",
+            "start train",
+            "its climb ends",
+            "best found, train",
+            "gap, train",
+            "start test",
+            "best found, test",
+            "gap, test",
+        ],
+        [list(r) for r in rows],
+    )
+    lines.append("")
+    return lines

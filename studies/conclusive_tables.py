@@ -410,6 +410,7 @@ def ceiling_climbs(
                     "scene": r.config.scene,
                     "table": ctl.table,
                     "budget": f"climb_{climb_budget}",
+                    "dir": d,
                 }
             )
     return out
@@ -443,4 +444,66 @@ def ceiling_table(
                 "climb_local_optimum": c["local_optimum"],
             }
         )
+    return pd.DataFrame(rows)
+
+
+START_METHODS = ("GP best", "NN best", "hand rule", "random table")
+"""The climbs' starts, in the order :func:`ceiling_methods` reports them."""
+
+
+def _start_method(start: str) -> tuple[str, str]:
+    """A ``climbs.csv`` start as (method, arm whose best it is, or ``""``)."""
+    if start in REFERENCES:
+        return "hand rule", ""
+    if start.startswith("random_"):
+        return "random table", ""
+    arm = Path(start).parent.parent.name  # <runs>/<budget>/<arm>/seed_<s>/best_controller.json
+    return ("GP best" if RUN_ARMS.get(arm, ("gp", ""))[0] == "gp" else "NN best"), arm
+
+
+def ceiling_methods(
+    climbs: Sequence[dict[str, Any]],
+    test: pd.DataFrame,
+    budget: str,
+    evolved: str = FIDELITY,
+) -> pd.DataFrame:
+    """Each method's gap to the best table found (issue 13, item 1): one row per climb start of each
+    climb seed (the GP best, the NN best on its layout, the hand rule, random tables), with the
+    start's training fitness, where its own climb ended, the best table of all that seed's climbs,
+    and on the test episodes (in ``evolved``) the start's fitness beside the best table's. Random
+    starts are not tested (``nan``)."""
+    tested = test[test["fidelity"] == evolved].groupby(["arm", "budget", "seed", "name"])["fitness"].mean()
+
+    def mean_test(arm: str, run_budget: str, seed: int, name: str) -> float:
+        return float(tested.get((arm, run_budget, seed, name), math.nan))
+
+    rows = []
+    for c in climbs:
+        starts = pd.read_csv(c["dir"] / "climbs.csv", dtype={"start_table": str, "table": str})
+        best_test = mean_test(c["arm"], c["budget"], c["seed"], "best")
+        layout = c["gp_arm"].removeprefix("gp_")
+        for s in starts.itertuples():
+            method, arm = _start_method(str(s.start))
+            if method == "hand rule":
+                start_test = mean_test(f"ref_{layout}", "-", -1, str(s.start))
+            elif arm:
+                start_test = mean_test(arm, budget, c["seed"], "best")
+            else:
+                start_test = math.nan
+            rows.append(
+                {
+                    "gp_arm": c["gp_arm"],
+                    "seed": c["seed"],
+                    "method": method,
+                    "start_train_fitness": float(s.start_fitness),
+                    "climbed_train_fitness": float(s.fitness),
+                    "best_train_fitness": c["train_fitness"],
+                    "train_gap": c["train_fitness"] - float(s.start_fitness),
+                    "start_test_fitness": start_test,
+                    "best_test_fitness": best_test,
+                    "test_gap": best_test - start_test,
+                    "evaluations": int(s.evaluations),
+                    "local_optimum": bool(s.local_optimum),
+                }
+            )
     return pd.DataFrame(rows)

@@ -68,6 +68,16 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     ceiling = pd.read_csv(out / "ceiling.csv")
     assert set(ceiling["gp_arm"]) == {"gp_paper_ga", "gp_uniform", "gp_our_ga"}
     assert (ceiling["climb_train_fitness"] >= ceiling["gp_train_fitness"] - 1e-9).all()
+    methods = pd.read_csv(out / "ceiling_methods.csv")  # each method's gap to the best table found
+    assert {"GP best", "NN best", "hand rule"} <= set(methods["method"]) <= set(tables.START_METHODS)
+    assert set(methods[methods["method"] == "NN best"]["gp_arm"]) == {"gp_paper_ga"}  # NN on its layout
+    assert (methods["train_gap"] >= -1e-9).all() and (
+        methods["climbed_train_fitness"] <= methods["best_train_fitness"] + 1e-9
+    ).all()
+    gp_rows = methods[methods["method"] == "GP best"].set_index(["gp_arm", "seed"])
+    assert (gp_rows["test_gap"] - ceiling.set_index(["gp_arm", "seed"])["test_gap"]).abs().max() < 1e-6
+    assert methods[methods["method"] == "random table"]["start_test_fitness"].isna().all()
+    assert methods[methods["method"] == "hand rule"]["start_test_fitness"].notna().all()
     ga = pd.read_csv(out / "ga_alignment.csv", dtype={"optimum": str, "ga_best": str})
     assert set(ga["region_start_deg"]) == {-22.5, 0.0}
     summary = (out / "summary.md").read_text()
