@@ -494,15 +494,36 @@ def summary(
         else f"{len(final)} finished runs.",
         "",
     ]
+    if final["validation_fitness"].notna().any():
+        lines += [
+            "Training fitness is the final best on the run's training episodes: the 10 fixed ones of the "
+            "paper's protocol, or, for a `_resampled` arm, the last generation equivalent's fresh ones; "
+            "its reported best is the validation champion, whose fitness on the held-out validation "
+            "episodes is the validation column (the figure that arm reports). Training minus test is "
+            "how much the training episodes flatter a best.",
+            "",
+        ]
     lines += md_table(
-        ["arm", "budget", "runs", "training fitness", "test fitness", "cache hit rate", "wall s (mean)"],
+        [
+            "arm",
+            "budget",
+            "runs",
+            "training fitness",
+            "validation fitness",
+            "test fitness",
+            "training - test",
+            "cache hit rate",
+            "wall s (mean)",
+        ],
         [
             [
                 a,
                 b,
                 len(g),
                 _f(g["train_fitness"].mean()),
+                _f(g["validation_fitness"].mean()) if g["validation_fitness"].notna().any() else "-",
                 _f(g["test_fitness"].mean()),
+                _f((g["train_fitness"] - g["test_fitness"]).mean()),
                 f"{g['cache_hit_rate'].mean():.0%}",
                 _f(g["wall_s"].mean(), 0),
             ]

@@ -157,6 +157,14 @@ PER_RUN = (
 )
 
 
+def _validation(r: RunRecord) -> float:
+    """The reported best's fitness on the held-out validation episodes (``resampled`` protocol,
+    issue 13, item 2); ``nan`` for a run trained on the paper's fixed episodes, whose reported best is
+    its training best."""
+    value = r.final.get("validation_fitness", math.nan) if r.config.protocol == "resampled" else math.nan
+    return float(value) if pd.notna(value) else math.nan
+
+
 def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str = FIDELITY) -> pd.DataFrame:
     """One row per run: training fitness, wall time, and the means of its best over the test episodes
     (``test_*`` in the evolution fidelity ``evolved``, ``<other>_*`` the re-score in the other one:
@@ -171,6 +179,7 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str =
             "budget": _budget(r),
             "seed": r.seed,
             "train_fitness": float(r.final["best_fitness"]),
+            "validation_fitness": _validation(r),
             "generation_equivalents": float(r.final["generation_equivalent"]),
             "cache_hit_rate": r.cache_hit_rate,
             "wall_s": r.wall_s,

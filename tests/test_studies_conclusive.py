@@ -46,6 +46,8 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     }
     resampled_hist = pd.read_csv(out / "runs" / "smoke" / "gp_paper_ga_resampled" / "seed_0" / "history.csv")
     assert resampled_hist["validation_fitness"].notna().any()  # the best is chosen on validation episodes
+    validated = final.set_index("arm")["validation_fitness"].notna()
+    assert validated.to_dict() == {arm: arm.endswith("_resampled") for arm in final["arm"]}
     assert final[["test_fitness", "wheeled_fitness", "test_forward_area_cells"]].notna().all().all()
     assert (final["test_forward_area_cells"] <= final["test_area_cells"] + 1e-9).all()
     test = pd.read_csv(out / "test.csv", dtype={"budget": str})
