@@ -560,21 +560,14 @@ def _methods_part(methods: pd.DataFrame, gp_evaluations: int) -> list[str]:
         "test_gap",
     ]
     order = {m: i for i, m in enumerate(START_METHODS)}
+    arms = list(dict.fromkeys(methods["gp_arm"]))
     rows = []
     for (arm, method), g in sorted(
-        methods.groupby(["gp_arm", "method"], sort=False), key=lambda kv: order.get(kv[0][1], 99)
+        methods.groupby(["gp_arm", "method"], sort=False),
+        key=lambda kv: (arms.index(kv[0][0]), order.get(kv[0][1], len(order))),
     ):
         m = g.groupby("seed")[cols].mean().mean()  # a seed's random starts count once
-        rows.append(
-            (
-                arm,
-                method,
-                len(g),
-                *(_f(m[c]) if pd.notna(m[c]) else "-" for c in cols),
-            )
-        )
-    arms = list(dict.fromkeys(methods["gp_arm"]))
-    rows.sort(key=lambda r: arms.index(str(r[0])))
+        rows.append([arm, method, len(g), *(_f(m[c]) if pd.notna(m[c]) else "-" for c in cols)])
     lines += md_table(
         [
             "layout (GP arm)",
@@ -588,7 +581,7 @@ def _methods_part(methods: pd.DataFrame, gp_evaluations: int) -> list[str]:
             "best found, test",
             "gap, test",
         ],
-        [list(r) for r in rows],
+        rows,
     )
     lines.append("")
     return lines
