@@ -498,4 +498,6 @@ def comparison(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("codesign_landscape", main))

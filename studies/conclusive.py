@@ -247,4 +247,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("conclusive", main))

@@ -20,20 +20,22 @@ command itself, in-process, because its ``--record`` is what is being shown):
 5. **C export** (``firmware/mkalpha_controller.h``) and, when avr-gcc is present,
    both firmwares built with it (``make -C firmware CONTROLLER_H=... BUILD=...``),
    printing flash and SRAM.
-6. **Report**: ``studies/report.py`` regenerates ``REPORT.md`` from the logs.
+6. **Report**: ``studies/report.py`` writes ``DIR/REPORT.md``: the committed logs' report with
+   this demo's section (never ``logs/REPORT.md``).
 
 Budgets: ``quick`` (GA quick, GP quick = 1000 evaluations of 10 x 600
 decisions, evaluations and recording of 600 decisions: a few minutes on 2
 cores) and ``smoke`` (seconds, for the tests). Re-running replaces ``DIR/ga``,
 ``DIR/gp`` and ``DIR/firmware``. One progress line per stage, with its wall
-time, on stdout; ``DIR/demo_summary.md`` collects the results.
+time, on stdout; ``DIR/demo_summary.md`` collects the results. ``DIR`` is
+``logs/demo/`` by default (``logs/demo/budget_smoke/`` at smoke), which git ignores:
+the demo writes nothing under version control (docs/studies.md).
 
-Run: ``python studies/demo.py --out logs/demo`` (``make demo``).
+Run: ``python studies/demo.py`` (``make demo``).
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import io
@@ -45,7 +47,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
@@ -66,13 +68,6 @@ ARENAS: tuple[tuple[str, int, str], ...] = (
 RECORD_ARENA = ("complex", 0)
 VULKAN_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
 STAGES = 6
-
-
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (no usage block), exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 @dataclass
@@ -293,7 +288,8 @@ def stage_firmware(demo: Demo) -> str:
 
 
 def stage_report(demo: Demo, logs: Path, report_path: Path) -> str:
-    """Stage 6: regenerate the study report (reads the logs only)."""
+    """Stage 6: the study report of the committed logs with this demo's section, in the demo's
+    folder (its line count is the file's, counted now)."""
     from studies import report
 
     path = report.write_report(logs, report_path, demo_dir=demo.out)
@@ -434,16 +430,12 @@ def write_summary(demo: Demo, argv: Sequence[str]) -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo; 0 on success, 1 if a stage failed (its error in one line)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
-    from studies.common.options import HelpFormatter
+    from studies.common.committed import is_tracked
+    from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 
-    ap = _Parser(prog="demo.py", description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        help="demo directory (default logs/demo at budget quick, else logs/demo/budget_<budget>)",
-    )
-    ap.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    ap = study_arguments("demo.py", __doc__)
+    add_out(ap, DEMO_OUT, "quick")
+    ap.add_argument("--seed", type=SEED, default=0, help="root seed")
     ap.add_argument(
         "--budget", choices=sorted(DEMO_BUDGETS), default="quick", help="quick (minutes) or smoke"
     )
@@ -451,19 +443,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--layout", choices=["ga", "paper"], default="ga", help="GA fixed_count best or the paper's"
     )
     ap.add_argument("--logs", type=Path, default=Path("logs"), help="logs the report reads (default logs)")
-    ap.add_argument("--report", type=Path, default=None, help="report file (default LOGS/REPORT.md)")
-    ap.add_argument("--backend", default="process", help="serial, process or ray (default process)")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--report", type=Path, default=None, help="report file (default OUT/REPORT.md)")
+    add_backend(ap)
     args = ap.parse_args(args_list)
-    if args.seed < 0:
-        ap.error(f"--seed must be non-negative, got {args.seed}")
     from studies.common.options import study_out
 
-    routed = args.out is None and args.budget != "quick"
     args.out = study_out(DEMO_OUT, "quick", args.budget, args.out)
-    if routed and args.report is None:  # a smaller demo never rewrites the committed report
-        args.report = args.out / "REPORT.md"
-    args.out.mkdir(parents=True, exist_ok=True)
+    args.report = args.report or args.out / "REPORT.md"
+    if is_tracked(args.report):  # the demo writes nothing under version control
+        ap.error(f"--report {args.report} is a committed file; the demo writes its own report")
+    claim_folder(args.out, "demo")
     demo = Demo(args.out, args.seed, args.budget)
     try:
         demo.stage("sensor GA", lambda: stage_layout(demo, args.layout))
@@ -472,7 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         demo.stage("recording", lambda: stage_record(demo))
         demo.stage("C export + firmware", lambda: stage_firmware(demo))
         write_summary(demo, args_list)
-        demo.stage("REPORT.md", lambda: stage_report(demo, args.logs, args.report or args.logs / "REPORT.md"))
+        demo.stage("REPORT.md", lambda: stage_report(demo, args.logs, args.report))
     except (RuntimeError, ValueError, OSError) as exc:
         write_summary(demo, args_list)
         print(f"demo: stage {len(demo.stages) + 1} failed: {str(exc).splitlines()[0]}", file=sys.stderr)
@@ -483,8 +472,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 DEMO_OUT = Path("logs/demo")
-"""The committed demo folder (budget ``quick``); other budgets go to ``logs/demo/budget_<budget>``."""
+"""The demo's folder at budget ``quick`` (ignored by git); other budgets: ``logs/demo/budget_<b>``."""
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("demo", main))

@@ -497,4 +497,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("fidelity", main))

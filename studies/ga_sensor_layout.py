@@ -315,4 +315,6 @@ def _summary(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("ga_sensor_layout", main))

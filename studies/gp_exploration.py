@@ -34,6 +34,7 @@ from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
+from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     PAPER_AREA,
@@ -146,7 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
     ap = study_parser(__doc__, OUT, RUNS, PAPER_RUN, "seeds 0..N-1", "run directories (shared with study a)")
     ap.add_argument(
-        "--eval-runs", type=int, default=None, help="unseen episodes per best (default 2 x budget's)"
+        "--eval-runs", type=EPISODES, default=None, help="unseen episodes per best (default 2 x budget's)"
     )
     args = parse_study_args(ap, argv)
     out: Path = args.out
@@ -413,4 +414,6 @@ def _summary(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("gp_exploration", main))

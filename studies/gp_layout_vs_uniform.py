@@ -43,6 +43,7 @@ from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.controller_config import BUDGETS
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seeds
+from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     plot_band,
@@ -234,7 +235,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS), help="layouts to run")
     ap.add_argument(
-        "--eval-runs", type=int, default=None, help="unseen episodes per best (default 2 x budget's)"
+        "--eval-runs", type=EPISODES, default=None, help="unseen episodes per best (default 2 x budget's)"
     )
     args = parse_study_args(ap, argv)
     out: Path = args.out
@@ -308,4 +309,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("gp_layout_vs_uniform", main))

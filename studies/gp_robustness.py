@@ -42,6 +42,7 @@ from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
+from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     md_table,
@@ -265,7 +266,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "run directories (shared with study a)",
     )
     ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS), help="controllers to test")
-    ap.add_argument("--episodes", type=int, default=None, help="episodes per test (default the budget's, 10)")
+    ap.add_argument(
+        "--episodes", type=EPISODES, default=None, help="episodes per test (default the budget's, 10)"
+    )
     args = parse_study_args(ap, argv)
     out: Path = args.out
     t0 = time.perf_counter()
@@ -504,4 +507,6 @@ def _verdict(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("gp_robustness", main))

@@ -46,9 +46,26 @@ from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import FIGURE_DPI, open_settings, provenance_md, save_figure, write_study_config
+from studies.common.contract import (
+    EPISODES,
+    add_backend,
+    add_out,
+    add_seeds,
+    claim_folder,
+    seeds_of,
+    study_arguments,
+)
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import (
+    FIGURE_DPI,
+    open_settings,
+    provenance_md,
+    save_figure,
+    say,
+    write_study_config,
+)
 from studies.common.runs import RunRecord, ensure_run, long_history, run_dir, spread
+from studies.registry import SPECS
 
 OUT = Path("logs/gp_vs_nn")
 KINDS = ("gp", "nn")
@@ -64,26 +81,21 @@ TEST_EPOCH = 1
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run (or reuse) the runs, then write the tables, figures and summary; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget quick)")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="root seeds of the runs")
-    ap.add_argument("--budget", default="quick", choices=["smoke", "quick", "paper"], help="run size")
-    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    ap.add_argument("--test-runs", type=int, default=20, help="unseen episodes per best and arena")
+    spec = SPECS["gp_vs_nn"]
+    ap = study_arguments("gp_vs_nn.py", __doc__)
+    add_out(ap, spec.out, spec.committed_budget)
+    add_seeds(ap, 5)
+    ap.add_argument(
+        "--budget", default=spec.committed_budget, choices=["smoke", "quick", "paper"], help="run size"
+    )
+    add_backend(ap)
+    ap.add_argument("--test-runs", type=EPISODES, default=20, help="unseen episodes per best and arena")
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    if len(args.seeds) < 1:
-        raise SystemExit("gp_vs_nn: error: give at least one seed")
-    try:
-        args.out = study_out(OUT, "quick", args.budget, args.out, len(args.seeds))
-    except ValueError as exc:
-        raise SystemExit(f"gp_vs_nn: error: {exc}") from None
-    args.out.mkdir(parents=True, exist_ok=True)
+    args.seeds = seeds_of(args)
+    args.out = study_out(spec.out, spec.committed_budget, args.budget, args.out, len(args.seeds))
+    claim_folder(args.out, spec.key)
     t0 = time.perf_counter()
-
-    def say(text: str) -> None:
-        print(text, file=sys.stderr)
 
     records: list[RunRecord] = []
     for seed in args.seeds:
@@ -381,4 +393,6 @@ def _verdict(last: pd.DataFrame, gp_wins: int, nn_wins: int, n: int, test: pd.Da
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("gp_vs_nn", main))

@@ -55,11 +55,25 @@ from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.evolve.online import run_online
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import LifeResult, fixed_life
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import FIGURE_DPI, provenance_md, save_figure, write_study_config
+from mkalpha_mj.safe_io import bounded_int
+from studies.common.contract import (
+    BACKENDS,
+    add_out,
+    add_seeds,
+    check_owner,
+    claim_folder,
+    seeds_of,
+    study_arguments,
+)
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import FIGURE_DPI, provenance_md, save_figure, say, write_study_config
 from studies.common.runs import ensure_run, run_dir
+from studies.registry import SPECS
 
 OUT = Path("logs/offline_vs_online")
+RUNS = Path("logs/conclusive/runs")
+"""The offline GP runs it reads at its committed folder (the conclusive study's)."""
+MINUTES = bounded_int(1, 24 * 60)
 THRESHOLDS = (1.0, 2.0, 5.0)
 """Collision rates (per minute) for "minutes until the rate stays below": round numbers
 chosen before the runs, all reported (the paper gives no threshold)."""
@@ -89,11 +103,17 @@ COLORS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Live every life of the study, then write the tables, figure and summary; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget scale)")
-    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(10)), help="root seeds of the runs")
-    ap.add_argument("--minutes", type=int, default=60, help="simulated minutes of each on-line life")
-    ap.add_argument("--runs", type=Path, default=Path("logs/conclusive/runs"), help="offline GP runs")
+    spec = SPECS["offline_vs_online"]
+    ap = study_arguments("offline_vs_online.py", __doc__)
+    add_out(ap, spec.out, spec.committed_budget)
+    add_seeds(ap, 10)
+    ap.add_argument("--minutes", type=MINUTES, default=60, help="simulated minutes of each on-line life")
+    ap.add_argument(
+        "--runs",
+        type=Path,
+        default=None,
+        help=f"offline GP runs (default {RUNS} at the committed output folder, else OUT/runs)",
+    )
     ap.add_argument(
         "--budget",
         default="scale",
@@ -111,21 +131,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         default="gp_paper_ga",
         help="the offline runs' folder name under <runs>/<budget>/ (gp_paper_ga for studies/conclusive.py)",
     )
-    ap.add_argument("--backend", default="process", help="backend of missing offline runs")
+    ap.add_argument("--backend", default="process", choices=BACKENDS, help="backend of missing offline runs")
     add_figure_format(ap)
     args = ap.parse_args(argv)
+    args.seeds = seeds_of(args)
     label = args.budget if args.minutes == 60 else f"{args.budget}_{args.minutes}min"
-    try:
-        args.out = study_out(OUT, "scale", args.budget, args.out, len(args.seeds), label=label)
-    except ValueError as exc:
-        raise SystemExit(f"offline_vs_online: error: {exc}") from None
+    args.out = study_out(spec.out, spec.committed_budget, args.budget, args.out, len(args.seeds), label=label)
+    check_owner(args.out, spec.key)
+    if args.runs is None:
+        args.runs = RUNS if args.out.resolve() == spec.out.resolve() else args.out / "runs"
     args.label = label
-    args.out.mkdir(parents=True, exist_ok=True)
+    claim_folder(args.out, spec.key)
     t0 = time.perf_counter()
     base = OnlineConfig(minutes=args.minutes)
-
-    def say(text: str) -> None:
-        print(text, file=sys.stderr)
 
     lives: list[dict[str, Any]] = []
     frames: list[pd.DataFrame] = []
@@ -466,4 +484,6 @@ def _verdicts(table: pd.DataFrame, life_minutes: int = 60) -> list[str]:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("offline_vs_online", main))

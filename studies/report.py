@@ -36,7 +36,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # run as a script from anywhere: the library beside it
     sys.path.insert(0, str(REPO))
 
-from studies.report_catalogue import (  # noqa: E402  (after the path set-up above)
+from studies.common.committed import CommittedFiles  # noqa: E402  (after the path set-up above)
+from studies.report_catalogue import (  # noqa: E402
     BENCH_CLAIM,
     DEMO_CLAIM,
     EVOLUTION_SETTINGS,
@@ -46,6 +47,11 @@ from studies.report_catalogue import (  # noqa: E402  (after the path set-up abo
 )
 
 MAX_LINKED_FIGURES = 12
+DEMO_NOT_COMMITTED = (
+    "Not committed: `make demo` writes its outputs, and a report of its own, to `logs/demo/`, "
+    "which git ignores (`python studies/report.py --demo logs/demo --out logs/demo/REPORT.md` "
+    "renders them)."
+)
 
 _LINK = re.compile(r"(!?\[[^\]]*\])\(([^)\s]+)\)")
 
@@ -89,15 +95,17 @@ def rebase_markdown(
     return out, linked
 
 
-def _figures(src: Path, globs: Iterable[str], report_dir: Path, skip: set[Path]) -> list[str]:
-    """Embedded figures matching ``globs``, then links to the study's other figures."""
+def _figures(
+    src: Path, globs: Iterable[str], report_dir: Path, skip: set[Path], files: CommittedFiles
+) -> list[str]:
+    """Embedded figures matching ``globs``, then links to the study's other (committed) figures."""
     shown: list[Path] = []
     for pattern in globs:
-        for p in sorted(src.glob(pattern)):
+        for p in files.glob(src, pattern):
             if p.resolve() not in skip and p not in shown:
                 shown.append(p)
     lines = [f"![{p.relative_to(src).as_posix()}]({_rel(p, report_dir)})" for p in shown]
-    others = [p for p in sorted(src.rglob("*.png")) if p not in shown and p.resolve() not in skip]
+    others = [p for p in files.rglob(src, "*.png") if p not in shown and p.resolve() not in skip]
     if others:
         links = ", ".join(
             f"[{p.relative_to(src).as_posix()}]({_rel(p, report_dir)})" for p in others[:MAX_LINKED_FIGURES]
@@ -114,18 +122,21 @@ def _not_run(command: str, detail: str = "") -> list[str]:
 
 
 # ------------------------------------------------------------------ sections
-def study_section(number: int, study: Study, logs: Path, report_dir: Path) -> tuple[list[str], bool]:
-    """One study's section, and whether its results were found."""
+def study_section(
+    number: int, study: Study, logs: Path, report_dir: Path, files: CommittedFiles | None = None
+) -> tuple[list[str], bool]:
+    """One study's section, and whether its (committed) results were found."""
+    files = files or CommittedFiles(logs)
     src = logs / study.key
     head = [f"## {number}. {study.title}", "", f"**The paper's claim.** {study.claim}", ""]
     summary = src / "summary.md"
-    if not summary.is_file():
+    if not files.has(summary):
         detail = f" (`{study.key}/` exists but has no `summary.md` yet)" if src.is_dir() else ""
         return head + _not_run(study.command, detail), False
     text = summary.read_text(encoding="utf-8")
     body, linked = rebase_markdown(text, src, report_dir)
     source = f"**Our results** (`{_rel(summary, report_dir)}`, from `{study.command}`):"
-    budget, where = study_budget(src)
+    budget, where = study_budget(src, files)
     head.append(f"**Budget:** {budget or 'unknown'} (from {where}).")
     head.append("")
     from mkalpha_mj.claims import claims_of
@@ -139,14 +150,15 @@ def study_section(number: int, study: Study, logs: Path, report_dir: Path) -> tu
             "CSV files) is the current verdict.*",
             "",
         ]
-    return [*head, source, "", *body, "", *_figures(src, study.figures, report_dir, linked)], True
+    return [*head, source, "", *body, "", *_figures(src, study.figures, report_dir, linked, files)], True
 
 
-def bench_section(number: int, logs: Path) -> tuple[list[str], bool]:
-    """The performance benchmark's figures (``bench.json``)."""
+def bench_section(number: int, logs: Path, files: CommittedFiles | None = None) -> tuple[list[str], bool]:
+    """The performance benchmark's figures (``bench.json``, when committed)."""
+    files = files or CommittedFiles(logs)
     head = [f"## {number}. Performance benchmark (`mkalpha bench`)", "", f"**The paper.** {BENCH_CLAIM}", ""]
     path = logs / "bench.json"
-    if not path.is_file():
+    if not files.has(path):
         return head + _not_run("make bench", " (writes `logs/bench.json`)"), False
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -158,19 +170,26 @@ def bench_section(number: int, logs: Path) -> tuple[list[str], bool]:
     return [*head, "**Our figures** (`bench.json`):", "", *rows, "", note, ""], True
 
 
-def demo_section(number: int, demo_dir: Path, report_dir: Path) -> tuple[list[str], bool]:
-    """The demo's summary (``demo_summary.md``)."""
+def demo_section(
+    number: int, demo_dir: Path, report_dir: Path, files: CommittedFiles | None = None
+) -> tuple[list[str], bool]:
+    """The demo's summary (``demo_summary.md``): read from ``demo_dir`` when that folder was named
+    (the demo's own report), else only if committed (``logs/demo/`` is ignored: never, in git)."""
     head = [f"## {number}. The demo (`make demo`)", "", f"**The paper.** {DEMO_CLAIM}", ""]
     summary = demo_dir / "demo_summary.md"
+    if files is not None and files.in_git and not files.has(summary):
+        return [*head, DEMO_NOT_COMMITTED, ""], False
     if not summary.is_file():
         return head + _not_run("make demo", f" (writes `{_rel(demo_dir, report_dir)}/`)"), False
     body, _ = rebase_markdown(summary.read_text(encoding="utf-8"), demo_dir, report_dir)
     return [*head, f"**Last run** (`{_rel(summary, report_dir)}`):", "", *body, ""], True
 
 
-def _configs(logs: Path, is_kind: Callable[[dict[str, Any]], bool]) -> list[tuple[Path, dict[str, Any]]]:
+def _configs(
+    logs: Path, is_kind: Callable[[dict[str, Any]], bool], files: CommittedFiles
+) -> list[tuple[Path, dict[str, Any]]]:
     found = []
-    for path in sorted(logs.rglob("config.json")):
+    for path in files.rglob(logs, "config.json"):
         if "checkpoint" in path.parts:
             continue
         try:
@@ -208,15 +227,16 @@ def real_budget(cfg: dict[str, Any]) -> str:
     return f"custom ({size['evaluations']} evaluations of {size['runs']} x {size['steps']})"
 
 
-def runs_section(number: int, logs: Path, report_dir: Path) -> list[str]:
-    """Every controller-evolution run under the logs, one row each (config, history, best)."""
+def runs_section(number: int, logs: Path, report_dir: Path, files: CommittedFiles | None = None) -> list[str]:
+    """Every committed controller-evolution run under the logs, one row each (config, history, best)."""
+    files = files or CommittedFiles(logs)
     lines = [f"## {number}. Controller evolution runs under `logs/`", ""]
     rows = []
-    for path, data in _configs(logs, _is_evolution):
+    for path, data in _configs(logs, _is_evolution, files):
         cfg, run = data["config"], path.parent
-        best = _read_json(run / "best_controller.json")
+        best = _read_json(run / "best_controller.json") if files.has(run / "best_controller.json") else None
         hist = run / "history.csv"
-        last = hist.read_text(encoding="utf-8").strip().splitlines()[-1].split(",") if hist.is_file() else []
+        last = hist.read_text(encoding="utf-8").strip().splitlines()[-1].split(",") if files.has(hist) else []
         done = f"{int(last[0]):,}" if last and last[0].isdigit() else "unfinished"
         fit = (
             f"{float(best['provenance']['fitness']):.1f}"
@@ -237,8 +257,11 @@ def runs_section(number: int, logs: Path, report_dir: Path) -> list[str]:
     return [*lines, head, "| --- | --- | --- | --- | --- | --- | --- | --- |", *rows, ""]
 
 
-def settings_section(number: int, logs: Path, report_dir: Path) -> list[str]:
-    """The settings the paper leaves open and the values the runs under the logs used."""
+def settings_section(
+    number: int, logs: Path, report_dir: Path, files: CommittedFiles | None = None
+) -> list[str]:
+    """The settings the paper leaves open and the values the committed runs under the logs used."""
+    files = files or CommittedFiles(logs)
     lines = [
         f"## {number}. Settings the paper leaves open",
         "",
@@ -247,8 +270,8 @@ def settings_section(number: int, logs: Path, report_dir: Path) -> list[str]:
         "",
     ]
     for title, found, table in (
-        ("Sensor GA", _configs(logs, _is_ga), GA_SETTINGS),
-        ("Controller evolution (GP and NN runs)", _configs(logs, _is_evolution), EVOLUTION_SETTINGS),
+        ("Sensor GA", _configs(logs, _is_ga, files), GA_SETTINGS),
+        ("Controller evolution (GP and NN runs)", _configs(logs, _is_evolution, files), EVOLUTION_SETTINGS),
     ):
         lines += [f"### {title}", ""]
         if not found:
@@ -264,7 +287,7 @@ def settings_section(number: int, logs: Path, report_dir: Path) -> list[str]:
             lines.append(f"| {label} | {_values([d['config'] for _, d in found], keys)} | {paper} |")
         lines.append("")
     online = [
-        p for p in sorted((logs / "offline_vs_online").rglob("config.json")) if "checkpoint" not in p.parts
+        p for p in files.rglob(logs / "offline_vs_online", "config.json") if "checkpoint" not in p.parts
     ]
     online = [p for p in online if not _is_evolution((_read_json(p) or {}).get("config") or {})]
     lines += ["### On-line evolution (Nordin-Banzhaf)", ""]
@@ -337,23 +360,28 @@ def _flatten(data: Any, prefix: str = "") -> list[tuple[str, Any]]:
 _BUDGET_IN_SUMMARY = re.compile(r"--budget (smoke|quick|paper)\b|budget `(smoke|quick|paper)`")
 
 
-def study_budget(src: Path) -> tuple[str | None, str]:
-    """A study folder's budget and where it was read: its ``config.json``, else its summary's command."""
-    data = _read_json(src / "config.json")
+def study_budget(src: Path, files: CommittedFiles | None = None) -> tuple[str | None, str]:
+    """A study folder's budget and where it was read: its ``config.json``, else its summary's command
+    (committed files only)."""
+    files = files or CommittedFiles(src)
+    data = _read_json(src / "config.json") if files.has(src / "config.json") else None
     if data is not None and isinstance(data.get("budget"), str):
         label = data.get("run_label") or data["budget"]
         return str(label), "config.json"
     summary = src / "summary.md"
-    if summary.is_file():
+    if files.has(summary):
         m = _BUDGET_IN_SUMMARY.search(summary.read_text(encoding="utf-8"))
         if m:
             return m.group(1) or m.group(2), "summary.md (no config.json)"
     return None, "not recorded"
 
 
-def budgets(logs: Path) -> dict[str, tuple[str | None, str]]:
-    """Each study's budget (see :func:`study_budget`), for the studies that have results."""
-    return {s.key: study_budget(logs / s.key) for s in STUDIES if (logs / s.key / "summary.md").is_file()}
+def budgets(logs: Path, files: CommittedFiles | None = None) -> dict[str, tuple[str | None, str]]:
+    """Each study's budget (see :func:`study_budget`), for the studies that have committed results."""
+    files = files or CommittedFiles(logs)
+    return {
+        s.key: study_budget(logs / s.key, files) for s in STUDIES if files.has(logs / s.key / "summary.md")
+    }
 
 
 def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None) -> list[str]:
@@ -382,12 +410,19 @@ def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None
     return [*lines, ""]
 
 
-def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[str]:
-    """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all)."""
+def claims_table(
+    logs: Path, found: dict[str, tuple[str | None, str]], files: CommittedFiles | None = None
+) -> list[str]:
+    """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all), from
+    the studies' committed CSV files."""
     from mkalpha_mj import comparisons, stats
     from mkalpha_mj.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
-    done = [(c, evaluate_claim(c, logs / c.study)) for c in CLAIMS]
+    files = files or CommittedFiles(logs)
+    done = [
+        (c, evaluate_claim(c, logs / c.study) if files.has(logs / c.study / c.source) else None)
+        for c in CLAIMS
+    ]
     done = [(c, r if r is not None and min(r.n_a, r.n_b) >= MIN_VALUES else None) for c, r in done]
     have = [(c, r) for c, r in done if r is not None]
     adjusted = comparisons.holm_family([r for _, r in have])
@@ -426,7 +461,7 @@ def claims_table(logs: Path, found: dict[str, tuple[str | None, str]]) -> list[s
             f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
             f"**{r.verdict}** (claim: {c.a} {sign} {c.b})" + _superseded(c, by_key) + " |"
         )
-    return [*lines, "", *models_table(logs)]
+    return [*lines, "", *models_table(logs, files)]
 
 
 def _superseded(claim: Any, by_key: dict[str, Any]) -> str:
@@ -447,15 +482,16 @@ MODEL_VIEWS = (
 """The conclusive claims seen three ways: (label, comparisons file under ``logs``, metric)."""
 
 
-def models_table(logs: Path) -> list[str]:
+def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
     """The conclusive claims in each physics model (issue 13): the primary planar verdict beside the
     wheeled re-score of the same bests and, where those runs exist, bests evolved in the wheeled model."""
     import pandas as pd
 
+    files = files or CommittedFiles(logs)
     frames = {}
     for label, rel, metric in MODEL_VIEWS:
         path = logs / rel
-        if path.is_file():
+        if files.has(path):
             f = pd.read_csv(path, dtype={"budget": str})
             frames[label] = f[(f["metric"] == metric) & f["budget"].isin(["scale", "paper"])].set_index(
                 "claim"
@@ -499,17 +535,20 @@ def render_report(
     Raises:
         ValueError: When ``budget`` is given and a study ran at another one.
     """
-    found = budgets(logs)
+    files = CommittedFiles(logs)
+    found = budgets(logs, files)
     budget_lines = check_budgets(found, budget)
-    demo_dir = demo_dir if demo_dir is not None else logs / "demo"
     sections: list[tuple[str, list[str], bool]] = []
     for i, study in enumerate(STUDIES, start=1):
-        body, ok = study_section(i, study, logs, report_dir)
+        body, ok = study_section(i, study, logs, report_dir, files)
         sections.append((study.title, body, ok))
     n = len(STUDIES)
-    body, ok = bench_section(n + 1, logs)
+    body, ok = bench_section(n + 1, logs, files)
     sections.append(("Performance benchmark", body, ok))
-    body, ok = demo_section(n + 2, demo_dir, report_dir)
+    if demo_dir is None:  # the committed logs only: the demo's folder is ignored
+        body, ok = demo_section(n + 2, logs / "demo", report_dir, files)
+    else:  # a demo's own report names its folder
+        body, ok = demo_section(n + 2, demo_dir, report_dir)
     sections.append(("The demo", body, ok))
     lines = [
         "# mkalpha_mj: the study report",
@@ -520,19 +559,20 @@ def render_report(
         "only; nothing is re-run here. Each section quotes the study's own `summary.md`.",
         "",
         *budget_lines,
-        *claims_table(logs, found),
+        *claims_table(logs, found, files),
         "| section | status |",
         "| --- | --- |",
     ]
-    for i, (title, _, ok) in enumerate(sections, start=1):
-        lines.append(f"| {i}. {title} | {'results below' if ok else 'not run yet'} |")
+    for i, (title, body, ok) in enumerate(sections, start=1):
+        status = "results below" if ok else "not committed" if DEMO_NOT_COMMITTED in body else "not run yet"
+        lines.append(f"| {i}. {title} | {status} |")
     lines.append(f"| {len(sections) + 1}. Controller evolution runs | |")
     lines.append(f"| {len(sections) + 2}. Settings the paper leaves open | |")
     lines.append("")
     for _, body, _ in sections:
         lines += body
-    lines += runs_section(len(sections) + 1, logs, report_dir)
-    lines += settings_section(len(sections) + 2, logs, report_dir)
+    lines += runs_section(len(sections) + 1, logs, report_dir, files)
+    lines += settings_section(len(sections) + 2, logs, report_dir, files)
     text = "\n".join(lines)
     return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
 
@@ -582,4 +622,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("report", main))

@@ -52,8 +52,9 @@ def test_demo_smoke_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str
     for each, and leaves every file it promises: the GA and GP run files, verified evolution
     and episode recordings, the unseen-arena CSV (4 arenas x 2 runs, equal to what `mkalpha
     evaluate --json` gives), the figure, the C header (and the firmware's sizes where avr-gcc
-    is present), demo_summary.md, and a REPORT.md whose demo section is filled in and whose
-    every image link resolves; the screenshot exists where a Vulkan driver does."""
+    is present), demo_summary.md, and its own REPORT.md beside them (never the logs' one) whose
+    demo section is filled in, whose stage line counts its lines, and whose every image link
+    resolves; the screenshot exists where a Vulkan driver does."""
     logs = _ga_logs(tmp_path)
     out = logs / "demo"
     argv = ["--out", str(out), "--logs", str(logs), "--budget", "smoke", "--backend", "serial"]
@@ -92,17 +93,19 @@ def test_demo_smoke_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str
     if shutil.which("avr-gcc"):
         assert re.search(r"^\| main\.elf \| \d+/32256 \| \d+/2048 \|$", summary, re.M), summary
 
-    text = (logs / "REPORT.md").read_text()
+    assert not (logs / "REPORT.md").exists()
+    text = (out / "REPORT.md").read_text()
     demo_part = text.split("The demo (`make demo`)", 1)[1]
     assert "not run yet" not in demo_part.split("\n## ")[0]
+    assert f"REPORT.md ({len(text.splitlines())} lines)" in summary
     for link in _image_links(text):
-        assert (logs / link).is_file(), link
+        assert (out / link).is_file(), link
 
     if not demo.vulkan_driver():
         assert "skipped: no Vulkan driver" in summary
     require(demo.vulkan_driver(), "no Vulkan driver for the headless rerun viewer (mesa-vulkan-drivers)")
     assert (out / "episode.png").stat().st_size > 10_000
-    assert "demo/episode.png" in _image_links(text)
+    assert "episode.png" in _image_links(text)
 
 
 def test_demo_bad_input(capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,8 +4,8 @@ A refactor must not move one derived value: the sensor GA study's literal run un
 the paper's weights (``logs/ga_sensor_layout/paper_weights_literal``), a smoke GP run
 (``tests/golden/gp_smoke``, written by the code before issue 11's refactor), one
 ``mkalpha evaluate --json`` of the demo controller, and the demo's C header
-(``logs/demo/firmware``) are rebuilt here from their inputs and compared byte for byte
-(only ``evaluate``'s wall-clock ``timing`` is left out).
+(``tests/golden/demo``, from the quick demo's run) are rebuilt here from their inputs and
+compared byte for byte (only ``evaluate``'s wall-clock ``timing`` is left out).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from mkalpha_mj.evolve.sensors_ga import run_ga
 
 REPO = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).resolve().parent / "golden"
-DEMO = REPO / "logs" / "demo"
+DEMO = GOLDEN / "demo"
 
 
 def test_sensor_ga_study_run_reproduces(tmp_path: Path) -> None:
@@ -53,7 +53,7 @@ def test_gp_smoke_run_reproduces_from_its_config(tmp_path: Path) -> None:
 
 def test_evaluate_json_reproduces(capsys: pytest.CaptureFixture[str]) -> None:
     """``mkalpha evaluate --json`` of the demo controller gives the same metrics and seeds."""
-    argv = ["-q", "evaluate", str(DEMO / "gp" / "best_controller.json"), "--arena", "box"]
+    argv = ["-q", "evaluate", str(DEMO / "best_controller.json"), "--arena", "box"]
     assert main([*argv, "--runs", "2", "--steps", "50", "--backend", "serial", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     got.pop("timing")
@@ -62,6 +62,6 @@ def test_evaluate_json_reproduces(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_demo_c_header_reproduces(tmp_path: Path) -> None:
     """``mkalpha export-c`` of the demo controller writes the committed header byte for byte."""
-    assert main(["-q", "export-c", str(DEMO / "gp" / "best_controller.json"), "-o", str(tmp_path)]) == 0
+    assert main(["-q", "export-c", str(DEMO / "best_controller.json"), "-o", str(tmp_path)]) == 0
     header = "mkalpha_controller.h"
-    assert (tmp_path / header).read_bytes() == (DEMO / "firmware" / header).read_bytes()
+    assert (tmp_path / header).read_bytes() == (DEMO / header).read_bytes()

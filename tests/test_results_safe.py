@@ -71,19 +71,23 @@ def test_smaller_runs_never_overwrite_results(tmp_path: Path) -> None:
     assert study_out(default, "quick", "smoke", tmp_path / "empty") == tmp_path / "empty"
 
 
-def test_a_study_script_refuses_to_overwrite(tmp_path: Path) -> None:
+def test_a_study_script_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The rule is wired into the scripts: a smoke run pointed at a folder of quick results exits with
-    a one-line error before running anything."""
+    a one-line error (status 2) before running anything."""
+    from studies.common.contract import run_study
+
     held = _results(tmp_path / "held", "quick", seeds=5)
     before = sorted(p.name for p in held.iterdir())
     for study, args in (
         ("gp_layout_vs_uniform", ["--seeds", "1"]),
-        ("gp_vs_nn", ["--seeds", "0"]),
-        ("offline_vs_online", ["--seeds", "0", "--minutes", "1"]),
+        ("gp_vs_nn", ["--seeds", "1"]),
+        ("offline_vs_online", ["--seeds", "1", "--minutes", "1"]),
         ("ga_sensor_layout", ["--seeds", "1"]),
     ):
-        with pytest.raises(SystemExit, match="would overwrite"):
-            load_study(study).main(["--budget", "smoke", "--out", str(held), *args])
+        argv = ["--budget", "smoke", "--out", str(held), *args]
+        assert run_study(study, load_study(study).main, argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "would overwrite" in err[0], err
     assert sorted(p.name for p in held.iterdir()) == before
 
 

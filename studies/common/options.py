@@ -117,27 +117,39 @@ def add_figure_format(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def study_parser(
-    doc: str, out: Path, runs: Path | None, paper_run: Path, seeds_help: str, runs_help: str
+    doc: str,
+    out: Path,
+    runs: Path | None,
+    paper_run: Path,
+    seeds_help: str,
+    runs_help: str,
+    study: str | None = None,
 ) -> argparse.ArgumentParser:
-    """The arguments every GP study script shares (budget, seeds, folders, unseen episodes, backend)."""
-    ap = argparse.ArgumentParser(description=doc.splitlines()[0], formatter_class=HelpFormatter)
+    """The arguments every GP study script shares (budget, seeds, folders, unseen episodes, backend),
+    each parsed as the CLI parses it (:mod:`studies.common.contract`)."""
+    from studies.common.contract import SEED, SEED_COUNT, add_backend, add_out, study_arguments
+
+    study = study or Path(out).name
+    ap = study_arguments(f"{study}.py", doc)
     ap.add_argument(
         "--budget",
-        default="quick",
+        default=COMMITTED_BUDGET,
         choices=["smoke", "quick", "scale", "paper"],
         help="run sizes: smoke (seconds, for tests), quick (minutes), paper (the paper's)",
     )
-    ap.add_argument("--seeds", type=int, default=3, help=seeds_help)
+    ap.add_argument("--seeds", type=SEED_COUNT, default=3, help=seeds_help)
+    add_out(ap, out, COMMITTED_BUDGET)
     ap.add_argument(
-        "--out", type=Path, default=None, help=f"output folder (default {out} at the committed budget)"
+        "--runs",
+        type=Path,
+        default=None,
+        help=f"{runs_help}; default {runs or 'OUT/runs'} at the committed output folder, else OUT/runs",
     )
-    ap.add_argument("--runs", type=Path, default=runs, help=runs_help)
-    ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
+    ap.add_argument("--eval-seed", type=SEED, default=0, help="root seed of the unseen episodes")
     ap.add_argument("--paper-run", type=Path, default=paper_run, help="the paper-budget run")
-    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    add_backend(ap)
     add_figure_format(ap)
-    ap.set_defaults(default_out=out)
+    ap.set_defaults(default_out=out, default_runs=runs, study=study)
     return ap
 
 
@@ -146,13 +158,21 @@ COMMITTED_BUDGET = "quick"
 
 
 def parse_study_args(ap: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
-    """Parse, check ``--seeds``, choose the output folder (:func:`study_out`) and create it."""
+    """Parse, choose the output folder (:func:`study_out`), claim it for the study
+    (:func:`studies.common.contract.claim_folder`) and choose the runs folder: the shared one
+    only when writing the committed folder, else ``OUT/runs`` (nothing under ``logs/`` when
+    ``--out`` is elsewhere).
+
+    Raises:
+        ValueError: One line: a folder that holds larger results or another study's.
+    """
+    from studies.common.contract import check_owner, claim_folder
+
     args = ap.parse_args(argv)
-    if args.seeds < 1:
-        raise SystemExit("--seeds must be at least 1")
-    try:
-        args.out = study_out(args.default_out, COMMITTED_BUDGET, args.budget, args.out, args.seeds)
-    except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
-    args.out.mkdir(parents=True, exist_ok=True)
+    args.out = study_out(args.default_out, COMMITTED_BUDGET, args.budget, args.out, args.seeds)
+    check_owner(args.out, args.study)
+    at_committed = args.out.resolve() == Path(args.default_out).resolve()
+    if args.runs is None:
+        args.runs = args.default_runs if at_committed and args.default_runs is not None else args.out / "runs"
+    claim_folder(args.out, args.study)
     return args
