@@ -49,7 +49,7 @@ test-fuzz: setup
 	$(BIN)/python -m pytest -m fuzz_extra tests/test_fuzz_cli.py
 
 demo: setup
-	$(BIN)/python studies/demo.py --out logs/demo
+	$(BIN)/python studies/demo.py  # into logs/demo/, which git ignores
 
 bench: setup
 	$(BIN)/mkalpha bench --json logs/bench.json
