@@ -15,7 +15,6 @@ import numpy as np
 import pandas as pd
 
 from mkalpha_mj import stats
-from mkalpha_mj.claims import CLAIMS, MIN_VALUES, paired_by
 from mkalpha_mj.comparisons import Comparison, compare
 from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
@@ -27,6 +26,7 @@ from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.motion_scores import score_motion
 from mkalpha_mj.unseen import unseen_seeds
+from studies.claims import CLAIMS, MIN_VALUES, paired_by
 from studies.common.output import (
     PAPER_AREA,
     say,
@@ -207,7 +207,7 @@ SCALE_CLAIM_KEYS = (
 PAPER_CLAIM_KEYS = ("layout_paper", "our_layout_paper", "gp_vs_nn_paper")
 """The claims judged at the paper's 1000 GE (issue 13, item 7: 3 seeds per arm)."""
 CLAIM_KEYS = SCALE_CLAIM_KEYS + PAPER_CLAIM_KEYS
-"""The claims of this study, defined in :data:`mkalpha_mj.claims.CLAIMS` (primary metric ``test_fitness``)."""
+"""The claims of this study, defined in :data:`studies.claims.CLAIMS` (primary metric ``test_fitness``)."""
 SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
     ("test_forward_area_cells", "forward-only area (cells)", "greater"),
     ("test_area_cells", "area (cells, 2 cm)", "greater"),

@@ -36,13 +36,13 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import rollout
-from mkalpha_mj.claims import claims_of
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.controller_config import BUDGETS
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seeds
+from studies.claims import claims_of
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
+from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.output import (
     md_table,
     open_settings,

@@ -36,12 +36,12 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import comparisons, rollout
-from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from mkalpha_mj.config import ArenaConfig
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
 from mkalpha_mj.evolve.controller_run import load_config
+from studies.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (

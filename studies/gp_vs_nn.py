@@ -41,11 +41,11 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import comparisons, stats
-from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.compare import generations_to_reach
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
 from mkalpha_mj.rollout import evaluate
+from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.contract import (
     EPISODES,
     add_backend,

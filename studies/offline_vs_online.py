@@ -48,7 +48,6 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj import stats
-from mkalpha_mj.claims import claim_lines, claims_of, evaluate_claim
 from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evolve.compare import minutes_below
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
@@ -56,6 +55,7 @@ from mkalpha_mj.evolve.online import run_online
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import LifeResult, fixed_life
 from mkalpha_mj.safe_io import bounded_int
+from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.contract import (
     BACKENDS,
     add_out,

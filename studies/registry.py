@@ -2,7 +2,7 @@
 
 A :class:`Study` is the small spec of one study: its key (the folder under ``logs/`` and its
 script), title and the paper's claim (for ``logs/REPORT.md``), its figures, its command,
-the budget whose results are committed, and the claims it tests (:mod:`mkalpha_mj.claims`).
+the budget whose results are committed, and the claims it tests (:mod:`studies.claims`).
 The scripts read their committed budget and folder from here (:data:`SPECS`), the report its
 sections, ``studies/common/contract.py`` the owner of each folder.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from mkalpha_mj.claims import Claim, claims_of
+from studies.claims import Claim, claims_of
 from studies.common.contract import OWNER_FILE
 
 __all__ = ["OWNER_FILE", "SPECS", "STUDIES", "Study"]
@@ -53,7 +53,7 @@ class Study:
 
     @property
     def claims(self) -> list[Claim]:
-        """The claims it tests (:data:`mkalpha_mj.claims.CLAIMS`)."""
+        """The claims it tests (:data:`studies.claims.CLAIMS`)."""
         return claims_of(self.key)
 
     @property

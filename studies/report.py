@@ -9,7 +9,7 @@ logs, and the settings the paper leaves open with the values the runs used
 (from their ``config.json`` files). A study whose outputs are missing gets one
 line: ``not run yet: `python studies/<study>.py` ``.
 
-At the top, the table of claims (:data:`mkalpha_mj.claims.CLAIMS`): per claim
+At the top, the table of claims (:data:`studies.claims.CLAIMS`): per claim
 the paper's figure, ours with its bootstrap 95% interval, the paired test with
 its Holm-adjusted p-value across all the claims, the effect size and the
 computed verdict, each read from the study's CSV (nothing is simulated).
@@ -139,7 +139,7 @@ def study_section(
     budget, where = study_budget(src, files)
     head.append(f"**Budget:** {budget or 'unknown'} (from {where}).")
     head.append("")
-    from mkalpha_mj.claims import claims_of
+    from studies.claims import claims_of
 
     for c in claims_of(study.key):
         head += [f"**Primary metric of claim `{c.key}`:** {c.metric} (`{c.source}`).", ""]
@@ -416,7 +416,7 @@ def claims_table(
     """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all), from
     the studies' committed CSV files."""
     from mkalpha_mj import comparisons, stats
-    from mkalpha_mj.claims import CLAIMS, MIN_VALUES, evaluate_claim
+    from studies.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
     files = files or CommittedFiles(logs)
     done = [
@@ -433,7 +433,7 @@ def claims_table(
         "Each claim is judged on one primary metric, named here and in its study's `config.json`. "
         "Ours: the two arms' means and the difference a - b with its bootstrap 95% interval "
         f"({stats.RESAMPLES:,} resamples, seed 0; paired when the values pair). Verdict, symmetric "
-        "and computed (`mkalpha_mj.claims`): **agrees** when the interval excludes 0 in the claimed "
+        "and computed (`studies.claims`): **agrees** when the interval excludes 0 in the claimed "
         "direction, **disagrees** when it excludes 0 in the other, **inconclusive** otherwise; the "
         f"paired t-test's p-value is Holm-adjusted across the {len(have)} claims computed here and "
         "shown beside it (the verdict does not require it; with 3 to 6 seeds the percentile interval is "

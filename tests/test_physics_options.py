@@ -8,10 +8,10 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 import pytest
-from conftest import load_study
 
 from mkalpha_mj import mjcf
 from mkalpha_mj.arenas import build_arena
+from mkalpha_mj.benchmarks import wheeled_profile
 from mkalpha_mj.config import RobotConfig, Scene, TaskConfig
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.simulator import Simulator
@@ -80,7 +80,7 @@ def test_options_keep_the_readme_motion_figures_warning_free(overrides: dict[str
     logs/bench_wheeled_profile.md): a step from rest 1.9-2.0 cm, a turn from rest within 0.3
     degrees, the middle 90% of 300 random steps within 1.81-2.03 cm and of turn errors
     within -0.85..+0.55 degrees, wall penetration no deeper than today's, no warning."""
-    study = load_study("wheeled_profile")
+    study = wheeled_profile
     today = study.accuracy(study.Variant("today", RobotConfig(), ""))
     acc = study.accuracy(study.Variant("option", replace(RobotConfig(), **overrides), ""))
     assert 1.9 <= acc["step_rest_cm"] <= 2.0
@@ -100,3 +100,14 @@ def test_options_step_every_scene_warning_free(arena: str) -> None:
         result = sim.run(table, 3)
         assert not result.failed
         assert all(w.number == 0 for w in sim.data.warning)
+
+
+@pytest.mark.parametrize(
+    "argv", [["--rounds", "0"], ["--decisions", "-1"], ["--evals", "x"], ["--out", "/proc/x/p.md"]]
+)
+def test_wheeled_profile_bad_option_is_one_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    """A bad option of the wheeled-step profile is one line on stderr and exit status 2, before any
+    measurement (a zero round count once ended in a StatisticsError traceback)."""
+    assert wheeled_profile.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("wheeled_profile: error:"), err

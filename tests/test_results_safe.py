@@ -199,7 +199,7 @@ def test_robustness_collision_bars_stay_at_or_above_zero(tmp_path: Path) -> None
 
 def test_study_config_names_the_primary_metric(tmp_path: Path) -> None:
     """write_study_config records budget, seeds and the claims' primary metrics, as JSON."""
-    from mkalpha_mj.claims import claims_of
+    from studies.claims import claims_of
 
     write_study_config(tmp_path, "gp_vs_nn", "smoke", 1, claims=[c.to_json() for c in claims_of("gp_vs_nn")])
     data = json.loads((tmp_path / "config.json").read_text())

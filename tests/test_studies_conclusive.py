@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 from conftest import load_study
 
-from mkalpha_mj import claims
 from mkalpha_mj.unseen import unseen_seeds
+from studies import claims
 from studies import conclusive_plan as plan
 from studies import conclusive_tables as tables
 

@@ -152,11 +152,29 @@ def add_bench(sub: Any) -> None:
     common(p)
     p.add_argument("--json", dest="json_out", default=None, help="also write the figures here")
     p.add_argument("--quick", action="store_true", help="short measurements (a smoke run)")
+    p.add_argument(
+        "--wheeled-profile",
+        type=output_file,
+        default=None,
+        metavar="FILE.md",
+        help="instead: where a wheeled step goes and which options cut it, written to FILE.md "
+        "(mkalpha_mj.benchmarks.wheeled_profile; the committed one is logs/bench_wheeled_profile.md)",
+    )
     p.set_defaults(handler=_cmd_bench)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from mkalpha_mj.benchmarks import bench
+
+    if args.wheeled_profile is not None:
+        from mkalpha_mj.benchmarks import wheeled_profile
+
+        profile = wheeled_profile.parser().parse_args(["--out", str(args.wheeled_profile)])
+        profile.seed = args.seed
+        if args.quick:
+            profile.rounds, profile.decisions = 1, 30
+        print(wheeled_profile.run(profile))
+        return 0
 
     json_out = output_file(args.json_out) if args.json_out else None
     figures = bench.run(seed=args.seed, quick=args.quick, progress=progress_printer(not args.quiet))

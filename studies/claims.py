@@ -1,4 +1,8 @@
-"""The paper's claims as computed comparisons (issue 13, items 5 and 8): one definition per claim.
+"""The paper's claims as computed comparisons: one definition per claim (docs/studies.md).
+
+Study code, beside the study specs (:mod:`studies.registry`): each claim names a study folder
+and the CSV columns it reads. The statistics are the library's (:mod:`mkalpha_mj.comparisons`,
+:mod:`mkalpha_mj.stats`).
 
 Each :class:`Claim` names the study that tests it, the paper's figure, its one
 primary metric, the two arms, the claimed direction and how the values pair;
@@ -439,7 +443,7 @@ def claim_lines(claim: Claim, comp: comparisons.Comparison | None) -> list[str]:
         f"- tests: {comp.test_text()}",
         f"- effect size: {comp.effect_text()}",
         f"- claimed direction: {claim.a} {'>' if claim.direction == 'greater' else '<'} {claim.b}; "
-        f"verdict (interval rule, `mkalpha_mj.claims`): **{comp.verdict}**"
+        f"verdict (interval rule, `studies.claims`): **{comp.verdict}**"
         + (f" ({comp.note})" if comp.note else ""),
         "",
     ]

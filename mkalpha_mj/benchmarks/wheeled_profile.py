@@ -1,4 +1,4 @@
-"""Study: where a wheeled MuJoCo step goes, and which options cut it (issue 12, item 3).
+"""Benchmark: where a wheeled MuJoCo step goes, and which options cut it (issue 12, item 3).
 
 Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
 
@@ -18,7 +18,8 @@ Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
   warnings.
 
 A variant is a :class:`~mkalpha_mj.config.RobotConfig`; today's is its default.
-Run: ``python studies/wheeled_profile.py`` (a few minutes on one core).
+Run: ``mkalpha bench --wheeled-profile FILE.md`` or ``python -m mkalpha_mj.benchmarks.wheeled_profile``
+(a few minutes on one core).
 """
 
 from __future__ import annotations
@@ -433,21 +434,44 @@ def measure(rounds: int, decisions: int, evals: int, seed: int) -> dict[str, obj
     }
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the study and write the markdown; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--decisions", type=int, default=300, help="decisions per raw-speed sample")
-    ap.add_argument("--evals", type=int, default=1, help="evaluations per variant per round")
-    args = ap.parse_args(argv)
+def parser() -> argparse.ArgumentParser:
+    """The benchmark's options, bounded as the CLI's (one-line errors, exit status 2)."""
+    from mkalpha_mj.cli.options import Parser, output_file
+    from mkalpha_mj.safe_io import SEED_MAX, bounded_int
+
+    ap = Parser(prog="wheeled_profile", description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--out", type=output_file, default=OUT, help=f"the markdown written (default {OUT})")
+    ap.add_argument("--seed", type=bounded_int(0, SEED_MAX), default=0, help="root seed (default 0)")
+    ap.add_argument("--rounds", type=bounded_int(1, 1000), default=5, help="interleaved rounds (default 5)")
+    ap.add_argument(
+        "--decisions", type=bounded_int(1, 100_000), default=300, help="decisions per raw-speed sample"
+    )
+    ap.add_argument("--evals", type=bounded_int(1, 1000), default=1, help="evaluations per variant per round")
+    return ap
+
+
+def run(args: argparse.Namespace) -> str:
+    """Measure, write ``args.out`` (atomically) and return the markdown."""
+    from mkalpha_mj.safe_io import atomic_write_text
+
     t0 = time.perf_counter()
     res = measure(args.rounds, args.decisions, args.evals, args.seed)
     text = render(res, args, time.perf_counter() - t0)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text, encoding="utf-8")
-    print(text)
+    atomic_write_text(args.out, text)
+    return text
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark and write the markdown; 0, or 2 with one line on a bad option."""
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
+    try:
+        print(run(args))
+    except KeyboardInterrupt:
+        print("wheeled_profile: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -545,8 +569,9 @@ def render(res: dict[str, object], args: argparse.Namespace, seconds: float) -> 
     lines = [
         "# Where a wheeled step goes, and what cuts it (issue 12, item 3)",
         "",
-        f"`python studies/wheeled_profile.py --rounds {args.rounds} --decisions {args.decisions} "
-        f"--evals {args.evals} --seed {args.seed}` ({seconds:.0f} s; mujoco {mujoco.__version__}, "
+        "`python -m mkalpha_mj.benchmarks.wheeled_profile "
+        f"--rounds {args.rounds} --decisions {args.decisions} --evals {args.evals} --seed {args.seed}` "
+        f"({seconds:.0f} s; mujoco {mujoco.__version__}, "
         "2-core machine shared with other work: speeds are CPU-time ratios from interleaved rounds, "
         "absolute microseconds are only indicative).",
         "",
