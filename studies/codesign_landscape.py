@@ -115,6 +115,7 @@ from mkalpha_mj.evolve.controller_run import run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
+from mkalpha_mj.safe_io import bounded_int
 from studies.codesign_summary import angles_text, figures, summary
 from studies.codesign_variants import (
     analog_frame,
@@ -139,8 +140,10 @@ from studies.codesign_work import (
     chosen_layouts,
     formula_scores,
 )
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import provenance_md, say, write_study_config
+from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import say, write_study_config, write_summary
+from studies.registry import SPECS
 
 STUDY = "codesign_landscape"
 OUT = Path("logs/codesign")
@@ -239,13 +242,12 @@ COMPARE_ARMS: dict[str, str] = {
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap = study_arguments("codesign_landscape.py", __doc__)
     ap.add_argument("--budget", choices=list(BUDGETS), default="quick", help="smoke, quick or full")
-    ap.add_argument("--seed", type=int, default=0, help="root seed of the training episodes and climbs")
-    ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the held-out episodes")
-    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at full)")
-    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--seed", type=SEED, default=0, help="root seed of the training episodes and climbs")
+    ap.add_argument("--eval-seed", type=SEED, default=0, help="root seed of the held-out episodes")
+    add_out(ap, OUT, "full")
+    add_backend(ap)
     ap.add_argument(
         "--failures",
         action="store_true",
@@ -273,20 +275,20 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
+    count = bounded_int(1, SIMULATED_MAX_SENSORS)
     try:
-        args.counts = sorted({int(c) for c in args.sensor_counts.split(",")})
-    except ValueError:
-        raise SystemExit(f"error: --sensor-counts {args.sensor_counts!r} is not a list of integers") from None
-    if not all(1 <= c <= SIMULATED_MAX_SENSORS for c in args.counts):
-        raise SystemExit(
-            f"error: --sensor-counts must lie within 1..{SIMULATED_MAX_SENSORS} (the scene's limit)"
+        args.counts = sorted({count(c) for c in args.sensor_counts.split(",")})
+    except argparse.ArgumentTypeError:
+        ap.error(
+            f"--sensor-counts {args.sensor_counts[:40]!r} is not a comma-separated list of integers "
+            f"within 1..{SIMULATED_MAX_SENSORS} (the scene's limit)"
         )
     size = BUDGETS[args.budget]
-    try:
-        args.out = study_out(OUT, "paper", RESULTS_BUDGET[args.budget], args.out, size["compare_seeds"])
-    except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
-    args.out.mkdir(parents=True, exist_ok=True)
+    spec = SPECS["codesign"]
+    args.out = study_out(
+        spec.out, spec.committed_budget, RESULTS_BUDGET[args.budget], args.out, size["compare_seeds"]
+    )
+    claim_folder(args.out, spec.study)
     return args
 
 
@@ -394,7 +396,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             out / "analog.csv", index=False, float_format="%.6g"
         )
         text += analog_md(size, analog, best)
-    (out / "summary.md").write_text(text + provenance_md(STUDY, argv, seconds), encoding="utf-8")
+    write_summary(out, STUDY, text, argv, seconds)
     say(f"{STUDY}: wrote {out / 'summary.md'}")
     return 0
 

@@ -44,7 +44,9 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from studies.common.options import HelpFormatter, add_figure_format, study_out
+from mkalpha_mj.safe_io import bounded_int
+from studies.common.contract import SEED, add_backend, add_out, check_owner, claim_folder, study_arguments
+from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
     say,
     write_study_config,
@@ -83,10 +85,24 @@ from studies.conclusive_tables import (
     test_frame,
     weight_sweep,
 )
+from studies.registry import SPECS
+
+
+def HOURS(text: str) -> float:  # noqa: N802  (an argparse type, named as the bounded ones)
+    """An ``argparse`` type: hours, a finite number above 0 and at most a year."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0 < value <= 24 * 366):
+        raise argparse.ArgumentTypeError(f"{text[:40]} is not a number of hours in (0, 8784]")
+    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap = study_arguments("conclusive.py", __doc__)
     ap.add_argument(
         "--phase",
         choices=["runs", "all", "status"],
@@ -95,18 +111,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--budget", choices=["smoke", "full"], default="full", help="smoke: 2 seeds, smoke size")
     ap.add_argument("--runs", type=Path, default=None, help="where the runs live (default <out>/runs)")
-    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at full size)")
-    ap.add_argument("--test-episodes", type=int, default=None, help=f"unseen episodes per best ({N_TEST})")
-    ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
+    add_out(ap, OUT, "full")
+    ap.add_argument(
+        "--test-episodes",
+        type=bounded_int(2, 10_000),
+        default=None,
+        help=f"unseen episodes per best ({N_TEST})",
+    )
+    ap.add_argument("--eval-seed", type=SEED, default=0, help="root seed of the unseen episodes")
     ap.add_argument(
         "--ceiling-seeds",
-        type=int,
+        type=bounded_int(0, 1000),
         default=None,
         help="seeds whose GP bests get a hill climb (default 3 for planar runs, 0 for wheeled ones)",
     )
-    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    ap.add_argument("--hours", type=float, default=None, help="start no run after this many hours")
+    add_backend(ap)
+    ap.add_argument("--hours", type=HOURS, default=None, help="start no run after this many hours")
     ap.add_argument(
         "--arms",
         nargs="+",
@@ -115,9 +135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run only these arms' jobs (runners on disjoint arms can share the machine)",
     )
     ap.add_argument(
-        "--seeds",
+        "--seed-list",
         nargs="+",
-        type=int,
+        type=SEED,
         default=None,
         help="run only these seeds' jobs (runners on disjoint seeds of one arm can share the machine)",
     )
@@ -130,8 +150,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    if args.seeds is not None and args.phase == "all":
-        raise SystemExit("conclusive: error: --seeds selects runs only; give it with --phase runs")
+    if args.seed_list is not None and args.phase == "all":
+        raise ValueError("--seed-list selects runs only; give it with --phase runs")
+    if args.out is not None:
+        check_owner(args.out, "conclusive")
     evolved = args.fidelity
     if args.ceiling_seeds is None:
         args.ceiling_seeds = 3 if evolved == FIDELITY else 0
@@ -140,10 +162,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     plan_seeds = SMOKE_PLAN if smoke else PLAN
     budget = next(iter(plan_seeds))
     n_test = args.test_episodes or (4 if smoke else N_TEST)
-    if n_test < 2 or args.ceiling_seeds < 0:
-        raise SystemExit(
-            "conclusive: error: --test-episodes must be at least 2 and --ceiling-seeds not negative"
-        )
     deadline = None if args.hours is None else time.time() + 3600 * args.hours
     workers = args.workers or os.cpu_count() or 1
     runs_name = "runs" if evolved == FIDELITY else f"runs_{evolved}"
@@ -153,7 +171,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     jobs = [
         j
         for j in plan(plan_seeds)
-        if (args.arms is None or j.arm in args.arms) and (args.seeds is None or j.seed in args.seeds)
+        if (args.arms is None or j.arm in args.arms) and (args.seed_list is None or j.seed in args.seed_list)
     ]
     if args.phase == "status":
         print(f"conclusive: {runs}", *progress_lines(jobs, runs, args.fidelity), sep="\n")
@@ -169,11 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit(
             f"conclusive: error: fewer than 2 seeds with both layout arms finished at {budget}; run more"
         )
-    try:
-        out = study_out(home, "scale", budget, args.out, len(primary))
-    except ValueError as exc:
-        raise SystemExit(f"conclusive: error: {exc}") from None
-    out.mkdir(parents=True, exist_ok=True)
+    out = study_out(home, SPECS["conclusive"].committed_budget, budget, args.out, len(primary))
+    claim_folder(out, "conclusive")
     used = list(records)
     write_study_config(
         out,

@@ -52,9 +52,11 @@ from mkalpha_mj.controllers.reference import reference_tables
 from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.planar_calibration import calibrated
 from mkalpha_mj.seeding import episode_seeds
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import md_table, provenance_md, save_figure, write_study_config
+from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import md_table, save_figure, write_study_config, write_summary
 from studies.common.runs import ARMS
+from studies.registry import SPECS
 
 OUT = Path("logs/fidelity")
 LOGS = Path("logs")
@@ -418,20 +420,18 @@ def _summary(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--budget", default="paper", choices=list(BUDGETS), help="study size")
-    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {OUT} at budget paper)")
-    ap.add_argument("--seed", type=int, default=0, help="root seed of the episodes")
+    spec = SPECS["fidelity"]
+    ap = study_arguments("fidelity.py", __doc__)
+    ap.add_argument("--budget", default=spec.committed_budget, choices=list(BUDGETS), help="study size")
+    add_out(ap, spec.out, spec.committed_budget)
+    ap.add_argument("--seed", type=SEED, default=0, help="root seed of the episodes")
     ap.add_argument("--arenas", nargs="+", default=list(ARENAS), choices=ARENAS, help="arenas")
-    ap.add_argument("--backend", default="process", help="serial, process, ray or batch")
-    ap.add_argument("--workers", type=int, default=None, help="workers (default: all cores)")
+    add_backend(ap)
     ap.add_argument("--logs", type=Path, default=LOGS, help="where the committed bests are read from")
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    try:
-        args.out = study_out(OUT, "paper", args.budget, args.out)
-    except ValueError as exc:
-        raise SystemExit(f"fidelity: error: {exc}") from None
+    args.out = study_out(spec.out, spec.committed_budget, args.budget, args.out)
+    claim_folder(args.out, spec.study)
     parts = args.out / "parts"
     parts.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -474,9 +474,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     sweep.to_csv(args.out / "timestep_sweep.csv", index=False, float_format="%.6g")
     _figure(frame, args.out, args.format)
     wall = time.perf_counter() - t0
-    (args.out / "summary.md").write_text(
-        _summary(agree, tim, ctl, cfg, sweep) + provenance_md("fidelity", argv, wall), encoding="utf-8"
-    )
+    write_summary(args.out, "fidelity", _summary(agree, tim, ctl, cfg, sweep), argv, wall)
     write_study_config(
         args.out,
         "fidelity",

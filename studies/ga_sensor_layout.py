@@ -39,11 +39,15 @@ from mkalpha_mj.evolve.sensors_ga import (
 )
 from mkalpha_mj.evolve.sensors_report import REGION_NAMES
 from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.safe_io import bounded_int
 from mkalpha_mj.stats import censored_median
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import provenance_md, write_study_config
+from studies.common.contract import SEED, SEED_COUNT, add_out, claim_folder, study_arguments
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import say, write_study_config, write_summary
+from studies.registry import SPECS
 
 OUT = Path("logs/ga_sensor_layout")
+DRAWS = bounded_int(1, 100_000)
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
@@ -80,25 +84,25 @@ def _mujoco_rows(result: SensorGAResult) -> list[list[object]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
-    ap.add_argument("--out", type=Path, default=None, help=f"study directory (default {OUT} at budget paper)")
-    ap.add_argument("--seed", type=int, default=0, help="root seed")
+    spec = SPECS["ga_sensor_layout"]
+    ap = study_arguments("ga_sensor_layout.py", __doc__)
+    add_out(ap, spec.out, spec.committed_budget)
+    ap.add_argument("--seed", type=SEED, default=0, help="root seed")
     ap.add_argument(
-        "--budget", default="paper", choices=["smoke", "quick", "paper"], help="GA size of the main run"
+        "--budget",
+        default=spec.committed_budget,
+        choices=["smoke", "quick", "paper"],
+        help="GA size of the main run",
     )
-    ap.add_argument("--seeds", type=int, default=10, help="seeds for the quick-budget sweep")
-    ap.add_argument("--draws", type=int, default=200, help="string draws per weight set")
+    ap.add_argument(
+        "--seeds", type=SEED_COUNT, default=10, help="how many seeds of the quick-budget sweep (0..N-1)"
+    )
+    ap.add_argument("--draws", type=DRAWS, default=200, help="string draws per weight set")
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    try:
-        args.out = study_out(OUT, "paper", args.budget, args.out, args.seeds)
-    except ValueError as exc:
-        raise SystemExit(f"ga_sensor_layout: error: {exc}") from None
-    args.out.mkdir(parents=True, exist_ok=True)
+    args.out = study_out(spec.out, spec.committed_budget, args.budget, args.out, args.seeds)
+    claim_folder(args.out, spec.study)
     t0 = time.perf_counter()
-
-    def say(text: str) -> None:
-        print(text, file=sys.stderr)
 
     main_run = run_ga(
         SensorGAConfig.preset(args.budget),
@@ -195,11 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         primary_metric="the GA best's fitness (1) against the exact optimum found by enumeration",
         wall_s=round(time.perf_counter() - t0, 1),
     )
-    (args.out / "summary.md").write_text(
-        _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
-        + provenance_md("ga_sensor_layout", argv, time.perf_counter() - t0),
-        encoding="utf-8",
-    )
+    text = _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
+    write_summary(args.out, "ga_sensor_layout", text, argv, time.perf_counter() - t0)
     print(args.out)
     return 0
 

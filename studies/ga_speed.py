@@ -16,14 +16,16 @@ Run: ``python studies/ga_speed.py`` (about a minute on one core).
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj.benchmarks.ga_deap import run_deap_ga
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, draw_strings
@@ -39,11 +41,14 @@ def _timed(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[Any, float, f
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Time both loops and the DEAP twin; returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--evaluations", type=int, default=200_000)
-    ap.add_argument("--rounds", type=int, default=1)
-    ap.add_argument("--deap-rounds", type=int, default=5)
-    ap.add_argument("--seed", type=int, default=0)
+    from mkalpha_mj.safe_io import bounded_int
+    from studies.common.contract import SEED, study_arguments
+
+    ap = study_arguments("ga_speed.py", __doc__)
+    ap.add_argument("--evaluations", type=bounded_int(200, 10_000_000), default=200_000, help="per variant")
+    ap.add_argument("--rounds", type=bounded_int(1, 1000), default=1, help="interleaved rounds")
+    ap.add_argument("--deap-rounds", type=bounded_int(1, 1000), default=5, help="rounds against DEAP")
+    ap.add_argument("--seed", type=SEED, default=0, help="root seed")
     args = ap.parse_args(argv)
     config = SensorGAConfig(evaluations=args.evaluations, budget="custom")
     strings = draw_strings(config.region_weights, config.n_strings, np.random.default_rng(args.seed))
@@ -80,4 +85,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from studies.common.contract import run_study
+
+    raise SystemExit(run_study("ga_speed", main))

@@ -42,10 +42,10 @@ from studies.common.output import (
     open_settings,
     plot_band,
     pm,
-    provenance_md,
     save_figure,
     say,
     write_study_config,
+    write_summary,
 )
 from studies.common.runs import RunRecord, long_history, paper_run_status, spread, study_runs
 
@@ -211,8 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_exploration")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
-    text += provenance_md("gp_exploration", argv, time.perf_counter() - t0)
-    (out / "summary.md").write_text(text, encoding="utf-8")
+    write_summary(out, "gp_exploration", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

@@ -47,10 +47,10 @@ from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     plot_band,
-    provenance_md,
     save_figure,
     say,
     write_study_config,
+    write_summary,
 )
 from studies.common.runs import (
     ARMS,
@@ -302,8 +302,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_layout_vs_uniform")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
-    text += provenance_md("gp_layout_vs_uniform", argv, time.perf_counter() - t0)
-    (out / "summary.md").write_text(text, encoding="utf-8")
+    write_summary(out, "gp_layout_vs_uniform", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

@@ -48,10 +48,10 @@ from studies.common.output import (
     md_table,
     open_settings,
     pm,
-    provenance_md,
     save_figure,
     say,
     write_study_config,
+    write_summary,
 )
 from studies.common.runs import ARMS, RunRecord, paper_run_status, study_runs
 
@@ -313,8 +313,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[c.to_json() for c in claims_of("gp_robustness")],
         wall_s=round(time.perf_counter() - t0, 1),
     )
-    text += provenance_md("gp_robustness", argv, time.perf_counter() - t0)
-    (out / "summary.md").write_text(text, encoding="utf-8")
+    write_summary(out, "gp_robustness", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

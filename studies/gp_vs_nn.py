@@ -59,10 +59,10 @@ from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
     FIGURE_DPI,
     open_settings,
-    provenance_md,
     save_figure,
     say,
     write_study_config,
+    write_summary,
 )
 from studies.common.runs import RunRecord, ensure_run, long_history, run_dir, spread
 from studies.registry import SPECS
@@ -116,11 +116,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     test = _test_table(records, args.test_runs, args.backend, args.workers)
     test.to_csv(args.out / "test.csv", index=False, float_format="%.6g")
     _figures(curve, args.out, len(args.seeds), args.format)
-    (args.out / "summary.md").write_text(
-        _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0)
-        + provenance_md("gp_vs_nn", argv, time.perf_counter() - t0),
-        encoding="utf-8",
-    )
+    text = _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0)
+    write_summary(args.out, "gp_vs_nn", text, argv, time.perf_counter() - t0)
     write_study_config(
         args.out,
         "gp_vs_nn",

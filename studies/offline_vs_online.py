@@ -66,7 +66,7 @@ from studies.common.contract import (
     study_arguments,
 )
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import FIGURE_DPI, provenance_md, save_figure, say, write_study_config
+from studies.common.output import FIGURE_DPI, save_figure, say, write_study_config, write_summary
 from studies.common.runs import ensure_run, run_dir
 from studies.registry import SPECS
 
@@ -214,11 +214,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     table.to_csv(args.out / "lives.csv", index=False, float_format="%.6g")
     _figure(minutes, args.out, args.format)
     cfg_text = json.dumps(base.to_json(), sort_keys=True)
-    (args.out / "summary.md").write_text(
-        _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text)
-        + provenance_md("offline_vs_online", argv, time.perf_counter() - t0),
-        encoding="utf-8",
-    )
+    text = _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text)
+    write_summary(args.out, "offline_vs_online", text, argv, time.perf_counter() - t0)
     write_study_config(
         args.out,
         "offline_vs_online",

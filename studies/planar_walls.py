@@ -30,7 +30,6 @@ Output ``logs/planar_walls/``: ``wall_slide.csv``, ``evolved.csv``,
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -45,14 +44,17 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.cli.options import WORKERS
 from mkalpha_mj.config import PlanarConfig, Scene
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.episode import COMMANDS
 from mkalpha_mj.motion_scores import score_motion
 from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
-from studies.common.options import HelpFormatter, add_figure_format, study_out
-from studies.common.output import md_table, provenance_md, save_figure, say, write_study_config
+from studies.common.contract import SEED, add_out, claim_folder, study_arguments
+from studies.common.options import add_figure_format, study_out
+from studies.common.output import md_table, save_figure, say, write_study_config, write_summary
+from studies.registry import SPECS
 
 OUT = Path("logs/planar_walls")
 RUNS = Path("logs/conclusive/runs")
@@ -64,7 +66,7 @@ SIZES: dict[str, dict[str, Any]] = {
     "smoke": {"episodes": 3, "motion_episodes": 2, "angles": (10.0, 45.0), "dampings": (0.0, 150.0)},
     "scale": {"episodes": 100, "motion_episodes": 10, "angles": WALL_ANGLES_DEG, "dampings": DAMPINGS},
 }
-COMMITTED = "scale"
+COMMITTED = SPECS["planar_walls"].committed_budget
 LAYOUT_ARMS = ("gp_paper_ga", "gp_uniform")
 """The layout claim's arms (paper layout minus uniform, paired by seed)."""
 
@@ -395,26 +397,19 @@ def summary(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=HelpFormatter)
+    ap = study_arguments("planar_walls.py", __doc__)
     ap.add_argument("--budget", default=COMMITTED, choices=list(SIZES), help="study size")
-    ap.add_argument("--runs", type=Path, default=RUNS, help="folder of <budget>/<arm>/seed_<s>/ runs")
-    ap.add_argument(
-        "--out", type=Path, default=None, help=f"output folder (default {OUT} at budget {COMMITTED})"
-    )
+    ap.add_argument("--runs", type=Path, default=RUNS, help="folder of <budget>/<arm>/seed_<s>/ runs (read)")
+    add_out(ap, OUT, COMMITTED)
     ap.add_argument(
         "--run-budgets", nargs="+", default=list(RUN_BUDGETS), help="evolution budgets whose bests are scored"
     )
-    ap.add_argument("--eval-seed", type=int, default=0, help="root seed of the unseen episodes")
-    ap.add_argument("--workers", type=int, default=2, help="worker processes of the episode scoring")
+    ap.add_argument("--eval-seed", type=SEED, default=0, help="root seed of the unseen episodes")
+    ap.add_argument("--workers", type=WORKERS, default=2, help="worker processes of the episode scoring")
     add_figure_format(ap)
     args = ap.parse_args(argv)
-    if args.workers < 1:
-        raise SystemExit(f"planar_walls: error: --workers must be at least 1, got {args.workers}")
-    try:
-        out = study_out(OUT, COMMITTED, args.budget, args.out)
-    except ValueError as exc:
-        raise SystemExit(f"planar_walls: error: {exc}") from None
-    out.mkdir(parents=True, exist_ok=True)
+    out = study_out(OUT, COMMITTED, args.budget, args.out)
+    claim_folder(out, "planar_walls")
     size = SIZES[args.budget]
     t0 = time.perf_counter()
     bests = find_bests(args.runs, args.run_budgets)
@@ -430,11 +425,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     motion.to_csv(out / "contact_motion.csv", index=False, float_format="%.6g")
     _figure(slides, chosen, out, args.format)
     wall = time.perf_counter() - t0
-    (out / "summary.md").write_text(
-        summary(slides, err, chosen, evolved, motion, models, size)
-        + provenance_md("planar_walls", argv, wall),
-        encoding="utf-8",
-    )
+    text = summary(slides, err, chosen, evolved, motion, models, size)
+    write_summary(out, "planar_walls", text, argv, wall)
     write_study_config(
         out,
         "planar_walls",

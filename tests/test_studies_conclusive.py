@@ -130,13 +130,13 @@ def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
 
 
 def test_conclusive_runs_can_be_split_by_seed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """``--phase runs --arms A --seeds S``: only those jobs run (two runners on one arm share the
-    machine); ``--seeds`` without ``--phase runs`` is refused in one line (an analysis of some
+    """``--phase runs --arms A --seed-list S``: only those jobs run (two runners on one arm share the
+    machine); ``--seed-list`` without ``--phase runs`` is refused in one line (an analysis of some
     seeds would look like the whole study); ``--phase status`` reports what is finished and left."""
     study = load_study("conclusive")
     out = tmp_path / "s"
     argv = ["--budget", "smoke", "--out", str(out), "--backend", "serial", "--arms", "gp_uniform"]
-    assert study.main([*argv, "--phase", "runs", "--seeds", "1"]) == 0
+    assert study.main([*argv, "--phase", "runs", "--seed-list", "1"]) == 0
     done = sorted(p.parent.name for p in (out / "runs").rglob("best_controller.json"))
     assert done == ["seed_1"]
     capsys.readouterr()
@@ -146,8 +146,8 @@ def test_conclusive_runs_can_be_split_by_seed(tmp_path: Path, capsys: pytest.Cap
     assert row.split()[2:5] == ["1", "of", "2"] and row.split()[-2] != "?"  # seed 1's CPU time, measured
     assert status[-1].startswith("CPU hours left: ")
     assert sorted(p.parent.name for p in (out / "runs").rglob("best_controller.json")) == ["seed_1"]
-    with pytest.raises(SystemExit, match="--seeds selects runs only"):
-        study.main([*argv, "--seeds", "1"])
+    with pytest.raises(ValueError, match="--seed-list selects runs only"):
+        study.main([*argv, "--seed-list", "1"])
 
 
 def test_paper_budget_plan_and_claims() -> None:

@@ -33,6 +33,7 @@ __all__ = [
     "save_figure",
     "say",
     "write_study_config",
+    "write_summary",
 ]
 
 PAPER_AREA = 254
@@ -126,6 +127,16 @@ def provenance_md(study: str, argv: Sequence[str] | None, seconds: float) -> str
             "",
         ]
     )
+
+
+def write_summary(out: Path, study: str, text: str, argv: Sequence[str] | None, seconds: float) -> Path:
+    """A study's ``summary.md``: its text, then the provenance epilogue (:func:`provenance_md`),
+    written atomically; the one place every study ends its summary."""
+    from mkalpha_mj.safe_io import atomic_write_text
+
+    path = Path(out) / "summary.md"
+    atomic_write_text(path, text + provenance_md(study, argv, seconds))
+    return path
 
 
 def save_figure(fig: Any, out: Path, stem: str, fmt: str = "png") -> Path:
