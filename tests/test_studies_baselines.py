@@ -25,7 +25,7 @@ from studies.common.runs import run_dir
 def gp_vs_nn(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The GP-vs-NN study at the smoke budget, one seed."""
     out = tmp_path_factory.mktemp("gp_vs_nn")
-    args = ["--budget", "smoke", "--seeds", "0", "--out", str(out), "--test-runs", "1"]
+    args = ["--budget", "smoke", "--seeds", "1", "--out", str(out), "--test-runs", "1"]
     assert _study("gp_vs_nn").main([*args, "--backend", "serial"]) == 0
     return out
 
@@ -57,7 +57,7 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     its minutes; the offline life re-simulated from the offline run's controller gives the
     same minutes; the summary judges the paper's three claims."""
     out = tmp_path / "ovo"
-    args = ["--seeds", "0", "--minutes", "1", "--runs", str(gp_vs_nn / "runs"), "--budget", "smoke"]
+    args = ["--seeds", "1", "--minutes", "1", "--runs", str(gp_vs_nn / "runs"), "--budget", "smoke"]
     args += ["--arm", "gp", "--fidelity", "wheeled"]
     argv = [*args, "--out", str(out), "--backend", "serial", "--format", "svg"]
     assert _study("offline_vs_online").main(argv) == 0
