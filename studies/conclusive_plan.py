@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from studies.common.runs import ARMS, RunRecord, ensure_run, load_run, run_dir
+from studies.common.runs import ARMS, RunRecord, ensure_run, load_run, run_dir, run_finished
 
 OUT = Path("logs/conclusive")
 RUN_ARMS: dict[str, tuple[str, str]] = {
@@ -126,7 +126,7 @@ def run_jobs(
     for job in jobs:
         out = run_dir(runs, job.budget, job.arm, job.seed)
         if deadline is not None and time.time() > deadline:
-            if _finished(out):
+            if run_finished(out):
                 records.append(load_run(out, job.arm))  # past the deadline: finished runs only
             continue
         t0 = time.perf_counter()
@@ -149,16 +149,11 @@ def run_jobs(
     return records
 
 
-def _finished(out: Path) -> bool:
-    """Whether a run folder holds a finished run (its best and its history)."""
-    return (out / "best_controller.json").is_file() and (out / "history.csv").is_file()
-
-
 def run_state(out: Path) -> tuple[str, int | None, float | None]:
     """A job's state on disk: (``finished``, ``checkpoint`` or ``missing``; evaluations done at the
     checkpoint; CPU seconds of a finished run measured in one go, ``None`` when not recorded or
     resumed)."""
-    if _finished(out):
+    if run_finished(out):
         info_path = out / "run_info.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.is_file() else {}
         cpu = info.get("cpu_s") if info.get("resumed_from") is None else None

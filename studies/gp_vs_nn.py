@@ -64,7 +64,7 @@ from studies.common.output import (
     write_study_config,
     write_summary,
 )
-from studies.common.runs import RunRecord, ensure_run, long_history, run_dir, spread
+from studies.common.runs import RunRecord, long_history, run_plan, spread
 from studies.registry import SPECS
 
 OUT = Path("logs/gp_vs_nn")
@@ -97,13 +97,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     claim_folder(args.out, spec.key)
     t0 = time.perf_counter()
 
-    records: list[RunRecord] = []
-    for seed in args.seeds:
-        for kind in KINDS:
-            config = EvolutionConfig.preset(kind, args.budget)
-            say(f"gp_vs_nn: {kind} seed {seed} ({args.budget})")
-            out = run_dir(args.out / "runs", args.budget, kind, seed)
-            records.append(ensure_run(kind, config, seed, out, backend=args.backend, workers=args.workers))
+    configs = {kind: EvolutionConfig.preset(kind, args.budget) for kind in KINDS}
+    records = run_plan(
+        configs,
+        args.budget,
+        args.seeds,
+        args.out / "runs",
+        backend=args.backend,
+        workers=args.workers,
+        progress=lambda text: say(f"gp_vs_nn: {text}"),
+    )
 
     hist = long_history(records)
     cols = ["best_fitness", "mean_fitness", "best_area_covered", "best_collisions"]

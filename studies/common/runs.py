@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +43,8 @@ __all__ = [
     "long_history",
     "paper_run_status",
     "run_dir",
+    "run_finished",
+    "run_plan",
     "spread",
     "study_runs",
 ]
@@ -109,6 +111,13 @@ def _same_config(out_dir: Path, config: EvolutionConfig, seed: int) -> bool:
     return bool(saved == config and int(data.get("seed", -1)) == seed)
 
 
+def run_finished(out_dir: Path) -> bool:
+    """Whether a run folder holds a finished run: its best controller and its history (the one
+    finished-run test of the studies; a run with only a checkpoint is unfinished)."""
+    out = Path(out_dir)
+    return (out / "best_controller.json").is_file() and (out / "history.csv").is_file()
+
+
 def history_frame(out_dir: Path) -> pd.DataFrame:
     """A run's ``history.csv`` as a numeric frame."""
     frame = pd.read_csv(Path(out_dir) / "history.csv")
@@ -169,7 +178,7 @@ def ensure_run(
     has_config = (out / "config.json").is_file()
     if has_config and not _same_config(out, config, seed):
         raise ValueError(f"{out} holds a run with other settings; choose another --runs directory")
-    if has_config and (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+    if has_config and run_finished(out):
         return load_run(out, arm, reused=True)
     resume = has_config and (out / "checkpoint" / "checkpoint.json").is_file()
     cpu0 = _cpu_s()
@@ -217,6 +226,29 @@ def spread(frame: pd.DataFrame, columns: Sequence[str], by: Sequence[str]) -> pd
     return out.reset_index()
 
 
+def run_plan(
+    configs: Mapping[str, EvolutionConfig],
+    budget: str,
+    seeds: Sequence[int],
+    runs: Path,
+    *,
+    backend: str = "process",
+    workers: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> list[RunRecord]:
+    """The runs of each arm's config and each seed, seed-major, in ``<runs>/<budget>/<arm>/seed_<n>``
+    (reused, resumed or run now by :func:`ensure_run`): the studies' one way to plan runs of one
+    budget (the conclusive study's plan adds budgets and ceiling climbs on top of it)."""
+    records = []
+    for seed in seeds:
+        for arm, config in configs.items():
+            if progress is not None:
+                progress(f"{arm} seed {seed} ({budget})")
+            out = run_dir(runs, budget, arm, seed)
+            records.append(ensure_run(arm, config, seed, out, backend=backend, workers=workers))
+    return records
+
+
 def study_runs(
     arms: Sequence[str],
     budget: str,
@@ -227,27 +259,13 @@ def study_runs(
     workers: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[RunRecord]:
-    """The GP runs of each arm and seed at ``budget`` (reused, resumed or run now), seed-major."""
-    records = []
-    for seed in seeds:
-        for arm in arms:
-            if arm not in ARMS:
-                raise ValueError(f"unknown arm {arm!r}; choose from {', '.join(ARMS)}")
-            config = EvolutionConfig.preset("gp", budget, layout=ARMS[arm])
-            if progress is not None:
-                progress(f"GP run {arm} seed {seed} ({budget})")
-            records.append(
-                ensure_run(
-                    arm,
-                    config,
-                    seed,
-                    run_dir(runs, budget, arm, seed),
-                    backend=backend,
-                    workers=workers,
-                    progress=None,
-                )
-            )
-    return records
+    """The GP runs of each layout arm (:data:`ARMS`) and seed at ``budget`` (:func:`run_plan`)."""
+    for arm in arms:
+        if arm not in ARMS:
+            raise ValueError(f"unknown arm {arm!r}; choose from {', '.join(ARMS)}")
+    configs = {arm: EvolutionConfig.preset("gp", budget, layout=ARMS[arm]) for arm in arms}
+    say = None if progress is None else (lambda text: progress(f"GP run {text}"))
+    return run_plan(configs, budget, seeds, runs, backend=backend, workers=workers, progress=say)
 
 
 def long_history(records: Sequence[RunRecord]) -> pd.DataFrame:
@@ -278,7 +296,7 @@ def paper_run_status(path: Path) -> dict[str, Any] | None:
     if (out / "run_info.json").is_file():
         info = json.loads((out / "run_info.json").read_text(encoding="utf-8"))
     budget = int(data["config"]["evaluations"])
-    if (out / "history.csv").is_file() and (out / "best_controller.json").is_file():
+    if run_finished(out):
         history = history_frame(out)
         return {
             "finished": True,
