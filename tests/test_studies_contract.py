@@ -159,3 +159,32 @@ def test_demo_and_report_leave_a_clone_unchanged(tmp_path: Path, monkeypatch: py
         assert (clone / "logs" / "REPORT.md").read_bytes() == committed
     assert _git(clone, "status", "--porcelain") == ""
     assert "Not committed: `make demo`" in committed.decode()
+
+
+def test_committed_folder_is_rewritten_only_at_its_budget(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A folder of committed (git-tracked) results is written only by its own study at its committed
+    budget and default folder: a larger budget pointed there with ``--out``, or another study's
+    ``--out``, is refused in one line with nothing changed; a smaller budget goes to budget_<b>."""
+    from studies.common.options import study_out
+
+    monkeypatch.chdir(tmp_path)
+    held = Path("logs/gp_vs_nn")
+    held.mkdir(parents=True)
+    (held / "summary.md").write_text("committed\n")
+    (held / "config.json").write_text('{"study": "gp_vs_nn", "budget": "quick", "seeds": 5}\n')
+    _git(tmp_path, "init", "-q")
+    _git(tmp_path, "add", "-A")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "results")
+    assert study_out(held, "quick", "quick", None, 5) == held
+    assert study_out(held, "quick", "smoke", None, 1) == held / "budget_smoke"
+    with pytest.raises(ValueError, match="holds committed results"):
+        study_out(held, "quick", "paper", held, 5)
+    module = load_study("gp_vs_nn")
+    assert run_study("gp_vs_nn", module.main, ["--budget", "paper", "--out", str(held)]) == 2
+    assert "holds committed results" in _one_line_error(capsys, "gp_vs_nn")
+    demo = load_study("demo")
+    assert run_study("demo", demo.main, ["--budget", "smoke", "--out", "logs"]) == 2
+    assert "holds committed results" in _one_line_error(capsys, "demo")
+    assert _git(tmp_path, "status", "--porcelain") == ""

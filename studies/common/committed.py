@@ -12,7 +12,7 @@ import subprocess
 from collections.abc import Iterable
 from pathlib import Path
 
-__all__ = ["CommittedFiles", "is_tracked"]
+__all__ = ["CommittedFiles", "holds_committed", "is_tracked"]
 
 
 def _tracked(root: Path) -> frozenset[Path] | None:
@@ -79,3 +79,17 @@ def is_tracked(path: Path) -> bool:
     except OSError:
         return False
     return res.returncode == 0
+
+
+def holds_committed(folder: Path) -> bool:
+    """Whether git tracks any file under ``folder`` (False outside a git work tree or when absent)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return False
+    try:
+        res = subprocess.run(
+            ["git", "-C", str(folder), "ls-files", "--", "."], capture_output=True, check=False
+        )
+    except OSError:
+        return False
+    return res.returncode == 0 and bool(res.stdout.strip())

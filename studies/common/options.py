@@ -13,6 +13,7 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
+from studies.common.committed import holds_committed
 from studies.common.output import FIGURE_FORMATS
 
 __all__ = [
@@ -58,6 +59,8 @@ def study_out(
       in another way (``quick_1min``: one-minute lives), and such a run is
       never at the committed budget.
 
+    A folder holding files git tracks is refused unless it is ``default`` at the committed
+    budget: a run at another budget, or pointed there by ``out``, never rewrites a committed file.
     The chosen folder is refused when it already holds a study's results
     (``summary.md``) of a larger budget, or of the same budget with more seeds
     (read from its ``config.json``, see :func:`write_study_config`), or of a
@@ -74,6 +77,11 @@ def study_out(
     label = label or budget
     at_committed = budget == committed_budget and label == budget
     target = Path(out) if out is not None else default if at_committed else default / f"budget_{label}"
+    if not (at_committed and target.resolve() == default.resolve()) and holds_committed(target):
+        raise ValueError(
+            f"{target} holds committed results; only a {committed_budget!r} run of its own study "
+            f"rewrites them (a {label!r} run writes {default / f'budget_{label}'}): pass another --out"
+        )
     if not (target / "summary.md").is_file():
         return target
     held_budget: str | None = None
