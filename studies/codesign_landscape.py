@@ -39,17 +39,17 @@ with the best layouts re-scored in the wheeled one:
    (the best refined layout's table, found with the whole landscape's
    evaluations), every best scored on the refinement held-out set.
 
-The episode sets and the work are in :mod:`studies.codesign_work`, the
-figures and the summary in :mod:`studies.codesign_summary`, the future-work
-variants' tables and sections in :mod:`studies.codesign_variants`.
+The episode sets and the work are in :mod:`studies.codesign.work`, the
+figures and the summary in :mod:`studies.codesign.summary`, the future-work
+variants' tables and sections in :mod:`studies.codesign.variants`.
 
 Future-work variants of the paper (§8), as options:
 
-* ``--robustness``: the confirmed layouts' tables across :data:`~studies.codesign_work.ROBUSTNESS`
+* ``--robustness``: the confirmed layouts' tables across :data:`~studies.codesign.work.ROBUSTNESS`
   (sensor range and noise, floor friction, motor gain, decision jitter; wheeled fidelity):
   ``robustness.csv``;
 * ``--analog``: analog sensors, a detection threshold per sensor
-  (:data:`~studies.codesign_work.ANALOG_THRESHOLDS_M`) searched with the confirmed layouts'
+  (:data:`~studies.codesign.work.ANALOG_THRESHOLDS_M`) searched with the confirmed layouts'
   tables, against a digital control given the same evaluations: ``analog.csv``;
 * ``--failures``: the top ``wheeled_top // 2`` refined layouts' tables (and the
   paper's and our GA's) with each sensor stuck at 0 and at 1 at every
@@ -63,8 +63,8 @@ Future-work variants of the paper (§8), as options:
   run config carry 4;
 * ``--motion``: evolved motion, step length and turn range as genes: the best
   refined layout's and the paper's tables climbed again at every point
-  of a grid (:data:`~studies.codesign_work.MOTION_STEPS_M` x
-  :data:`~studies.codesign_work.MOTION_TURNS_DEG`) in the wheeled fidelity (the
+  of a grid (:data:`~studies.codesign.work.MOTION_STEPS_M` x
+  :data:`~studies.codesign.work.MOTION_TURNS_DEG`) in the wheeled fidelity (the
   planar one was calibrated at the 2 cm step and 10-20 degree turns only):
   ``motion.csv``; the grid is searched whole, the table by the climb at each point.
 
@@ -116,8 +116,8 @@ from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
 from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
 from mkalpha_mj.safe_io import bounded_int
-from studies.codesign_summary import angles_text, figures, summary
-from studies.codesign_variants import (
+from studies.codesign.summary import angles_text, figures, summary
+from studies.codesign.variants import (
     analog_frame,
     analog_md,
     count_frame,
@@ -129,7 +129,7 @@ from studies.codesign_variants import (
     robust_frame,
     robust_md,
 )
-from studies.codesign_work import (
+from studies.codesign.work import (
     ANALOG_THRESHOLDS_M,
     MOTION_STEPS_M,
     MOTION_TURNS_DEG,

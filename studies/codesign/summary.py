@@ -1,7 +1,7 @@
 """The co-design study's figures and ``summary.md`` (issue 14), from its tables and journal.
 
 Every number here is read from ``layouts.csv``'s frame, ``compare.csv``'s and
-the journal (:mod:`studies.codesign_work`): nothing is re-simulated. Losses
+the journal (:mod:`studies.codesign.work`): nothing is re-simulated. Losses
 of one layout against another are paired over episodes (the same seeds for
 every layout) and judged by :func:`mkalpha_mj.comparisons.compare`; the
 co-evolution claim pairs its runs with the sequential ones by seed.
@@ -22,7 +22,7 @@ from mkalpha_mj.comparisons import Comparison, compare
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS
 from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
 from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS, parse_layout
-from studies.codesign_work import N_SENSORS, N_SLOTS, Journal
+from studies.codesign.work import N_SENSORS, N_SLOTS, Journal
 from studies.common.output import md_table, save_figure
 
 

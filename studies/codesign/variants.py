@@ -1,11 +1,11 @@
 """The co-design study's future-work variants (issue 14, items 3 and 4): their tables and sections.
 
 Each variant of :mod:`studies.codesign_landscape` has a ``*_frame`` that runs it
-through the :class:`~studies.codesign_work.Landscape` (journalled) and returns its
+through the :class:`~studies.codesign.work.Landscape` (journalled) and returns its
 CSV table, and a ``*_md`` that writes its section of ``summary.md``:
 
 * ``failure``: one sensor stuck at 0 or 1 after evolution;
-* ``robust``: the robustness sweep (:data:`~studies.codesign_work.ROBUSTNESS`);
+* ``robust``: the robustness sweep (:data:`~studies.codesign.work.ROBUSTNESS`);
 * ``motion``: step length and turn range as genes;
 * ``count``: 1 to 6 sensors;
 * ``analog``: a detection threshold per sensor evolved with the table.
@@ -22,7 +22,7 @@ import pandas as pd
 
 from mkalpha_mj.comparisons import compare
 from mkalpha_mj.layout import PAPER_GENOME
-from studies.codesign_work import (
+from studies.codesign.work import (
     ANALOG_THRESHOLDS_M,
     DIGITAL_THRESHOLD_M,
     MOTION_STEPS_M,
