@@ -434,10 +434,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 
     ap = study_arguments("demo.py", __doc__)
-    add_out(ap, DEMO_OUT, "quick")
+    add_out(ap, DEMO_OUT, DEMO_BUDGET)
     ap.add_argument("--seed", type=SEED, default=0, help="root seed")
     ap.add_argument(
-        "--budget", choices=sorted(DEMO_BUDGETS), default="quick", help="quick (minutes) or smoke"
+        "--budget", choices=sorted(DEMO_BUDGETS), default=DEMO_BUDGET, help="quick (minutes) or smoke"
     )
     ap.add_argument(
         "--layout", choices=["ga", "paper"], default="ga", help="GA fixed_count best or the paper's"
@@ -448,7 +448,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(args_list)
     from studies.common.options import study_out
 
-    args.out = study_out(DEMO_OUT, "quick", args.budget, args.out)
+    args.out = study_out(DEMO_OUT, DEMO_BUDGET, args.budget, args.out)
     args.report = args.report or args.out / "REPORT.md"
     if is_tracked(args.report):  # the demo writes nothing under version control
         ap.error(f"--report {args.report} is a committed file; the demo writes its own report")
@@ -471,6 +471,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+DEMO_BUDGET = "quick"
+"""The demo's own budget (``make demo``); its outputs are never committed."""
 DEMO_OUT = Path("logs/demo")
 """The demo's folder at budget ``quick`` (ignored by git); other budgets: ``logs/demo/budget_<b>``."""
 

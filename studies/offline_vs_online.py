@@ -116,7 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--budget",
-        default="scale",
+        default=spec.committed_budget,
         choices=["smoke", "quick", "scale", "paper"],
         help="size of missing offline runs",
     )

@@ -136,17 +136,19 @@ def study_parser(
     """The arguments every GP study script shares (budget, seeds, folders, unseen episodes, backend),
     each parsed as the CLI parses it (:mod:`studies.common.contract`)."""
     from studies.common.contract import SEED, SEED_COUNT, add_backend, add_out, study_arguments
+    from studies.registry import SPECS
 
     study = study or Path(out).name
+    committed = SPECS[study].committed_budget if study in SPECS else COMMITTED_BUDGET
     ap = study_arguments(f"{study}.py", doc)
     ap.add_argument(
         "--budget",
-        default=COMMITTED_BUDGET,
+        default=committed,
         choices=["smoke", "quick", "scale", "paper"],
         help="run sizes: smoke (seconds, for tests), quick (minutes), paper (the paper's)",
     )
     ap.add_argument("--seeds", type=SEED_COUNT, default=3, help=seeds_help)
-    add_out(ap, out, COMMITTED_BUDGET)
+    add_out(ap, out, committed)
     ap.add_argument(
         "--runs",
         type=Path,
@@ -157,12 +159,13 @@ def study_parser(
     ap.add_argument("--paper-run", type=Path, default=paper_run, help="the paper-budget run")
     add_backend(ap)
     add_figure_format(ap)
-    ap.set_defaults(default_out=out, default_runs=runs, study=study)
+    ap.set_defaults(default_out=out, default_runs=runs, study=study, committed_budget=committed)
     return ap
 
 
 COMMITTED_BUDGET = "quick"
-"""The budget whose GP-study results are kept in git (``logs/<study>/``)."""
+"""The committed budget of a GP study missing from the registry (``studies.registry``, which
+gives every registered study's)."""
 
 
 def parse_study_args(ap: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
@@ -177,7 +180,7 @@ def parse_study_args(ap: argparse.ArgumentParser, argv: Sequence[str] | None) ->
     from studies.common.contract import check_owner, claim_folder
 
     args = ap.parse_args(argv)
-    args.out = study_out(args.default_out, COMMITTED_BUDGET, args.budget, args.out, args.seeds)
+    args.out = study_out(args.default_out, args.committed_budget, args.budget, args.out, args.seeds)
     check_owner(args.out, args.study)
     at_committed = args.out.resolve() == Path(args.default_out).resolve()
     if args.runs is None:
