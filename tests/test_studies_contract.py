@@ -188,3 +188,11 @@ def test_committed_folder_is_rewritten_only_at_its_budget(
     assert run_study("demo", demo.main, ["--budget", "smoke", "--out", "logs"]) == 2
     assert "holds committed results" in _one_line_error(capsys, "demo")
     assert _git(tmp_path, "status", "--porcelain") == ""
+
+
+def test_committed_report_is_what_report_py_renders() -> None:
+    """``logs/REPORT.md`` is exactly what ``studies/report.py`` renders from the committed logs
+    today (local runs, demos and smoke folders beside them change nothing)."""
+    report = load_study("report")
+    logs = REPO / "logs"
+    assert report.render_report(logs, logs) == (logs / "REPORT.md").read_text(encoding="utf-8")
