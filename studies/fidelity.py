@@ -54,7 +54,7 @@ from mkalpha_mj.planar_calibration import calibrated
 from mkalpha_mj.seeding import episode_seeds
 from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import md_table, save_figure, write_study_config, write_summary
+from studies.common.output import finish_study, md_table, save_figure
 from studies.common.runs import ARMS
 from studies.registry import SPECS
 
@@ -474,10 +474,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     sweep.to_csv(args.out / "timestep_sweep.csv", index=False, float_format="%.6g")
     _figure(frame, args.out, args.format)
     wall = time.perf_counter() - t0
-    write_summary(args.out, "fidelity", _summary(agree, tim, ctl, cfg, sweep), argv, wall)
-    write_study_config(
+    finish_study(
         args.out,
         "fidelity",
+        _summary(agree, tim, ctl, cfg, sweep),
+        argv,
+        wall,
         args.budget,
         1,
         episodes=cfg["episodes"],
@@ -488,7 +490,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         fidelities={"reference": "wheeled", "candidate": "planar"},
         planar=asdict(PlanarConfig()),
         primary_metric="Spearman rank correlation of controller mean fitness, planar vs wheeled, maze",
-        wall_s=round(wall, 1),
     )
     print(args.out / "summary.md")
     return 0

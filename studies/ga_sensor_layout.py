@@ -43,7 +43,7 @@ from mkalpha_mj.safe_io import bounded_int
 from mkalpha_mj.stats import censored_median
 from studies.common.contract import SEED, SEED_COUNT, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import say, write_study_config, write_summary
+from studies.common.output import finish_study, say
 from studies.registry import SPECS
 
 OUT = Path("logs/ga_sensor_layout")
@@ -189,18 +189,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         mujoco_rows,
     )
 
-    write_study_config(
+    text = _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
+    finish_study(
         args.out,
         "ga_sensor_layout",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         args.seeds,
         seed=args.seed,
         draws=args.draws,
         primary_metric="the GA best's fitness (1) against the exact optimum found by enumeration",
-        wall_s=round(time.perf_counter() - t0, 1),
     )
-    text = _summary(main_run, share_rows, seed_rows, mujoco_rows, args, time.perf_counter() - t0)
-    write_summary(args.out, "ga_sensor_layout", text, argv, time.perf_counter() - t0)
     print(args.out)
     return 0
 

@@ -38,14 +38,13 @@ from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     PAPER_AREA,
+    finish_study,
     md_table,
     open_settings,
     plot_band,
     pm,
     save_figure,
     say,
-    write_study_config,
-    write_summary,
 )
 from studies.common.runs import RunRecord, long_history, paper_run_status, spread, study_runs
 
@@ -201,17 +200,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     frame = pd.DataFrame(unseen)
     frame.to_csv(out / "best_unseen.csv", index=False)
     text = _summary(records, hist, trend, frame, status, args, eval_runs, time.perf_counter() - t0)
-    write_study_config(
+    finish_study(
         out,
         "gp_exploration",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         args.seeds,
         eval_runs=eval_runs,
         eval_seed=args.eval_seed,
         claims=[c.to_json() for c in claims_of("gp_exploration")],
-        wall_s=round(time.perf_counter() - t0, 1),
     )
-    write_summary(out, "gp_exploration", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

@@ -46,11 +46,10 @@ from studies.claims import claims_of
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
+    finish_study,
     plot_band,
     save_figure,
     say,
-    write_study_config,
-    write_summary,
 )
 from studies.common.runs import (
     ARMS,
@@ -291,18 +290,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         status["resimulated"] = float(again["controller_fitness"].iloc[0])
     text = summary(records, final, agg, unseen, neighbours, status, args, eval_runs, time.perf_counter() - t0)
-    write_study_config(
+    finish_study(
         out,
         "gp_layout_vs_uniform",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         args.seeds,
         arms=list(args.arms),
         eval_runs=eval_runs,
         eval_seed=args.eval_seed,
         claims=[c.to_json() for c in claims_of("gp_layout_vs_uniform")],
-        wall_s=round(time.perf_counter() - t0, 1),
     )
-    write_summary(out, "gp_layout_vs_uniform", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

@@ -45,13 +45,12 @@ from studies.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
+    finish_study,
     md_table,
     open_settings,
     pm,
     save_figure,
     say,
-    write_study_config,
-    write_summary,
 )
 from studies.common.runs import ARMS, RunRecord, paper_run_status, study_runs
 
@@ -302,18 +301,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     text = _summary(
         records, agg, cases, status, paper, args, runs, fig_arm, time.perf_counter() - t0, episodes
     )
-    write_study_config(
+    finish_study(
         out,
         "gp_robustness",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         args.seeds,
         episodes=runs,
         eval_seed=args.eval_seed,
         scenarios=[c.name for c in cases],
         claims=[c.to_json() for c in claims_of("gp_robustness")],
-        wall_s=round(time.perf_counter() - t0, 1),
     )
-    write_summary(out, "gp_robustness", text, argv, time.perf_counter() - t0)
     print(out)
     return 0
 

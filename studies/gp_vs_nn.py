@@ -58,11 +58,10 @@ from studies.common.contract import (
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
     FIGURE_DPI,
+    finish_study,
     open_settings,
     save_figure,
     say,
-    write_study_config,
-    write_summary,
 )
 from studies.common.runs import RunRecord, long_history, run_plan, spread
 from studies.registry import SPECS
@@ -120,17 +119,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     test.to_csv(args.out / "test.csv", index=False, float_format="%.6g")
     _figures(curve, args.out, len(args.seeds), args.format)
     text = _summary(hist, curve, reach, test, records, args, time.perf_counter() - t0)
-    write_summary(args.out, "gp_vs_nn", text, argv, time.perf_counter() - t0)
-    write_study_config(
+    finish_study(
         args.out,
         "gp_vs_nn",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         len(args.seeds),
         seed_list=list(args.seeds),
         test_runs=args.test_runs,
         level_fractions=list(LEVEL_FRACTIONS),
         claims=[c.to_json() for c in claims_of("gp_vs_nn")],
-        wall_s=round(time.perf_counter() - t0, 1),
     )
     print(args.out)
     return 0

@@ -66,7 +66,7 @@ from studies.common.contract import (
     study_arguments,
 )
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import FIGURE_DPI, save_figure, say, write_study_config, write_summary
+from studies.common.output import FIGURE_DPI, finish_study, save_figure, say
 from studies.common.runs import ensure_run, run_dir
 from studies.registry import SPECS
 
@@ -215,10 +215,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     _figure(minutes, args.out, args.format)
     cfg_text = json.dumps(base.to_json(), sort_keys=True)
     text = _summary(minutes, table, base, args, time.perf_counter() - t0, cfg_text)
-    write_summary(args.out, "offline_vs_online", text, argv, time.perf_counter() - t0)
-    write_study_config(
+    finish_study(
         args.out,
         "offline_vs_online",
+        text,
+        argv,
+        time.perf_counter() - t0,
         args.budget,
         len(args.seeds),
         run_label=args.label,
@@ -228,7 +230,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         settle_window_min=WINDOW,
         settle_min_left_min=SETTLE_MIN_LEFT,
         claims=[c.to_json() for c in claims_of("offline_vs_online")],
-        wall_s=round(time.perf_counter() - t0, 1),
     )
     print(args.out)
     return 0

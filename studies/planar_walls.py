@@ -53,7 +53,7 @@ from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
 from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
 from studies.common.contract import SEED, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import md_table, save_figure, say, write_study_config, write_summary
+from studies.common.output import finish_study, md_table, save_figure, say
 from studies.registry import SPECS
 
 OUT = Path("logs/planar_walls")
@@ -426,10 +426,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     _figure(slides, chosen, out, args.format)
     wall = time.perf_counter() - t0
     text = summary(slides, err, chosen, evolved, motion, models, size)
-    write_summary(out, "planar_walls", text, argv, wall)
-    write_study_config(
+    finish_study(
         out,
         "planar_walls",
+        text,
+        argv,
+        wall,
         args.budget,
         1,
         episodes=size["episodes"],
@@ -442,7 +444,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         run_budgets=list(args.run_budgets),
         bests=len(bests),
         primary_metric="Spearman rank correlation of planar-evolved bests' fitness, planar vs wheeled",
-        wall_s=round(wall, 1),
     )
     print(out / "summary.md")
     return 0

@@ -25,6 +25,7 @@ __all__ = [
     "FIGURE_DPI",
     "FIGURE_FORMATS",
     "PAPER_AREA",
+    "finish_study",
     "md_table",
     "open_settings",
     "plot_band",
@@ -137,6 +138,27 @@ def write_summary(out: Path, study: str, text: str, argv: Sequence[str] | None, 
     path = Path(out) / "summary.md"
     atomic_write_text(path, text + provenance_md(study, argv, seconds))
     return path
+
+
+def finish_study(
+    out: Path,
+    study: str,
+    text: str,
+    argv: Sequence[str] | None,
+    seconds: float,
+    budget: str,
+    seeds: int,
+    run_label: str | None = None,
+    **extra: Any,
+) -> Path:
+    """The epilogue of every study, once: ``config.json`` (:func:`write_study_config`, with
+    ``wall_s`` last) and ``summary.md`` with its provenance (:func:`write_summary`).
+
+    Returns:
+        The ``summary.md`` written.
+    """
+    write_study_config(out, study, budget, seeds, run_label, **extra, wall_s=round(seconds, 1))
+    return write_summary(out, study, text, argv, seconds)
 
 
 def save_figure(fig: Any, out: Path, stem: str, fmt: str = "png") -> Path:
