@@ -133,6 +133,9 @@ STUDY_SCRIPTS = [
     "gp_robustness",
     "conclusive",
     "codesign_landscape",
+    "fidelity",
+    "planar_walls",
+    "ga_speed",
 ]
 
 
