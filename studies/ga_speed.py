@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 
 from mkalpha_mj.benchmarks.ga_deap import run_deap_ga
+from mkalpha_mj.evolve.loop_types import SteadyStateConfig
 from mkalpha_mj.evolve.sensor_fitness import VARIANTS, draw_strings
 from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, SensorLayoutProblem, build_model, run_masks
-from mkalpha_mj.evolve.steady_state import SteadyStateConfig, run
+from mkalpha_mj.evolve.steady_state import run
 
 
 def _timed(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[Any, float, float]:

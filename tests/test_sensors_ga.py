@@ -539,8 +539,9 @@ def test_fast_loop_gives_the_shared_loops_result(variant: str) -> None:
     shared steady-state loop returns: history rows, best, final population and fitness, for
     the GA's loop settings and for another population, tournament, log period and a budget
     that ends between rows."""
+    from mkalpha_mj.evolve.loop_types import SteadyStateConfig
     from mkalpha_mj.evolve.sensors_ga import run_masks
-    from mkalpha_mj.evolve.steady_state import SteadyStateConfig, run
+    from mkalpha_mj.evolve.steady_state import run
 
     strings = np.random.default_rng(3).random((100, 8)) < np.array(DEFAULT_REGION_WEIGHTS)
     loops = [
@@ -558,8 +559,8 @@ def test_fast_loop_gives_the_shared_loops_result(variant: str) -> None:
 
 def test_fast_loop_refuses_loops_it_does_not_cover() -> None:
     """run_masks names what it does not cover (batches, reseeding) instead of running it."""
+    from mkalpha_mj.evolve.loop_types import SteadyStateConfig
     from mkalpha_mj.evolve.sensors_ga import run_masks
-    from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 
     cfg = SensorGAConfig.preset("smoke")
     problem = SensorLayoutProblem(build_model(cfg, "literal", STRINGS), cfg)

@@ -108,7 +108,7 @@ def _evals_per_s(ev: Evaluator, tables: list[tuple[int, ...]], seeds: tuple[int,
 def _gp_stream_hit_rate(scene: Scene, evaluations: int, seed: int, workers: int) -> tuple[float, int]:
     from mkalpha_mj.controllers import gp
     from mkalpha_mj.evolve.controller_problems import GPProblem
-    from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+    from mkalpha_mj.evolve.loop_types import SteadyStateConfig
     from mkalpha_mj.evolve.steady_state import run as run_loop
 
     cfg = gp.GPConfig()

@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from mkalpha_mj.evolve.loop_types import SteadyStateConfig
 from mkalpha_mj.evolve.sensor_fitness import FitnessModel, draw_strings
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig, build_model
 from mkalpha_mj.evolve.sensors_ga import SensorLayoutProblem, run_masks
-from mkalpha_mj.evolve.steady_state import SteadyStateConfig
 
 __all__ = ["benchmark", "run_deap_ga"]
 

@@ -50,11 +50,13 @@ from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evaluator import BACKENDS, Evaluator
+from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.codesign_config import CodesignConfig, config_from_json, parse_sensors
 from mkalpha_mj.evolve.codesign_ops import Design, genome_of
 from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import write_history
-from mkalpha_mj.evolve.steady_state import CheckpointError, Progress, run
+from mkalpha_mj.evolve.loop_types import Progress
+from mkalpha_mj.evolve.steady_state import run
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.safe_io import (

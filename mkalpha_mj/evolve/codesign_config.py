@@ -17,7 +17,7 @@ from mkalpha_mj.controllers import gp
 from mkalpha_mj.evolve.codesign_ops import genome_of
 from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION
-from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+from mkalpha_mj.evolve.loop_types import SteadyStateConfig
 from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
 from mkalpha_mj.safe_io import short
 

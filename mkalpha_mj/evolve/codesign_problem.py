@@ -31,7 +31,7 @@ from mkalpha_mj.evolve.codesign_ops import (
     table_mutation,
 )
 from mkalpha_mj.evolve.controller_problems import ControllerProblem
-from mkalpha_mj.evolve.steady_state import Evaluation
+from mkalpha_mj.evolve.loop_types import Evaluation
 from mkalpha_mj.safe_io import short
 
 __all__ = [

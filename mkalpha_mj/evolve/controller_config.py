@@ -35,7 +35,7 @@ from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
 from mkalpha_mj.evolve.controller_problems import Resampling
-from mkalpha_mj.evolve.steady_state import SteadyStateConfig
+from mkalpha_mj.evolve.loop_types import SteadyStateConfig
 from mkalpha_mj.safe_io import short
 
 __all__ = [

@@ -38,7 +38,7 @@ import numpy as np
 
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.steady_state import Evaluation
+from mkalpha_mj.evolve.loop_types import Evaluation
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = ["ControllerProblem", "GPProblem", "NNProblem", "Resampling"]

@@ -36,8 +36,9 @@ from mkalpha_mj.evaluator import BACKENDS, Evaluator
 from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
 from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem
+from mkalpha_mj.evolve.loop_types import Progress, RunResult
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
-from mkalpha_mj.evolve.steady_state import Progress, RunResult, run
+from mkalpha_mj.evolve.steady_state import run
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -27,10 +27,8 @@ from mkalpha_mj.evolve.checkpoints import (
     write_checkpoint,
 )
 from mkalpha_mj.evolve.loop_state import Contestants, LoopState
+from mkalpha_mj.evolve.loop_types import Problem, StatefulProblem, SteadyStateConfig
 from mkalpha_mj.safe_io import short
-
-if TYPE_CHECKING:
-    from mkalpha_mj.evolve.steady_state import Problem, SteadyStateConfig
 
 __all__ = ["load_checkpoint", "maybe_checkpoint", "run_digest"]
 
@@ -86,14 +84,13 @@ def _write_checkpoint(path: Path, state: LoopState[G], digest: str, problem: Pro
         "breed_rng": state.breed_rng.bit_generator.state,
         "select": state.contestants.to_json(),
     }
-    saver = getattr(problem, "checkpoint_state", None)
-    if saver is not None:  # e.g. the fitness cache's journal length
-        payload["problem_state"] = saver(path.parent)
+    if isinstance(problem, StatefulProblem):  # e.g. the fitness cache's journal length
+        payload["problem_state"] = problem.checkpoint_state(path.parent)
     write_checkpoint(path, payload)
 
 
 def load_checkpoint(
-    path: Path, problem: Problem[G], digest: str, config: SteadyStateConfig | None = None
+    path: Path, problem: Problem[G], digest: str, config: SteadyStateConfig
 ) -> LoopState[G]:
     """Read and validate a checkpoint as strictly as fresh input: its format, the run's
     fingerprint, the content digest, then every count and length against ``config``.
@@ -101,9 +98,8 @@ def load_checkpoint(
     else is known good, so a refused checkpoint changes no file."""
     payload = read_checkpoint(path, digest)
     try:
-        n = config.population_size if config is not None else len(payload["population"])
-        budget = config.evaluations if config is not None else 2**62
-        evaluations = count_field(payload, "evaluations", n, budget)
+        n = config.population_size
+        evaluations = count_field(payload, "evaluations", n, config.evaluations)
         since_improvement = count_field(payload, "since_improvement", 0, evaluations)
         reseeds = count_field(payload, "reseeds", 0, evaluations)
         for key in ("population", "fitness", "extras", "history"):
@@ -111,7 +107,7 @@ def load_checkpoint(
                 raise ValueError(f"{key} is not a list")
         if not len(payload["population"]) == len(payload["fitness"]) == len(payload["extras"]) == n:
             raise ValueError(f"population, fitness and extras must each hold {n} entries")
-        if config is not None and len(payload["history"]) > evaluations // config.log_every + 1:
+        if len(payload["history"]) > evaluations // config.log_every + 1:
             raise ValueError(f"{len(payload['history'])} history rows for {evaluations} evaluations")
         init_rng = np.random.default_rng()
         init_rng.bit_generator.state = payload["init_rng"]
@@ -141,10 +137,9 @@ def load_checkpoint(
         )
     except DECODE_ERRORS as exc:  # whatever the decoders raise on hostile data
         raise CheckpointError(f"checkpoint {path} is corrupt: {short(str(exc), 160)}") from None
-    loader = getattr(problem, "restore_state", None)
-    if loader is not None:
+    if isinstance(problem, StatefulProblem):
         try:
-            loader(path.parent, payload.get("problem_state"))
+            problem.restore_state(path.parent, payload.get("problem_state"))
         except DECODE_ERRORS as exc:  # the journal names itself and its bad line
             raise CheckpointError(str(exc)) from None
     return state

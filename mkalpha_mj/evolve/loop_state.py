@@ -12,14 +12,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from mkalpha_mj.evolve.loop_types import (
+    Evaluation,
+    PhenotypedProblem,
+    Problem,
+    RescoringProblem,
+    SteadyStateConfig,
+)
 from mkalpha_mj.seeding import split_streams
-
-if TYPE_CHECKING:
-    from mkalpha_mj.evolve.steady_state import Evaluation, Problem, SteadyStateConfig
 
 __all__ = [
     "SELECT_BLOCK",
@@ -242,7 +246,10 @@ def reseed(problem: Problem[G], config: SteadyStateConfig, state: LoopState[G], 
 
 
 def _phenotype(problem: Problem[G], individual: G) -> Any:
-    return problem.phenotype(individual)  # type: ignore[attr-defined]
+    if not isinstance(problem, PhenotypedProblem):
+        name = type(problem).__name__
+        raise TypeError(f"unique_phenotypes needs a problem with phenotype(); {name} has none")
+    return problem.phenotype(individual)
 
 
 def _phenotypes(problem: Problem[G], population: Sequence[G]) -> set[Any]:
@@ -265,10 +272,11 @@ def _new_random(
 
 def maybe_rescore(problem: Problem[G], config: SteadyStateConfig, state: LoopState[G]) -> None:
     """At a ``log_every`` boundary, let a problem with ``rescore`` re-score the population."""
-    rescore = getattr(problem, "rescore", None)
-    if rescore is None or state.evaluations % config.log_every or state.evaluations >= config.evaluations:
+    if not isinstance(problem, RescoringProblem):
         return
-    results = rescore(list(state.population), state.fitness.copy(), state.evaluations)
+    if state.evaluations % config.log_every or state.evaluations >= config.evaluations:
+        return
+    results = problem.rescore(list(state.population), state.fitness.copy(), state.evaluations)
     if results is None:
         return
     for i, res in enumerate(results):

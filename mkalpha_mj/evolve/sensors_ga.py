@@ -55,6 +55,11 @@ from mkalpha_mj.evolve.bit_operators import (
     random_genome,
 )
 from mkalpha_mj.evolve.loop_state import SELECT_BLOCK, WORST_FITNESS
+from mkalpha_mj.evolve.loop_types import (
+    Evaluation,
+    RunResult,
+    SteadyStateConfig,
+)
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
 from mkalpha_mj.evolve.sensor_fitness import (
     FIXED_COUNT_VARIANTS,
@@ -75,11 +80,6 @@ from mkalpha_mj.evolve.sensors_config import (
     int_in,
 )
 from mkalpha_mj.evolve.sensors_report import curve_rows, write_outputs
-from mkalpha_mj.evolve.steady_state import (
-    Evaluation,
-    RunResult,
-    SteadyStateConfig,
-)
 from mkalpha_mj.layout import (
     PAPER_GENOME,
     SensorLayout,
@@ -105,7 +105,7 @@ _UNIFORM_BLOCK = 2048  # children whose breeding uniforms are drawn per numpy ca
 
 # ------------------------------------------------------------------------ problem
 class SensorLayoutProblem:
-    """The sensor GA as a :class:`~mkalpha_mj.evolve.steady_state.Problem` (paper §3).
+    """The sensor GA as a :class:`~mkalpha_mj.evolve.loop_types.Problem` (paper §3).
 
     Breeding: 1-point crossover with ``crossover_prob`` (else the first parent
     is copied), then with ``mutation_prob`` one mutation drawn uniformly, then
