@@ -135,10 +135,19 @@ def test_the_quick_start_names_real_make_targets() -> None:
     assert named <= targets, named - targets
 
 
+# written by `mkalpha export-c` into firmware/ (ignored), so absent from a clone
+GENERATED = {"mkalpha_controller.h"}
+
+
 @pytest.mark.parametrize("path", ["models/mkalpha/README.md", "firmware/README.md"])
 def test_other_readmes_name_existing_files(path: str) -> None:
-    """Files the sub-READMEs name in backticks with a path exist."""
+    """Every file a sub-README names in backticks (a bare name is beside the README, a path
+    from the repo root or the README's folder) exists; a README naming none fails, so the
+    loop cannot pass by finding nothing."""
     text = (ROOT / path).read_text()
     base = (ROOT / path).parent
-    for name in re.findall(r"`((?:firmware|models)/[\w./-]+\.(?:xml|ino|h|c|yaml|png))`", text):
-        assert (ROOT / name).exists() or (base / name).exists(), name
+    names = re.findall(r"`([\w./-]+\.(?:xml|ino|h|c|yaml|png))`", text)
+    assert names, f"{path} names no file"
+    for name in set(names) - GENERATED:
+        found = (ROOT / name).exists() or (base / name).exists() or any(base.rglob(Path(name).name))
+        assert found, f"{path} names {name}, which is missing"

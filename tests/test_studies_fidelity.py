@@ -24,7 +24,9 @@ def test_fidelity_study_smoke(tmp_path: Path) -> None:
     agree = pd.read_csv(out / "agreement.csv")
     assert set(agree.comparison) == {"planar_vs_wheeled", "wheeled_retest"}
     assert len(agree) == 2 * 2 * 3
-    assert agree.spearman.dropna().between(-1, 1).all()
+    spearman = agree.spearman.dropna()
+    assert len(spearman) > 0, "every Spearman correlation is NaN"
+    assert spearman.between(-1, 1).all()
     sweep = pd.read_csv(out / "timestep_sweep.csv")
     assert list(sweep.timestep_s) == [0.05, *study.SWEEP_TIMESTEPS]
     summary = (out / "summary.md").read_text()
