@@ -31,7 +31,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from mkalpha_mj.episode import EpisodeResult, wheel_increments
+from mkalpha_mj.episode import EpisodeResult, blocked_move, wheel_increments
 from mkalpha_mj.planar import planar_increments
 from mkalpha_mj.scene_runtime import apply_placement
 from mkalpha_mj.simulator import Simulator
@@ -134,7 +134,13 @@ class BatchRunner:
         critical = np.zeros(n, dtype=np.int64)
         in_contact = np.zeros(n, dtype=bool)
         collisions = np.zeros(n, dtype=np.int64)
+        contact_count = np.zeros(n, dtype=np.int64)
+        blocked_count = np.zeros(n, dtype=np.int64)
+        executed = np.empty((n, decisions), dtype=np.int64)
         cells = np.empty((n, decisions, 2), dtype=np.int64)
+        onset_rule = task.collision_rule == "onset"
+        limit = task.blocked_progress * task.step_m
+        pose_width = 3 if planar is not None else 7  # x, y, yaw or the free joint's x..qz
         failed = np.zeros(n, dtype=bool)
         live = ids
 
@@ -152,6 +158,8 @@ class BatchRunner:
             command = lut[rows, p]
             ov = override[:, t]
             command = np.where(ov >= 0, ov, command)
+            executed[:, t] = command
+            start = qpos[:n, qa : qa + pose_width].copy()
             if planar is not None:
                 q = qpos[:n, qa : qa + 3]
                 w = turn[:, t] * per_deg
@@ -189,8 +197,17 @@ class BatchRunner:
             found, dist = sd[:, cadr], sd[:, cadr + 1]
             onset = ~in_contact & (found > 0) & (dist <= 0)
             release = in_contact & (found <= 0)
-            collisions += onset
             in_contact = (in_contact | onset) & ~release
+            contact_count += in_contact
+            blocked = np.zeros(n, dtype=bool)
+            end = qpos[:n, qa : qa + pose_width]
+            for i in np.flatnonzero(in_contact & ((command == 0) | (command == 3))).tolist():
+                c = int(command[i])
+                blocked[i] = blocked_move(
+                    c, True, start[i].tolist(), end[i].tolist(), 0, planar is not None, limit
+                )
+            blocked_count += blocked
+            collisions += onset if onset_rule else blocked
             q = qpos[:n]
             cells[:, t, 0] = np.floor(q[:, qa] / task.cell_m)
             cells[:, t, 1] = np.floor(q[:, qa + 1] / task.cell_m)
@@ -208,6 +225,15 @@ class BatchRunner:
             order = np.flatnonzero(first_t[i] >= 0)
             consulted = tuple(int(x) for x in order[np.argsort(first_t[i, order])])
             n_cells = len({(int(a), int(b)) for a, b in cells[i].tolist()})
+            fwd = executed[i] == 0
+            forward_cells = len({(int(a), int(b)) for a, b in cells[i][fwd].tolist()})
+            behaviour = (
+                int(contact_count[i]),
+                int(blocked_count[i]),
+                int(fwd.sum()),
+                int((executed[i] == 3).sum()),
+                forward_cells,
+            )
             count = int(collisions[i])
             fitness = task.area_weight * n_cells - task.collision_penalty * count
             results.append(
@@ -222,6 +248,7 @@ class BatchRunner:
                     fitness=fitness,
                     failed=False,
                     consulted=consulted,
+                    behaviour=behaviour,
                 )
             )
         return results

@@ -30,8 +30,10 @@ ROBOT_RADIUS_M = 0.05
 """The robot's radius (10 cm across, §2): an arena corridor must hold it."""
 
 __all__ = [
+    "COLLISION_RULES",
     "FIDELITIES",
     "ROBOT_RADIUS_M",
+    "STUDY_COLLISION_RULE",
     "ArenaConfig",
     "PlanarConfig",
     "RobotConfig",
@@ -215,6 +217,16 @@ _ROBUSTNESS_DEFAULTS: dict[str, Any] = {
 }
 _ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False, **_ROBUSTNESS_DEFAULTS}
 
+COLLISION_RULES = ("onset", "blocked")
+"""The collision rules (docs/collision-rule.md): ``onset`` counts each onset of bumper
+contact, ``blocked`` each forward or backward move stopped by contact."""
+
+STUDY_COLLISION_RULE = "blocked"
+"""The rule the study's new runs name (docs/collision-rule.md, "Why blocked is the study's
+default"); :class:`TaskConfig`'s own default stays ``onset`` so committed runs reproduce."""
+
+_TASK_ADDED_DEFAULTS: dict[str, Any] = {"collision_rule": "onset", "blocked_progress": 0.5}
+
 
 @dataclass(frozen=True)
 class TaskConfig:
@@ -236,6 +248,11 @@ class TaskConfig:
         cell_m: Side of an area cell (2 cm, one step: the unit of the paper's "area 254").
         area_weight: Fitness per area cell.
         collision_penalty: Fitness lost per collision (assumed 10 cells).
+        collision_rule: What one collision is (docs/collision-rule.md): ``onset`` (each
+            onset of bumper contact, the rule of every run committed before the field)
+            or ``blocked`` (each forward or backward decision stopped by contact).
+        blocked_progress: A forward or backward decision ending in contact is blocked when
+            its progress along the commanded direction is below this share of ``step_m``.
     """
 
     decisions: int = 600
@@ -250,8 +267,16 @@ class TaskConfig:
     cell_m: float = 0.02
     area_weight: float = 1.0
     collision_penalty: float = 10.0
+    collision_rule: str = "onset"
+    blocked_progress: float = 0.5
 
     def __post_init__(self) -> None:
+        if self.collision_rule not in COLLISION_RULES:
+            raise ValueError(
+                f"unknown collision_rule {self.collision_rule!r}; choose one of {', '.join(COLLISION_RULES)}"
+            )
+        if isinstance(self.blocked_progress, bool) or not 0.0 < self.blocked_progress <= 1.0:
+            raise ValueError(f"blocked_progress must be in (0, 1], got {self.blocked_progress!r}")
         check_counts(self, 1, "decisions")
         check_positive(self, "decision_period_s", "step_m", "cell_m")
         if not 0 < self.turn_deg_min <= self.turn_deg_max < 180:
@@ -260,6 +285,11 @@ class TaskConfig:
             )
         check_probabilities(self, "sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob")
         check_non_negative(self, "min_range_m", "area_weight", "collision_penalty")
+
+    def to_json(self) -> dict[str, Any]:
+        """The settings as JSON-ready data; the collision-rule fields are left out at their
+        defaults (``onset``), so earlier runs' ``config.json`` and scene keys still match."""
+        return {k: v for k, v in asdict(self).items() if _TASK_ADDED_DEFAULTS.get(k, ...) != v}
 
     def noiseless(self) -> TaskConfig:
         """The same settings with every noise probability at zero."""
@@ -456,7 +486,7 @@ class Scene:
             self.layout,
             self.arena,
             self.arena_seed,
-            sorted(asdict(self.task).items()),
+            sorted(self.task.to_json().items()),
             sorted(robot.items()),
             sorted(asdict(self.arena_config).items()),
         )
@@ -489,7 +519,7 @@ class Scene:
             "layout": self.layout,
             "arena": self.arena,
             "arena_seed": self.arena_seed,
-            "task": asdict(self.task),
+            "task": self.task.to_json(),
             "robot": self.robot.to_json(),
             "arena_config": asdict(self.arena_config),
             "fidelity": self.fidelity,

@@ -25,9 +25,12 @@ This module holds everything about an episode that is not physics:
   target and stop within the decision period, so each primitive starts and
   ends near rest, as the robot's stop-and-go firmware does.
 * **Metrics**: area covered (distinct grid cells of side ``cell_m`` occupied by
-  the robot's centre at the end of each decision), collisions (onsets of bumper
-  contact, see :class:`CollisionTracker`), critical decisions (decisions with
-  any percept set), encountered cases (distinct percept numbers seen).
+  the robot's centre at the end of each decision), collisions (under
+  ``TaskConfig.collision_rule``, docs/collision-rule.md: onsets of bumper
+  contact, see :class:`CollisionTracker`, or forward and backward moves stopped
+  by contact, see :func:`blocked_move`), critical decisions (decisions with any
+  percept set), encountered cases (distinct percept numbers seen), and the
+  behaviour counts of :data:`BEHAVIOUR_COUNTS`.
 * **Fitness** (§4, "weighted multi-objective"): ``area_weight * area_cells -
   collision_penalty * collisions``; it equals the episode's summed reward.
 
@@ -51,12 +54,17 @@ from mkalpha_mj.placement import EpisodePlacement, moving_positions, place_episo
 from mkalpha_mj.seeding import check_seed, tagged_rng
 
 __all__ = [
+    "BEHAVIOUR_COUNTS",
     "COMMANDS",
+    "DESCRIPTOR_COLUMNS",
     "METRIC_COLUMNS",
+    "SCALAR_COLUMNS",
+    "BehaviourCounter",
     "CollisionTracker",
     "EpisodeDraws",
     "EpisodeMetrics",
     "EpisodeResult",
+    "blocked_move",
     "command_increments",
     "draw_episode",
     "draw_substeps",
@@ -206,13 +214,118 @@ class CollisionTracker:
         return False
 
 
+def floor_heading(q: Sequence[float], a: int, planar: bool) -> tuple[float, float]:
+    """The unit heading on the floor of the robot whose pose starts at ``q[a]``.
+
+    Args:
+        q: The ``qpos`` values as Python floats (every engine passes ``qpos.tolist()`` rows,
+            so the arithmetic, and hence every blocked-move decision, is the same in all).
+        a: Address of the robot's pose: ``x, y, yaw`` (planar) or ``x, y, z, qw, qx, qy, qz``.
+        planar: Whether the pose is the planar chassis' ``x, y, yaw``.
+    """
+    if planar:
+        yaw = q[a + 2]
+        return math.cos(yaw), math.sin(yaw)
+    w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
+    hx = 1.0 - 2.0 * (y * y + z * z)  # the body's forward axis, projected on the floor
+    hy = 2.0 * (x * y + w * z)
+    n = math.sqrt(hx * hx + hy * hy)
+    return (hx / n, hy / n) if n > 0 else (1.0, 0.0)
+
+
+def blocked_move(
+    command: int,
+    in_contact: bool,
+    q0: Sequence[float],
+    q1: Sequence[float],
+    a: int,
+    planar: bool,
+    limit: float,
+) -> bool:
+    """Whether one decision is a blocked move (docs/collision-rule.md, rule ``blocked``).
+
+    A decision is blocked when its executed command is forward or backward, the bumper is
+    in contact at its end (:attr:`CollisionTracker.in_contact`), and the centre's progress
+    along the commanded direction (the heading at the decision's start) is below ``limit``
+    (``TaskConfig.blocked_progress * TaskConfig.step_m``).
+
+    Args:
+        command: The executed command (after actuator noise).
+        in_contact: The bumper's contact state at the decision's end.
+        q0: ``qpos`` at the decision's start (Python floats).
+        q1: ``qpos`` at its end.
+        a: Address of the robot's pose in ``q0`` and ``q1``.
+        planar: Whether the pose is the planar chassis' (see :func:`floor_heading`).
+        limit: Progress (m) below which the move counts as stopped.
+    """
+    if not in_contact or (command != 0 and command != 3):
+        return False
+    hx, hy = floor_heading(q0, a, planar)
+    progress = (q1[a] - q0[a]) * hx + (q1[a + 1] - q0[a + 1]) * hy
+    return (progress if command == 0 else -progress) < limit
+
+
+BEHAVIOUR_COUNTS = (
+    "contact_decisions",
+    "blocked_moves",
+    "forward_moves",
+    "backward_moves",
+    "forward_area_cells",
+)
+"""The integer behaviour counts every engine records per episode (``EpisodeResult.behaviour``,
+in this order; :mod:`mkalpha_mj.behaviour` turns them into descriptors)."""
+
+
+class BehaviourCounter:
+    """Per-decision tallies of an episode's behaviour and of its collisions under the task's
+    rule (docs/collision-rule.md): every engine feeds it the same values in the same order.
+
+    Attributes:
+        counted: Decision indices counted as collisions under the rule.
+    """
+
+    __slots__ = ("backward", "blocked", "cells", "contact", "counted", "forward", "limit", "rule")
+
+    def __init__(self, task: TaskConfig) -> None:
+        self.rule = task.collision_rule
+        self.limit = task.blocked_progress * task.step_m
+        self.contact = self.blocked = self.forward = self.backward = 0
+        self.cells: set[tuple[int, int]] = set()
+        self.counted: list[int] = []
+
+    def update(
+        self, t: int, command: int, onset: bool, in_contact: bool, blocked: bool, cell: tuple[int, int]
+    ) -> bool:
+        """Tally decision ``t``; return whether it counts as a collision under the rule."""
+        self.contact += in_contact
+        self.blocked += blocked
+        if command == 0:
+            self.forward += 1
+            self.cells.add(cell)
+        elif command == 3:
+            self.backward += 1
+        hit = onset if self.rule == "onset" else blocked
+        if hit:
+            self.counted.append(t)
+        return hit
+
+    @property
+    def collisions(self) -> int:
+        """Collisions so far under the rule."""
+        return len(self.counted)
+
+    def counts(self) -> tuple[int, ...]:
+        """The :data:`BEHAVIOUR_COUNTS` values."""
+        return (self.contact, self.blocked, self.forward, self.backward, len(self.cells))
+
+
 def failed_fitness(task: TaskConfig) -> float:
     """The documented worst fitness of an episode whose physics blew up (NaN or a
     MuJoCo warning): a collision every decision and no area, below any real outcome."""
     return -task.collision_penalty * task.decisions - task.area_weight
 
 
-METRIC_COLUMNS = (
+SCALAR_COLUMNS = (
     "area_cells",
     "area_m2",
     "collisions",
@@ -222,7 +335,20 @@ METRIC_COLUMNS = (
     "fitness",
     "failed",
 )
-"""The scalar metrics of an episode in table-column order (after ``seed``)."""
+"""The scalar outcome of an episode (after ``seed``): the fitness cache's journal records these."""
+
+DESCRIPTOR_COLUMNS = (
+    "contact_share",
+    "blocked_share",
+    "forward_share",
+    "turn_share",
+    "backward_share",
+    "forward_area_cells",
+)
+"""The behaviour descriptors of an episode (docs/collision-rule.md, "Behaviour descriptors")."""
+
+METRIC_COLUMNS = (*SCALAR_COLUMNS, *DESCRIPTOR_COLUMNS)
+"""The metrics of an episode in table-column order (after ``seed``)."""
 
 
 @dataclass(frozen=True)
@@ -235,7 +361,7 @@ class EpisodeResult:
         seed: Episode seed.
         area_cells: Distinct cells entered by the robot's centre at decision ends.
         area_m2: The same in square metres.
-        collisions: Collision onsets.
+        collisions: Collisions under the task's ``collision_rule``.
         critical_decisions: Decisions with any percept set.
         encountered_cases: Distinct percept numbers seen.
         decisions: Decisions made.
@@ -243,6 +369,8 @@ class EpisodeResult:
             :func:`failed_fitness` when ``failed``.
         failed: Whether the physics blew up.
         consulted: Percept numbers in the order the controller first consulted them.
+        behaviour: The :data:`BEHAVIOUR_COUNTS` (empty only for a result read from a fitness
+            cache journal written before they were recorded).
     """
 
     seed: int
@@ -255,10 +383,16 @@ class EpisodeResult:
     fitness: float
     failed: bool = False
     consulted: tuple[int, ...] = ()
+    behaviour: tuple[int, ...] = ()
 
     def row(self) -> dict[str, Any]:
-        """The scalar metrics as a flat dict (one table row): ``seed``, then :data:`METRIC_COLUMNS`."""
-        return {k: getattr(self, k) for k in ("seed", *METRIC_COLUMNS)}
+        """The metrics as a flat dict (one table row): ``seed``, then :data:`METRIC_COLUMNS`
+        (the descriptors NaN when :attr:`behaviour` was not recorded)."""
+        from mkalpha_mj.behaviour import episode_descriptors
+
+        row: dict[str, Any] = {k: getattr(self, k) for k in ("seed", *SCALAR_COLUMNS)}
+        row.update(episode_descriptors(self.behaviour, self.decisions))
+        return row
 
 
 @dataclass(frozen=True)
@@ -270,7 +404,8 @@ class EpisodeMetrics(EpisodeResult):
         trajectory: (decisions + 1, 3) x, y, yaw of the robot at each decision boundary.
         commands: (decisions,) commands executed (after actuator noise).
         percepts: (decisions,) noisy percept numbers the controller saw.
-        collision_steps: Decision indices at which a collision started.
+        collision_steps: Decision indices counted as collisions under the rule (onsets, or
+            blocked moves).
         in_contact: (decisions,) whether the bumper was in a collision (touching, not yet
             released) at the end of each decision.
     """

@@ -17,7 +17,11 @@ terms; generalisation is then measured on unseen seeds and arenas.
 
 The cache can journal every new leaf to a JSON-lines file; a resumed evolution
 replays the journal up to its checkpoint, so it reports the same hits as an
-uninterrupted run.
+uninterrupted run. A line is ``[scene key, seed, percepts, commands, metrics]``
+plus, since the behaviour counts were recorded (docs/collision-rule.md), a sixth
+element ``behaviour``; a five-element line (a journal written before) reads back
+with no behaviour counts. The scene key covers the collision rule, so results
+under different rules never mix.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
+from mkalpha_mj.episode import BEHAVIOUR_COUNTS, SCALAR_COLUMNS, EpisodeResult
 from mkalpha_mj.safe_io import parse_json, short
 
 __all__ = ["FitnessCache"]
@@ -50,9 +54,16 @@ def _journal_entry(entry: Any, n_percepts: int) -> tuple[str, int, list[int], Ep
     Raises:
         ValueError: Naming the first field out of its range.
     """
-    if not isinstance(entry, list) or len(entry) != 5:
-        raise ValueError("not a [scene, seed, percepts, commands, metrics] list")
-    key, seed, percepts, commands, fields = entry
+    if not isinstance(entry, list) or len(entry) not in (5, 6):
+        raise ValueError("not a [scene, seed, percepts, commands, metrics(, behaviour)] list")
+    key, seed, percepts, commands, fields = entry[:5]
+    behaviour = entry[5] if len(entry) == 6 else []
+    if (
+        not isinstance(behaviour, list)
+        or len(behaviour) not in (0, len(BEHAVIOUR_COUNTS))
+        or not all(_is_int(v) and v >= 0 for v in behaviour)
+    ):
+        raise ValueError(f"behaviour must be a list of {len(BEHAVIOUR_COUNTS)} non-negative integers")
     if not isinstance(key, str) or not _is_int(seed) or seed < 0:
         raise ValueError("bad scene key or seed")
     if not isinstance(percepts, list) or not isinstance(commands, list) or len(percepts) != len(commands):
@@ -64,7 +75,7 @@ def _journal_entry(entry: Any, n_percepts: int) -> tuple[str, int, list[int], Ep
         if not _is_int(command) or not 0 <= command <= 3:
             raise ValueError(f"command {short(command)} is outside 0..3")
         table[percept] = command
-    names = ("seed", *METRIC_COLUMNS)
+    names = ("seed", *SCALAR_COLUMNS)
     if not isinstance(fields, list) or len(fields) != len(names):
         raise ValueError(f"metrics must be a list of {len(names)} values")
     if fields[0] != seed:
@@ -80,7 +91,9 @@ def _journal_entry(entry: Any, n_percepts: int) -> tuple[str, int, list[int], Ep
             raise ValueError(f"{name} = {short(value)} is not a number")
         elif name == "area_m2" and not 0 <= value < float("inf"):
             raise ValueError(f"area_m2 = {short(value)} is not a non-negative area")
-    result = EpisodeResult(**dict(zip(names, fields, strict=True)), consulted=tuple(percepts))
+    result = EpisodeResult(
+        **dict(zip(names, fields, strict=True)), consulted=tuple(percepts), behaviour=tuple(behaviour)
+    )
     return key, seed, table, result
 
 
@@ -180,11 +193,10 @@ class FitnessCache:
         if self.leaves >= self.max_leaves:
             return
         if self._insert(scene_key, seed, table, result) and self._journal is not None:
-            fields = [getattr(result, k) for k in ("seed", *METRIC_COLUMNS)]
+            fields = [getattr(result, k) for k in ("seed", *SCALAR_COLUMNS)]
             commands = [int(table[p]) for p in result.consulted]
-            self._journal.write(
-                json.dumps([scene_key, seed, list(result.consulted), commands, fields]) + "\n"
-            )
+            line = [scene_key, seed, list(result.consulted), commands, fields, list(result.behaviour)]
+            self._journal.write(json.dumps(line) + "\n")
             self._journal_lines += 1
 
     def _insert(self, scene_key: str, seed: int, table: Sequence[int], result: EpisodeResult) -> bool:

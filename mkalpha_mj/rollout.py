@@ -21,6 +21,7 @@ from typing import Any
 
 import pandas as pd
 
+from mkalpha_mj.behaviour import controller_descriptors, label
 from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.table import validate_table
@@ -74,9 +75,9 @@ def evaluate(
     so that two backends' frames compare equal).
 
     Returns:
-        Columns ``controller, run, seed, area_cells, area_m2, collisions,
-        critical_decisions, encountered_cases, decisions, fitness, failed,
-        controller_fitness``.
+        Columns ``controller, run, seed``, :data:`~mkalpha_mj.episode.METRIC_COLUMNS`
+        (the scalar metrics, then the behaviour descriptors of docs/collision-rule.md),
+        ``controller_fitness``.
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer of at least 1, got {episodes!r}")
@@ -116,7 +117,10 @@ def evaluate_report(
     address: str | None = None,
 ) -> dict[str, Any]:
     """What ``mkalpha evaluate --json`` prints: everything but ``timing`` is backend-independent
-    (:func:`evaluate` of ``controller`` in ``scene``, ``episodes`` episodes of root ``seed``)."""
+    (:func:`evaluate` of ``controller`` in ``scene``, ``episodes`` episodes of root ``seed``).
+
+    ``runs`` and ``mean`` carry the behaviour descriptors beside the metrics, ``behaviour``
+    the controller's label (docs/collision-rule.md), ``scene.collision_rule`` the rule."""
     frame = evaluate([controller], scene, episodes, backend, seed=seed, workers=workers, address=address)
     rows = frame.drop(columns=["controller", "controller_fitness"]).to_dict(orient="records")
     mean = mean_metrics(frame).iloc[0].to_dict()
@@ -134,10 +138,12 @@ def evaluate_report(
             "steps": scene.task.decisions,
             "seed": seed,
             "fidelity": scene.fidelity,
+            "collision_rule": scene.task.collision_rule,
         },
         "runs": [{k: (v.item() if hasattr(v, "item") else v) for k, v in r.items()} for r in rows],
         "mean": {k: float(v) for k, v in mean.items()},
         "fitness": float(frame["controller_fitness"].iloc[0]),
+        "behaviour": label(controller_descriptors(frame)),
         "failed_episodes": int(frame["failed"].sum()),
         "timing": frame.attrs["timing"],
     }

@@ -27,10 +27,12 @@ import numpy as np
 from mkalpha_mj.arenas import scene_arena
 from mkalpha_mj.config import Scene, substeps
 from mkalpha_mj.episode import (
+    BehaviourCounter,
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
     EpisodeResult,
+    blocked_move,
     cell_of,
     draw_episode,
     draw_substeps,
@@ -132,12 +134,14 @@ class Simulator:
         consulted: list[int] = []
         cells: set[tuple[int, int]] = set()
         tracker = CollisionTracker()
+        tally = BehaviourCounter(task)
+        limit = tally.limit
+        is_planar = planar is not None
         critical = 0
         poses = np.empty((decisions + 1, 6)) if full else None
         commands = np.empty(decisions, dtype=np.int64) if full else None
         percepts = np.empty(decisions, dtype=np.int64) if full else None
         contact = np.empty(decisions, dtype=bool) if full else None
-        onsets: list[int] = []
 
         sd = d.sensordata.tolist()
         q = d.qpos.tolist()
@@ -187,12 +191,21 @@ class Simulator:
                     mocap_pos[row, :2] = mover_xy[t, j]
             step_decision(m, d, n_sub if plan is None else int(plan[t]))
             sd = d.sensordata.tolist()
-            if tracker.update(sd[cadr], sd[cadr + 1]):
-                onsets.append(t)
+            onset = tracker.update(sd[cadr], sd[cadr + 1])
+            touching = tracker.in_contact
             if contact is not None:
-                contact[t] = tracker.in_contact
-            q = d.qpos.tolist()
-            cells.add(cell_of(q[qa], q[qa + 1], cell_m))
+                contact[t] = touching
+            q0, q = q, d.qpos.tolist()
+            cell = cell_of(q[qa], q[qa + 1], cell_m)
+            cells.add(cell)
+            tally.update(
+                t,
+                command,
+                onset,
+                touching,
+                blocked_move(command, touching, q0, q, qa, is_planar, limit),
+                cell,
+            )
             if poses is not None:
                 poses[t + 1] = _pose(q, qa, planar is not None)
             true = 0
@@ -202,22 +215,23 @@ class Simulator:
             p = (true ^ flip[t + 1]) | spur[t + 1]
         failed = _blew_up(d)
         n_cells = len(cells)
-        fitness = task.area_weight * n_cells - task.collision_penalty * tracker.count
+        fitness = task.area_weight * n_cells - task.collision_penalty * tally.collisions
         return EpisodeMetrics(
             seed=int(seed),
             area_cells=n_cells,
             area_m2=n_cells * task.cell_m**2,
-            collisions=tracker.count,
+            collisions=tally.collisions,
             critical_decisions=critical,
             encountered_cases=len(consulted),
             decisions=decisions,
             fitness=failed_fitness(task) if failed else fitness,
             failed=failed,
             consulted=tuple(consulted),
+            behaviour=tally.counts(),
             trajectory=trajectory_of(poses) if poses is not None else np.zeros((0, 3)),
             commands=commands if commands is not None else np.zeros(0, dtype=np.int64),
             percepts=percepts if percepts is not None else np.zeros(0, dtype=np.int64),
-            collision_steps=tuple(onsets),
+            collision_steps=tuple(tally.counted),
             in_contact=contact if contact is not None else np.zeros(0, dtype=bool),
         )
 

@@ -57,9 +57,11 @@ from dm_env import specs
 from mkalpha_mj.arenas import Arena, scene_arena
 from mkalpha_mj.config import FIDELITIES, ArenaConfig, PlanarConfig, RobotConfig, Scene, TaskConfig, substeps
 from mkalpha_mj.episode import (
+    BehaviourCounter,
     CollisionTracker,
     EpisodeDraws,
     EpisodeMetrics,
+    blocked_move,
     cell_of,
     command_increments,
     draw_episode,
@@ -200,13 +202,14 @@ class Explore(base.Task):
         self._t = 0
         self._cells: set[tuple[int, int]] = set()
         self._tracker = CollisionTracker()
+        self._tally = BehaviourCounter(self.config)
+        self._q0: list[float] = []
         self._reward = 0.0
         self._seen = [False] * (1 << self.layout.n_sensors)
         self._consulted: list[int] = []
         self._critical = 0
         self._commands: list[int] = []
         self._percepts: list[int] = []
-        self._collision_steps: list[int] = []
         self._in_contact: list[bool] = []
         self._poses = [physics.raw_pose()]
         self._percept = self._noisy_percept(physics)
@@ -216,6 +219,11 @@ class Explore(base.Task):
         true = percept_number(physics.ranges(), self.config.min_range_m, self._thresholds)
         t = self._t
         return int((true ^ self._draws.flip_mask[t]) | self._draws.spurious_mask[t])
+
+    @property
+    def collisions(self) -> int:
+        """Collisions of the current episode so far, under the task's ``collision_rule``."""
+        return self._tally.collisions
 
     @property
     def percept(self) -> int:
@@ -252,6 +260,7 @@ class Explore(base.Task):
             command = override
         self._commands.append(command)
         data, index = physics.data, physics.index
+        self._q0 = data.qpos.tolist()
         if index.planar:
             _drive_planar(physics, command, float(self._draws.turn_deg[t]), self._step, self._per_deg)
         else:
@@ -263,21 +272,26 @@ class Explore(base.Task):
         _move_obstacles(physics, self._draws, t)
 
     def after_step(self, physics: Physics) -> None:
-        """Count the collision onset and the newly covered cell; read the next percept."""
+        """Count the collision (under the task's rule) and the newly covered cell; read the next percept."""
         self._t += 1
         found, dist = physics.bumper_contact()
         onset = self._tracker.update(found, dist)
-        if onset:
-            self._collision_steps.append(self._t - 1)
-        self._in_contact.append(self._tracker.in_contact)
+        touching = self._tracker.in_contact
+        self._in_contact.append(touching)
         pose = physics.raw_pose()
         self._poses.append(pose)
         cell = cell_of(pose[0], pose[1], self.config.cell_m)
         new = cell not in self._cells
         if new:
             self._cells.add(cell)
+        command, index = self._commands[-1], physics.index
+        q1 = physics.data.qpos.tolist()
+        blocked = blocked_move(
+            command, touching, self._q0, q1, index.qpos_adr, index.planar, self._tally.limit
+        )
+        hit = self._tally.update(self._t - 1, command, onset, touching, blocked, cell)
         self._reward = (self.config.area_weight if new else 0.0) - (
-            self.config.collision_penalty if onset else 0.0
+            self.config.collision_penalty if hit else 0.0
         )
         if self._t < self.config.decisions + 1:
             self._percept = self._noisy_percept(physics)
@@ -304,16 +318,17 @@ class Explore(base.Task):
             seed=self._draws.seed,
             area_cells=cells,
             area_m2=cells * self.config.cell_m**2,
-            collisions=self._tracker.count,
+            collisions=self._tally.collisions,
             critical_decisions=self._critical,
             encountered_cases=len(self._consulted),
             decisions=self._t,
-            fitness=self.config.area_weight * cells - self.config.collision_penalty * self._tracker.count,
+            fitness=self.config.area_weight * cells - self.config.collision_penalty * self._tally.collisions,
             consulted=tuple(self._consulted),
+            behaviour=self._tally.counts(),
             trajectory=trajectory_of(np.asarray(self._poses, dtype=float)),
             commands=np.asarray(self._commands, dtype=np.int64),
             percepts=np.asarray(self._percepts, dtype=np.int64),
-            collision_steps=tuple(self._collision_steps),
+            collision_steps=tuple(self._tally.counted),
             in_contact=np.asarray(self._in_contact, dtype=bool),
         )
 

@@ -15,7 +15,9 @@ from pathlib import Path
 
 import pytest
 
+from mkalpha_mj.behaviour import LABELS
 from mkalpha_mj.cli import main
+from mkalpha_mj.episode import DESCRIPTOR_COLUMNS
 from mkalpha_mj.evolve.controller_run import load_config, run_evolution
 from mkalpha_mj.evolve.sensors_config import SensorGAConfig
 from mkalpha_mj.evolve.sensors_ga import run_ga
@@ -52,12 +54,28 @@ def test_gp_smoke_run_reproduces_from_its_config(tmp_path: Path) -> None:
 
 
 def test_evaluate_json_reproduces(capsys: pytest.CaptureFixture[str]) -> None:
-    """``mkalpha evaluate --json`` of the demo controller gives the same metrics and seeds."""
+    """``mkalpha evaluate --json`` of the demo controller gives the same metrics and seeds.
+
+    The output has grown the behaviour descriptors, the label and the collision rule since
+    the golden file was written (docs/collision-rule.md); every value the golden file holds
+    comes back unchanged, and nothing else is new."""
     argv = ["-q", "evaluate", str(DEMO / "gp" / "best_controller.json"), "--arena", "box"]
     assert main([*argv, "--runs", "2", "--steps", "50", "--backend", "serial", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     got.pop("timing")
-    assert got == json.loads((GOLDEN / "evaluate_demo_box.json").read_text())
+    want = json.loads((GOLDEN / "evaluate_demo_box.json").read_text())
+    added = set(DESCRIPTOR_COLUMNS)
+    assert set(got) - set(want) == {"behaviour"} and set(got["scene"]) - set(want["scene"]) == {"collision_rule"}
+    assert got["scene"]["collision_rule"] == "onset" and got["behaviour"] in LABELS
+    for part in ("runs", "mean"):
+        rows = got[part] if part == "runs" else [got[part]]
+        assert all(set(r) - set(w) == added for r, w in zip(rows, want[part] if part == "runs" else [want[part]]))
+    assert {k: v for k, v in got["mean"].items() if k not in added} == want["mean"]
+    assert [{k: v for k, v in r.items() if k not in added} for r in got["runs"]] == want["runs"]
+    assert {k: v for k, v in got.items() if k not in ("runs", "mean", "behaviour", "scene")} == {
+        k: v for k, v in want.items() if k not in ("runs", "mean", "scene")
+    }
+    assert {k: v for k, v in got["scene"].items() if k != "collision_rule"} == want["scene"]
 
 
 def test_demo_c_header_reproduces(tmp_path: Path) -> None:

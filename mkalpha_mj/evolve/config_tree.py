@@ -56,7 +56,7 @@ def flat_scene_json(scene: Scene, *, fidelity: bool = True, planar: bool = True)
         "layout": scene.layout,
         "arena": scene.arena,
         "arena_seed": scene.arena_seed,
-        "task": asdict(scene.task),
+        "task": scene.task.to_json(),
         "robot": scene.robot.to_json(),
         "arena_config": asdict(scene.arena_config),
     }

@@ -3,8 +3,8 @@
 A life (:mod:`mkalpha_mj.evolve.online`'s "One life", "Time" and "Fitness from the robot's own
 senses") is stepped a decision at a time by whatever drives it: the on-line evolution
 (:func:`mkalpha_mj.evolve.online.run_online`) or one fixed controller (:func:`fixed_life`), with
-the same episode for the same root seed (:func:`life_seed`). Collisions are counted as offline
-(onsets of bumper contact, :class:`mkalpha_mj.episode.CollisionTracker`); a physics blow-up
+the same episode for the same root seed (:func:`life_seed`). Collisions are counted as offline,
+by the explore task under the scene's ``task.collision_rule`` (docs/collision-rule.md); a physics blow-up
 (dm-control's ``PhysicsError``) ends the life early.
 """
 
@@ -115,22 +115,24 @@ class _Life:
         c = self.config
         p = self.task.percept
         command = int(table[p])
+        before = self.task.collisions
         try:
             self.env.step(command)
         except PhysicsError:
             self.failed = True
             return 0.0
         found, dist = self.physics.bumper_contact()
-        onset = self.tracker.update(found, dist)
+        self.tracker.update(found, dist)
         touching = self.tracker.in_contact
+        counted = self.task.collisions - before  # 0 or 1, under the task's collision rule
         k = self.t // c.decisions_per_minute
         f = (
             self._pleasure[command]
             - c.sensor_pain * self._bits[p]
             - (c.contact_pain if touching else 0.0)
-            - (c.collision_pain if onset else 0.0)
+            - (c.collision_pain if counted else 0.0)
         )
-        self.collisions[k] += onset
+        self.collisions[k] += counted
         self.contact[k] += touching
         self.forward[k] += command == 0
         self.triggers[k] += self._bits[p]
