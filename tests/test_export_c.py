@@ -201,13 +201,20 @@ def test_deep_and_leaf_trees(tmp_path: Path) -> None:
 
 
 # ------------------------------------------------------ 4. firmware in the loop
-def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path) -> None:
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
+def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path, rule: str) -> None:
     """Invariant (check 4): a 600-decision MuJoCo episode (the paper's maze, sensor and
     actuator noise on) driven by the host-compiled C controller, expression form and table
     form, has exactly the trajectory, commands and metrics of the same episode driven by
-    Python's gp.command on the tree."""
+    Python's gp.command on the tree, under each collision rule (docs/collision-rule.md),
+    and equals the fast engine's episode."""
     require_tool("gcc")
     from mkalpha_mj import tasks
+    from mkalpha_mj.config import Scene, TaskConfig
+    from mkalpha_mj.seeding import episode_seed
+    from mkalpha_mj.simulator import Simulator
+
+    scene = Scene(task=TaskConfig(collision_rule=rule))
 
     tree = gp.parse(PAPER_COMPLETE, 4)
     header = export_c.write_header(gp_controller(tree), tmp_path)
@@ -218,7 +225,7 @@ def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path) -> Non
     }
     runs = {}
     for name, decide in drivers.items():
-        env = tasks.explore(seed=3)
+        env = tasks.explore(scene, seed=3)
         task = env.task
         step = env.reset()
         while not step.last():
@@ -231,6 +238,9 @@ def test_firmware_in_the_loop_gives_the_python_trajectory(tmp_path: Path) -> Non
         assert np.array_equal(m.trajectory, ref.trajectory), name
         assert np.array_equal(m.commands, ref.commands) and np.array_equal(m.percepts, ref.percepts)
         assert (m.area_cells, m.collisions, m.fitness) == (ref.area_cells, ref.collisions, ref.fitness), name
+        assert m.behaviour == ref.behaviour and m.collision_steps == ref.collision_steps, name
+    fast = Simulator(scene).run(gp.table(tree, 4), episode_seed(3, "task", 0), full=True)
+    assert fast.row() == ref.row() and fast.collision_steps == ref.collision_steps
 
 
 # --------------------------------------------------------------- structure of the C

@@ -99,3 +99,25 @@ def test_reset_with_a_seed_reproduces_the_episode_and_it_ends_truncated() -> Non
     np.testing.assert_array_equal(np.array(a[0]), np.array(b[0]))
     assert a[1] == b[1] and a[2] is True
     assert not np.array_equal(np.array(a[0]), np.array(c[0]))
+
+
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
+def test_the_gymnasium_reward_counts_collisions_by_the_tasks_rule(rule: str) -> None:
+    """Invariant (docs/collision-rule.md): a forward-only Gymnasium episode's summed reward is
+    the fitness the fast engine gives the same episode under the same collision rule, and
+    the task's collision count is the engine's."""
+    from mkalpha_mj.config import Scene
+    from mkalpha_mj.simulator import Simulator
+
+    config = TaskConfig(decisions=80, collision_rule=rule)
+    env = gym_env.make_env("explore", task_kwargs={"task_config": config})
+    env.reset(seed=3)
+    total = 0.0
+    for _ in range(config.decisions):
+        total += float(env.step(0)[1])
+    m = env.unwrapped._env.task.metrics()
+    fast = Simulator(Scene(task=config)).run((0,) * 16, m.seed)
+    assert (m.collisions, m.behaviour) == (fast.collisions, fast.behaviour)
+    assert total == pytest.approx(fast.fitness, abs=1e-9)
+    if rule == "blocked":
+        assert fast.collisions == fast.behaviour[1] > 5

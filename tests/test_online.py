@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -105,15 +106,21 @@ def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple
     assert tuple(trace.table) == tuple(best.table) and trace.layout == best.layout
 
 
-def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed() -> None:
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
+def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed(rule: str) -> None:
     """A fixed controller's life starts where the on-line life starts and equals the fast
-    engine's episode of :func:`life_seed` (same start, noise and physics)."""
+    engine's episode of :func:`life_seed` (same start, noise and physics), and its minutes'
+    collisions are the engine's under each collision rule (docs/collision-rule.md)."""
     table = [0, 1, 2, 1, 1, 1, 2, 1, 2, 2, 2, 1, 1, 1, 2, 3]
-    fixed = fixed_life(table, CFG, SEED)
-    sim = Simulator(CFG.scene)
+    cfg = replace(CFG, scene=replace(CFG.scene, task=replace(CFG.scene.task, collision_rule=rule)))
+    fixed = fixed_life(table, cfg, SEED)
+    sim = Simulator(cfg.scene)
     fast = sim.run(table, life_seed(SEED), full=True)
     np.testing.assert_array_equal(fixed.metrics.trajectory, fast.trajectory)
     assert fixed.metrics.collisions == fast.collisions == int(fixed.minutes["collisions"].sum())
+    assert fixed.metrics.behaviour == fast.behaviour
+    if rule == "blocked":
+        assert fast.collisions == fast.behaviour[1]
 
 
 @pytest.mark.parametrize(

@@ -65,11 +65,12 @@ def test_evaluate_json_reproduces(capsys: pytest.CaptureFixture[str]) -> None:
     got.pop("timing")
     want = json.loads((GOLDEN / "evaluate_demo_box.json").read_text())
     added = set(DESCRIPTOR_COLUMNS)
-    assert set(got) - set(want) == {"behaviour"} and set(got["scene"]) - set(want["scene"]) == {"collision_rule"}
+    assert set(got) - set(want) == {"behaviour"} and set(got["scene"]) - set(want["scene"]) == {
+        "collision_rule"
+    }
     assert got["scene"]["collision_rule"] == "onset" and got["behaviour"] in LABELS
-    for part in ("runs", "mean"):
-        rows = got[part] if part == "runs" else [got[part]]
-        assert all(set(r) - set(w) == added for r, w in zip(rows, want[part] if part == "runs" else [want[part]]))
+    pairs = [*zip(got["runs"], want["runs"], strict=True), (got["mean"], want["mean"])]
+    assert all(set(g) - set(w) == added for g, w in pairs)
     assert {k: v for k, v in got["mean"].items() if k not in added} == want["mean"]
     assert [{k: v for k, v in r.items() if k not in added} for r in got["runs"]] == want["runs"]
     assert {k: v for k, v in got.items() if k not in ("runs", "mean", "behaviour", "scene")} == {

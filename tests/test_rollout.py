@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -13,9 +14,10 @@ import numpy as np
 import pytest
 
 from mkalpha_mj import cli, tasks
+from mkalpha_mj.behaviour import LABELS
 from mkalpha_mj.config import RobotConfig, Scene, TaskConfig
 from mkalpha_mj.controllers.files import Controller, save_controller
-from mkalpha_mj.episode import failed_fitness
+from mkalpha_mj.episode import DESCRIPTOR_COLUMNS, failed_fitness
 from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.rollout import evaluate
@@ -46,6 +48,42 @@ def test_fast_path_equals_the_dm_control_task(arena: str, fidelity: str) -> None
         assert slow.collision_steps == fast.collision_steps
         np.testing.assert_array_equal(slow.in_contact, fast.in_contact)
         assert slow.consulted == fast.consulted
+
+
+PUSH = (0,) * 16  # forward whatever it sees: it pushes into the first wall it meets
+
+
+@pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
+def test_both_collision_rules_count_identically_in_every_engine(rule: str, fidelity: str) -> None:
+    """Invariant (docs/collision-rule.md): under each rule the dm-control task and the fast
+    engine give the same metrics, behaviour counts and counted decisions, and the serial,
+    process, batch and (wheeled) Ray backends byte-identical frames, descriptors included."""
+    scene = Scene(task=TaskConfig(decisions=120, collision_rule=rule), fidelity=fidelity)
+    env = tasks.explore(scene, 9)
+    sim = Simulator(scene)
+    for episode, table in enumerate((PUSH, WANDER)):
+        slow = tasks.run_table(env, table)
+        fast = sim.run(table, episode_seed(9, "task", episode), full=True)
+        assert slow.row() == fast.row() and slow.behaviour == fast.behaviour
+        assert slow.collision_steps == fast.collision_steps
+        np.testing.assert_array_equal(slow.in_contact, fast.in_contact)
+        if episode == 0:
+            assert fast.behaviour[1] > 5, "the pushing table must be blocked at a wall"
+    tables = [PUSH, WANDER, *_tables(3, seed=7)]
+    base = evaluate(tables, scene, 2, "serial", seed=6)
+    blocked = (base["blocked_share"] * base["decisions"]).round().astype(int)
+    if rule == "blocked":
+        assert (base["collisions"] == blocked).all() and blocked.max() > 5
+    else:  # the pushing table: few onsets, many blocked moves
+        push = base["controller"] == 0
+        assert base.loc[push, "collisions"].max() <= 3 < blocked[push].min()
+    runs = [("process", 2), ("batch", 2)]
+    if fidelity == "wheeled" and importlib.util.find_spec("ray") is not None:
+        runs.append(("ray", 2))
+    for backend, workers in runs:
+        frame = evaluate(tables, scene, 2, backend, seed=6, workers=workers)
+        assert frame.to_csv().encode() == base.to_csv().encode(), backend
 
 
 def _tables(n: int, seed: int = 0) -> list[tuple[int, ...]]:
@@ -153,10 +191,12 @@ def test_a_physics_blow_up_is_caught_and_scored_worst() -> None:
     assert (frame["fitness"] == failed_fitness(TaskConfig(decisions=40))).all()
 
 
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
 @pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
-def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> None:
+def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str, rule: str) -> None:
     """`mkalpha evaluate --json` prints the same bytes for serial, process and batch, timing
-    aside, in each fidelity (and says which fidelity it ran)."""
+    aside, in each fidelity and under each collision rule (and says which fidelity and rule
+    it ran; the behaviour descriptors and label included)."""
     path = save_controller(Controller.from_table(WANDER, "101000010000010"), tmp_path / "c.json")
     outs = []
     for backend in ("serial", "process", "batch"):
@@ -178,6 +218,8 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> 
                 "3",
                 "--fidelity",
                 fidelity,
+                "--collision-rule",
+                rule,
             ],
             capture_output=True,
             text=True,
@@ -191,7 +233,9 @@ def test_evaluate_json_is_backend_independent(tmp_path: Path, fidelity: str) -> 
     assert outs[0] == outs[1] == outs[2]
     first = json.loads(outs[0])
     assert len(first["runs"]) == 2 and first["scene"]["steps"] == 50
-    assert first["scene"]["fidelity"] == fidelity
+    assert first["scene"]["fidelity"] == fidelity and first["scene"]["collision_rule"] == rule
+    assert first["behaviour"] in LABELS and 0.0 <= first["mean"]["contact_share"] <= 1.0
+    assert all(set(DESCRIPTOR_COLUMNS) <= set(r) for r in first["runs"])
 
 
 @pytest.mark.parametrize(

@@ -40,17 +40,25 @@ def add_evaluate(sub: Any) -> None:
         "--steps", type=bounded_int(1, 100_000), default=600, help="decisions per episode (default 600)"
     )
     add_backend(p)
+    p.add_argument(
+        "--collision-rule",
+        choices=["onset", "blocked"],
+        default="onset",
+        help="what one collision is (docs/collision-rule.md): onset of bumper contact, or a "
+        "forward or backward move stopped by contact (default onset)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_cmd_evaluate)
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from mkalpha_mj.config import Scene
+    from mkalpha_mj.config import Scene, TaskConfig
     from mkalpha_mj.controllers.files import load_controller
     from mkalpha_mj.rollout import evaluate_report
 
     controller = load_controller(args.controller)
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    task = TaskConfig(collision_rule=args.collision_rule)
+    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, task=task, fidelity=args.fidelity)
     report = evaluate_report(
         controller,
         scene.with_decisions(args.steps),
@@ -67,7 +75,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(
             f"{report['controller']['kind']} controller {args.controller} in {args.arena} "
             f"(arena seed {args.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
-            f"{args.fidelity} fidelity"
+            f"{args.fidelity} fidelity, collision rule {args.collision_rule}"
         )
         for key in (
             "fitness",
@@ -78,6 +86,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             "encountered_cases",
         ):
             print(f"  {key:20s} {mean[key]:.4g}")
+        for key in (
+            "contact_share",
+            "blocked_share",
+            "forward_share",
+            "backward_share",
+            "forward_area_cells",
+        ):
+            print(f"  {key:20s} {mean[key]:.4g}")
+        print(f"  behaviour            {report['behaviour']}")
         print(f"  failed episodes      {report['failed_episodes']}")
     return 0
 
