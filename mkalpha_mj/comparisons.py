@@ -1,9 +1,11 @@
 """One claim's comparison of two arms, and families of claims (issue 13, item 5).
 
 A study states one claim per comparison of two arms and judges it with
-:func:`compare`: the tests, the bootstrap interval, the effect sizes and the
-verdict rule of :mod:`mkalpha_mj.stats` (whose docstring gives the rules),
-paired or unpaired, in one :class:`Comparison`.
+:func:`compare`: the tests, the bootstrap and t intervals, the effect sizes and
+the verdict rule of :mod:`mkalpha_mj.stats` (whose docstring gives the rules;
+below :data:`~mkalpha_mj.stats.SMALL_N` values the verdict uses the wider of the
+two intervals, docs/collision-rule.md "Small-n verdicts"), paired or unpaired,
+in one :class:`Comparison`.
 
 **Family.** :func:`holm` adjusts the primary tests' p-values of a family of
 claims (Holm 1979, step-down); :func:`holm_family` applies it to comparisons.
@@ -36,7 +38,9 @@ from mkalpha_mj.stats import (
     fmt_p,
     mann_whitney,
     paired_t,
+    t_interval,
     verdict,
+    verdict_interval,
     welch,
     wilcoxon,
 )
@@ -68,8 +72,12 @@ class Comparison:
         p_holm: The primary test's Holm-adjusted p-value in its family, when one was applied.
         alpha: Significance level used when ``require_p``.
         require_p: Whether the verdict also needs the (adjusted) p-value below ``alpha``.
-        verdict: ``agrees``, ``disagrees`` or ``inconclusive`` (see :func:`verdict`).
+        verdict: ``agrees``, ``disagrees`` or ``inconclusive`` (see :func:`verdict`), from
+            :attr:`verdict_ci`.
         note: Dropped values and degenerate cases, in words.
+        t_ci: The t interval of the difference (paired t, or Welch), beside ``ci``.
+        verdict_from: Which interval the verdict used: ``bootstrap``, or ``t`` when fewer than
+            :data:`~mkalpha_mj.stats.SMALL_N` values and the t interval is the wider.
     """
 
     a: str
@@ -93,6 +101,13 @@ class Comparison:
     require_p: bool
     verdict: Verdict
     note: str = ""
+    t_ci: Interval | None = None
+    verdict_from: str = "bootstrap"
+
+    @property
+    def verdict_ci(self) -> Interval:
+        """The interval the verdict was taken from (``ci`` or ``t_ci``)."""
+        return self.t_ci if self.verdict_from == "t" and self.t_ci is not None else self.ci
 
     @property
     def p_value(self) -> float | None:
@@ -105,6 +120,7 @@ class Comparison:
         out["ci"] = self.ci.to_json()
         out["test"] = self.test.to_json()
         out["rank_test"] = self.rank_test.to_json()
+        out["t_ci"] = self.t_ci.to_json() if self.t_ci is not None else None
         return out
 
     def ci_text(self, digits: int = 1) -> str:
@@ -112,6 +128,14 @@ class Comparison:
         if self.difference is None or not self.ci.defined:
             return fmt(None, digits, self.ci.note or self.note or "undefined")
         return f"{self.difference:+.{digits}f} [{self.ci.low:+.{digits}f}, {self.ci.high:+.{digits}f}]"
+
+    def t_text(self, digits: int = 1) -> str:
+        """``t [4.1, 20.5]``: the t interval, and ``(verdict)`` when the verdict was taken from it."""
+        t = self.t_ci
+        if t is None or not t.defined:
+            return fmt(None, digits, t.note if t is not None and t.note else "undefined")
+        used = " (verdict)" if self.verdict_from == "t" else ""
+        return f"t [{t.low:+.{digits}f}, {t.high:+.{digits}f}]{used}"
 
     def test_text(self) -> str:
         """The primary and rank tests' p-values (and Holm's), in words."""
@@ -164,6 +188,9 @@ def compare(
     """
     x, y, note = clean_values(a, b, paired)
     ci = bootstrap_ci(x, y, paired=paired, resamples=resamples, level=level, seed=seed)
+    t_ci = t_interval(x, y, paired=paired, level=level)
+    used = verdict_interval(ci, t_ci, int(min(x.size, y.size)))
+    verdict_from = "t" if used is t_ci else "bootstrap"
     if paired:
         test, rank, effect, ename = paired_t(x, y), wilcoxon(x, y), cohen_dz(x, y), "dz"
     else:
@@ -171,7 +198,7 @@ def compare(
     mean_a = float(np.mean(x)) if x.size else None
     mean_b = float(np.mean(y)) if y.size else None
     diff = mean_a - mean_b if mean_a is not None and mean_b is not None else None
-    v = verdict(ci, direction, p_value=test.pvalue, alpha=alpha, require_p=require_p)
+    v = verdict(used, direction, p_value=test.pvalue, alpha=alpha, require_p=require_p)
     return Comparison(
         names[0],
         names[1],
@@ -194,6 +221,8 @@ def compare(
         require_p,
         v,
         note,
+        t_ci,
+        verdict_from,
     )
 
 
@@ -225,6 +254,6 @@ def holm_family(comparisons: Sequence[Comparison]) -> list[Comparison]:
     adjusted = holm([c.test.pvalue for c in comparisons])
     out = []
     for c, p in zip(comparisons, adjusted, strict=True):
-        v = verdict(c.ci, c.direction, p_value=p, alpha=c.alpha, require_p=c.require_p)
+        v = verdict(c.verdict_ci, c.direction, p_value=p, alpha=c.alpha, require_p=c.require_p)
         out.append(replace(c, p_holm=p, verdict=v))
     return out

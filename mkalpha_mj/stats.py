@@ -16,6 +16,15 @@ what this module computes:
 * **Interval.** A percentile bootstrap 95% interval of the mean difference
   ``mean(a) - mean(b)``, from a seeded :class:`numpy.random.Generator`
   (``SeedSequence([seed, 0xB007])``) and :data:`RESAMPLES` resamples unless told.
+* **t interval** (:func:`t_interval`), reported beside the bootstrap one: the
+  Student t interval of the mean paired difference, or Welch's interval of
+  the difference of means (Welch-Satterthwaite degrees of freedom).
+* **Small n** (docs/collision-rule.md, "Small-n verdicts"): with fewer than
+  :data:`SMALL_N` (6) values (pairs; for unpaired data the smaller arm) the
+  percentile bootstrap is too narrow (at n = 3 it excludes 0 whenever the
+  three differences share a sign), so the verdict is taken from the *wider* of
+  the bootstrap and t intervals (:func:`verdict_interval`); from 6 on, from the
+  bootstrap interval.
 * **Verdict** (:func:`verdict`), symmetric and computed: given the claimed
   direction (``"greater"``: the claim is that ``a`` beats ``b``; ``"less"``:
   that ``a`` is below ``b``), ``agrees`` when the interval excludes 0 in the
@@ -58,6 +67,7 @@ __all__ = [
     "ALPHA",
     "LEVEL",
     "RESAMPLES",
+    "SMALL_N",
     "Interval",
     "TestResult",
     "a12",
@@ -70,7 +80,9 @@ __all__ = [
     "fmt_p",
     "mann_whitney",
     "paired_t",
+    "t_interval",
     "verdict",
+    "verdict_interval",
     "welch",
     "wilcoxon",
 ]
@@ -83,6 +95,9 @@ LEVEL = 0.95
 """Confidence level of the intervals."""
 ALPHA = 0.05
 """Significance level of the tests (after Holm's correction across a family)."""
+SMALL_N = 6
+"""Below this many values (pairs) the verdict uses the wider of the bootstrap and t intervals
+(docs/collision-rule.md, "Small-n verdicts")."""
 
 Values = Sequence[float] | np.ndarray
 """One arm's values: a sequence or an array of numbers."""
@@ -115,15 +130,16 @@ class TestResult:
 
 @dataclass(frozen=True)
 class Interval:
-    """A bootstrap interval of a mean difference.
+    """An interval of a mean difference (bootstrap, or t).
 
     Attributes:
         low: Lower end, or ``None`` when undefined.
         high: Upper end, or ``None`` when undefined.
         level: Confidence level (0.95).
-        resamples: Bootstrap resamples drawn.
-        method: ``paired percentile bootstrap`` or ``independent percentile bootstrap``.
-        seed: Root seed of the resampling generator.
+        resamples: Bootstrap resamples drawn (0 for a t interval).
+        method: ``paired percentile bootstrap``, ``independent percentile bootstrap``,
+            ``paired t`` or ``Welch t``.
+        seed: Root seed of the resampling generator (0 for a t interval).
         note: Why it is undefined, when it is.
     """
 
@@ -139,6 +155,13 @@ class Interval:
     def defined(self) -> bool:
         """Whether both ends are numbers."""
         return self.low is not None and self.high is not None
+
+    @property
+    def width(self) -> float:
+        """``high - low``; infinite when undefined."""
+        if self.low is None or self.high is None:
+            return math.inf
+        return self.high - self.low
 
     def to_json(self) -> dict[str, Any]:
         """A plain dict (JSON-ready)."""
@@ -343,6 +366,49 @@ def bootstrap_ci(
     tail = (1 - level) / 2
     low, high = np.quantile(means, [tail, 1 - tail])
     return Interval(float(low), float(high), level, resamples, method, seed, note)
+
+
+def t_interval(a: Values, b: Values, *, paired: bool, level: float = LEVEL) -> Interval:
+    """Student t interval of ``mean(a) - mean(b)``: paired, ``mean(d) +- t * sd(d) / sqrt(n)``
+    with ``n - 1`` degrees of freedom; unpaired, Welch's interval with Welch-Satterthwaite
+    degrees of freedom. Undefined (``None`` ends) with fewer than 2 values (pairs) in an arm;
+    zero variance gives the zero-width interval at the difference.
+
+    Raises:
+        ValueError: On a level outside (0, 1).
+    """
+    from scipy import stats
+
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    method = "paired t" if paired else "Welch t"
+    x, y, note = clean_values(a, b, paired)
+    n = min(x.size, y.size)
+    if n < 2:
+        return Interval(None, None, level, 0, method, 0, _few(n))
+    q = 1 - (1 - level) / 2
+    if paired:
+        d = x - y
+        centre = float(np.mean(d))
+        se = float(np.std(d, ddof=1)) / math.sqrt(d.size)
+        df = float(d.size - 1)
+    else:
+        va, vb = float(np.var(x, ddof=1)) / x.size, float(np.var(y, ddof=1)) / y.size
+        centre = float(np.mean(x) - np.mean(y))
+        se = math.sqrt(va + vb)
+        df = (va + vb) ** 2 / (va**2 / (x.size - 1) + vb**2 / (y.size - 1)) if se > 0 else 1.0
+    half = float(stats.t.ppf(q, df)) * se
+    return Interval(centre - half, centre + half, level, 0, method, 0, note)
+
+
+def verdict_interval(ci: Interval, t_ci: Interval, n: int) -> Interval:
+    """The interval a verdict is taken from (docs/collision-rule.md, "Small-n verdicts"):
+    the bootstrap interval ``ci`` from :data:`SMALL_N` values (pairs) on; below that the
+    wider of ``ci`` and the t interval ``t_ci`` (an undefined one counts as infinitely wide,
+    so the verdict is then ``inconclusive``)."""
+    if n >= SMALL_N:
+        return ci
+    return t_ci if t_ci.width > ci.width else ci
 
 
 # ------------------------------------------------------------------- verdict

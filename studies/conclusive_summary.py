@@ -76,6 +76,8 @@ def _f(v: Any, d: int = 1) -> str:
 
 def _comp_cells(c: Comparison) -> list[str]:
     ci = f"[{_f(c.ci.low)}, {_f(c.ci.high)}]" if c.ci.defined else "n/a"
+    if c.verdict_from == "t" and c.t_ci is not None:  # small n: the verdict's wider t interval too
+        ci += f" (t [{_f(c.t_ci.low)}, {_f(c.t_ci.high)}])"
     return [
         f"{_f(c.mean_a)} vs {_f(c.mean_b)} (n = {c.n_a})",
         f"{_f(c.difference)} {ci}",
@@ -114,8 +116,8 @@ def _few_pairs_note(prim: Sequence[Comparison]) -> list[str]:
     """A caveat for claims with few pairs: the paired percentile bootstrap of n pairs excludes 0
     whenever all n differences share a sign, which with no effect (differences symmetric about 0)
     happens with probability 2 * 0.5**n = 1/2**(n-1) (n = 3: 1 in 4), a lower bound of the rule's
-    false-verdict rate. The verdict rule stays the one declared; this line says how much such a
-    verdict weighs."""
+    false-verdict rate; below :data:`~mkalpha_mj.stats.SMALL_N` pairs the verdict therefore uses the
+    wider of the bootstrap and t intervals (docs/collision-rule.md, "Small-n verdicts")."""
     ns = sorted({c.n_a for c in prim if 2 <= c.n_a <= FEW_PAIRS})
     if not ns:
         return []
@@ -124,8 +126,8 @@ def _few_pairs_note(prim: Sequence[Comparison]) -> list[str]:
         "",
         "Few pairs: with n pairs the paired percentile bootstrap interval excludes 0 whenever all n "
         "differences share a sign, so with no effect it gives a verdict at least 2^(1-n) of the time "
-        f"({chances}); a verdict from so few seeds is descriptive, and the Holm-adjusted paired t "
-        "p-value beside it is the test.",
+        f"({chances}); the verdict is therefore taken from the wider of that interval and the paired "
+        "t interval, and the Holm-adjusted paired t p-value beside it is the test.",
     ]
 
 
@@ -281,7 +283,9 @@ def summary(
         "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% "
         "interval of the mean difference (10,000 resamples) excludes 0 in the claimed direction, "
         "**disagrees** when it excludes 0 in the other, **inconclusive** otherwise; p-values are "
-        "given beside it.",
+        "given beside it. Below 6 pairs the verdict is taken from the wider of that interval and the "
+        "paired t 95% interval (shown as `t [...]` where it is the wider; docs/collision-rule.md, "
+        '"Small-n verdicts").',
         "",
     ]
     sub = final[final["budget"] == budget]

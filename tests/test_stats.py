@@ -97,3 +97,43 @@ def test_censored_median_counts_not_reached_as_infinity() -> None:
     assert stats.censored_median([3, 5, 7, nan]) == 6.0
     assert stats.censored_median([nan, 2, 4]) == 4.0
     assert stats.censored_median([]) is None
+
+
+def test_t_interval_matches_scipy() -> None:
+    """Invariant: the paired t interval is scipy's ttest_rel interval, the unpaired one Welch's."""
+    paired = stats.t_interval(A, B, paired=True)
+    want = sp.ttest_rel(A, B).confidence_interval(0.95)
+    assert (paired.low, paired.high) == pytest.approx((want.low, want.high), rel=1e-12)
+    welch = stats.t_interval(A, B[:5], paired=False)
+    want = sp.ttest_ind(A, B[:5], equal_var=False).confidence_interval(0.95)
+    assert (welch.low, welch.high) == pytest.approx((want.low, want.high), rel=1e-12)
+    assert paired.method == "paired t" and welch.method == "Welch t" and paired.resamples == 0
+    assert not stats.t_interval([1.0], [0.0], paired=True).defined
+
+
+def test_small_n_takes_the_wider_interval() -> None:
+    """Invariant (docs/collision-rule.md, "Small-n verdicts"): at n = 3 with three differences
+    of one sign the bootstrap excludes 0 but the t interval does not: the verdict is
+    ``inconclusive``, taken from the t interval; the same differences twice over (n = 6) are
+    judged by the bootstrap again; one pair is inconclusive."""
+    diffs = np.array([1.0, 2.0, 30.0])
+    a, b = 50.0 + diffs, np.full(3, 50.0)
+    c = comparisons.compare(a, b, paired=True)
+    assert c.ci.low is not None and c.ci.low > 0  # the bootstrap alone would agree
+    assert c.t_ci is not None and c.t_ci.low is not None and c.t_ci.low < 0 < c.t_ci.high
+    assert c.verdict == "inconclusive" and c.verdict_from == "t" and c.verdict_ci is c.t_ci
+    assert "(verdict)" in c.t_text()
+    six = comparisons.compare(np.tile(a, 2), np.tile(b, 2), paired=True)
+    assert six.t_ci is not None and six.t_ci.low is not None and six.t_ci.low < 0
+    assert six.verdict == "agrees" and six.verdict_from == "bootstrap"
+    # a clear small-n difference still agrees (both intervals exclude 0) and disagrees when reversed
+    clear = comparisons.compare([11.0, 12.0, 13.0], [1.0, 1.5, 2.5], paired=True)
+    assert clear.verdict == "agrees"
+    assert comparisons.compare([1.0, 1.5, 2.5], [11.0, 12.0, 13.0], paired=True).verdict == "disagrees"
+    unpaired = comparisons.compare(a, [49.0, 50.0, 51.0], paired=False)
+    assert unpaired.verdict == "inconclusive" and unpaired.verdict_from == "t"
+    assert comparisons.compare([3.0], [1.0], paired=True).verdict == "inconclusive"
+    assert stats.verdict_interval(c.ci, c.t_ci, stats.SMALL_N) is c.ci
+    # Holm keeps the small-n interval
+    (held,) = comparisons.holm_family([c])
+    assert held.verdict == "inconclusive"
