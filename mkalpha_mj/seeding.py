@@ -26,6 +26,7 @@ __all__ = [
     "child_seed",
     "episode_seed",
     "episode_seeds",
+    "held_out_arena_seeds",
     "split_streams",
     "tagged_rng",
 ]
@@ -40,7 +41,14 @@ PURPOSES = {
     "resampled": 7,  # training episodes of the `resampled` protocol, one set per generation equivalent
     "validation": 8,  # the held-out validation episodes of the `resampled` protocol
     "fidelity": 9,  # the planar-against-wheeled validation (studies/fidelity.py)
+    "held_out_maze": 10,  # arena seeds of the held-out test mazes (docs/collision-rule.md)
 }
+
+HELD_OUT_FLOOR = 2**20
+"""Every held-out maze's arena seed is at least this (docs/collision-rule.md, "Held-out mazes");
+the arena seeds the studies train in are small integers (0, the paper's maze), below it."""
+ARENA_SEED_END = 2**31
+"""One past the largest arena seed (labmaze's range, :func:`mkalpha_mj.arenas.build_arena`)."""
 
 
 def episode_seed(root: int, purpose: str, *keys: int) -> int:
@@ -61,6 +69,29 @@ def episode_seed(root: int, purpose: str, *keys: int) -> int:
 def episode_seeds(root: int, purpose: str, epoch: int, runs: int) -> tuple[int, ...]:
     """The seeds of ``runs`` episodes of one epoch: ``episode_seed(root, purpose, epoch, r)``."""
     return tuple(episode_seed(root, purpose, epoch, r) for r in range(runs))
+
+
+def held_out_arena_seeds(root: int, n: int) -> tuple[int, ...]:
+    """The arena seeds of ``n`` held-out test mazes (docs/collision-rule.md, "Held-out mazes").
+
+    Seed ``i`` is ``HELD_OUT_FLOOR + episode_seed(root, "held_out_maze", i) % (ARENA_SEED_END -
+    HELD_OUT_FLOOR)``, skipping repeats, so every one is in ``[HELD_OUT_FLOOR, ARENA_SEED_END)``:
+    never a training arena seed (those are below ``HELD_OUT_FLOOR``), and a prefix of the
+    longer lists of the same root.
+
+    Raises:
+        ValueError: On a negative root or ``n``.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise ValueError(f"the number of held-out mazes must be a non-negative integer, got {n!r}")
+    out: list[int] = []
+    i = 0
+    while len(out) < n:
+        s = HELD_OUT_FLOOR + episode_seed(root, "held_out_maze", i) % (ARENA_SEED_END - HELD_OUT_FLOOR)
+        if s not in out:
+            out.append(s)
+        i += 1
+    return tuple(out)
 
 
 def check_seed(seed: Any, what: str = "seed") -> int:

@@ -18,18 +18,49 @@ Every unseen-episode evaluation takes its episodes from here:
   the studies' command shares and wall motions.
 
 Both engines give the same scalar metrics on the same seeds (tested).
+
+**Held-out mazes** (docs/collision-rule.md, "Held-out mazes"). Unseen episodes
+are new starts and noise in the training maze. :func:`held_out_scenes` gives the
+scene in mazes never trained in (arena seeds from
+:func:`mkalpha_mj.seeding.held_out_arena_seeds`), :func:`held_out_seeds` their
+test episodes (purpose ``evaluate``, epoch ``1 + maze index``: none is an
+unseen episode of the training maze), :func:`score_held_out` a controller on
+them, and :func:`held_out_report` a metric there beside the training maze's
+unseen episodes.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj.config import Scene
 from mkalpha_mj.episode import EpisodeMetrics
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.seeding import HELD_OUT_FLOOR, episode_seeds, held_out_arena_seeds
 from mkalpha_mj.simulator import Simulator
 
-__all__ = ["UNSEEN_PURPOSE", "unseen_episodes", "unseen_seeds"]
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from mkalpha_mj.controllers.files import Controller
+
+__all__ = [
+    "HELD_OUT_EPISODES",
+    "HELD_OUT_MAZES",
+    "UNSEEN_PURPOSE",
+    "held_out_report",
+    "held_out_scenes",
+    "held_out_seeds",
+    "score_held_out",
+    "unseen_episodes",
+    "unseen_seeds",
+]
+
+HELD_OUT_MAZES = 10
+"""Held-out mazes a controller is tested in unless told (docs/collision-rule.md)."""
+HELD_OUT_EPISODES = 10
+"""Test episodes in each held-out maze unless told."""
 
 UNSEEN_PURPOSE = "evaluate"
 """The seed purpose of the test episodes (:data:`mkalpha_mj.seeding.PURPOSES`)."""
@@ -73,3 +104,108 @@ def unseen_episodes(scene: Scene, table: Sequence[int], seeds: Sequence[int]) ->
     sim = _simulator(scene)
     for s in seeds:
         yield sim.run(table, s, full=True)
+
+
+def held_out_scenes(scene: Scene, seed: int, n_mazes: int = HELD_OUT_MAZES) -> list[Scene]:
+    """``scene`` in each of ``n_mazes`` held-out mazes (arena seeds
+    :func:`~mkalpha_mj.seeding.held_out_arena_seeds` of ``seed``; all else unchanged).
+
+    Raises:
+        ValueError: When ``scene`` is not a maze, or already in a held-out maze.
+    """
+    if scene.arena != "maze":
+        raise ValueError(f"held-out mazes need a maze scene, got arena {scene.arena!r}")
+    if scene.arena_seed >= HELD_OUT_FLOOR:
+        raise ValueError(f"arena seed {scene.arena_seed} is a held-out maze's, not a training maze's")
+    return [replace(scene, arena_seed=s) for s in held_out_arena_seeds(seed, n_mazes)]
+
+
+def held_out_seeds(seed: int, maze: int, n_episodes: int = HELD_OUT_EPISODES) -> tuple[int, ...]:
+    """The test episodes of held-out maze number ``maze``: ``episode_seed(seed, "evaluate", 1 + maze, r)``
+    (epoch 0 is the training maze's unseen episodes)."""
+    return episode_seeds(seed, UNSEEN_PURPOSE, 1 + maze, n_episodes)
+
+
+def score_held_out(
+    controller: Controller | Sequence[int],
+    scene: Scene,
+    seed: int,
+    n_mazes: int = HELD_OUT_MAZES,
+    n_episodes: int = HELD_OUT_EPISODES,
+    backend: str = "serial",
+    workers: int | None = None,
+) -> pd.DataFrame:
+    """A controller on ``n_episodes`` test episodes in each of ``n_mazes`` held-out mazes.
+
+    Returns:
+        One row per (maze, episode): ``maze, arena_seed``, then the columns of
+        :func:`mkalpha_mj.rollout.evaluate` (``run`` is the episode's index in its maze).
+    """
+    import pandas as pd
+
+    from mkalpha_mj.evaluator import Evaluator
+    from mkalpha_mj.rollout import evaluate
+
+    frames = []
+    for i, maze in enumerate(held_out_scenes(scene, seed, n_mazes)):
+        with Evaluator(maze, backend=backend, workers=workers) as ev:
+            f = evaluate(
+                [controller], maze, n_episodes, seed=seed, purpose=UNSEEN_PURPOSE, epoch=1 + i, evaluator=ev
+            )
+        f.insert(0, "arena_seed", maze.arena_seed)
+        f.insert(0, "maze", i)
+        frames.append(f)
+    return pd.concat(frames, ignore_index=True)
+
+
+def held_out_report(
+    controller: Controller | Sequence[int],
+    scene: Scene,
+    seed: int,
+    metric: str = "fitness",
+    *,
+    n_unseen: int = 100,
+    n_mazes: int = HELD_OUT_MAZES,
+    n_episodes: int = HELD_OUT_EPISODES,
+    backend: str = "serial",
+    workers: int | None = None,
+) -> dict[str, Any]:
+    """A metric on held-out mazes beside the training maze's unseen episodes.
+
+    Args:
+        controller: The controller (or table) to test.
+        scene: Its training scene (a maze; the training arena seed).
+        seed: Root seed of the test episodes and of the held-out mazes.
+        metric: A column of :func:`mkalpha_mj.rollout.evaluate` (``fitness``, ``area_cells``,
+            ``collisions``, a behaviour descriptor, ...).
+        n_unseen: Unseen episodes in the training maze (:func:`unseen_seeds`).
+        n_mazes: Held-out mazes.
+        n_episodes: Test episodes per held-out maze.
+        backend: Evaluation backend (results do not depend on it).
+        workers: Its workers.
+
+    Returns:
+        ``metric``, ``training_maze`` (the mean over the unseen episodes), ``held_out`` (the
+        mean over all held-out episodes), ``held_out_per_maze`` (one mean per maze, in order),
+        ``arena_seeds``, ``n_unseen``, ``n_mazes``, ``n_episodes``.
+
+    Raises:
+        ValueError: On an unknown metric.
+    """
+    from mkalpha_mj.rollout import score_unseen
+
+    train = score_unseen(controller, scene, n_unseen, seed, backend=backend, workers=workers)
+    if metric not in train.columns or metric in ("controller", "run", "seed"):
+        raise ValueError(f"unknown metric {metric!r}; choose a column of rollout.evaluate")
+    held = score_held_out(controller, scene, seed, n_mazes, n_episodes, backend=backend, workers=workers)
+    per_maze = held.groupby("maze")[metric].mean()
+    return {
+        "metric": metric,
+        "training_maze": float(train[metric].mean()),
+        "held_out": float(held[metric].mean()),
+        "held_out_per_maze": [float(v) for v in per_maze.tolist()],
+        "arena_seeds": [int(s) for s in held.groupby("maze")["arena_seed"].first().tolist()],
+        "n_unseen": n_unseen,
+        "n_mazes": n_mazes,
+        "n_episodes": n_episodes,
+    }
