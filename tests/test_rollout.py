@@ -161,6 +161,36 @@ def test_cache_journal_replays_to_the_same_cache(tmp_path: Path) -> None:
     fresh.close()
 
 
+def test_journals_before_the_behaviour_counts_read_back_and_rules_never_mix(tmp_path: Path) -> None:
+    """A five-element journal line (written before the behaviour counts) reads back as the same
+    scalar result with no counts (its descriptors NaN); a cache holding a scene's results under
+    one collision rule serves nothing to the same scene under the other (the scene key differs)."""
+    scene = Scene(task=SHORT)
+    seeds = episode_seeds(1, "fitness", 0, 2)
+    cache = FitnessCache()
+    cache.attach_journal(tmp_path / "c.jsonl")
+    with Evaluator(scene, backend="serial", cache=cache) as ev:
+        want = ev.episodes([WANDER], seeds)[0]
+    n = cache.journal_lines()
+    cache.close()
+    old = [json.dumps(json.loads(line)[:5]) for line in (tmp_path / "c.jsonl").read_text().splitlines()]
+    (tmp_path / "old.jsonl").write_text("\n".join(old) + "\n")
+    fresh = FitnessCache()
+    fresh.attach_journal(tmp_path / "old.jsonl", keep_lines=n)
+    for s, res in zip(seeds, want, strict=True):
+        got = fresh.get(scene.key, s, WANDER)
+        assert got is not None and got.behaviour == () and res.behaviour != ()
+        assert {k: v for k, v in got.row().items() if k in res.row() and v == v} == {
+            k: v for k, v in res.row().items() if k not in DESCRIPTOR_COLUMNS
+        }
+    fresh.close()
+    blocked = Scene(task=TaskConfig(decisions=80, collision_rule="blocked"))
+    assert blocked.key != scene.key
+    with Evaluator(blocked, backend="serial", cache=cache) as ev:
+        ev.episodes([WANDER], seeds)
+        assert ev.timing.episodes_cached == 0
+
+
 def test_a_killed_worker_is_replaced_and_nothing_is_lost() -> None:
     """SIGKILL a worker mid-evaluation: the pool is replaced, its chunks redone, and the results
     equal a serial run exactly (no loss, no double counting)."""
