@@ -28,7 +28,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -90,7 +90,7 @@ def evolve_runs(
 
 
 def cross_scores(
-    records: dict[str, Sequence[RunRecord]],
+    records: Mapping[str, Sequence[RunRecord]],
     episodes: int,
     eval_seed: int = 0,
     *,
