@@ -246,21 +246,25 @@ def test_budgets_part_pairs_each_paper_run_with_its_scale_run() -> None:
 
 def test_few_pairs_note_states_the_chance_of_a_verdict_with_no_effect() -> None:
     """At 3 pairs, all differences share a sign a quarter of the time with no effect, and then the
-    paired percentile interval excludes 0: the summary says so beside such claims, never at 10 pairs."""
+    paired percentile interval excludes 0: the summary says so beside such claims, never at 10 pairs,
+    and the verdict, taken from the wider t interval below 6 pairs (docs/collision-rule.md,
+    "Small-n verdicts"), gives a verdict with no effect about 5% of the time, not a quarter."""
+    from mkalpha_mj import stats
     from mkalpha_mj.comparisons import compare
     from studies.conclusive_summary import _few_pairs_note
 
     three = compare([3.0, 2.0, 5.0], [1.0, 1.5, 1.0], paired=True, direction="greater")
-    assert three.verdict == "agrees"  # all three differences positive: the interval is above 0
+    assert three.ci.low is not None and three.ci.low > 0  # the bootstrap alone would agree
+    assert three.verdict == "inconclusive" and three.verdict_from == "t"
     note = " ".join(_few_pairs_note([three]))
-    assert "n = 3: 1 in 4" in note
+    assert "n = 3: 1 in 4" in note and "wider" in note
     ten = compare(list(range(10)), [v - 1.0 for v in range(10)], paired=True, direction="greater")
     assert _few_pairs_note([ten]) == []
     rng = np.random.default_rng(1)  # the bound, measured: no effect, 3 pairs
     null = [
-        compare(
-            rng.normal(size=3), rng.normal(size=3), paired=True, direction="greater", resamples=500
-        ).verdict
+        compare(rng.normal(size=3), rng.normal(size=3), paired=True, direction="greater", resamples=500)
         for _ in range(400)
     ]
-    assert sum(v != "inconclusive" for v in null) / len(null) >= 0.2
+    boot_only = [stats.verdict(c.ci, "greater") for c in null]
+    assert sum(v != "inconclusive" for v in boot_only) / len(null) >= 0.2
+    assert sum(c.verdict != "inconclusive" for c in null) / len(null) <= 0.1
