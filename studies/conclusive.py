@@ -193,6 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         },
         test_episodes=n_test,
         eval_seed=args.eval_seed,
+        collision_rule=used[0].config.scene.task.collision_rule,  # docs/collision-rule.md
         claims=[claim_json(c, evolved) for c in study_claims()],
         collision_weights=list(COLLISION_WEIGHTS),
         region_starts_deg=list(REGION_STARTS),
