@@ -9,6 +9,7 @@ that calls the library, in the module of its group:
 * :mod:`~mkalpha_mj.cli.tools`: ``gp table``, ``export-c``, ``mjcf``, ``bench``;
 * :mod:`~mkalpha_mj.cli.runs`: ``ga`` and ``online``;
 * :mod:`~mkalpha_mj.cli.evolve`: ``evolve gp|nn|climb|codesign``;
+* :mod:`~mkalpha_mj.cli.design`: ``design``;
 * :mod:`~mkalpha_mj.cli.episodes`: ``evaluate``, ``record``, ``view``;
 * :mod:`~mkalpha_mj.cli.options`: what they share (option groups, the run's subscribers).
 """
@@ -20,7 +21,7 @@ import functools
 import sys
 from collections.abc import Sequence
 
-from mkalpha_mj.cli import episodes, evolve, runs, tools
+from mkalpha_mj.cli import design, episodes, evolve, runs, tools
 from mkalpha_mj.cli.options import EXIT_BAD_INPUT, EXIT_TERMINATED, CliError, Parser, close_printers
 from mkalpha_mj.safe_io import one_line
 
@@ -34,6 +35,7 @@ COMMANDS = (
     episodes.add_evaluate,
     tools.add_bench,
     evolve.add_evolve,
+    design.add_design,
     runs.add_online,
     episodes.add_record,
     episodes.add_view,

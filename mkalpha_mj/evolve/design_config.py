@@ -1,0 +1,220 @@
+"""The settings of ``mkalpha design`` (docs/ceiling-and-design.md).
+
+:class:`DesignConfig` is everything that defines a design run (saved whole in its
+``config.json``): the scene (robot, arena, task; the layout's slot count and, unless
+``sensors`` says otherwise, its sensor count define the layouts searched), the
+successive-halving sizes (:class:`~mkalpha_mj.evolve.halving.HalvingConfig`) and, for
+``--minutes``, the fixed rate that turns minutes into those sizes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from math import comb
+from typing import Any, ClassVar
+
+from mkalpha_mj.checks import check_counts, check_non_negative, check_positive
+from mkalpha_mj.config import Scene
+from mkalpha_mj.evolve.config_tree import split_scene
+from mkalpha_mj.evolve.halving import HalvingConfig, halving_schedule
+
+__all__ = ["DESIGN_BUDGETS", "DesignConfig"]
+
+DESIGN_BUDGETS: dict[str, dict[str, Any]] = {
+    "smoke": {
+        "steps": 40,
+        "halving": {
+            "evaluations": 2,
+            "max_evaluations": 8,
+            "runs": 1,
+            "max_runs": 2,
+            "validation_runs": 1,
+            "max_validation_runs": 2,
+            "final": 2,
+            "final_evaluations": 24,
+            "final_runs": 2,
+            "final_validation_runs": 2,
+            "confirm_runs": 2,
+            "repeat_layouts": 4,
+        },
+    },
+    "quick": {
+        "steps": 200,
+        "halving": {
+            "evaluations": 2,
+            "max_evaluations": 32,
+            "runs": 1,
+            "max_runs": 4,
+            "validation_runs": 1,
+            "max_validation_runs": 4,
+            "final": 3,
+            "final_evaluations": 300,
+            "final_runs": 5,
+            "final_validation_runs": 5,
+            "confirm_runs": 10,
+            "repeat_layouts": 16,
+        },
+    },
+    "study": {
+        "steps": 600,
+        "halving": {
+            "evaluations": 4,
+            "max_evaluations": 256,
+            "runs": 2,
+            "max_runs": 10,
+            "validation_runs": 2,
+            "max_validation_runs": 10,
+            "final": 4,
+            "final_evaluations": 10_000,
+            "final_runs": 10,
+            "final_validation_runs": 10,
+            "confirm_runs": 20,
+            "repeat_layouts": 32,
+        },
+    },
+}
+"""``--budget`` presets. ``study``'s finalists get the ``scale`` budget of the GP runs
+(10,000 evaluations of 10 episodes of 600 decisions)."""
+
+MAX_SCALE = 1 << 20
+"""The largest multiple of a preset's evaluations that ``--minutes`` sets."""
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    """Everything that defines a design run (saved whole in ``config.json``).
+
+    Attributes:
+        budget: The preset it came from (``smoke``, ``quick``, ``study`` or ``custom``).
+        sensors: Sensors per layout (0: as many as the scene's layout has).
+        steps: Decisions per episode (the scene's ``task.decisions`` follows it).
+        minutes: The time budget that set the halving's evaluations (0: none; the
+            sizes are then the preset's or as set). Set once, when the run starts.
+        decisions_per_second: The fixed rate that turns ``minutes`` into evaluations
+            (decisions simulated per second, before the cache), recorded so that a
+            resumed run and a rerun size themselves the same way.
+        halving: The successive halving's sizes.
+        scene: Robot, arena and task of every episode (its layout names the slot grid).
+    """
+
+    FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
+    """``--set robot.diameter_m=...`` and ``--set task....`` set the scene's keys."""
+
+    budget: str = "quick"
+    sensors: int = 0
+    steps: int = 200
+    minutes: float = 0.0
+    decisions_per_second: float = 4000.0
+    halving: HalvingConfig = field(default_factory=HalvingConfig)
+    scene: Scene = field(default_factory=Scene)
+
+    def __post_init__(self) -> None:
+        if self.budget not in (*DESIGN_BUDGETS, "custom"):
+            raise ValueError(f"unknown budget {self.budget!r}; choose {', '.join(DESIGN_BUDGETS)}")
+        check_counts(self, 0, "sensors")
+        check_counts(self, 1, "steps")
+        check_non_negative(self, "minutes")
+        check_positive(self, "decisions_per_second")
+        if not math.isfinite(self.minutes):
+            raise ValueError(f"minutes must be a finite number, got {self.minutes!r}")
+        self.scene.check_robot_sensors("DesignConfig")
+        if self.sensors > self.slots:
+            raise ValueError(f"sensors={self.sensors} do not fit on the robot's {self.slots} slots")
+        if self.sensors:  # the robot's limit applies to the layouts searched too
+            probe = "1" * self.sensors + "0" * (self.slots - self.sensors)
+            replace(self.scene, layout=probe).check_robot_sensors("DesignConfig")
+        if self.scene.task.decisions != self.steps:
+            object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
+
+    @classmethod
+    def preset(cls, budget: str, **overrides: Any) -> DesignConfig:
+        """A budget preset with fields overridden (``None`` is no override; a scene field
+        overrides the scene's)."""
+        if budget not in DESIGN_BUDGETS:
+            raise ValueError(f"unknown budget {budget!r}; choose {', '.join(DESIGN_BUDGETS)}")
+        p = DESIGN_BUDGETS[budget]
+        values: dict[str, Any] = {
+            "budget": budget,
+            "steps": p["steps"],
+            "halving": HalvingConfig(**p["halving"]),
+        }
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**split_scene(values))
+
+    # ------------------------------------------------------------ the layouts
+    @property
+    def slots(self) -> int:
+        """Slots on the rim: the scene layout's grid (the robot's, paper §3)."""
+        return self.scene.sensor_layout.n_slots
+
+    @property
+    def n_sensors(self) -> int:
+        """Sensors per layout."""
+        return self.sensors or self.scene.sensor_layout.n_sensors
+
+    @property
+    def n_layouts(self) -> int:
+        """C(slots, sensors): every layout enters."""
+        return comb(self.slots, self.n_sensors)
+
+    # ------------------------------------------------------------ the budget
+    def planned_decisions(self) -> int:
+        """Decisions the run plans to simulate before the cache: every round's training
+        episodes and one validation set per layout, the repeated round 0, the finalists'
+        full ceilings and their confirmations (both fidelities)."""
+        h = self.halving
+        rounds = halving_schedule(self.n_layouts, h)
+        episodes = sum(r.planned_episodes() for r in rounds)
+        if rounds:
+            episodes += min(h.repeat_layouts, self.n_layouts) * (
+                rounds[0].evaluations * rounds[0].runs + rounds[0].validation_runs
+            )
+        finalists = min(h.final, self.n_layouts)
+        episodes += finalists * (h.final_evaluations * h.final_runs + h.final_validation_runs)
+        episodes += finalists * 2 * h.confirm_runs
+        return episodes * self.steps
+
+    def sized_for_minutes(self, minutes: float) -> DesignConfig:
+        """This config with its evaluations scaled to ``minutes`` at ``decisions_per_second``:
+        round 0's evaluations, their cap and the finalists' evaluations all become ``k`` times
+        this config's, ``k`` the largest integer whose plan fits.
+
+        Raises:
+            ValueError: When even ``k = 1`` does not fit (naming the minutes it needs).
+        """
+        if not (minutes > 0 and math.isfinite(minutes)):
+            raise ValueError(f"--minutes must be a positive number, got {minutes!r}")
+        budget = minutes * 60.0 * self.decisions_per_second
+
+        def scaled(k: int) -> DesignConfig:
+            h = self.halving
+            halving = replace(
+                h,
+                evaluations=h.evaluations * k,
+                max_evaluations=h.max_evaluations * k,
+                final_evaluations=h.final_evaluations * k,
+            )
+            return replace(self, halving=halving, minutes=float(minutes))
+
+        if scaled(1).planned_decisions() > budget:
+            need = scaled(1).planned_decisions() / self.decisions_per_second / 60.0
+            raise ValueError(
+                f"--minutes {minutes:g} is too short for {self.n_layouts} layouts at this budget: "
+                f"it needs at least {need:.1f}"
+            )
+        lo, hi = 1, 2
+        while hi <= MAX_SCALE and scaled(hi).planned_decisions() <= budget:
+            lo, hi = hi, hi * 2
+        hi = min(hi, MAX_SCALE + 1)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if scaled(mid).planned_decisions() <= budget:
+                lo = mid
+            else:
+                hi = mid
+        return scaled(lo)
+
+    def to_json(self) -> dict[str, Any]:
+        """The whole config as JSON-ready data, the scene nested."""
+        return {**asdict(self), "halving": asdict(self.halving), "scene": self.scene.to_json()}
