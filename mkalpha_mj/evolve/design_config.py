@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 from mkalpha_mj.checks import check_counts, check_non_negative, check_positive
 from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.config_tree import split_scene
-from mkalpha_mj.evolve.halving import HalvingConfig, halving_schedule
+from mkalpha_mj.evolve.halving import HalvingConfig, all_genomes, halving_schedule
 
 __all__ = ["DESIGN_BUDGETS", "DesignConfig"]
 
@@ -94,6 +94,8 @@ class DesignConfig:
         decisions_per_second: The fixed rate that turns ``minutes`` into evaluations
             (decisions simulated per second, before the cache), recorded so that a
             resumed run and a rerun size themselves the same way.
+        candidates: Only these layouts (genome strings) enter, in this order (empty: every
+            one of the C(slots, sensors)).
         halving: The successive halving's sizes.
         scene: Robot, arena and task of every episode (its layout names the slot grid).
     """
@@ -106,6 +108,7 @@ class DesignConfig:
     steps: int = 200
     minutes: float = 0.0
     decisions_per_second: float = 4000.0
+    candidates: tuple[str, ...] = ()
     halving: HalvingConfig = field(default_factory=HalvingConfig)
     scene: Scene = field(default_factory=Scene)
 
@@ -124,6 +127,7 @@ class DesignConfig:
         if self.sensors:  # the robot's limit applies to the layouts searched too
             probe = "1" * self.sensors + "0" * (self.slots - self.sensors)
             replace(self.scene, layout=probe).check_robot_sensors("DesignConfig")
+        self._check_candidates()
         if self.scene.task.decisions != self.steps:
             object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
 
@@ -155,8 +159,26 @@ class DesignConfig:
 
     @property
     def n_layouts(self) -> int:
-        """C(slots, sensors): every layout enters."""
-        return comb(self.slots, self.n_sensors)
+        """How many layouts enter: C(slots, sensors), or the candidates."""
+        return len(self.candidates) if self.candidates else comb(self.slots, self.n_sensors)
+
+    def universe(self) -> list[str]:
+        """The layouts that enter, in order: the candidates, or every genome of
+        :func:`~mkalpha_mj.evolve.halving.all_genomes`."""
+        return list(self.candidates) if self.candidates else all_genomes(self.slots, self.n_sensors)
+
+    def _check_candidates(self) -> None:
+        object.__setattr__(self, "candidates", tuple(self.candidates))
+        if len(set(self.candidates)) != len(self.candidates):
+            raise ValueError("candidates: a layout is named twice")
+        for g in self.candidates:
+            if not isinstance(g, str):
+                raise ValueError(f"candidates must be genome strings, got {g!r}")
+            lay = replace(self.scene, layout=g).sensor_layout
+            if lay.genome != g or lay.n_slots != self.slots or lay.n_sensors != self.n_sensors:
+                raise ValueError(
+                    f"candidate {g!r} is not a genome of {self.n_sensors} sensors on {self.slots} slots"
+                )
 
     # ------------------------------------------------------------ the budget
     def planned_decisions(self) -> int:
@@ -217,4 +239,9 @@ class DesignConfig:
 
     def to_json(self) -> dict[str, Any]:
         """The whole config as JSON-ready data, the scene nested."""
-        return {**asdict(self), "halving": asdict(self.halving), "scene": self.scene.to_json()}
+        return {
+            **asdict(self),
+            "candidates": list(self.candidates),
+            "halving": asdict(self.halving),
+            "scene": self.scene.to_json(),
+        }

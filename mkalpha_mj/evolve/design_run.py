@@ -32,7 +32,6 @@ from mkalpha_mj.evolve.halving import (
     FINAL_EPOCH,
     REPEAT_EPOCH,
     RoundPlan,
-    all_genomes,
     halving_schedule,
     survivors,
 )
@@ -121,7 +120,7 @@ class _Work:
         self.starts = starts
         self.ev = ev
         self.progress = progress
-        self.universe = all_genomes(config.slots, config.n_sensors)
+        self.universe = config.universe()
         self.index = {g: k for k, g in enumerate(self.universe)}
         self.rounds = halving_schedule(len(self.universe), config.halving)
         self.planned = config.planned_decisions()
@@ -295,8 +294,7 @@ def run_design(
         else:
             if config.minutes > 0:
                 config = config.sized_for_minutes(config.minutes)
-            universe = all_genomes(config.slots, config.n_sensors)
-            starts = start_tables(start_files, universe)
+            starts = start_tables(start_files, config.universe())
             rundir.create(config.to_json(), seed, starts, __version__)
             records = {}
         cache = FitnessCache()
