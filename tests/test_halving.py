@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -26,7 +27,7 @@ def test_schedule_of_the_1365_mkalpha_layouts() -> None:
     assert [r.evaluations for r in rounds] == [4, 8, 16, 32, 64, 64, 64, 64, 64]
     assert [r.runs for r in rounds] == [2, 4, 8, 10, 10, 10, 10, 10, 10]
     assert [r.validation_runs for r in rounds] == [2, 4, 8, 10, 10, 10, 10, 10, 10]
-    assert all(a.keep == b.layouts for a, b in zip(rounds, rounds[1:], strict=False))
+    assert all(a.keep == b.layouts for a, b in itertools.pairwise(rounds))
     assert rounds[0].planned_episodes() == 1365 * (4 * 2 + 2)
 
 
@@ -74,7 +75,7 @@ def test_noise_figures_from_hand_built_scores() -> None:
 
 
 def test_bad_sizes_are_refused() -> None:
-    with pytest.raises(ValueError, match="is above halving.max_runs"):
+    with pytest.raises(ValueError, match=r"is above halving\.max_runs"):
         HalvingConfig(runs=20, max_runs=10)
     with pytest.raises(ValueError, match="at least one layout"):
         halving_schedule(0, HalvingConfig())
