@@ -127,8 +127,8 @@ def test_minutes_set_the_evaluations_from_the_recorded_rate() -> None:
     assert one == base.sized_for_minutes(2.0)
     k = one.halving.evaluations // base.halving.evaluations
     assert k >= 1 and one.halving.final_evaluations == k * base.halving.final_evaluations
-    budget = 2.0 * 60 * base.decisions_per_second
-    assert one.planned_decisions() <= budget
+    assert one.planned_seconds() <= 2.0 * 60 < one.planned_seconds() * 2
+    assert one.planned_jobs() == base.planned_jobs()
     bigger = DesignConfig.preset("smoke", sensors=2).sized_for_minutes(4.0)
     assert bigger.halving.evaluations >= 2 * one.halving.evaluations - base.halving.evaluations
     assert one.minutes == 2.0

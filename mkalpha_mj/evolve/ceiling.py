@@ -14,7 +14,9 @@ over tables:
   optimum* (a full scan without improvement, which therefore covers every
   one-entry change) or when the budget runs out.
 * **Starts.** The given starts first, in order (the previous best, the hand rule
-  of :func:`mkalpha_mj.controllers.table.reactive_table`, GP/NN bests...); then
+  of :func:`mkalpha_mj.controllers.table.reactive_table`, GP/NN bests...), each of
+  which is itself validated and a candidate, so the result is never worse on
+  validation than a given start; then
   either ``ils``: *kicks*, the incumbent with ``kick`` random consulted entries
   changed, or ``restarts``: uniform random tables.
 * **Episodes.** With ``resample`` every climb trains on its own episodes,
@@ -28,7 +30,8 @@ over tables:
 * **Budget.** Counted as the GP counts (:mod:`mkalpha_mj.evolve.controller_problems`):
   one evaluation is one table scored on the training episodes, cached or not;
   scoring a start counts too; validation is not counted in it (it is reported as
-  ``validation_evaluations``). The search stops at exactly ``evaluations``.
+  ``validation_evaluations``: one per climb, two for a climb of a given start).
+  The search stops at exactly ``evaluations``.
 
 Everything random comes from the generator the caller passes (the scan orders,
 kicks and random starts), so one layout's search is a pure function of its
@@ -82,7 +85,7 @@ class CeilingSettings:
     runs: int = 10
     validation_runs: int = 10
     resample: bool = True
-    method: str = "ils"
+    method: str = "restarts"
     kick: int = 3
     batch_size: int = 10
 
@@ -198,12 +201,15 @@ class _Search:
         self.used += len(tables)
         return self.ev.fitness(tables, seeds)
 
-    def climb(self, label: str, start: tuple[int, ...]) -> None:
-        """Climb from ``start`` on the next climb's training episodes, then validate its end."""
+    def climb(self, label: str, start: tuple[int, ...], given: bool = False) -> None:
+        """Climb from ``start`` on the next climb's training episodes, then validate its end
+        (and, for a ``given`` start, the start itself: the result is then never worse on
+        validation than any given start)."""
         seeds = training_seeds(self.root, self.epoch, len(self.climbs), self.s)
         used_before = self.used
         ((fit, results),) = self._score([start], seeds)
         table, consulted, moves_back = start, _consulted(results), None
+        start_fit, start_consulted = fit, consulted
         optimum = False
         while self.left > 0:
             options = [
@@ -234,8 +240,18 @@ class _Search:
         self.climbs.append(
             CeilingClimb(label, table, float(fit), float(score), self.used - used_before, optimum)
         )
+        self._offer(table, float(score), float(fit), optimum, consulted)
+        if given and self.validation and table != start:
+            ((start_score, _),) = self.ev.fitness([start], self.validation)
+            self.validated += 1
+            self._offer(start, float(start_score), float(start_fit), False, start_consulted)
+
+    def _offer(
+        self, table: tuple[int, ...], score: float, fit: float, optimum: bool, consulted: list[int]
+    ) -> None:
+        """Make ``table`` the incumbent if it beats it (ties: the earlier stays)."""
         if self.best is None or score > self.best[1]:
-            self.best = (table, float(score), float(fit), optimum)
+            self.best = (table, score, fit, optimum)
             self.best_consulted = consulted
 
     def kick(self, n_entries: int) -> tuple[int, ...]:
@@ -285,6 +301,7 @@ def ceiling_search(
     search = _Search(evaluator, settings, root, epoch, rng)
     n_random = n_kicks = 0
     while search.left > 0:
+        given = bool(queue)
         if queue:
             label, start = queue.pop(0)
         elif not random_starts:
@@ -296,7 +313,7 @@ def ceiling_search(
             label = f"random_{n_random}"
             start = tuple(int(x) for x in rng.integers(0, N_COMMANDS, size=n_entries))
             n_random += 1
-        search.climb(label, start)
+        search.climb(label, start, given)
     assert search.best is not None
     table, score, train, optimum = search.best
     return CeilingResult(

@@ -94,6 +94,8 @@ class DesignConfig:
         decisions_per_second: The fixed rate that turns ``minutes`` into evaluations
             (decisions simulated per second, before the cache), recorded so that a
             resumed run and a rerun size themselves the same way.
+        seconds_per_layout: The fixed cost of one layout's job besides its episodes (building
+            its simulator, about 0.15 s here), counted in the plan the same way.
         candidates: Only these layouts (genome strings) enter, in this order (empty: every
             one of the C(slots, sensors)).
         halving: The successive halving's sizes.
@@ -108,6 +110,7 @@ class DesignConfig:
     steps: int = 200
     minutes: float = 0.0
     decisions_per_second: float = 4000.0
+    seconds_per_layout: float = 0.2
     candidates: tuple[str, ...] = ()
     halving: HalvingConfig = field(default_factory=HalvingConfig)
     scene: Scene = field(default_factory=Scene)
@@ -119,6 +122,7 @@ class DesignConfig:
         check_counts(self, 1, "steps")
         check_non_negative(self, "minutes")
         check_positive(self, "decisions_per_second")
+        check_non_negative(self, "seconds_per_layout")
         if not math.isfinite(self.minutes):
             raise ValueError(f"minutes must be a finite number, got {self.minutes!r}")
         self.scene.check_robot_sensors("DesignConfig")
@@ -197,17 +201,33 @@ class DesignConfig:
         episodes += finalists * 2 * h.confirm_runs
         return episodes * self.steps
 
+    def planned_jobs(self) -> int:
+        """Layout jobs the run plans: every round's layouts, the repeated round 0, the
+        finalists' searches and their confirmations (two each)."""
+        h = self.halving
+        rounds = halving_schedule(self.n_layouts, h)
+        repeat = min(h.repeat_layouts, self.n_layouts) if rounds else 0
+        return sum(r.layouts for r in rounds) + repeat + 3 * min(h.final, self.n_layouts)
+
+    def planned_seconds(self) -> float:
+        """The plan's time at the fixed rates: decisions over ``decisions_per_second`` plus
+        ``seconds_per_layout`` per layout job (one core, before the cache)."""
+        return (
+            self.planned_decisions() / self.decisions_per_second
+            + self.planned_jobs() * self.seconds_per_layout
+        )
+
     def sized_for_minutes(self, minutes: float) -> DesignConfig:
         """This config with its evaluations scaled to ``minutes`` at ``decisions_per_second``:
         round 0's evaluations, their cap and the finalists' evaluations all become ``k`` times
-        this config's, ``k`` the largest integer whose plan fits.
+        this config's, ``k`` the largest integer whose plan (:meth:`planned_seconds`) fits.
 
         Raises:
             ValueError: When even ``k = 1`` does not fit (naming the minutes it needs).
         """
         if not (minutes > 0 and math.isfinite(minutes)):
             raise ValueError(f"--minutes must be a positive number, got {minutes!r}")
-        budget = minutes * 60.0 * self.decisions_per_second
+        budget = minutes * 60.0
 
         def scaled(k: int) -> DesignConfig:
             h = self.halving
@@ -219,19 +239,19 @@ class DesignConfig:
             )
             return replace(self, halving=halving, minutes=float(minutes))
 
-        if scaled(1).planned_decisions() > budget:
-            need = scaled(1).planned_decisions() / self.decisions_per_second / 60.0
+        if scaled(1).planned_seconds() > budget:
+            need = scaled(1).planned_seconds() / 60.0
             raise ValueError(
                 f"--minutes {minutes:g} is too short for {self.n_layouts} layouts at this budget: "
                 f"it needs at least {need:.1f}"
             )
         lo, hi = 1, 2
-        while hi <= MAX_SCALE and scaled(hi).planned_decisions() <= budget:
+        while hi <= MAX_SCALE and scaled(hi).planned_seconds() <= budget:
             lo, hi = hi, hi * 2
         hi = min(hi, MAX_SCALE + 1)
         while hi - lo > 1:
             mid = (lo + hi) // 2
-            if scaled(mid).planned_decisions() <= budget:
+            if scaled(mid).planned_seconds() <= budget:
                 lo = mid
             else:
                 hi = mid

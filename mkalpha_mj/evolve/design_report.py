@@ -173,7 +173,9 @@ def _summary(config: DesignConfig, seed: int, result: DesignResult, costs: list[
         "",
         f"In all: {train} training evaluations (counted as the GP counts them), {val} validation "
         f"evaluations, {n_conf * h.confirm_runs} confirmation episodes; "
-        f"{config.planned_decisions()} decisions planned before the cache.",
+        f"{config.planned_decisions()} decisions and {config.planned_jobs()} layout jobs planned before "
+        f"the cache ({config.planned_seconds() / 60:.1f} minutes at the fixed rates of "
+        f"{config.decisions_per_second:g} decisions/s and {config.seconds_per_layout:g} s per layout job).",
         "",
         "## Noise",
         "",

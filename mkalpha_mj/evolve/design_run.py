@@ -123,18 +123,22 @@ class _Work:
         self.universe = config.universe()
         self.index = {g: k for k, g in enumerate(self.universe)}
         self.rounds = halving_schedule(len(self.universe), config.halving)
-        self.planned = config.planned_decisions()
-        self.done_decisions = 0
-        self.session_decisions = 0
+        self.planned = config.planned_seconds()
+        self.done_plan = 0.0  # planned seconds of the jobs done
+        self.session_plan = 0.0  # of those done in this process
         self.t0 = time.monotonic()
 
+    def _plan_s(self, decisions: int) -> float:
+        return decisions / self.config.decisions_per_second + self.config.seconds_per_layout
+
     def _tell(self, phase: str, done: int, total: int, best: float, decisions: int) -> None:
-        self.done_decisions += decisions
+        """Progress, with the time left: the plan's remaining seconds at this session's pace."""
+        self.done_plan += self._plan_s(decisions)
         if self.progress is None:
             return
-        rate = self.session_decisions / max(time.monotonic() - self.t0, 1e-9)
-        left = max(self.planned - self.done_decisions, 0)
-        eta = f", about {left / rate / 60:.1f} min left" if self.session_decisions and rate > 0 else ""
+        pace = (time.monotonic() - self.t0) / self.session_plan if self.session_plan else 0.0
+        left = max(self.planned - self.done_plan, 0.0) * pace
+        eta = f", about {left / 60:.1f} min left" if pace else ""
         self.progress(f"design {phase}: {done}/{total} layouts, best {best:.2f}{eta}")
 
     def search(
@@ -155,7 +159,7 @@ class _Work:
         starts += [(str(label), tuple(t)) for label, t in self.starts.get(genome, [])]
         rng = child_rng(self.seed, DESIGN_TAG, epoch, self.index[genome])
         res = ceiling_search(self.ev, starts, settings, self.seed, rng, epoch=epoch)
-        self.session_decisions += decisions
+        self.session_plan += self._plan_s(decisions)
         entry = self.dir.record(
             key,
             {
@@ -183,7 +187,7 @@ class _Work:
         ((fit, results),) = self.ev.fitness(
             [tuple(table)], episode_seeds(self.seed, CONFIRM_PURPOSE, 0, runs)
         )
-        self.session_decisions += runs * self.config.steps
+        self.session_plan += self._plan_s(runs * self.config.steps)
         entry = self.dir.record(
             key,
             {
@@ -230,7 +234,8 @@ class _Work:
         for k, g in enumerate(alive):
             for fidelity in ("wheeled", "planar"):
                 self.confirm(g, self.records[f"final:{g}"]["table"], fidelity)
-            self._tell("confirmation", k + 1, len(alive), best, 2 * h.confirm_runs * self.config.steps)
+            self._tell("confirmation", k + 1, len(alive), best, h.confirm_runs * self.config.steps)
+            self.done_plan += self._plan_s(h.confirm_runs * self.config.steps)
         (winner,) = survivors(finals, 1, self.universe)
         return winner, tuple(self.records[f"final:{winner}"]["table"]), finals[winner]
 
