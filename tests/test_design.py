@@ -116,7 +116,7 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path: Path, args: list[str
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and match in lines[0], done.stderr
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists()
 
 
 def test_minutes_set_the_evaluations_from_the_recorded_rate() -> None:
@@ -132,3 +132,31 @@ def test_minutes_set_the_evaluations_from_the_recorded_rate() -> None:
     bigger = DesignConfig.preset("smoke", sensors=2).sized_for_minutes(4.0)
     assert bigger.halving.evaluations >= 2 * one.halving.evaluations - base.halving.evaluations
     assert one.minutes == 2.0
+
+
+def test_starts_and_minutes_through_the_cli(tmp_path: Path) -> None:
+    """--start gives a candidate's searches a GP/NN best to start from (saved with the run),
+    --minutes sizes the evaluations from the fixed rates (saved too), and a start for a layout
+    that is not searched is a one-line error."""
+    from mkalpha_mj.controllers.files import Controller, save_controller
+
+    start = tmp_path / "gp_best.json"
+    save_controller(Controller.from_table([1] * 16, "101000010000010"), start)
+    out = tmp_path / "d"
+    args = ["--budget", "smoke", "--backend", "serial", "--set", f"candidates={CANDIDATES}"]
+    done = subprocess.run(
+        [*CLI, *args, "--minutes", "0.1", "--start", str(start), "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["starts"] == {"101000010000010": [[str(start), [1] * 16]]}
+    assert meta["config"]["minutes"] == 0.1 and meta["config"]["halving"]["evaluations"] == 2
+    other = tmp_path / "other.json"
+    save_controller(Controller.from_table([0] * 16, "111000000000001"), other)
+    bad = subprocess.run(
+        [*CLI, *args, "--start", str(other), "--out", str(tmp_path / "never")], capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and "not one of the layouts searched" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "never").exists()

@@ -290,6 +290,17 @@ def run_design(
 
     rundir = DesignDir(out_dir)
     t0 = time.monotonic()
+    starts: dict[str, list[Any]] = {}
+    if resume:
+        rundir.load()  # a missing or corrupt run is refused before anything is written
+    else:  # every check before anything is written
+        if config.minutes > 0:
+            config = config.sized_for_minutes(config.minutes)
+        starts = start_tables(start_files, config.universe())
+        if (Path(out_dir) / "config.json").exists():
+            raise CheckpointError(
+                f"{out_dir} already holds a run; use --resume to continue it or choose another --out"
+            )
     with rundir.locked():
         if resume:
             meta = rundir.load()
@@ -297,9 +308,6 @@ def run_design(
             starts = meta["starts"]
             records = rundir.read_journal()
         else:
-            if config.minutes > 0:
-                config = config.sized_for_minutes(config.minutes)
-            starts = start_tables(start_files, config.universe())
             rundir.create(config.to_json(), seed, starts, __version__)
             records = {}
         cache = FitnessCache()
