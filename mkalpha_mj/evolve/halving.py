@@ -11,10 +11,11 @@ at least as thorough as any before. The last ``final`` layouts get the full
 ceiling search, and their chosen tables are confirmed on test episodes in both
 fidelities.
 
-This module is the bookkeeping: the schedule (:func:`halving_schedule`), the
-seeds and starts of one layout's work in one round (:func:`layout_job`), the
-ranking (:func:`survivors`) and the noise figures (:func:`mirror_genome`,
-:func:`noise_figures`). The run that drives it is :mod:`mkalpha_mj.evolve.design_run`.
+This module is the bookkeeping: the layouts (:func:`all_genomes`), the schedule
+(:func:`halving_schedule`, each round's ceiling settings from
+:meth:`RoundPlan.settings`), the ranking (:func:`survivors`) and the noise figures
+(:func:`mirror_genome`, :func:`noise_figures`). The run that drives it, with each
+layout's seeds and starts, is :mod:`mkalpha_mj.evolve.design_run`.
 """
 
 from __future__ import annotations
