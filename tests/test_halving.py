@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import pytest
 
@@ -79,3 +80,33 @@ def test_bad_sizes_are_refused() -> None:
         HalvingConfig(runs=20, max_runs=10)
     with pytest.raises(ValueError, match="at least one layout"):
         halving_schedule(0, HalvingConfig())
+
+
+def test_a_real_run_keeps_its_books(tmp_path: Path) -> None:
+    """A real (1-sensor, smoke) design run: round r holds exactly the survivors of round r-1
+    (the better half by validation score, ties by the universe's order), every search spends
+    exactly its round's evaluations, the finalists are the last round's survivors and the
+    answer is the best of them; the same seed gives the same run, another seed other episodes."""
+    from mkalpha_mj.evolve.design_config import DesignConfig
+    from mkalpha_mj.evolve.design_run import run_design
+
+    config = DesignConfig.preset("smoke", sensors=1)
+    result = run_design(config, 3, tmp_path / "a", backend="serial")
+    rec = result.records
+    alive = result.universe
+    assert len(alive) == 15
+    for plan in result.rounds:
+        entries = {k.split(":", 1)[1]: e for k, e in rec.items() if k.startswith(f"r{plan.index}:")}
+        assert sorted(entries) == sorted(alive) and plan.layouts == len(alive)
+        assert all(e["evaluations"] == plan.evaluations for e in entries.values())
+        alive = survivors({g: e["score"] for g, e in entries.items()}, plan.keep, result.universe)
+    finals = {e["layout"]: e["score"] for k, e in rec.items() if k.startswith("final:")}
+    assert sorted(finals) == sorted(alive)
+    assert all(rec[f"final:{g}"]["evaluations"] == config.halving.final_evaluations for g in finals)
+    assert result.layout == survivors(finals, 1, result.universe)[0] and result.score == finals[result.layout]
+    again = run_design(config, 3, tmp_path / "b", backend="serial")
+    assert (tmp_path / "a" / "journal.jsonl").read_bytes() == (tmp_path / "b" / "journal.jsonl").read_bytes()
+    assert (again.layout, again.table) == (result.layout, result.table)
+    other = run_design(config, 4, tmp_path / "c", backend="serial")
+    first = {k: e["score"] for k, e in rec.items() if k.startswith("r0:")}
+    assert first != {k: e["score"] for k, e in other.records.items() if k.startswith("r0:")}
