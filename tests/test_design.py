@@ -160,3 +160,14 @@ def test_starts_and_minutes_through_the_cli(tmp_path: Path) -> None:
     )
     assert bad.returncode == 2 and "not one of the layouts searched" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "never").exists()
+
+
+def test_layout_workers_give_the_same_bytes(tmp_path: Path) -> None:
+    """Whole layout searches run side by side in two worker processes write the same files
+    (timing.json aside) as one by one in this process."""
+    one, two = tmp_path / "one", tmp_path / "two"
+    for out, extra in ((one, []), (two, ["--layout-workers", "2"])):
+        done = subprocess.run([*CLI, *SMOKE_1, *extra, "--out", str(out)], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+    for name in sorted(p.name for p in one.iterdir() if p.name != "timing.json"):
+        assert (one / name).read_bytes() == (two / name).read_bytes(), name

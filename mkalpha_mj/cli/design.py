@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from mkalpha_mj.cli.options import (
+    WORKERS,
     CliError,
     add_backend,
     check_resume_overrides,
@@ -66,6 +67,13 @@ def add_design(sub: Any) -> None:
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
     add_backend(p)
     p.add_argument(
+        "--layout-workers",
+        type=WORKERS,
+        default=1,
+        help="processes that run whole layout searches side by side, each on a serial evaluator "
+        "(default 1: searches run one by one on --backend); results do not depend on it",
+    )
+    p.add_argument(
         "--config",
         default=None,
         metavar="FILE",
@@ -118,6 +126,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
         workers=args.workers,
         address=args.address,
         progress=progress_printer(not args.quiet),
+        layout_workers=args.layout_workers,
     )
     close_printers()
     print(f"best layout {result.layout}, validation score {result.score:.3f}")

@@ -12,9 +12,11 @@ so a killed run resumes to the same result. The files it writes are
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -35,9 +37,10 @@ from mkalpha_mj.evolve.halving import (
     halving_schedule,
     survivors,
 )
+from mkalpha_mj.lifecycle import die_with_parent
 from mkalpha_mj.seeding import child_rng, episode_seeds
 
-__all__ = ["DESIGN_TAG", "DesignResult", "load_design", "run_design", "start_tables"]
+__all__ = ["DESIGN_TAG", "DesignResult", "layout_search", "load_design", "run_design", "start_tables"]
 
 DESIGN_TAG = 29
 """First spawn key of every layout search's generator: ``child_rng(seed, DESIGN_TAG, epoch, index)``."""
@@ -112,7 +115,10 @@ class _Work:
         starts: dict[str, list[Any]],
         ev: Evaluator,
         progress: Callable[[str], None] | None,
+        pool: ProcessPoolExecutor | None = None,
     ) -> None:
+        self.pool = pool
+        self.futures: dict[str, Future[dict[str, Any]]] = {}
         self.config = config
         self.seed = seed
         self.dir = rundir
@@ -141,38 +147,48 @@ class _Work:
         eta = f", about {left / 60:.1f} min left" if pace else ""
         self.progress(f"design {phase}: {done}/{total} layouts, best {best:.2f}{eta}")
 
+    def prefetch(self, jobs: Sequence[tuple[str, str, CeilingSettings, int, Sequence[int] | None]]) -> None:
+        """With a layout pool, start the searches of ``jobs`` (key, genome, settings, epoch,
+        carry) not done yet in the workers; :meth:`search` then takes their results in order."""
+        if self.pool is None:
+            return
+        for key, genome, settings, epoch, carry in jobs:
+            if key not in self.records and key not in self.futures:
+                args = (
+                    self.config,
+                    self.seed,
+                    self.index[genome],
+                    genome,
+                    settings,
+                    epoch,
+                    carry,
+                    self.starts,
+                )
+                self.futures[key] = self.pool.submit(_pool_search, args)
+
     def search(
         self, key: str, genome: str, settings: CeilingSettings, epoch: int, carry: Sequence[int] | None
     ) -> dict[str, Any]:
-        """One layout's ceiling search (journalled under ``key``)."""
-        decisions = (settings.evaluations * settings.runs + settings.validation_runs) * self.config.steps
+        """One layout's ceiling search (journalled under ``key``, in the order asked)."""
         if key in self.records:
             return self.records[key]
-        scene = replace(self.config.scene, layout=genome)
-        self.ev.use_scene(scene)
-        starts: list[tuple[str, Sequence[int]]] = []
-        if carry is not None:
-            starts.append(("previous", tuple(carry)))
-        hand = reactive_table(scene.sensor_layout.angles_deg)
-        if carry is None or tuple(carry) != hand:
-            starts.append(("hand_reactive", hand))
-        starts += [(str(label), tuple(t)) for label, t in self.starts.get(genome, [])]
-        rng = child_rng(self.seed, DESIGN_TAG, epoch, self.index[genome])
-        res = ceiling_search(self.ev, starts, settings, self.seed, rng, epoch=epoch)
-        self.session_plan += self._plan_s(decisions)
-        entry = self.dir.record(
-            key,
-            {
-                "layout": genome,
-                "score": res.score,
-                "train_fitness": res.train_fitness,
-                "table": list(res.table),
-                "evaluations": res.evaluations,
-                "validation_evaluations": res.validation_evaluations,
-                "climbs": len(res.climbs),
-                "local_optimum": res.local_optimum,
-            },
-        )
+        future = self.futures.pop(key, None)
+        if future is not None:
+            data = future.result()
+        else:
+            data = layout_search(
+                self.ev,
+                self.config,
+                self.seed,
+                self.index[genome],
+                genome,
+                settings,
+                epoch,
+                carry,
+                self.starts,
+            )
+        self.session_plan += self._plan_s(_decisions(settings, self.config.steps))
+        entry = self.dir.record(key, data)
         self.records[key] = entry
         return entry
 
@@ -210,6 +226,7 @@ class _Work:
         carry: dict[str, Sequence[int]] = {}
         for plan in self.rounds:
             settings = plan.settings(h)
+            self.prefetch([(f"r{plan.index}:{g}", g, settings, plan.index, carry.get(g)) for g in alive])
             scores: dict[str, float] = {}
             best = -np.inf
             for k, g in enumerate(alive):
@@ -224,6 +241,7 @@ class _Work:
                 self._repeat(plan, settings)
             alive = survivors(scores, plan.keep, self.universe)
         final = h.final_settings()
+        self.prefetch([(f"final:{g}", g, final, FINAL_EPOCH, carry.get(g)) for g in alive])
         finals: dict[str, float] = {}
         best = -np.inf
         for k, g in enumerate(alive):
@@ -246,11 +264,56 @@ class _Work:
             len(self.universe), size=n, replace=False
         )
         sample = [self.universe[int(i)] for i in sorted(pick)]
+        self.prefetch([(f"repeat:{g}", g, settings, REPEAT_EPOCH, None) for g in sample])
         best = -np.inf
         for k, g in enumerate(sample):
             e = self.search(f"repeat:{g}", g, settings, REPEAT_EPOCH, None)
             best = max(best, float(e["score"]))
             self._tell("repeated round 0", k + 1, n, best, _decisions(settings, self.config.steps))
+
+
+def layout_search(
+    ev: Evaluator,
+    config: DesignConfig,
+    seed: int,
+    index: int,
+    genome: str,
+    settings: CeilingSettings,
+    epoch: int,
+    carry: Sequence[int] | None,
+    extra: dict[str, list[Any]],
+) -> dict[str, Any]:
+    """One layout's ceiling search, a pure function of its arguments: from its previous table
+    (``carry``), the hand rule and its extra starts, with the generator
+    ``child_rng(seed, DESIGN_TAG, epoch, index)``; the journal entry's data."""
+    scene = replace(config.scene, layout=genome)
+    ev.use_scene(scene)
+    starts: list[tuple[str, Sequence[int]]] = []
+    if carry is not None:
+        starts.append(("previous", tuple(carry)))
+    hand = reactive_table(scene.sensor_layout.angles_deg)
+    if carry is None or tuple(carry) != hand:
+        starts.append(("hand_reactive", hand))
+    starts += [(str(label), tuple(t)) for label, t in extra.get(genome, [])]
+    rng = child_rng(seed, DESIGN_TAG, epoch, index)
+    res = ceiling_search(ev, starts, settings, seed, rng, epoch=epoch)
+    return {
+        "layout": genome,
+        "score": res.score,
+        "train_fitness": res.train_fitness,
+        "table": list(res.table),
+        "evaluations": res.evaluations,
+        "validation_evaluations": res.validation_evaluations,
+        "climbs": len(res.climbs),
+        "local_optimum": res.local_optimum,
+    }
+
+
+def _pool_search(args: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`layout_search` in a layout worker, on a serial evaluator of its own."""
+    config = args[0]
+    with Evaluator(config.scene, backend="serial") as ev:
+        return layout_search(ev, *args)
 
 
 def _decisions(settings: CeilingSettings, steps: int) -> int:
@@ -268,6 +331,7 @@ def run_design(
     workers: int | None = None,
     address: str | None = None,
     progress: Callable[[str], None] | None = None,
+    layout_workers: int = 1,
 ) -> DesignResult:
     """``mkalpha design``: successive halving over every layout, then the outputs.
 
@@ -283,6 +347,9 @@ def run_design(
         workers: Worker count for the backend.
         address: Ray cluster address (``ray`` backend).
         progress: Called with a one-line status after every job.
+        layout_workers: Processes that run whole layout searches side by side (each on a
+            serial evaluator; 1: none, the searches run here on ``backend``). Results do
+            not depend on it: the journal is written in the same order either way.
     """
     from mkalpha_mj import __version__
     from mkalpha_mj.evolve.design_report import write_outputs
@@ -291,6 +358,8 @@ def run_design(
     rundir = DesignDir(out_dir)
     t0 = time.monotonic()
     starts: dict[str, list[Any]] = {}
+    if layout_workers < 1:
+        raise ValueError(f"layout_workers must be at least 1, got {layout_workers}")
     if resume:
         rundir.load()  # a missing or corrupt run is refused before anything is written
     else:  # every check before anything is written
@@ -311,8 +380,15 @@ def run_design(
             rundir.create(config.to_json(), seed, starts, __version__)
             records = {}
         cache = FitnessCache()
-        with Evaluator(config.scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
-            work = _Work(config, seed, rundir, records, starts, ev, progress)
+        with contextlib.ExitStack() as stack:
+            ev = stack.enter_context(
+                Evaluator(config.scene, backend=backend, workers=workers, cache=cache, address=address)
+            )
+            pool = None
+            if layout_workers > 1:
+                pool = stack.enter_context(ProcessPoolExecutor(layout_workers, initializer=die_with_parent))
+                stack.callback(pool.shutdown, wait=True, cancel_futures=True)
+            work = _Work(config, seed, rundir, records, starts, ev, progress, pool)
             winner, table, score = work.run()
             timing = ev.timing.to_json()
         result = DesignResult(
