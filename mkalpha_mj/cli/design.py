@@ -70,8 +70,9 @@ def add_design(sub: Any) -> None:
         "--layout-workers",
         type=WORKERS,
         default=1,
-        help="processes that run whole layout searches side by side, each on a serial evaluator "
-        "(default 1: searches run one by one on --backend); results do not depend on it",
+        help="processes that run the rounds' layout searches side by side, each on a serial "
+        "evaluator (default 1: one by one on --backend; the finalists always run on --backend); "
+        "results do not depend on it",
     )
     p.add_argument(
         "--config",

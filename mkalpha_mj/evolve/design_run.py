@@ -241,7 +241,8 @@ class _Work:
                 self._repeat(plan, settings)
             alive = survivors(scores, plan.keep, self.universe)
         final = h.final_settings()
-        self.prefetch([(f"final:{g}", g, final, FINAL_EPOCH, carry.get(g)) for g in alive])
+        # the finalists' long searches run here, on --backend's workers (a few of them would
+        # leave most layout workers idle)
         finals: dict[str, float] = {}
         best = -np.inf
         for k, g in enumerate(alive):
