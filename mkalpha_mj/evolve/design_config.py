@@ -18,6 +18,7 @@ from mkalpha_mj.checks import check_counts, check_non_negative, check_positive
 from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.config_tree import split_scene
 from mkalpha_mj.evolve.halving import HalvingConfig, all_genomes, halving_schedule
+from mkalpha_mj.layout import SENSOR_UNIT_M, n_slots
 
 __all__ = ["DESIGN_BUDGETS", "DesignConfig"]
 
@@ -99,7 +100,8 @@ class DesignConfig:
         candidates: Only these layouts (genome strings) enter, in this order (empty: every
             one of the C(slots, sensors)).
         halving: The successive halving's sizes.
-        scene: Robot, arena and task of every episode (its layout names the slot grid).
+        scene: Robot, arena and task of every episode (its robot's diameter gives the slots;
+            its layout, unless ``sensors`` is set, the sensor count).
     """
 
     FLAT_GROUPS: ClassVar[tuple[str, ...]] = ("scene",)
@@ -128,9 +130,9 @@ class DesignConfig:
         self.scene.check_robot_sensors("DesignConfig")
         if self.sensors > self.slots:
             raise ValueError(f"sensors={self.sensors} do not fit on the robot's {self.slots} slots")
-        if self.sensors:  # the robot's limit applies to the layouts searched too
-            probe = "1" * self.sensors + "0" * (self.slots - self.sensors)
-            replace(self.scene, layout=probe).check_robot_sensors("DesignConfig")
+        # the layouts searched must be scenes of this robot (slots, sensor limit): one probe
+        probe = "1" * self.n_sensors + "0" * (self.slots - self.n_sensors)
+        replace(self.scene, layout=probe).check_robot_sensors("DesignConfig")
         self._check_candidates()
         if self.scene.task.decisions != self.steps:
             object.__setattr__(self, "scene", self.scene.with_decisions(self.steps))
@@ -153,8 +155,9 @@ class DesignConfig:
     # ------------------------------------------------------------ the layouts
     @property
     def slots(self) -> int:
-        """Slots on the rim: the scene layout's grid (the robot's, paper §3)."""
-        return self.scene.sensor_layout.n_slots
+        """Slots on the rim, ``floor(pi * d / l)`` of the robot's diameter (paper §3) and the
+        sensor unit's width (the one place to read the robot's own unit once it has one)."""
+        return n_slots(self.scene.robot.diameter_m, SENSOR_UNIT_M)
 
     @property
     def n_sensors(self) -> int:
