@@ -85,3 +85,16 @@ def test_resampled_search_chooses_on_validation_and_is_deterministic(small: Eval
 def test_bad_settings_are_refused(kw: dict[str, object], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         CeilingSettings(**kw)  # type: ignore[arg-type]
+
+
+def test_never_worse_on_validation_than_a_given_start(small: Evaluator) -> None:
+    """Each given start is itself a validated candidate: the result's validation score is at
+    least each start's, even when its climb (on its own training episodes) ends below it."""
+    settings = CeilingSettings(evaluations=30, runs=1, validation_runs=3)
+    starts = [("hand_reactive", reactive_table(small.scene.sensor_layout.angles_deg)), ("turn", (2, 2, 2, 2))]
+    res = ceiling_search(small, starts, settings, 5, np.random.default_rng(0))
+    val = validation_seeds(5, 0, settings)
+    for _, table in starts:
+        ((score, _),) = small.fitness([table], val)
+        assert res.score >= score
+    assert res.validation_evaluations >= len(res.climbs)
