@@ -65,6 +65,37 @@ def test_every_suite_task_is_registered() -> None:
     assert done.returncode == 0 and "Discrete(4)" in done.stdout, done.stderr[-2000:]
 
 
+def test_spec_metadata_and_observations_match_the_task() -> None:
+    """A decision is 0.25 s, so render_fps is 4; the registered spec truncates at the task's
+    600 decisions; observations are float32 and inside their float32 spaces."""
+    gymnasium = _gymnasium()
+    env = gymnasium.make("mkalpha_mj/ExploreBox-v0", task_kwargs=SHORT)
+    assert env.metadata["render_fps"] == 4
+    assert env.unwrapped.metadata["render_fps"] == 4
+    assert env.spec.max_episode_steps == 600 == TaskConfig().decisions
+    for key in ("percepts", "ranges"):
+        assert env.observation_space[key].dtype == np.float32
+    obs, _ = env.reset(seed=1)
+    for _ in range(3):
+        assert all(value.dtype == np.float32 for value in obs.values())
+        assert obs in env.observation_space
+        obs, *_ = env.step(0)
+
+
+def test_check_env_gives_no_warning() -> None:
+    """check_env on the unwrapped environment, render check included, warns about nothing
+    (every warning is an error here)."""
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    gymnasium = _gymnasium()
+    env = gymnasium.make("mkalpha_mj/Explore-v0", task_kwargs=SHORT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+
+
 def test_the_environment_passes_gymnasiums_check_env() -> None:
     """gymnasium.utils.env_checker.check_env passes (on main: "Deterministic step observations
     are not equivalent for the same seed and action")."""

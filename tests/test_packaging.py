@@ -83,7 +83,7 @@ def test_the_wheel_builds_and_installs_into_a_fresh_venv(tmp_path: Path) -> None
     here = {sysconfig.get_path("purelib"), sysconfig.get_path("platlib")}
     (site / "dependencies.pth").write_text("".join(f"{p}\n" for p in sorted(here)))
     done = subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "--no-index", str(wheel)],
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "--no-index", wheel],
         capture_output=True,
         text=True,
         timeout=300,
