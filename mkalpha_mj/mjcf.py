@@ -376,12 +376,18 @@ def _place_bodies(spec: mujoco.MjSpec, arena: Arena, placement: EpisodePlacement
     data and then sets every placed coordinate."""
     robot = spec.body(ROBOT_BODY)
     pose = (float(placement.robot_xy[0]), float(placement.robot_xy[1]), float(placement.robot_yaw))
-    if spec.joint(PLANAR_JOINTS[0]) is not None:  # planar: the joints' reference is qpos0
+    robot.pos = [pose[0], pose[1], 0.0]
+    robot.quat = quat_z(pose[2])
+    if spec.joint(PLANAR_JOINTS[0]) is not None:
+        # Planar: MuJoCo moves a joint by ``qpos - ref`` from the body's own pose, and a slide
+        # axis turns with the body. With each ``ref`` the home coordinate and the slide axes
+        # turned back by the home yaw, qpos stays the robot's world (x, y, yaw), as the
+        # episodes and the servo targets read it, and qpos0 puts the robot at home.
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        spec.joint(PLANAR_JOINTS[0]).axis = [c, -s, 0.0]
+        spec.joint(PLANAR_JOINTS[1]).axis = [s, c, 0.0]
         for name, value in zip(PLANAR_JOINTS, pose, strict=True):
             spec.joint(name).ref = value
-    else:
-        robot.pos = [pose[0], pose[1], 0.0]
-        robot.quat = quat_z(pose[2])
     for i, obs in enumerate(arena.obstacles):
         body = spec.body(obs.name)
         x, y = placement.obstacle_xy[i]

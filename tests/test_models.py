@@ -301,3 +301,60 @@ def test_robot_config_validation() -> None:
         RobotConfig(timestep_s=0.05)
     with pytest.raises(ValueError, match="mass_kg"):
         RobotConfig(mass_kg=-1.0)
+
+
+def _robot_pose(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, float]:
+    body = model.body(scene_runtime.ROBOT_BODY).id
+    heading = data.xmat[body].reshape(3, 3)[:, 0]
+    return data.xpos[body, :2].copy(), math.atan2(heading[1], heading[0])
+
+
+def _check_robot_at_home(model: mujoco.MjModel, arena: Arena, where: str) -> None:
+    """The robot's body, in the world, at qpos0 and at the ``home`` keyframe: at the arena's
+    first placement (the written file rounds to 6 digits), inside the arena's floor."""
+    from mkalpha_mj.placement import place_episode
+
+    home = place_episode(arena, np.random.default_rng(arena.seed))
+    data = mujoco.MjData(model)
+    for state in ("qpos0", "home"):
+        if state == "home":
+            mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+        mujoco.mj_forward(model, data)
+        xy, yaw = _robot_pose(model, data)
+        np.testing.assert_allclose(xy, home.robot_xy, atol=2e-4, err_msg=f"{where} at {state}")
+        turn = math.remainder(yaw - home.robot_yaw, math.tau)
+        assert abs(turn) < 1e-3, f"{where} at {state}: yaw {yaw} != {home.robot_yaw}"
+        x0, y0, x1, y1 = arena.bounds
+        r = RobotConfig().radius_m
+        assert x0 + r < xy[0] < x1 - r and y0 + r < xy[1] < y1 - r, f"{where} at {state}: {xy}"
+
+
+SCENES = sorted((ROOT / "models" / "mkalpha").glob("scene_*.xml"))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
+def test_committed_scenes_load_with_the_robot_at_home(path: Path) -> None:
+    """Every committed scene, wheeled and planar, shows the robot at its home pose inside the
+    arena, both at qpos0 and at the home keyframe (the planar scene had it at the origin,
+    against the outer wall: MuJoCo moves a slide joint by qpos - ref)."""
+    arena_name = path.stem.removeprefix("scene_").removesuffix("_planar")
+    _check_robot_at_home(mujoco.MjModel.from_xml_path(str(path)), build_arena(arena_name, 0), path.name)
+
+
+@pytest.mark.parametrize("fidelity", ["wheeled", "planar"])
+@pytest.mark.parametrize("arena", ARENA_NAMES)
+def test_mjcf_output_loads_with_the_robot_at_home(tmp_path: Path, arena: str, fidelity: str) -> None:
+    """``mkalpha mjcf`` of both fidelities, every arena and a non-paper layout and seed: the
+    robot at home at qpos0 and at the keyframe; a planar episode model (build_model) keeps
+    its joints at the origin, unchanged."""
+    out = tmp_path / "scene.xml"
+    argv = ["mjcf", "--layout", "angles:0,45,135,315", "--arena", arena, "--seed", "3"]
+    assert cli.main([*argv, "--fidelity", fidelity, "-o", str(out)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(out))
+    _check_robot_at_home(model, build_arena(arena, 3), f"{arena} {fidelity}")
+    if fidelity == "planar":
+        from mkalpha_mj.config import PlanarConfig
+
+        layout = _layout("angles:0,45,135,315")
+        sim, _ = mjcf.build_model(layout, build_arena(arena, 3), planar=PlanarConfig())
+        assert np.all(sim.qpos0[:3] == 0.0) and np.all(sim.jnt_axis[:2] == np.eye(3)[:2])

@@ -72,9 +72,9 @@
     <geom name="wall_13" class="wall" size="1.3 0.1 0.075" pos="1.3 0.1 0.075" solref="0.1"/>
     <camera name="top" pos="1.3 1.1 2.75" fovy="50"/>
     <light name="sun" pos="1.3 1.1 3" diffuse="0.45 0.45 0.45"/>
-    <body name="mkalpha" childclass="mkalpha">
-      <joint name="root_x" type="slide" ref="1.91706" axis="1 0 0"/>
-      <joint name="root_y" type="slide" ref="1.47042" axis="0 1 0"/>
+    <body name="mkalpha" childclass="mkalpha" pos="1.91706 1.47042 0" quat="0.984129 0 0 -0.177456">
+      <joint name="root_x" type="slide" ref="1.91706" axis="0.937019 0.349279 0"/>
+      <joint name="root_y" type="slide" ref="1.47042" axis="-0.349279 0.937019 0"/>
       <joint name="root_yaw" ref="-0.356802"/>
       <geom name="shell" class="visual" size="0.05 0.05" pos="0 0 0.055" type="cylinder" mass="0.12" material="mkalpha_shell"/>
       <geom name="battery" class="visual" size="0.03 0.025 0.012" pos="0 0 0.019" type="box" rgba="0.2 0.2 0.25 1" mass="0.18"/>
@@ -120,6 +120,6 @@
   </sensor>
 
   <keyframe>
-    <key name="home" qpos="1.86873 1.47042 -0.356802" ctrl="1.91706 1.47042 -0.356802"/>
+    <key name="home" ctrl="1.91706 1.47042 -0.356802"/>
   </keyframe>
 </mujoco>
