@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -47,15 +48,24 @@ def test_the_install_line_works_from_a_clone() -> None:
     assert "pip install -e '.[" in readme
 
 
+def _mkdir(path: Path) -> Path:
+    path.mkdir(parents=True)
+    return path
+
+
 def test_the_wheel_builds_and_installs_into_a_fresh_venv(tmp_path: Path) -> None:
     """``python -m build --wheel`` succeeds without setuptools warnings; the wheel carries the
     licence, the templates and py.typed; installed (without dependencies: the fresh venv sees
     this interpreter's site-packages for them, after its own) into a new venv, its own ``mkalpha --help``
     runs and imports the package from the venv, not from the checkout."""
+    source = tmp_path / "source"  # a copy: setuptools writes build/ and *.egg-info beside the sources
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(ROOT / name, source / name if source.is_dir() else _mkdir(source) / name)
+    shutil.copytree(ROOT / "mkalpha_mj", source / "mkalpha_mj", ignore=shutil.ignore_patterns("__pycache__"))
     dist = tmp_path / "dist"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     done = subprocess.run(
-        [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(dist), str(ROOT)],
+        [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(dist), str(source)],
         capture_output=True,
         text=True,
         timeout=600,
