@@ -124,7 +124,6 @@ NUMBERS: list[tuple[list[str], str, int, int]] = [
     (["evolve", "gp", "--budget", "smoke", "-o", "{root}/ev"], "--seed", 0, 2**32 - 1),
     (["mjcf", "-o", "{root}/m.xml"], "--seed", 0, 2**31 - 1),
     (["bench", "--quick"], "--seed", 0, 2**32 - 1),
-    (["export-c", "--expr", "[0]", "-o", "{root}/c"], "--seed", 0, 2**32 - 1),
 ]
 
 

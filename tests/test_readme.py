@@ -113,14 +113,16 @@ def test_the_cli_table_names_real_commands_and_options() -> None:
         assert name in commands, row
         seen.add(name)
         sub = ["gp", "table"] if name == "gp" else [name]
+        if name == "evolve":  # each kind has its own options: the row's first kind
+            sub = ["evolve", usage.split()[2].split("\\|")[0]]
         text = _help(*sub)
         for option in re.findall(r"(--[a-z][a-z-]*)", usage):
             assert option in text, f"{option} of `{usage}` is not in `mkalpha {' '.join(sub)} --help`"
     assert commands <= seen, commands - seen
     live = [r for r in section.splitlines() if "--connect" in r]
     assert live
-    for name in ("ga", "evolve", "online", "record"):
-        text = _help(name)
+    for name in ("ga", "evolve gp", "online", "record"):
+        text = _help(*name.split())
         assert "--connect" in text and "--spawn" in text, name
 
 

@@ -1,6 +1,7 @@
 """The ``mkalpha`` command line (README.md, "Command line"): argument parsing only.
 
-Every command takes ``--seed``, writes only where ``--out``/``-o`` says
+Every command that draws at random takes ``--seed`` (``view``, ``gp table`` and
+``export-c`` draw nothing and have none), writes only where ``--out``/``-o`` says
 (default under ``logs/``), shows progress on long work (on stderr), and exits
 non-zero with a one-line error and no traceback on bad input. Each command is
 a small ``add_<name>`` function that registers its sub-parser and a handler
@@ -27,18 +28,20 @@ from mkalpha_mj.safe_io import one_line
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 COMMANDS = (
-    tools.add_gp,
-    tools.add_export_c,
-    runs.add_ga,
     tools.add_mjcf,
-    episodes.add_evaluate,
-    tools.add_bench,
+    runs.add_ga,
     evolve.add_evolve,
-    runs.add_online,
+    episodes.add_evaluate,
     episodes.add_record,
     episodes.add_view,
+    tools.add_export_c,
+    runs.add_online,
+    tools.add_bench,
+    tools.add_gp,
 )
-"""The commands, in the order ``mkalpha --help`` lists them."""
+"""The commands, in the order ``mkalpha --help`` lists them: the pipeline's (scene, layout,
+controller, its evaluation, recording and view, C export), then the on-line baseline, the
+benchmark and the GP expression tool."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,7 +58,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for add in COMMANDS:
         add(sub)
+    _quiet_after_the_command(parser)
     return parser
+
+
+def _quiet_after_the_command(parser: argparse.ArgumentParser) -> None:
+    """``--quiet``/``-q`` after the command too: every leaf sub-parser takes it (its default is
+    left unset, so ``mkalpha -q CMD`` keeps the top level's value)."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subs and parser.prog != "mkalpha":
+        parser.add_argument(
+            "--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress output"
+        )
+    for action in subs:
+        for child in dict.fromkeys(action.choices.values()):
+            _quiet_after_the_command(child)
 
 
 @functools.lru_cache(maxsize=1)

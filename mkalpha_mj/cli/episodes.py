@@ -14,6 +14,7 @@ from mkalpha_mj.cli.options import (
     add_live_options,
     common,
     progress_printer,
+    refuse_seed,
     viewer_url,
 )
 from mkalpha_mj.safe_io import bounded_int
@@ -144,10 +145,8 @@ def add_view(sub: Any) -> None:
         "its servers bind 127.0.0.1 only. --web serves the web viewer on "
         "http://127.0.0.1:9090 instead of opening a window.",
     )
-    # Viewing draws nothing at random: --seed is accepted (every command takes it) but hidden
-    # from the help and has no effect.
-    p.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
     p.add_argument("recording", metavar="FILE.rrd", help="the recording")
+    refuse_seed(p)
     p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     p.set_defaults(handler=_cmd_view)
 

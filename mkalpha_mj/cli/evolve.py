@@ -10,6 +10,8 @@ from typing import Any
 
 from mkalpha_mj.cli.options import (
     CliError,
+    Parser,
+    add_arena,
     add_backend,
     add_fidelity,
     add_layout,
@@ -29,23 +31,51 @@ from mkalpha_mj.safe_io import bounded_int
 __all__ = ["add_evolve"]
 
 
+KIND_HELP = {
+    "gp": "evolve a GP equation tree (paper §4, Table 3)",
+    "nn": "evolve the hybrid neural network (paper §5)",
+    "climb": "hill-climb over 16-entry tables: the ceiling the other kinds are measured against",
+    "codesign": "co-evolve the sensor layout and the controller in one genome",
+}
+"""``evolve`` kinds, each with its own options and help."""
+
+
 def add_evolve(sub: Any) -> None:
-    p = sub.add_parser("evolve", help="evolve a GP or neural controller (paper §4, §5)")
-    track_given(p)  # a resumed run refuses run options that differ from its saved ones
-    p.add_argument(
-        "kind",
-        choices=["gp", "nn", "climb", "codesign"],
-        help="gp (equation trees), nn (hybrid network), climb (hill climbing over tables, issue 13) "
-        "or codesign (layout and controller in one genome, issue 14)",
+    p = sub.add_parser(
+        "evolve",
+        help="evolve a controller: gp, nn, climb or codesign (paper §4, §5)",
+        description="Evolve a controller, checkpointing as it goes. Run 'mkalpha evolve KIND --help' "
+        "for a kind's options.",
     )
+    kinds = p.add_subparsers(dest="kind", metavar="KIND", parser_class=Parser)
+    kinds.required = True
+    for kind, text in KIND_HELP.items():
+        k = kinds.add_parser(kind, help=text, description=text[0].upper() + text[1:] + ".")
+        track_given(k)  # a resumed run refuses run options that differ from its saved ones
+        _add_kind_options(k, kind)
+        k.set_defaults(handler=_cmd_evolve)
+
+
+def _add_kind_options(p: argparse.ArgumentParser, kind: str) -> None:
+    """The options of ``evolve KIND``: what every kind shares, then the kind's own."""
     common(p)
-    p.add_argument("--out", "-o", default=None, help="run directory (default logs/evolve_<kind>)")
-    add_layout(p)
+    p.add_argument("--out", "-o", default=None, help=f"run directory (default logs/evolve_{kind})")
+    if kind != "codesign":
+        add_layout(p)
+    else:  # accepted only to say why not
+        for name in ("--layout", "--protocol", "--search"):
+            p.add_argument(name, default=None, help=argparse.SUPPRESS)
+        for name in ("--no-relational", "--no-hand"):
+            p.add_argument(name, action="store_true", help=argparse.SUPPRESS)
+        p.add_argument("--start", action="append", default=[], help=argparse.SUPPRESS)
+    if kind in ("gp", "nn"):
+        add_arena(p)
     p.add_argument(
         "--budget",
         choices=["smoke", "quick", "scale", "paper"],
         default="quick",
-        help="smoke (seconds), quick (minutes), paper (50,000 evaluations)",
+        help="smoke (seconds), quick (minutes, 1,000 evaluations), scale (10,000: 200 generation "
+        "equivalents), paper (50,000 evaluations); default quick",
     )
     p.add_argument(
         "--evaluations", type=bounded_int(1, 10**8), default=None, help="override the budget's evaluations"
@@ -58,41 +88,47 @@ def add_evolve(sub: Any) -> None:
     )
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
     add_backend(p)
-    p.add_argument(
-        "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
-    )
     add_fidelity(p)
-    p.add_argument(
-        "--protocol",
-        choices=["paper", "resampled"],
-        default="paper",
-        help="training episodes: paper (10 fixed) or resampled (fresh every GE, best chosen on validation)",
-    )
-    p.add_argument(
-        "--search",
-        choices=["paper", "strong"],
-        default="paper",
-        help="paper (Table 3) or strong (ours: population 100, reseeding after 200, unique tables)",
-    )
-    p.add_argument(
-        "--start",
-        action="append",
-        default=[],
-        metavar="CONTROLLER.json",
-        help="climb: also climb from this controller's table (repeatable)",
-    )
-    p.add_argument("--no-hand", action="store_true", help="climb: do not start from the hand-written rule")
-    p.add_argument(
-        "--controller", choices=["table", "gp"], default="table", help="codesign: the controller genome"
-    )
-    p.add_argument("--sensors", default="4", help="codesign: sensor count N or range MIN-MAX within 1..4")
-    p.add_argument(
-        "--no-random-starts", action="store_true", help="climb: stop once the given starts are climbed"
-    )
+    if kind == "gp":
+        p.add_argument(
+            "--no-relational", action="store_true", help="GP without LT..NEQ (the paper's first function set)"
+        )
+    elif kind == "nn":
+        p.add_argument("--no-relational", action="store_true", help=argparse.SUPPRESS)  # no effect on nn
+    if kind in ("gp", "nn"):
+        p.add_argument(
+            "--protocol",
+            choices=["paper", "resampled"],
+            default="paper",
+            help="training episodes: paper (10 fixed) or resampled (fresh every GE, best chosen on "
+            "validation)",
+        )
+        p.add_argument(
+            "--search",
+            choices=["paper", "strong"],
+            default="paper",
+            help="paper (Table 3) or strong (ours: population 100, reseeding after 200, unique tables)",
+        )
+    if kind == "climb":
+        p.add_argument(
+            "--start",
+            action="append",
+            default=[],
+            metavar="CONTROLLER.json",
+            help="also climb from this controller's table (repeatable)",
+        )
+        p.add_argument("--no-hand", action="store_true", help="do not start from the hand-written rule")
+        p.add_argument(
+            "--no-random-starts", action="store_true", help="stop once the given starts are climbed"
+        )
+    if kind == "codesign":
+        p.add_argument(
+            "--controller", choices=["table", "gp"], default="table", help="the controller genome"
+        )
+        p.add_argument("--sensors", default="4", help="sensor count N or range MIN-MAX within 1..4")
     add_run_options(
         p, record_help="log fitness curves (each generation as it ends) and the best's episode for rerun"
     )
-    p.set_defaults(handler=_cmd_evolve)
 
 
 def _cmd_evolve(args: argparse.Namespace) -> int:
@@ -107,12 +143,16 @@ def _cmd_controller(args: argparse.Namespace) -> int:
     """``evolve gp`` and ``evolve nn``."""
     from dataclasses import replace
 
+    from mkalpha_mj.config_override import apply_sets
     from mkalpha_mj.evolve.controller_config import EvolutionConfig
     from mkalpha_mj.evolve.controller_run import load_config, run_evolution
 
     out = output_dir(args.resume or args.out or f"logs/evolve_{args.kind}")
+    # --arena/--arena-seed are the scene's settings, as --set arena=... (applied before --config)
+    arena_sets = [f"{name}={getattr(args, name)}" for name in ("arena", "arena_seed") if name in given(args)]
     if args.resume is not None:
         _check_resume(args, out)
+        args.overrides = [*arena_sets, *args.overrides]
         check_resume_overrides(args, out, load_config)
     config = EvolutionConfig.preset(
         args.kind,
@@ -128,6 +168,7 @@ def _cmd_controller(args: argparse.Namespace) -> int:
         config = replace(config, gp=replace(config.gp, relational=False))
     seed = args.seed
     if args.resume is None:  # a resumed run keeps its saved config (checked above)
+        config = apply_sets(config, arena_sets)
         config, seed = overridden(args, config, seed)
         if config.kind != args.kind:
             raise CliError(

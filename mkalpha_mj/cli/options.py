@@ -44,6 +44,7 @@ __all__ = [
     "overridden",
     "progress_printer",
     "recorders",
+    "refuse_seed",
     "track_given",
     "viewer_url",
 ]
@@ -115,6 +116,19 @@ def common(p: argparse.ArgumentParser, *, out: str | None = None, seed_max: int 
     )
     if out is not None:
         p.add_argument("--out", "-o", default=out, help=f"output path (default {out})")
+
+
+class _NoSeed(argparse.Action):
+    """``--seed`` on a command that draws nothing at random: a one-line error, not a silent no-op."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: Any = None) -> None:
+        shown = one_line(str(values))[:40]
+        parser.error(f"--seed {shown}: this command draws nothing at random and takes no --seed")
+
+
+def refuse_seed(p: argparse.ArgumentParser) -> None:
+    """A hidden ``--seed`` that says the command (``view``, ``gp table``, ``export-c``) has none."""
+    p.add_argument("--seed", action=_NoSeed, help=argparse.SUPPRESS)
 
 
 def add_layout(

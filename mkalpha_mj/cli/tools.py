@@ -17,6 +17,7 @@ from mkalpha_mj.cli.options import (
     output_dir,
     output_file,
     progress_printer,
+    refuse_seed,
 )
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.safe_io import MAZE_SEED_MAX
@@ -37,7 +38,7 @@ def add_gp(sub: Any) -> None:
     )
     t.add_argument("expr", nargs="+", metavar="EXPR", help="expression, e.g. '(([0] ^ [1]) + 1)'")
     t.add_argument("--sensors", type=int, default=4, help="number of inputs N (default 4)")
-    common(t)
+    refuse_seed(t)
     t.set_defaults(handler=_cmd_gp_table)
 
 
@@ -66,7 +67,8 @@ def add_export_c(sub: Any) -> None:
         "in int16-safe C (#define MKALPHA_USE_EXPRESSION). Put '--expr=EXPR' for an "
         "expression that starts with '-'.",
     )
-    common(p, out="logs/export-c")
+    p.add_argument("--out", "-o", default="logs/export-c", help="output directory (default logs/export-c)")
+    refuse_seed(p)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("controller", nargs="?", metavar="CONTROLLER.json", help="controller file")
     src.add_argument("--expr", metavar="EXPR", help="a GP expression, e.g. '(([0] ^ [1]) + 1)'")
