@@ -68,7 +68,7 @@ def test_piped_progress_is_a_line_every_few_seconds_with_rate_and_time_left() ->
     lines = out.getvalue().splitlines()
     assert len(lines) == 4, lines
     assert lines[0].startswith("evolve gp: 0/5000") and lines[1].startswith("evolve gp: 5000/5000")
-    assert "it/s" in lines[1] and "100%" in lines[1]
+    assert "evaluations/s" in lines[1] and "100%" in lines[1]
     assert lines[2] == "record: a note"
     assert lines[3].startswith("ga literal: 1/10")
 
@@ -85,7 +85,7 @@ def test_terminal_progress_is_a_tqdm_bar_and_quiet_writes_nothing() -> None:
         for done in range(0, 101, 20):
             printer(f"online: minute {done}/100, collisions 0")
     text = out.getvalue()
-    assert "\r" in text and "100%" in text and "it/s" in text and text.endswith("\n")
+    assert "\r" in text and "100%" in text and "minutes/s" in text and text.endswith("\n")
     silent = io.StringIO()
     quiet = ProgressPrinter(enabled=False, stream=silent, tty=True)
     quiet("online: minute 1/100")

@@ -88,7 +88,8 @@ def test_files_name_the_seed_and_hold_the_best_as_a_gp_controller(life: tuple[On
 
 def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple[OnlineResult, Path]) -> None:
     """A life tells each observer: on_start (no rows), a status line per simulated minute (those
-    the progress callback gets), then one row per minute equal to collisions_per_minute.csv's,
+    the progress callback gets, after the minute-0 line that starts the bar), then one row per
+    minute equal to collisions_per_minute.csv's,
     on_finish with the final best and a trace of its recorded episode, then close; the life
     is the one lived without observers."""
     res, _ = life
@@ -97,7 +98,8 @@ def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple
     assert log.kinds() == ["start", *["generation"] * len(res.minutes), "finish", "close"]
     assert log.calls[0] == ("start", [])
     assert log.lines == lines
-    assert len(lines) == CFG.minutes and lines[0].startswith("online: minute 1/1,")
+    assert len(lines) == CFG.minutes + 1 and lines[0].startswith("online: minute 0/1,")  # 0: the bar's start
+    assert lines[1].startswith("online: minute 1/1,")
     assert log.rows() == res.minutes.to_dict(orient="records") == observed.minutes.to_dict(orient="records")
     best, episode = log.finish()
     assert best == observed.controller == res.controller and episode is not None

@@ -146,9 +146,10 @@ def _cmd_online(args: argparse.Namespace) -> int:
     result = run_online(config, seed, out, progress=progress_printer(not args.quiet), observers=observers)
     close_printers()
     rate = result.minutes["collisions"]
+    window = min(10, len(rate))  # the last ten minutes, or the whole life when shorter
     print(
         f"{result.metrics.decisions} decisions ({config.minutes} min), {result.metrics.collisions} "
-        f"collisions, last 10 min {rate.tail(10).mean():.2f}/min, {result.tournaments} tournaments"
+        f"collisions, last {window} min {rate.tail(window).mean():.2f}/min, {result.tournaments} tournaments"
         f"{' (physics failed early)' if result.failed else ''}, {result.wall_s:.1f} s"
     )
     if result.controller is not None:

@@ -209,6 +209,8 @@ def run_codesign(
                     f"mean {p.mean_fitness:.2f}, cache {cache.hit_rate:.0%}"
                 )
 
+        if progress is not None and not resume:  # the bar from the start
+            progress(f"evolve codesign: 0/{config.evaluations} evaluations, scoring the first population")
         result = run(
             problem,
             loop,

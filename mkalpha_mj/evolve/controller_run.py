@@ -324,6 +324,10 @@ def _evolve(
                 f"cache {cache.hit_rate:.0%}"
             )
 
+        if not resume:  # the bar from the start: the first population takes a while
+            report.on_progress(
+                f"evolve {config.kind}: 0/{config.evaluations} evaluations, scoring the first population"
+            )
         result: RunResult[Any] = run(
             problem,
             config.loop(),

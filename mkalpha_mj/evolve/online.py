@@ -223,6 +223,8 @@ def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineRe
     tournaments = 0
     half = config.tournament_size // 2
     last_minute = 0
+    # the bar from the start
+    report.on_progress(f"online: minute 0/{config.minutes}, collisions 0, tournaments 0")
     while not life.done:
         drawn = [int(i) for i in select_rng.choice(config.population, config.tournament_size, replace=False)]
         scores: list[float] = []

@@ -9,6 +9,7 @@ import signal
 import socket
 import subprocess
 import sys
+import urllib.parse
 from pathlib import Path
 
 from mkalpha_mj.recording import _env
@@ -164,6 +165,8 @@ def view(path: str | Path, *, web: bool = False) -> int:
     # its own process group, killed on any exit of ours (Ctrl-C, SIGTERM via the CLI);
     # and it dies with us if we are killed outright
     proc = subprocess.Popen([*cmd, str(p)], start_new_session=True, preexec_fn=parent_death_signal)
+    if web:  # the viewer itself logs nothing at our log level: say where it is
+        print(f"serving {p.name} at {web_viewer_url()} (Ctrl-C stops it)", flush=True)
     try:
         return proc.wait()
     finally:
@@ -173,6 +176,13 @@ def view(path: str | Path, *, web: bool = False) -> int:
 
 VIEWER_PORTS = (9876, 9090)
 """The viewer's gRPC port and (``--web``) its web viewer's port, on 127.0.0.1."""
+
+
+def web_viewer_url() -> str:
+    """The address ``view --web`` serves: the web viewer, told where the recording's server is."""
+    grpc, web = VIEWER_PORTS
+    server = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
+    return f"http://127.0.0.1:{web}/?url={server}"
 
 
 def _check_port_free(port: int) -> None:
