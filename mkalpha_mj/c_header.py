@@ -285,6 +285,11 @@ def render_header(ctl: Controller) -> str:
         description += _comment_lines("Expression", expr_text)
     description += _table_lines(ctl.table)
     description += _comment_lines("Provenance", provenance_text(ctl), _MAX_PROVENANCE_CHARS)
+    if ctl.scene:  # made off the default robot or task: the firmware's builder must know
+        from mkalpha_mj.controller_scene import scene_text
+
+        scene = scene_text(ctl.scene)
+        description += _comment_lines("Scene (off the defaults)", scene, _MAX_PROVENANCE_CHARS)
     expression = ""
     choice = f'#error "MKALPHA_USE_EXPRESSION: this controller (kind {ctl.kind}) has only the table"'
     if ctl.tree is not None:

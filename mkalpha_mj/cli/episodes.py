@@ -17,6 +17,7 @@ from mkalpha_mj.cli.options import (
     refuse_seed,
     viewer_url,
 )
+from mkalpha_mj.cli.scene_options import add_scene_options, resolve_scene, track_scene
 from mkalpha_mj.safe_io import bounded_int
 
 __all__ = ["add_evaluate", "add_record", "add_view"]
@@ -30,8 +31,10 @@ def add_evaluate(sub: Any) -> None:
         "in an arena and print the §4 metrics per episode and their means: area covered, "
         "collisions, critical decisions, encountered cases, fitness. --json prints one object, "
         "with every timing figure under 'timing' only; serial, process and ray backends give "
-        "identical results.",
+        "identical results. The scene is the one the controller file records (arena, its seed, "
+        "fidelity, robot and task settings), changed by the options, --config and --set.",
     )
+    track_scene(p)
     common(p)
     p.add_argument("controller", help="controller JSON file")
     add_arena(p)
@@ -42,16 +45,16 @@ def add_evaluate(sub: Any) -> None:
     )
     add_backend(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_evaluate)
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import load_controller
     from mkalpha_mj.rollout import evaluate_report
 
     controller = load_controller(args.controller)
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    scene = resolve_scene(args, controller, controller.layout.spec)
     report = evaluate_report(
         controller,
         scene.with_decisions(args.steps),
@@ -66,9 +69,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     else:
         mean = report["mean"]
         print(
-            f"{report['controller']['kind']} controller {args.controller} in {args.arena} "
-            f"(arena seed {args.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
-            f"{args.fidelity} fidelity"
+            f"{report['controller']['kind']} controller {args.controller} in {scene.arena} "
+            f"(arena seed {scene.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
+            f"{scene.fidelity} fidelity"
         )
         for key in (
             "fitness",
@@ -91,8 +94,10 @@ def add_record(sub: Any) -> None:
         "purpose 'record') and write it for rerun: arena, robot pose, sensor rays, "
         "trajectory, collisions and the §4 metrics on the 'step' and 'sim_time' timelines, "
         "with a default layout. --screenshot also writes a PNG of the last step, taken with "
-        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers).",
+        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers). The "
+        "scene is the controller file's, changed by the options, --config and --set.",
     )
+    track_scene(p)
     common(p)
     p.add_argument("controller", metavar="CONTROLLER.json", help="controller file")
     add_arena(p)
@@ -108,20 +113,20 @@ def add_record(sub: Any) -> None:
         help="also write a PNG of the recording at its last step",
     )
     add_live_options(p)
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_record)
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
-    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import load_controller
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
     controller = load_controller(args.controller)
+    scene = resolve_scene(args, controller, controller.layout.spec)
     show = progress_printer(not args.quiet)
-    show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    show(f"record: {args.steps} decisions in {scene.arena} (arena seed {scene.arena_seed})")
     tr = trace.trace_recorded_episode(controller.table, scene.with_decisions(args.steps), args.seed)
     recording.write_episode(tr, out, live=viewer_url(args, str(out)))
     m = tr.metrics

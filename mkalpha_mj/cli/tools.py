@@ -14,11 +14,13 @@ from mkalpha_mj.cli.options import (
     add_layout,
     close_printers,
     common,
+    given,
     output_dir,
     output_file,
     progress_printer,
     refuse_seed,
 )
+from mkalpha_mj.cli.scene_options import add_scene_options, resolve_scene, track_scene
 from mkalpha_mj.layout import PAPER_GENOME
 from mkalpha_mj.safe_io import MAZE_SEED_MAX
 
@@ -65,8 +67,11 @@ def add_export_c(sub: Any) -> None:
         "expression) as a self-contained C99 header with uint8_t mkalpha_decide(uint8_t "
         "percepts): the 2^N-entry table (PROGMEM on AVR) and, for GP trees, the expression "
         "in int16-safe C (#define MKALPHA_USE_EXPRESSION). Put '--expr=EXPR' for an "
-        "expression that starts with '-'.",
+        "expression that starts with '-'. A controller made in a scene off the defaults (a "
+        "robot of other size or sensor range) says so in the header's comment; --config and "
+        "--set change that scene as for evaluate.",
     )
+    track_scene(p)
     p.add_argument("--out", "-o", default="logs/export-c", help="output directory (default logs/export-c)")
     refuse_seed(p)
     src = p.add_mutually_exclusive_group(required=True)
@@ -78,6 +83,7 @@ def add_export_c(sub: Any) -> None:
         help="sensor layout of --expr (genome, 'uniform' or 'angles:...'; "
         f"default the paper's {PAPER_GENOME})",
     )
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_export_c)
 
 
@@ -93,6 +99,8 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
         if args.layout is not None:
             raise CliError("--layout goes with --expr; a controller file names its own layout")
         ctl = load_controller(args.controller)
+    if ctl.scene or args.config is not None or args.overrides:
+        ctl = ctl.with_scene(resolve_scene(args, ctl, ctl.layout.spec, options={}))
     path = export_c.write_header(ctl, out)
     print(path)
     return 0
@@ -105,10 +113,19 @@ def add_mjcf(sub: Any) -> None:
         description="Write one self-contained MJCF file: the robot with its rangefinders at the "
         "layout's slots and the arena (--seed picks the maze), its bodies at the home placement "
         "(qpos0 is the home pose) and a 'home' keyframe. python -m mujoco.viewer --mjcf FILE.xml "
-        "opens it. --robot-only writes the robot alone, to attach to other models.",
+        "opens it. --robot-only writes the robot alone, to attach to other models. --controller "
+        "takes the layout and scene (arena, its seed, fidelity, robot settings) from a controller "
+        "file; the options, --config and --set change it.",
     )
+    track_scene(p)
     common(p, seed_max=MAZE_SEED_MAX)
     add_layout(p)
+    p.add_argument(
+        "--controller",
+        default=None,
+        metavar="CONTROLLER.json",
+        help="the layout and scene of this controller file (its robot, arena and fidelity)",
+    )
     add_arena(p, arena_seed=False)  # --seed picks the maze
     p.add_argument(
         "--robot-only",
@@ -117,22 +134,41 @@ def add_mjcf(sub: Any) -> None:
     )
     add_fidelity(p)
     p.add_argument("--out", "-o", required=True, help="output .xml file")
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_mjcf)
 
 
 def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj import mjcf
     from mkalpha_mj.arenas import build_arena
-    from mkalpha_mj.config import PlanarConfig
+    from mkalpha_mj.config import PlanarConfig, RobotConfig
+    from mkalpha_mj.controllers.files import load_controller
     from mkalpha_mj.layout import parse_layout
 
     out = output_file(args.out)
-    layout = parse_layout(args.layout)
-    planar = PlanarConfig() if args.fidelity == "planar" else None
-    if args.robot_only:
-        spec = mjcf.robot_spec(layout, planar=planar)
+    controller = None
+    if args.controller is not None:
+        controller = load_controller(args.controller)
+        if "layout" in given(args) and parse_layout(args.layout).spec != controller.layout.spec:
+            raise CliError(
+                f"--layout {args.layout} differs from the controller's {controller.layout.spec}; "
+                "a controller file names its own layout"
+            )
+        layout = controller.layout
     else:
-        spec = mjcf.scene_spec(layout, build_arena(args.arena, args.seed), planar=planar)
+        layout = parse_layout(args.layout)
+    if controller is None and args.config is None and not args.overrides:  # any layout, as before
+        planar = PlanarConfig() if args.fidelity == "planar" else None
+        robot, arena = RobotConfig(), build_arena(args.arena, args.seed)
+    else:
+        options = {"arena": "arena", "seed": "arena_seed", "fidelity": "fidelity"}
+        scene = resolve_scene(args, controller, layout.spec, options=options)
+        planar, robot = scene.planar_config, scene.robot
+        arena = build_arena(scene.arena, scene.arena_seed, scene.arena_config)
+    if args.robot_only:
+        spec = mjcf.robot_spec(layout, robot, planar=planar)
+    else:
+        spec = mjcf.scene_spec(layout, arena, robot, planar=planar)
     xml = spec.to_xml()
     from mkalpha_mj.safe_io import atomic_write_text
 

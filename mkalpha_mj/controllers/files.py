@@ -13,7 +13,9 @@ and ``provenance`` (seed, budget, version...)::
 * ``table``: ``table``, 2**N commands.
 
 A ``table`` field may accompany ``gp`` and ``nn`` files; it must then equal
-the table compiled from the controller. No pickle anywhere: files are data,
+the table compiled from the controller. A run's file may also hold a ``scene`` object:
+the robot, task, arena and planar settings it was made with that differ from the
+defaults (:mod:`mkalpha_mj.controller_scene`; docs/newcomer.md). No pickle anywhere: files are data,
 validated on load, and every problem is one ``ValueError`` line that names the
 file and the bad value.
 """
@@ -23,15 +25,18 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
+
+if TYPE_CHECKING:
+    from mkalpha_mj.config import Scene
 
 __all__ = ["KINDS", "Controller", "controller_from_json", "load_controller", "save_controller"]
 
@@ -52,6 +57,8 @@ class Controller:
         weights: The network weights (kind ``nn``).
         hidden: Hidden neurons of the network (kind ``nn``).
         provenance: Where it came from (seed, budget, version, ...).
+        scene: The settings of the scene it was made in that differ from the defaults
+            (``None``: all at their defaults, or a file from before scenes were recorded).
     """
 
     kind: str
@@ -61,6 +68,7 @@ class Controller:
     weights: tuple[float, ...] | None = None
     hidden: int = 20
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    scene: Mapping[str, Any] | None = None
 
     @property
     def expr(self) -> str | None:
@@ -120,7 +128,22 @@ class Controller:
             out["hidden"] = self.hidden
         out["table"] = list(self.table)
         out["provenance"] = dict(self.provenance)
+        if self.scene:
+            out["scene"] = {k: dict(v) for k, v in self.scene.items()}
         return out
+
+    def made_in(self) -> Scene | None:
+        """The scene this controller was made in, or ``None`` when its file cannot say
+        (:func:`mkalpha_mj.controller_scene.made_in`)."""
+        from mkalpha_mj.controller_scene import made_in
+
+        return made_in(self.layout.spec, self.provenance, self.scene)
+
+    def with_scene(self, scene: Scene) -> Controller:
+        """This controller recording ``scene`` as the one it was made in."""
+        from mkalpha_mj.controller_scene import scene_block
+
+        return replace(self, scene=scene_block(scene))
 
 
 def _provenance(value: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -190,6 +213,11 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
             given = validate_table(data["table"], layout.n_sensors)
             if given != ctl.table:
                 raise ValueError(f"its 'table' does not match the table compiled from its {kind}")
+        if "scene" in data:
+            from mkalpha_mj.controller_scene import check_block
+
+            ctl = replace(ctl, scene=check_block(data["scene"]))
+            ctl.made_in()  # a block must agree with the provenance's scene digest
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
     return ctl

@@ -247,6 +247,7 @@ def run_codesign(
             controller = Controller.from_tree(best.controller, genome, provenance)
         else:
             controller = Controller.from_table(best.controller, genome, provenance)
+        controller = controller.with_scene(config.design_scene(best.slots))
         save_controller(controller, out / "best_controller.json")
     layouts = {r.get("best_layout") for r in result.history}
     return CodesignResult(

@@ -378,6 +378,7 @@ def _evolve(
             controller = Controller.from_tree(best, layout, provenance)
         else:
             controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+        controller = controller.with_scene(scene)  # the settings off their defaults, if any
         save_controller(controller, out / "best_controller.json")
         report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:

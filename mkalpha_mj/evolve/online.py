@@ -330,7 +330,7 @@ def _write(result: OnlineResult, config: OnlineConfig, seed: int, out: Path) -> 
     )
     atomic_write_text(out / "population.json", json.dumps([m.to_json() for m in ranked], indent=2) + "\n")
     if result.controller is not None:
-        save_controller(result.controller, out / "best_controller.json")
+        save_controller(result.controller.with_scene(config.scene), out / "best_controller.json")
     m = result.metrics
     summary = {
         "seed": int(seed),
