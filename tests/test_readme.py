@@ -24,12 +24,28 @@ def _blocks(language: str) -> list[str]:
     return re.findall(rf"^```{language}\n(.*?)^```", README, re.MULTILINE | re.DOTALL)
 
 
-def test_the_python_section_runs_as_written(tmp_path: Path) -> None:
-    """Every ```python block of the README, concatenated in order, runs in a fresh interpreter
-    in a scratch directory and writes the files it says (scene, controller, recording, header)."""
-    blocks = _blocks("python")
-    assert len(blocks) >= 5, "the README's 'Use it from Python' section is missing"
-    code = "\n".join(blocks)
+PYTHON_BLOCKS = _blocks("python")
+WRITES = {
+    "scene.xml": "scene.xml",
+    "save_controller": "controller.json",
+    '"episode.rrd"': "episode.rrd",
+    '"firmware_out"': "firmware_out/mkalpha_controller.h",
+    '"tiny.rrd"': "tiny.rrd",
+}
+
+
+def test_the_python_section_has_its_blocks() -> None:
+    """The 'Use it from Python' section has its blocks, one of them reading an .rrd back with
+    rerun's own reader."""
+    assert len(PYTHON_BLOCKS) >= 6, "the README's 'Use it from Python' section is missing"
+    assert any("RrdReader" in block for block in PYTHON_BLOCKS)
+
+
+@pytest.mark.parametrize("index", range(len(PYTHON_BLOCKS)), ids=lambda i: f"block{i}")
+def test_each_python_block_runs_alone(index: int, tmp_path: Path) -> None:
+    """Each ```python block of the README runs by itself (no name from an earlier block) in a
+    fresh interpreter in an empty scratch directory, and writes the files it says."""
+    code = PYTHON_BLOCKS[index]
     if "gymnasium" in code:
         have = all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "shimmy", "imageio"))
         require(have, "the README's Gymnasium block needs the gym extra (make test installs it)")
@@ -43,8 +59,10 @@ def test_the_python_section_runs_as_written(tmp_path: Path) -> None:
         check=False,
     )
     assert done.returncode == 0, done.stderr[-3000:]
-    for name in ("scene.xml", "controller.json", "episode.rrd", "firmware_out/mkalpha_controller.h"):
-        assert (tmp_path / name).is_file(), name
+    for marker, name in WRITES.items():
+        if marker in code:
+            assert (tmp_path / name).is_file(), name
+    assert "Warning" not in done.stderr, done.stderr[-2000:]
 
 
 def test_the_smoke_size_commands_run(tmp_path: Path) -> None:
