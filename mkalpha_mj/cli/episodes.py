@@ -94,7 +94,8 @@ def add_record(sub: Any) -> None:
         "purpose 'record') and write it for rerun: arena, robot pose, sensor rays, "
         "trajectory, collisions and the §4 metrics on the 'step' and 'sim_time' timelines, "
         "with a default layout. --screenshot also writes a PNG of the last step, taken with "
-        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers). The "
+        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers); --figure "
+        "writes a figure of the episode without any viewer: arena, path and collisions. The "
         "scene is the controller file's, changed by the options, --config and --set.",
     )
     track_scene(p)
@@ -110,7 +111,13 @@ def add_record(sub: Any) -> None:
         "--screenshot",
         metavar="FILE.png",
         default=None,
-        help="also write a PNG of the recording at its last step",
+        help="also write a PNG of the recording at its last step (the headless rerun viewer)",
+    )
+    p.add_argument(
+        "--figure",
+        metavar="FILE.png",
+        default=None,
+        help="also write a figure of the episode (matplotlib, no viewer): arena, path, collisions",
     )
     add_live_options(p)
     add_scene_options(p)
@@ -123,6 +130,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
+    figure = recording.check_output(args.figure, ".png") if args.figure else None
     controller = load_controller(args.controller)
     scene = resolve_scene(args, controller, controller.layout.spec)
     show = progress_printer(not args.quiet)
@@ -132,6 +140,10 @@ def _cmd_record(args: argparse.Namespace) -> int:
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")
     print(out)
+    if figure is not None:
+        from mkalpha_mj.episode_figure import write_episode_figure
+
+        print(write_episode_figure(tr, figure))
     if shot is not None:
         show("record: screenshot with the headless rerun viewer")
         result = recording.screenshot(out, shot)
