@@ -113,9 +113,9 @@ def episode_figure(trace: EpisodeTrace, dpi: int = 120) -> Figure:
     points = np.asarray(trace.collision_points).reshape(-1, 3)
     if len(points):
         ax.scatter(points[:, 0], points[:, 1], marker="x", s=36, color=_COLLISION, linewidths=1.6, zorder=5)
-    corners = [np.asarray(arena.boundary)]
-    corners += [_box_corners(*w.center, *w.half_size, w.yaw) for w in arena.walls]
-    every = np.concatenate(corners)  # the walls' outer faces too, so nothing at the edge is cut
+    outline = [np.asarray(arena.boundary)]
+    outline += [_box_corners(*w.center, *w.half_size, w.yaw) for w in arena.walls]
+    every = np.concatenate(outline)  # the walls' outer faces too, so nothing at the edge is cut
     ax.set_xlim(min(x0, every[:, 0].min()) - 0.01, max(x1, every[:, 0].max()) + 0.01)
     ax.set_ylim(min(y0, every[:, 1].min()) - 0.01, max(y1, every[:, 1].max()) + 0.01)
     ax.set_aspect("equal")
