@@ -3,11 +3,11 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr arduino-builder mesa-vulkan-drivers
+SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev arduino-core-avr arduino-builder mesa-vulkan-drivers chromium
 export MUJOCO_GL ?= egl
 export PYTHONHASHSEED := 0
 
-.PHONY: all setup system-packages test test-fuzz lint demo bench firmware models clean
+.PHONY: all setup system-packages test test-fuzz lint demo bench firmware models docs clean
 
 all: test
 
@@ -20,7 +20,8 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP) system-packages
 
-# The AVR toolchain, simavr and software Vulkan (headless rerun screenshots) come from apt
+# The AVR toolchain, simavr, software Vulkan (headless rerun screenshots) and chromium (the
+# API reference's headless check) come from apt
 # when we run as root on a Debian-like system; elsewhere their tests skip with a reason.
 system-packages:
 	@if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
@@ -59,6 +60,15 @@ firmware: setup
 
 models: $(STAMP)
 	$(BIN)/python -m mkalpha_mj.models_dir
+
+# The API reference from the docstrings (pdoc, Google style) into $(DOCS)/index.html; any
+# warning fails tests/test_docs.py. pdoc refuses subprocesses during imports unless allowed:
+# glfw (imported by gymnasium's MuJoCo renderer) runs one to find its library.
+DOCS ?= build/docs
+docs: $(STAMP)
+	rm -rf $(DOCS)
+	PDOC_ALLOW_EXEC=1 $(BIN)/python -m pdoc --docformat google -o $(DOCS) mkalpha_mj
+	@echo "API reference: $(DOCS)/index.html"
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache firmware/build
