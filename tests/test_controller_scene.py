@@ -76,6 +76,7 @@ def test_an_option_off_the_file_is_one_line_naming_both(
     (line,) = captured.err.strip().splitlines()
     assert "--arena box" in line and "maze" in line
     assert "in box" in captured.out
+    assert "scene off the defaults: robot.diameter_m=0.12, robot.sensor_cutoff_m=0.15" in captured.out
     assert cli.main([*base, "--set", "robot.diameter_m=0.1"]) == 0
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "robot.diameter_m" in line and "0.12" in line and "0.1" in line

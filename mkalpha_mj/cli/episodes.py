@@ -73,6 +73,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             f"(arena seed {scene.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
             f"{scene.fidelity} fidelity"
         )
+        from mkalpha_mj.controller_scene import scene_block, scene_text
+
+        off = scene_text(scene_block(scene))
+        if off:  # the robot or task it ran with, when not the defaults
+            print(f"  scene off the defaults: {off}")
         for key in (
             "fitness",
             "area_cells",
