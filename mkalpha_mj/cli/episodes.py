@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from typing import Any
 
 from mkalpha_mj.cli.options import (
@@ -14,8 +15,10 @@ from mkalpha_mj.cli.options import (
     add_live_options,
     common,
     progress_printer,
+    refuse_seed,
     viewer_url,
 )
+from mkalpha_mj.cli.scene_options import add_scene_options, resolve_scene, track_scene
 from mkalpha_mj.safe_io import bounded_int
 
 __all__ = ["add_evaluate", "add_record", "add_view"]
@@ -29,8 +32,10 @@ def add_evaluate(sub: Any) -> None:
         "in an arena and print the §4 metrics per episode and their means: area covered, "
         "collisions, critical decisions, encountered cases, fitness. --json prints one object, "
         "with every timing figure under 'timing' only; serial, process and ray backends give "
-        "identical results.",
+        "identical results. The scene is the one the controller file records (arena, its seed, "
+        "fidelity, robot and task settings), changed by the options, --config and --set.",
     )
+    track_scene(p)
     common(p)
     p.add_argument("controller", help="controller JSON file")
     add_arena(p)
@@ -43,22 +48,24 @@ def add_evaluate(sub: Any) -> None:
     p.add_argument(
         "--collision-rule",
         choices=["onset", "blocked"],
-        default="onset",
+        default=None,
         help="what one collision is (docs/collision-rule.md): onset of bumper contact, or a "
-        "forward or backward move stopped by contact (default onset)",
+        "forward or backward move stopped by contact (default: the controller's scene, else onset; "
+        "the same as --set task.collision_rule=RULE)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_evaluate)
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from mkalpha_mj.config import Scene, TaskConfig
     from mkalpha_mj.controllers.files import load_controller
     from mkalpha_mj.rollout import evaluate_report
 
     controller = load_controller(args.controller)
-    task = TaskConfig(collision_rule=args.collision_rule)
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, task=task, fidelity=args.fidelity)
+    scene = resolve_scene(args, controller, controller.layout.spec)
+    if args.collision_rule is not None and args.collision_rule != scene.task.collision_rule:
+        scene = replace(scene, task=replace(scene.task, collision_rule=args.collision_rule))
     report = evaluate_report(
         controller,
         scene.with_decisions(args.steps),
@@ -73,10 +80,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     else:
         mean = report["mean"]
         print(
-            f"{report['controller']['kind']} controller {args.controller} in {args.arena} "
-            f"(arena seed {args.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
-            f"{args.fidelity} fidelity, collision rule {args.collision_rule}"
+            f"{report['controller']['kind']} controller {args.controller} in {scene.arena} "
+            f"(arena seed {scene.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
+            f"{scene.fidelity} fidelity, collision rule {scene.task.collision_rule}"
         )
+        from mkalpha_mj.controller_scene import scene_block, scene_text
+
+        off = scene_text(scene_block(scene))
+        if off:  # the robot or task it ran with, when not the defaults
+            print(f"  scene off the defaults: {off}")
         for key in (
             "fitness",
             "area_cells",
@@ -107,8 +119,11 @@ def add_record(sub: Any) -> None:
         "purpose 'record') and write it for rerun: arena, robot pose, sensor rays, "
         "trajectory, collisions and the §4 metrics on the 'step' and 'sim_time' timelines, "
         "with a default layout. --screenshot also writes a PNG of the last step, taken with "
-        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers).",
+        "the headless viewer (needs a Vulkan driver, e.g. Debian's mesa-vulkan-drivers); --figure "
+        "writes a figure of the episode without any viewer: arena, path and collisions. The "
+        "scene is the controller file's, changed by the options, --config and --set.",
     )
+    track_scene(p)
     common(p)
     p.add_argument("controller", metavar="CONTROLLER.json", help="controller file")
     add_arena(p)
@@ -121,28 +136,39 @@ def add_record(sub: Any) -> None:
         "--screenshot",
         metavar="FILE.png",
         default=None,
-        help="also write a PNG of the recording at its last step",
+        help="also write a PNG of the recording at its last step (the headless rerun viewer)",
+    )
+    p.add_argument(
+        "--figure",
+        metavar="FILE.png",
+        default=None,
+        help="also write a figure of the episode (matplotlib, no viewer): arena, path, collisions",
     )
     add_live_options(p)
+    add_scene_options(p)
     p.set_defaults(handler=_cmd_record)
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
     from mkalpha_mj import recording, trace
-    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import load_controller
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
+    figure = recording.check_output(args.figure, ".png") if args.figure else None
     controller = load_controller(args.controller)
+    scene = resolve_scene(args, controller, controller.layout.spec)
     show = progress_printer(not args.quiet)
-    show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    show(f"record: {args.steps} decisions in {scene.arena} (arena seed {scene.arena_seed})")
     tr = trace.trace_recorded_episode(controller.table, scene.with_decisions(args.steps), args.seed)
     recording.write_episode(tr, out, live=viewer_url(args, str(out)))
     m = tr.metrics
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")
     print(out)
+    if figure is not None:
+        from mkalpha_mj.episode_figure import write_episode_figure
+
+        print(write_episode_figure(tr, figure))
     if shot is not None:
         show("record: screenshot with the headless rerun viewer")
         result = recording.screenshot(out, shot)
@@ -161,10 +187,8 @@ def add_view(sub: Any) -> None:
         "its servers bind 127.0.0.1 only. --web serves the web viewer on "
         "http://127.0.0.1:9090 instead of opening a window.",
     )
-    # Viewing draws nothing at random: --seed is accepted (every command takes it) but hidden
-    # from the help and has no effect.
-    p.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
     p.add_argument("recording", metavar="FILE.rrd", help="the recording")
+    refuse_seed(p)
     p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     p.set_defaults(handler=_cmd_view)
 

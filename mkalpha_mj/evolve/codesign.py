@@ -211,6 +211,8 @@ def run_codesign(
                     f"mean {p.mean_fitness:.2f}, cache {cache.hit_rate:.0%}"
                 )
 
+        if progress is not None and not resume:  # the bar from the start
+            progress(f"evolve codesign: 0/{config.evaluations} evaluations, scoring the first population")
         result = run(
             problem,
             loop,
@@ -247,6 +249,7 @@ def run_codesign(
             controller = Controller.from_tree(best.controller, genome, provenance)
         else:
             controller = Controller.from_table(best.controller, genome, provenance)
+        controller = controller.with_scene(config.design_scene(best.slots))
         save_controller(controller, out / "best_controller.json")
     layouts = {r.get("best_layout") for r in result.history}
     return CodesignResult(

@@ -325,6 +325,10 @@ def _evolve(
                 f"cache {cache.hit_rate:.0%}"
             )
 
+        if not resume:  # the bar from the start: the first population takes a while
+            report.on_progress(
+                f"evolve {config.kind}: 0/{config.evaluations} evaluations, scoring the first population"
+            )
         result: RunResult[Any] = run(
             problem,
             config.loop(),
@@ -375,6 +379,7 @@ def _evolve(
             controller = Controller.from_tree(best, layout, provenance)
         else:
             controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+        controller = controller.with_scene(scene)  # the settings off their defaults, if any
         save_controller(controller, out / "best_controller.json")
         report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:
