@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +89,8 @@ def test_files_name_the_seed_and_hold_the_best_as_a_gp_controller(life: tuple[On
 
 def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple[OnlineResult, Path]) -> None:
     """A life tells each observer: on_start (no rows), a status line per simulated minute (those
-    the progress callback gets), then one row per minute equal to collisions_per_minute.csv's,
+    the progress callback gets, after the minute-0 line that starts the bar), then one row per
+    minute equal to collisions_per_minute.csv's,
     on_finish with the final best and a trace of its recorded episode, then close; the life
     is the one lived without observers."""
     res, _ = life
@@ -97,7 +99,8 @@ def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple
     assert log.kinds() == ["start", *["generation"] * len(res.minutes), "finish", "close"]
     assert log.calls[0] == ("start", [])
     assert log.lines == lines
-    assert len(lines) == CFG.minutes and lines[0].startswith("online: minute 1/1,")
+    assert len(lines) == CFG.minutes + 1 and lines[0].startswith("online: minute 0/1,")  # 0: the bar's start
+    assert lines[1].startswith("online: minute 1/1,")
     assert log.rows() == res.minutes.to_dict(orient="records") == observed.minutes.to_dict(orient="records")
     best, episode = log.finish()
     assert best == observed.controller == res.controller and episode is not None
@@ -105,15 +108,21 @@ def test_observers_get_the_minute_rows_and_the_best_with_its_episode(life: tuple
     assert tuple(trace.table) == tuple(best.table) and trace.layout == best.layout
 
 
-def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed() -> None:
+@pytest.mark.parametrize("rule", ["onset", "blocked"])
+def test_a_fixed_life_is_the_fast_engine_episode_of_the_life_seed(rule: str) -> None:
     """A fixed controller's life starts where the on-line life starts and equals the fast
-    engine's episode of :func:`life_seed` (same start, noise and physics)."""
+    engine's episode of :func:`life_seed` (same start, noise and physics), and its minutes'
+    collisions are the engine's under each collision rule (docs/collision-rule.md)."""
     table = [0, 1, 2, 1, 1, 1, 2, 1, 2, 2, 2, 1, 1, 1, 2, 3]
-    fixed = fixed_life(table, CFG, SEED)
-    sim = Simulator(CFG.scene)
+    cfg = replace(CFG, scene=replace(CFG.scene, task=replace(CFG.scene.task, collision_rule=rule)))
+    fixed = fixed_life(table, cfg, SEED)
+    sim = Simulator(cfg.scene)
     fast = sim.run(table, life_seed(SEED), full=True)
     np.testing.assert_array_equal(fixed.metrics.trajectory, fast.trajectory)
     assert fixed.metrics.collisions == fast.collisions == int(fixed.minutes["collisions"].sum())
+    assert fixed.metrics.behaviour == fast.behaviour
+    if rule == "blocked":
+        assert fast.collisions == fast.behaviour[1]
 
 
 @pytest.mark.parametrize(

@@ -24,12 +24,28 @@ def _blocks(language: str) -> list[str]:
     return re.findall(rf"^```{language}\n(.*?)^```", README, re.MULTILINE | re.DOTALL)
 
 
-def test_the_python_section_runs_as_written(tmp_path: Path) -> None:
-    """Every ```python block of the README, concatenated in order, runs in a fresh interpreter
-    in a scratch directory and writes the files it says (scene, controller, recording, header)."""
-    blocks = _blocks("python")
-    assert len(blocks) >= 5, "the README's 'Use it from Python' section is missing"
-    code = "\n".join(blocks)
+PYTHON_BLOCKS = _blocks("python")
+WRITES = {
+    "scene.xml": "scene.xml",
+    "save_controller": "controller.json",
+    '"episode.rrd"': "episode.rrd",
+    '"firmware_out"': "firmware_out/mkalpha_controller.h",
+    '"tiny.rrd"': "tiny.rrd",
+}
+
+
+def test_the_python_section_has_its_blocks() -> None:
+    """The 'Use it from Python' section has its blocks, one of them reading an .rrd back with
+    rerun's own reader."""
+    assert len(PYTHON_BLOCKS) >= 6, "the README's 'Use it from Python' section is missing"
+    assert any("RrdReader" in block for block in PYTHON_BLOCKS)
+
+
+@pytest.mark.parametrize("index", range(len(PYTHON_BLOCKS)), ids=lambda i: f"block{i}")
+def test_each_python_block_runs_alone(index: int, tmp_path: Path) -> None:
+    """Each ```python block of the README runs by itself (no name from an earlier block) in a
+    fresh interpreter in an empty scratch directory, and writes the files it says."""
+    code = PYTHON_BLOCKS[index]
     if "gymnasium" in code:
         have = all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "shimmy", "imageio"))
         require(have, "the README's Gymnasium block needs the gym extra (make test installs it)")
@@ -43,8 +59,10 @@ def test_the_python_section_runs_as_written(tmp_path: Path) -> None:
         check=False,
     )
     assert done.returncode == 0, done.stderr[-3000:]
-    for name in ("scene.xml", "controller.json", "episode.rrd", "firmware_out/mkalpha_controller.h"):
-        assert (tmp_path / name).is_file(), name
+    for marker, name in WRITES.items():
+        if marker in code:
+            assert (tmp_path / name).is_file(), name
+    assert "Warning" not in done.stderr, done.stderr[-2000:]
 
 
 def test_the_smoke_size_commands_run(tmp_path: Path) -> None:
@@ -113,14 +131,16 @@ def test_the_cli_table_names_real_commands_and_options() -> None:
         assert name in commands, row
         seen.add(name)
         sub = ["gp", "table"] if name == "gp" else [name]
+        if name == "evolve":  # each kind has its own options: the row's first kind
+            sub = ["evolve", usage.split()[2].split("\\|")[0]]
         text = _help(*sub)
         for option in re.findall(r"(--[a-z][a-z-]*)", usage):
             assert option in text, f"{option} of `{usage}` is not in `mkalpha {' '.join(sub)} --help`"
     assert commands <= seen, commands - seen
     live = [r for r in section.splitlines() if "--connect" in r]
     assert live
-    for name in ("ga", "evolve", "online", "record"):
-        text = _help(name)
+    for name in ("ga", "evolve gp", "online", "record"):
+        text = _help(*name.split())
         assert "--connect" in text and "--spawn" in text, name
 
 
@@ -135,10 +155,19 @@ def test_the_quick_start_names_real_make_targets() -> None:
     assert named <= targets, named - targets
 
 
+# written by `mkalpha export-c` into firmware/ (ignored), so absent from a clone
+GENERATED = {"mkalpha_controller.h"}
+
+
 @pytest.mark.parametrize("path", ["models/mkalpha/README.md", "firmware/README.md"])
 def test_other_readmes_name_existing_files(path: str) -> None:
-    """Files the sub-READMEs name in backticks with a path exist."""
+    """Every file a sub-README names in backticks (a bare name is beside the README, a path
+    from the repo root or the README's folder) exists; a README naming none fails, so the
+    loop cannot pass by finding nothing."""
     text = (ROOT / path).read_text()
     base = (ROOT / path).parent
-    for name in re.findall(r"`((?:firmware|models)/[\w./-]+\.(?:xml|ino|h|c|yaml|png))`", text):
-        assert (ROOT / name).exists() or (base / name).exists(), name
+    names = re.findall(r"`([\w./-]+\.(?:xml|ino|h|c|yaml|png))`", text)
+    assert names, f"{path} names no file"
+    for name in set(names) - GENERATED:
+        found = (ROOT / name).exists() or (base / name).exists() or any(base.rglob(Path(name).name))
+        assert found, f"{path} names {name}, which is missing"

@@ -50,11 +50,13 @@ from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evaluator import BACKENDS, Evaluator
+from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.codesign_config import CodesignConfig, config_from_json, parse_sensors
 from mkalpha_mj.evolve.codesign_ops import Design, genome_of
 from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import write_history
-from mkalpha_mj.evolve.steady_state import CheckpointError, Progress, run
+from mkalpha_mj.evolve.loop_types import Progress
+from mkalpha_mj.evolve.steady_state import run
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.lifecycle import lock_directory
 from mkalpha_mj.safe_io import (
@@ -209,6 +211,8 @@ def run_codesign(
                     f"mean {p.mean_fitness:.2f}, cache {cache.hit_rate:.0%}"
                 )
 
+        if progress is not None and not resume:  # the bar from the start
+            progress(f"evolve codesign: 0/{config.evaluations} evaluations, scoring the first population")
         result = run(
             problem,
             loop,
@@ -245,6 +249,7 @@ def run_codesign(
             controller = Controller.from_tree(best.controller, genome, provenance)
         else:
             controller = Controller.from_table(best.controller, genome, provenance)
+        controller = controller.with_scene(config.design_scene(best.slots))
         save_controller(controller, out / "best_controller.json")
     layouts = {r.get("best_layout") for r in result.history}
     return CodesignResult(

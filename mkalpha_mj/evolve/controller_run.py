@@ -36,8 +36,9 @@ from mkalpha_mj.evaluator import BACKENDS, Evaluator
 from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
 from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem
+from mkalpha_mj.evolve.loop_types import Progress, RunResult
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
-from mkalpha_mj.evolve.steady_state import Progress, RunResult, run
+from mkalpha_mj.evolve.steady_state import run
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.lifecycle import lock_directory
@@ -324,6 +325,10 @@ def _evolve(
                 f"cache {cache.hit_rate:.0%}"
             )
 
+        if not resume:  # the bar from the start: the first population takes a while
+            report.on_progress(
+                f"evolve {config.kind}: 0/{config.evaluations} evaluations, scoring the first population"
+            )
         result: RunResult[Any] = run(
             problem,
             config.loop(),
@@ -374,6 +379,7 @@ def _evolve(
             controller = Controller.from_tree(best, layout, provenance)
         else:
             controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+        controller = controller.with_scene(scene)  # the settings off their defaults, if any
         save_controller(controller, out / "best_controller.json")
         report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:

@@ -223,6 +223,8 @@ def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineRe
     tournaments = 0
     half = config.tournament_size // 2
     last_minute = 0
+    # the bar from the start
+    report.on_progress(f"online: minute 0/{config.minutes}, collisions 0, tournaments 0")
     while not life.done:
         drawn = [int(i) for i in select_rng.choice(config.population, config.tournament_size, replace=False)]
         scores: list[float] = []
@@ -328,7 +330,7 @@ def _write(result: OnlineResult, config: OnlineConfig, seed: int, out: Path) -> 
     )
     atomic_write_text(out / "population.json", json.dumps([m.to_json() for m in ranked], indent=2) + "\n")
     if result.controller is not None:
-        save_controller(result.controller, out / "best_controller.json")
+        save_controller(result.controller.with_scene(config.scene), out / "best_controller.json")
     m = result.metrics
     summary = {
         "seed": int(seed),
