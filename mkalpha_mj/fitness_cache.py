@@ -24,17 +24,22 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from mkalpha_mj.episode import METRIC_COLUMNS, EpisodeResult
-from mkalpha_mj.safe_io import parse_json, short
+from mkalpha_mj.safe_io import atomic_path, parse_json, short
 
 __all__ = ["FitnessCache"]
 
 MAX_JOURNAL_LINE = 1 << 20
 """Longest journal line read back (an episode of 100,000 decisions is far shorter)."""
+_KILL_HOOK = "MKALPHA_TEST_KILL_IN"
+"""Test hook: when this environment variable is ``journal``, the process SIGKILLs itself
+inside the journal rewrite (after the kept lines are written, before the rename), so the
+kill-resume test hits that window exactly."""
 _COUNT_FIELDS = frozenset(
     {"area_cells", "collisions", "critical_decisions", "encountered_cases", "decisions"}
 )
@@ -145,8 +150,15 @@ class FitnessCache:
                 except (ValueError, RuntimeError) as exc:
                     raise ValueError(f"fitness cache journal {p}, line {number}: {exc}") from None
         p.parent.mkdir(parents=True, exist_ok=True)
-        with p.open("w", encoding="utf-8") as fh:
+        # the kept lines go to a temporary file, synced, then renamed onto the journal: a kill
+        # at any instant leaves the old journal or the new one, never a truncated one
+        # (docs/hardening.md, "Resume")
+        with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
             fh.writelines(kept)
+            fh.flush()
+            if os.environ.get(_KILL_HOOK) == "journal":  # the kill-resume test's window
+                os.kill(os.getpid(), signal.SIGKILL)
+            os.fsync(fh.fileno())
         self._journal = p.open("a", encoding="utf-8")
         self._journal_lines = len(kept)
 

@@ -12,7 +12,10 @@ One place per kind of input, used by every command:
   :func:`atomic_path`): an output is tested by creating a file beside it
   before the work (``os.access`` says "writable" to root), and written under a
   temporary name that is renamed into place only on success, so a failure
-  leaves the old file or nothing.
+  leaves the old file or nothing. The final path itself is checked too
+  (:func:`check_replaceable`): a symlink there is replaced, never followed; a
+  directory, a device or an immutable file there is refused before the work
+  (docs/hardening.md, "Outputs").
 
 Every message is one line; echoed values are cut to :data:`ECHO_CHARS`
 characters (:func:`short`).
@@ -26,7 +29,7 @@ import os
 import re
 import stat
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -38,6 +41,7 @@ __all__ = [
     "atomic_path",
     "atomic_write_text",
     "bounded_int",
+    "check_replaceable",
     "check_writable_output",
     "clean_leftover_temporaries",
     "one_line",
@@ -185,7 +189,11 @@ def _probe(directory: Path, shown: str) -> None:
 
 
 def check_writable_output(
-    path: str | os.PathLike[str], *, directory: bool = False, suffix: str | None = None
+    path: str | os.PathLike[str],
+    *,
+    directory: bool = False,
+    suffix: str | None = None,
+    files: Sequence[str] = (),
 ) -> Path:
     """Check, before any work, that ``path`` can be written; create nothing.
 
@@ -195,6 +203,9 @@ def check_writable_output(
             directory).
         directory: ``path`` is a directory the work will fill.
         suffix: The file's required suffix (``.rrd``), case-insensitive.
+        files: With ``directory``, the paths (relative to it) of the files the work will
+            write there, each checked by :func:`check_replaceable` (the final file, not only
+            its folder: a directory named ``history.csv`` is refused before the work).
 
     Returns:
         ``path`` as a :class:`Path`.
@@ -217,10 +228,7 @@ def check_writable_output(
                 raise ValueError(f"output {shown} exists and is not a directory")
             target = out
         else:
-            if out.is_dir():
-                raise ValueError(f"output {shown} is a directory, not a file")
-            if out.exists() and not out.is_file():
-                raise ValueError(f"output {shown} is not a regular file")
+            check_replaceable(out)
             target = out.parent if str(out.parent) else Path(".")
         probe = target
         while not probe.exists():
@@ -234,7 +242,59 @@ def check_writable_output(
     except OSError as exc:
         raise ValueError(f"cannot write {shown}: {exc.strerror or exc.__class__.__name__}") from None
     _probe(probe, shown)
+    if directory:
+        for name in files:
+            check_replaceable(out / name)
     return out
+
+
+_FS_IOC_GETFLAGS = 0x80086601
+"""Linux ``FS_IOC_GETFLAGS`` (64-bit): a file's inode flags, as ``lsattr`` shows them."""
+_UNREPLACEABLE_FLAGS = 0x10 | 0x20
+"""``FS_IMMUTABLE_FL`` and ``FS_APPEND_FL``: a rename onto such a file fails, even as root."""
+
+
+def check_replaceable(path: str | os.PathLike[str]) -> None:
+    """Check that the final path of an output can be replaced by a rename (the only way
+    outputs are written, :func:`atomic_path`): absent, a symlink (replaced, never followed),
+    or a regular file that is not immutable or append-only (``chattr +i``/``+a``).
+
+    Raises:
+        ValueError: One line: a directory, a FIFO or device, or a file that cannot be replaced.
+    """
+    p = Path(path)
+    shown = short_path(p)
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise ValueError(f"cannot write {shown}: {exc.strerror or exc.__class__.__name__}") from None
+    if stat.S_ISLNK(st.st_mode):
+        return
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"output {shown} is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"output {shown} is not a regular file")
+    flags = 0
+    try:
+        fd = os.open(p, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise ValueError(f"cannot write {shown}: {exc.strerror or exc.__class__.__name__}") from None
+    try:
+        import array
+        import fcntl
+
+        buf = array.array("l", [0])
+        fcntl.ioctl(fd, _FS_IOC_GETFLAGS, buf, True)
+        flags = buf[0]
+    except (OSError, ImportError):  # a file system without inode flags (tmpfs): nothing to refuse
+        flags = 0
+    finally:
+        os.close(fd)
+    if flags & _UNREPLACEABLE_FLAGS:
+        kind = "immutable" if flags & 0x10 else "append-only"
+        raise ValueError(f"cannot write {shown}: it is {kind} (chattr)")
 
 
 @contextmanager

@@ -150,8 +150,10 @@ def run_jobs(
 
 
 def _finished(out: Path) -> bool:
-    """Whether a run folder holds a finished run (its best and its history)."""
-    return (out / "best_controller.json").is_file() and (out / "history.csv").is_file()
+    """Whether a run folder holds a finished run (:func:`mkalpha_mj.evolve.rundir.is_finished`)."""
+    from mkalpha_mj.evolve.rundir import is_finished
+
+    return is_finished(out)
 
 
 def run_state(out: Path) -> tuple[str, int | None, float | None]:

@@ -183,7 +183,7 @@ def test_resumed_climb_ends_like_an_uninterrupted_one(tmp_path: Path) -> None:
     with Evaluator(SCENE, backend="serial", cache=FitnessCache()) as ev:
         resumed = climb(ev, checkpoint_dir=tmp_path / "cut", resume=True)
     assert resumed == full
-    with Evaluator(SCENE, backend="serial") as ev, pytest.raises(CheckpointError, match="another climb"):
+    with Evaluator(SCENE, backend="serial") as ev, pytest.raises(CheckpointError, match="another config"):
         hill_climb(
             ev, SEEDS, [("hand", HAND)], 151, 6, batch_size=4, checkpoint_dir=tmp_path / "cut", resume=True
         )

@@ -151,9 +151,30 @@ def _cmd_controller(args: argparse.Namespace) -> int:
 
 def _cmd_climb(args: argparse.Namespace) -> int:
     from mkalpha_mj.evolve.climb_config import ClimbConfig
-    from mkalpha_mj.evolve.climb_run import load_climb, run_climb
+    from mkalpha_mj.evolve.climb_run import check_resume_options, load_climb, run_climb
 
     out = output_dir(args.resume or args.out or "logs/evolve_climb")
+    options = given(args)
+    foreign = sorted(options & {"protocol", "search", "no_relational", "controller", "sensors", "record"})
+    if foreign:
+        name = "--" + foreign[0].replace("_", "-")
+        raise CliError(f"{name} is not an option of evolve climb")
+    if args.resume is not None:
+        values = {
+            "seed": args.seed,
+            "layout": args.layout,
+            "budget": args.budget,
+            "evaluations": args.evaluations,
+            "checkpoint_every": args.checkpoint_every,
+            "fidelity": args.fidelity,
+            "random_starts": not args.no_random_starts,
+            "start": args.start,
+            "hand": not args.no_hand,
+        }
+        dest = {"no_random_starts": "random_starts", "no_hand": "hand"}
+        chosen = {dest.get(n, n): values[dest.get(n, n)] for n in sorted(options) if dest.get(n, n) in values}
+        check_resume_options(out, chosen)
+        _check_same_directory(args)
     config = ClimbConfig.preset(
         args.budget,
         layout=args.layout,

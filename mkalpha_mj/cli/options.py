@@ -83,11 +83,16 @@ class _GivenStoreTrue(_NoteGiven, argparse._StoreTrueAction):
     pass
 
 
+class _GivenAppend(_NoteGiven, argparse._AppendAction):
+    pass
+
+
 def track_given(p: argparse.ArgumentParser) -> None:
     """Options added to ``p`` after this note, when given, their dest in ``args.given_options``."""
     p.register("action", None, _GivenStore)
     p.register("action", "store", _GivenStore)
     p.register("action", "store_true", _GivenStoreTrue)
+    p.register("action", "append", _GivenAppend)
 
 
 def given(args: argparse.Namespace) -> set[str]:

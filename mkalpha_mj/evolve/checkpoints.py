@@ -71,9 +71,10 @@ def write_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(payload, default=_json_default))
 
 
-def read_checkpoint(path: Path, digest: str) -> dict[str, Any]:
-    """A :data:`CHECKPOINT_FORMAT` checkpoint's payload, once its format, run fingerprint
-    (``digest``) and content digest are checked; its fields are the caller's to check.
+def read_checkpoint(path: Path, digest: str, fmt: str = CHECKPOINT_FORMAT) -> dict[str, Any]:
+    """A checkpoint's payload (of format ``fmt``: the loop's :data:`CHECKPOINT_FORMAT` or the
+    climb's), once its format, run fingerprint (``digest``) and content digest are checked;
+    its fields are the caller's to check.
 
     Raises:
         CheckpointError: When it is missing, unreadable, of another format or run, or edited.
@@ -84,8 +85,8 @@ def read_checkpoint(path: Path, digest: str) -> dict[str, Any]:
         payload = read_json_file(path, CHECKPOINT_MAX_BYTES, "checkpoint")
     except ValueError as exc:
         raise CheckpointError(str(exc)) from None
-    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path} is not a {CHECKPOINT_FORMAT} checkpoint")
+    if not isinstance(payload, dict) or payload.get("format") != fmt:
+        raise CheckpointError(f"{path} is not a {fmt} checkpoint")
     if payload.get("fingerprint") != digest:
         raise CheckpointError(
             f"checkpoint {path} was made by a run with another config or seed; "

@@ -10,20 +10,23 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.checkpoints import CheckpointError
+from mkalpha_mj.evolve import rundir
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
+from mkalpha_mj.evolve.rundir import load_run_config
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
+from mkalpha_mj.safe_io import atomic_write_text
+from mkalpha_mj.seeding import check_seed
 
 __all__ = [
+    "check_resume_options",
     "load_climb",
     "run_climb",
     "start_tables",
@@ -42,21 +45,63 @@ CLIMB_COLUMNS = (
 )
 
 
+RESUME_OPTIONS = {
+    "seed": "--seed",
+    "layout": "--layout",
+    "budget": "--budget",
+    "evaluations": "--evaluations",
+    "checkpoint_every": "--checkpoint-every",
+    "fidelity": "--fidelity",
+    "random_starts": "--no-random-starts",
+    "start": "--start",
+    "hand": "--no-hand",
+}
+"""What defines a climb, by its command-line name: a resumed climb keeps its saved values."""
+
+
 def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[tuple[str, tuple[int, ...]]]]:
     """The config, seed and starts of an existing climb directory (for ``--resume``)."""
+    starts: list[tuple[str, tuple[int, ...]]] = []
 
-    path = Path(out_dir) / "config.json"
-    if not path.is_file():
-        raise CheckpointError(f"no climb to resume in {out_dir} (config.json is missing)")
-    try:
-        data = read_json_file(path, 1 << 20, "climb config")
+    def parse(data: dict[str, Any]) -> ClimbConfig:
         if not isinstance(data["config"], dict) or "budget" not in data["config"]:
             raise ValueError("no climb config in it")
         config = apply_tree(ClimbConfig(), data["config"], "config.json")  # nested, or the flat form
-        starts = [(str(label), tuple(int(c) for c in table)) for label, table in data["starts"]]
-        return config, int(data["seed"]), starts
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise CheckpointError(f"{path} is corrupt or not a climb's: {short(str(exc), 120)}") from None
+        starts.extend((str(label), tuple(int(c) for c in table)) for label, table in data["starts"])
+        return config
+
+    config, seed = load_run_config(out_dir, parse, "climb")
+    return config, seed, starts
+
+
+def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any]) -> ClimbConfig:
+    """Refuse run options given with ``--resume`` that differ from the saved climb's (one line).
+
+    ``given`` is keyed as :data:`RESUME_OPTIONS`: ``layout`` as text, ``random_starts`` and
+    ``hand`` as the flags' meaning, ``start`` the list of start files (refused when given: the
+    saved climb keeps the starts it read).
+    """
+    config, seed, starts = load_climb(out_dir)
+    saved = {
+        "seed": seed,
+        "layout": config.scene.layout,
+        "budget": config.budget,
+        "evaluations": config.evaluations,
+        "checkpoint_every": config.checkpoint_every,
+        "fidelity": config.scene.fidelity,
+        "random_starts": config.random_starts,
+        "start": [],
+        "hand": bool(starts) and starts[0][0] == "hand_reactive",
+    }
+    rundir.check_resume_options(
+        out_dir,
+        given,
+        saved,
+        RESUME_OPTIONS,
+        normalise={"layout": lambda v: parse_layout(v).spec},
+        hidden=frozenset({"random_starts", "start", "hand"}),
+    )
+    return config
 
 
 def start_tables(
@@ -140,19 +185,10 @@ def run_climb(
     if resume:
         config, seed, starts = load_climb(out)
     else:
-        if (out / "config.json").exists():
-            raise CheckpointError(
-                f"{out} already holds a run; use --resume to continue it or choose another --out"
-            )
+        rundir.refuse_existing(out)
         starts = start_tables(config.scene.layout, start_files, hand)
-        out.mkdir(parents=True, exist_ok=True)
-        meta = {
-            "config": config.to_json(),
-            "seed": int(seed),
-            "starts": [[label, list(table)] for label, table in starts],
-            "version": __version__,
-        }
-        atomic_write_text(out / "config.json", json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
+    check_seed(seed)
+    rundir.check_run_outputs(out, ("climbs.csv",))
     scene = config.scene
     layout = scene.sensor_layout
 
@@ -164,7 +200,18 @@ def run_climb(
     # the flat form, as before the scene was nested: committed checkpoints still resume
     run_settings = {k: v for k, v in config.legacy_json().items() if k != "checkpoint_every"}
     cache = FitnessCache()
-    with Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address) as ev:
+    ev = Evaluator(scene, backend=backend, workers=workers, cache=cache, address=address)
+    with rundir.open_run(out, resume) as start_as, ev:
+        if not start_as.resume:
+            meta = {
+                "config": config.to_json(),
+                "seed": int(seed),
+                "starts": [[label, list(table)] for label, table in starts],
+                "version": __version__,
+            }
+            rundir.write_run_config(out, meta)
+        if start_as.afresh and progress is not None:
+            progress(f"evolve climb: no checkpoint in {out} yet; starting afresh from config.json")
         result = hill_climb(
             ev,
             seeds,
@@ -176,34 +223,34 @@ def run_climb(
             progress_fn=report,
             checkpoint_dir=out / "checkpoint",
             checkpoint_every=config.checkpoint_every,
-            resume=resume,
+            resume=start_as.resume,
             fingerprint=run_settings,
         )
         cache.close()
-    lines = ["evaluations,best_fitness"] + [
-        f"{r['evaluations']},{r['best_fitness']!r}" for r in result.history
-    ]
-    atomic_write_text(out / "history.csv", "\n".join(lines) + "\n")
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CLIMB_COLUMNS)
-    for k, c in enumerate(result.climbs):
-        fits = (repr(c.start_fitness), repr(c.fitness))
-        tables = (table_text(c.start_table), table_text(c.table))
-        writer.writerow((k, c.start, *fits, c.moves, c.evaluations, c.local_optimum, *tables))
-    atomic_write_text(out / "climbs.csv", buf.getvalue())
-    provenance = {
-        "seed": int(seed),
-        "budget": config.budget,
-        "kind": "climb",
-        "evaluations": result.evaluations,
-        "fitness": result.fitness,
-        "local_optimum": result.local_optimum,
-        "arena": scene.arena,
-        "arena_seed": scene.arena_seed,
-        "runs": config.runs,
-        "steps": config.steps,
-        "scene": scene.key,
-    }
-    save_controller(Controller.from_table(result.table, layout, provenance), out / "best_controller.json")
+        lines = ["evaluations,best_fitness"] + [
+            f"{r['evaluations']},{r['best_fitness']!r}" for r in result.history
+        ]
+        atomic_write_text(out / "history.csv", "\n".join(lines) + "\n")
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(CLIMB_COLUMNS)
+        for k, c in enumerate(result.climbs):
+            fits = (repr(c.start_fitness), repr(c.fitness))
+            tables = (table_text(c.start_table), table_text(c.table))
+            writer.writerow((k, c.start, *fits, c.moves, c.evaluations, c.local_optimum, *tables))
+        atomic_write_text(out / "climbs.csv", buf.getvalue())
+        provenance = {
+            "seed": int(seed),
+            "budget": config.budget,
+            "kind": "climb",
+            "evaluations": result.evaluations,
+            "fitness": result.fitness,
+            "local_optimum": result.local_optimum,
+            "arena": scene.arena,
+            "arena_seed": scene.arena_seed,
+            "runs": config.runs,
+            "steps": config.steps,
+            "scene": scene.key,
+        }
+        save_controller(Controller.from_table(result.table, layout, provenance), out / "best_controller.json")
     return result

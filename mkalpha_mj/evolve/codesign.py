@@ -38,7 +38,6 @@ cache journal); ``resume=True`` ends exactly as an uninterrupted run.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable
@@ -50,20 +49,15 @@ from mkalpha_mj import __version__
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evaluator import BACKENDS, Evaluator
+from mkalpha_mj.evolve import rundir
 from mkalpha_mj.evolve.codesign_config import CodesignConfig, config_from_json, parse_sensors
 from mkalpha_mj.evolve.codesign_ops import Design, genome_of
 from mkalpha_mj.evolve.codesign_problem import CodesignProblem
 from mkalpha_mj.evolve.controller_run import write_history
-from mkalpha_mj.evolve.steady_state import CheckpointError, Progress, run
+from mkalpha_mj.evolve.rundir import load_run_config
+from mkalpha_mj.evolve.steady_state import Progress, run
 from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.safe_io import (
-    atomic_write_text,
-    clean_leftover_temporaries,
-    read_json_file,
-    short,
-    short_path,
-)
+from mkalpha_mj.safe_io import short
 from mkalpha_mj.seeding import episode_seeds
 
 __all__ = [
@@ -89,19 +83,13 @@ RESUME_OPTIONS = {
 
 def load_codesign(out_dir: str | os.PathLike[str]) -> tuple[CodesignConfig, int]:
     """The config and seed of an existing co-evolution directory (for ``--resume``)."""
-    path = Path(out_dir) / "config.json"
-    if not path.is_file():
-        raise CheckpointError(f"no run to resume in {out_dir} (config.json is missing)")
-    try:
-        data = read_json_file(path, 1 << 20, "run config")
-        seed = data["seed"]
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"seed {short(seed)} is not a non-negative integer")
+
+    def parse(data: dict[str, Any]) -> CodesignConfig:
         if data.get("kind") != "codesign":
             raise ValueError("it is not a codesign run's")
-        return config_from_json(data["config"]), seed
-    except (KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path} is corrupt or foreign: {short(str(exc), 160)}") from None
+        return config_from_json(data["config"])
+
+    return load_run_config(out_dir, parse, "run")
 
 
 def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any]) -> CodesignConfig:
@@ -119,14 +107,7 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
         "controller": config.controller,
         "sensors": (config.min_sensors, config.max_sensors),
     }
-    for name, value in given.items():
-        if name == "sensors":
-            value = parse_sensors(value)
-        if value != saved[name]:
-            raise ValueError(
-                f"--resume {short_path(out_dir)}: {RESUME_OPTIONS[name]} {short(value)} conflicts "
-                f"with the saved run's {short(saved[name])}; omit it or give the saved value"
-            )
+    rundir.check_resume_options(out_dir, given, saved, RESUME_OPTIONS, normalise={"sensors": parse_sensors})
     return config
 
 
@@ -174,27 +155,21 @@ def run_codesign(
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     if resume:
         config, seed = load_codesign(out)
-    elif (out / "checkpoint" / "checkpoint.json").exists() or (out / "config.json").exists():
-        raise CheckpointError(
-            f"{out} already holds a run; use --resume to continue it or choose another --out"
-        )
+    else:
+        rundir.refuse_existing(out)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
     loop = config.loop()
     first_scene = config.design_scene(tuple(range(config.min_sensors)))
+    rundir.check_run_outputs(out)
     ev = Evaluator(first_scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
-    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    with lock_directory(out), ev:
-        ckpt_dir = out / "checkpoint"
-        clean_leftover_temporaries(out)
-        clean_leftover_temporaries(ckpt_dir)
-        has_checkpoint = (ckpt_dir / "checkpoint.json").exists()
-        resume = resume and has_checkpoint
+    with rundir.open_run(out, resume) as start_as, ev:
+        ckpt_dir = out / rundir.CHECKPOINT_DIR
+        resume = start_as.resume
         if not resume:
             meta = {"kind": "codesign", "config": config.to_json(), "seed": int(seed), "version": __version__}
-            text = json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n"
-            atomic_write_text(out / "config.json", text)
+            rundir.write_run_config(out, meta)
         seeds = episode_seeds(seed, "fitness", 0, config.runs)
         problem = CodesignProblem(config, ev, seeds)
         if not resume:

@@ -22,7 +22,6 @@ The run's settings, its budgets and labelled choices are
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -33,21 +32,16 @@ from typing import TYPE_CHECKING, Any
 from mkalpha_mj import __version__
 from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evaluator import BACKENDS, Evaluator
-from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES, CheckpointError
+from mkalpha_mj.evolve import rundir
+from mkalpha_mj.evolve.checkpoints import CHECKPOINT_MAX_BYTES
 from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_problems import GPProblem, NNProblem
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
+from mkalpha_mj.evolve.rundir import load_run_config
 from mkalpha_mj.evolve.steady_state import Progress, RunResult, run
 from mkalpha_mj.fitness_cache import FitnessCache
 from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.safe_io import (
-    atomic_write_text,
-    clean_leftover_temporaries,
-    read_json_file,
-    short,
-    short_path,
-)
+from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 from mkalpha_mj.seeding import episode_seeds
 
 if TYPE_CHECKING:
@@ -60,8 +54,6 @@ __all__ = [
     "run_fingerprint",
 ]
 
-CONFIG_MAX_BYTES = 1 << 20
-"""Largest ``config.json`` read on resume."""
 RESUME_OPTIONS = {
     "kind": "kind",
     "seed": "--seed",
@@ -79,17 +71,7 @@ RESUME_OPTIONS = {
 
 def load_config(out_dir: str | os.PathLike[str]) -> tuple[EvolutionConfig, int]:
     """The config and seed of an existing run directory (for ``--resume``)."""
-    path = Path(out_dir) / "config.json"
-    if not path.exists():
-        raise CheckpointError(f"no run to resume in {out_dir} (config.json is missing)")
-    try:
-        data = read_json_file(path, CONFIG_MAX_BYTES, "run config")
-        seed = data["seed"]
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"seed {short(seed)} is not a non-negative integer")
-        return config_from_json(data["config"]), seed
-    except (KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path} is corrupt or foreign: {short(str(exc), 160)}") from None
+    return load_run_config(out_dir, lambda data: config_from_json(data["config"]))
 
 
 def run_fingerprint(config: EvolutionConfig) -> dict[str, Any]:
@@ -125,16 +107,9 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
         "protocol": config.protocol,
         "search": config.search,
     }
-    for name, value in given.items():
-        if name == "layout":
-            value = parse_layout(value).spec
-        if value != saved[name]:
-            option = RESUME_OPTIONS[name]
-            shown = "given" if name == "relational" else short(value)
-            raise ValueError(
-                f"--resume {short_path(out_dir)}: {option} {shown} conflicts with the saved run's "
-                f"{short(saved[name])}; omit it or give the saved value"
-            )
+    rundir.check_resume_options(
+        out_dir, given, saved, RESUME_OPTIONS, normalise={"layout": lambda v: parse_layout(v).spec}
+    )
     return config
 
 
@@ -247,25 +222,23 @@ def run_evolution(
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     if resume:
         config, seed = load_config(out)
-    elif (out / "checkpoint" / "checkpoint.json").exists():
-        raise CheckpointError(
-            f"{out} already holds a run; use --resume to continue it or choose another --out"
-        )
+    else:
+        rundir.refuse_existing(out)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {short(seed)}")
     config.loop()  # its settings are checked here, before any file is written
+    rundir.check_run_outputs(out)
     scene = config.scene
     ev = Evaluator(scene, backend=backend, workers=workers, cache=FitnessCache(), address=address)
-    out.mkdir(parents=True, exist_ok=True)
-    with lock_directory(out), ev:
-        return _evolve(config, int(seed), out, resume, ev, Observers(observers, progress))
+    with rundir.open_run(out, resume) as start, ev:
+        return _evolve(config, int(seed), out, start, ev, Observers(observers, progress))
 
 
 def _evolve(
     config: EvolutionConfig,
     seed: int,
     out: Path,
-    resume: bool,
+    start_as: rundir.RunStart,
     ev: Evaluator,
     report: Observers,
 ) -> EvolutionResult:
@@ -278,27 +251,10 @@ def _evolve(
     start = time.perf_counter()
     cache = ev.cache
     assert cache is not None
-    ckpt_dir = out / "checkpoint"
-    clean_leftover_temporaries(out)
-    clean_leftover_temporaries(ckpt_dir)
-    has_checkpoint = (ckpt_dir / "checkpoint.json").exists()
-    if not resume and has_checkpoint:  # another run got here first
-        raise CheckpointError(
-            f"{out} already holds a run; use --resume to continue it or choose another --out"
-        )
-    afresh = resume and not has_checkpoint
-    resume = resume and has_checkpoint
+    ckpt_dir = out / rundir.CHECKPOINT_DIR
+    afresh, resume = start_as.afresh, start_as.resume
     if not resume:
-        atomic_write_text(
-            out / "config.json",
-            json.dumps(
-                {"config": config.to_json(), "seed": int(seed), "version": __version__},
-                indent=2,
-                sort_keys=True,
-                default=str,
-            )
-            + "\n",
-        )
+        rundir.write_run_config(out, {"config": config.to_json(), "seed": int(seed), "version": __version__})
     problem: GPProblem | NNProblem
     if config.kind == "gp":
         problem = GPProblem(config.gp, ev, seeds, layout.n_sensors, resampling)

@@ -36,7 +36,6 @@ uninterrupted one.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -46,8 +45,16 @@ from typing import Any
 
 from mkalpha_mj.controllers.table import N_COMMANDS, validate_table
 from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.checkpoints import CheckpointError, fingerprint_digest
-from mkalpha_mj.safe_io import atomic_write_text
+from mkalpha_mj.evolve.checkpoints import (
+    DECODE_ERRORS,
+    CheckpointError,
+    count_field,
+    fingerprint_digest,
+    fitness_value,
+    read_checkpoint,
+    write_checkpoint,
+)
+from mkalpha_mj.safe_io import short
 from mkalpha_mj.seeding import check_seed, split_streams
 
 __all__ = [
@@ -57,7 +64,9 @@ __all__ = [
     "neighbours",
 ]
 
-CLIMB_CHECKPOINT_FORMAT = "mkalpha-climb-checkpoint/1"
+CLIMB_CHECKPOINT_FORMAT = "mkalpha-climb-checkpoint/2"
+"""Version 2 added the content digest (:func:`mkalpha_mj.evolve.checkpoints.content_digest`)
+and range checks of every saved value: an edited checkpoint is refused."""
 
 
 @dataclass(frozen=True)
@@ -285,36 +294,98 @@ class _Climber:
         }
 
     def restore(self, data: dict[str, Any]) -> None:
-        """Continue from :meth:`to_json`'s answer."""
+        """Continue from :meth:`to_json`'s answer, each value checked against its range.
 
-        def tab(x: Sequence[int]) -> tuple[int, ...]:
-            return tuple(int(v) for v in x)
+        Raises:
+            ValueError: Naming the first value out of its range (a NaN or infinite fitness,
+                a count past the budget, a start that does not exist, a table entry past 3).
+        """
+        n = self.n_entries
 
-        self.used, self.cached, self.simulated = (
-            int(data["used"]),
-            int(data["cached"]),
-            int(data["simulated"]),
-        )
-        self.next_start, self.n_random = int(data["next_start"]), int(data["n_random"])
+        def tab(x: Any) -> tuple[int, ...]:
+            if not isinstance(x, list) or len(x) != n:
+                raise ValueError(f"a table of {short(len(x) if isinstance(x, list) else x)} entries, not {n}")
+            for v in x:
+                if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < N_COMMANDS:
+                    raise ValueError(f"table entry {short(v)} is outside 0..{N_COMMANDS - 1}")
+            return tuple(x)
+
+        def finite(x: Any, what: str) -> float:
+            value = fitness_value(x, what)
+            if not math.isfinite(value):
+                raise ValueError(f"{what} {short(x)} is not a finite fitness")
+            return value
+
+        big = 10**12  # more episodes than any budget simulates
+        self.used = count_field(data, "used", 0, self.budget)
+        self.cached = count_field(data, "cached", 0, big)
+        self.simulated = count_field(data, "simulated", 0, big)
+        self.next_start = count_field(data, "next_start", 0, len(self.starts))
+        self.n_random = count_field(data, "n_random", 0, self.budget)
         self.best_table = None if data["best_table"] is None else tab(data["best_table"])
-        self.best_fitness = float(data["best_fitness"])
-        self.best_optimum = bool(data["best_optimum"])
-        self.history = [dict(r) for r in data["history"]]
-        self.climbs = [
-            Climb(**{**c, "start_table": tab(c["start_table"]), "table": tab(c["table"])})
-            for c in data["climbs"]
-        ]
+        best = data["best_fitness"]
+        self.best_fitness = -math.inf if self.best_table is None else finite(best, "best_fitness")
+        self.best_optimum = _flag(data["best_optimum"], "best_optimum")
+        self.history = []
+        for row in data["history"]:
+            used = count_field(row, "evaluations", 1, self.used)
+            fit = finite(row["best_fitness"], "best_fitness")
+            self.history.append({"evaluations": used, "best_fitness": fit})
+        self.climbs = []
+        for c in data["climbs"]:
+            self.climbs.append(
+                Climb(
+                    start=str(c["start"]),
+                    start_table=tab(c["start_table"]),
+                    start_fitness=finite(c["start_fitness"], "start_fitness"),
+                    table=tab(c["table"]),
+                    fitness=finite(c["fitness"], "fitness"),
+                    moves=count_field(c, "moves", 0, self.budget),
+                    evaluations=count_field(c, "evaluations", 1, self.budget),
+                    local_optimum=_flag(c["local_optimum"], "local_optimum"),
+                )
+            )
         climb = data["climb"]
         if climb is not None:
             climb = dict(climb)
+            if not isinstance(climb["label"], str):
+                raise ValueError("the climb's label is not text")
             climb["start"], climb["current"] = tab(climb["start"]), tab(climb["current"])
-            climb["back"] = None if climb["back"] is None else tuple(climb["back"])
+            for key in ("start_fitness", "current_fitness"):
+                climb[key] = finite(climb[key], key)
+            climb["moves"] = count_field(climb, "moves", 0, self.budget)
+            climb["used_before"] = count_field(climb, "used_before", 0, self.used)
+            climb["best_here"] = _flag(climb["best_here"], "best_here")
+            climb["back"] = None if climb["back"] is None else _move(climb["back"], n)
             if climb["options"] is not None:
-                climb["options"] = [tuple(m) for m in climb["options"]]
+                climb["options"] = [_move(m, n) for m in climb["options"]]
+                order = climb["order"]
+                if order is not None and sorted(order) != list(range(len(climb["options"]))):
+                    raise ValueError("the scan order is not a permutation of the options")
+                climb["pos"] = count_field(climb, "pos", 0, len(climb["options"]))
+            elif climb["order"] is not None:
+                raise ValueError("a scan order without options")
         self.climb = climb
-        self.exhausted = bool(data["exhausted"])
+        self.exhausted = _flag(data["exhausted"], "exhausted")
         self.order_rng.bit_generator.state = data["order_rng"]
         self.start_rng.bit_generator.state = data["start_rng"]
+
+
+def _flag(x: Any, what: str) -> bool:
+    if not isinstance(x, bool):
+        raise ValueError(f"{what} {short(x)} is not true or false")
+    return x
+
+
+def _move(x: Any, n_entries: int) -> tuple[int, int]:
+    """A saved one-entry change (entry, command)."""
+    if not isinstance(x, list) or len(x) != 2:
+        raise ValueError(f"move {short(x)} is not [entry, command]")
+    entry, command = x
+    for v, hi in ((entry, n_entries), (command, N_COMMANDS)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < hi:
+            raise ValueError(f"move {short(x)} is out of range")
+    return entry, command
 
 
 def hill_climb(
@@ -387,23 +458,19 @@ def hill_climb(
             return
         lines = cache.journal_lines() if cache is not None else 0
         payload = {"format": CLIMB_CHECKPOINT_FORMAT, "fingerprint": digest, "cache_lines": lines}
-        atomic_write_text(ckpt, json.dumps({**payload, "state": climber.to_json()}))
+        write_checkpoint(ckpt, {**payload, "state": climber.to_json()})
 
     if resume:
-        if ckpt is None or not ckpt.is_file():
-            raise CheckpointError(f"no climb checkpoint to resume at {ckpt}")
-        try:
-            payload = json.loads(ckpt.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise CheckpointError(f"checkpoint {ckpt} is corrupt ({exc.__class__.__name__})") from None
-        if not isinstance(payload, dict) or payload.get("fingerprint") != digest:
-            raise CheckpointError(f"checkpoint {ckpt} was made by another climb; start a new --out directory")
+        if ckpt is None:
+            raise CheckpointError("no climb checkpoint to resume: no checkpoint directory")
+        payload = read_checkpoint(ckpt, digest, CLIMB_CHECKPOINT_FORMAT)
         try:
             climber.restore(payload["state"])
             if cache is not None:
-                cache.attach_journal(ckpt.parent / "cache.jsonl", keep_lines=int(payload["cache_lines"]))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise CheckpointError(f"checkpoint {ckpt} is corrupt: {exc}") from None
+                lines = count_field(payload, "cache_lines", 0, 10**12)
+                cache.attach_journal(ckpt.parent / "cache.jsonl", keep_lines=lines)
+        except DECODE_ERRORS as exc:
+            raise CheckpointError(f"checkpoint {ckpt} is corrupt: {short(str(exc), 160)}") from None
     elif ckpt is not None and cache is not None:
         cache.attach_journal(ckpt.parent / "cache.jsonl", keep_lines=0)
     last = climber.used

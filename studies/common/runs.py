@@ -31,6 +31,7 @@ import pandas as pd
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_run import run_evolution
+from mkalpha_mj.evolve.rundir import is_finished
 
 __all__ = [
     "ARMS",
@@ -169,7 +170,7 @@ def ensure_run(
     has_config = (out / "config.json").is_file()
     if has_config and not _same_config(out, config, seed):
         raise ValueError(f"{out} holds a run with other settings; choose another --runs directory")
-    if has_config and (out / "best_controller.json").is_file() and (out / "history.csv").is_file():
+    if has_config and is_finished(out):
         return load_run(out, arm, reused=True)
     resume = has_config and (out / "checkpoint" / "checkpoint.json").is_file()
     cpu0 = _cpu_s()
@@ -278,7 +279,7 @@ def paper_run_status(path: Path) -> dict[str, Any] | None:
     if (out / "run_info.json").is_file():
         info = json.loads((out / "run_info.json").read_text(encoding="utf-8"))
     budget = int(data["config"]["evaluations"])
-    if (out / "history.csv").is_file() and (out / "best_controller.json").is_file():
+    if is_finished(out):
         history = history_frame(out)
         return {
             "finished": True,
