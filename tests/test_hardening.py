@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -376,3 +377,208 @@ def test_view_web_stops_its_viewer(tmp_path: Path, sig: int) -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+# ------------------------------------------------- kills inside a resume's rewrite
+class _CutError(Exception):
+    """Raised from a run's progress line: the run stops there, its checkpoint kept."""
+
+
+def _cut_after(evaluations: int):  # type: ignore[no-untyped-def]
+    def progress(line: str) -> None:
+        done = int(line.split(": ", 1)[1].split("/", 1)[0])
+        if done > evaluations:
+            raise _CutError
+
+    return progress
+
+
+def _climb_config():  # type: ignore[no-untyped-def]
+    from mkalpha_mj.evolve.climb_config import ClimbConfig
+
+    return ClimbConfig.preset("smoke", checkpoint_every=50)
+
+
+def _cut_run(kind: str, out: Path) -> None:
+    """A smoke run of ``kind`` stopped once past 50 evaluations (its first checkpoint kept)."""
+    if kind == "climb":
+        from mkalpha_mj.evolve.climb_run import run_climb
+
+        with pytest.raises(_CutError):
+            run_climb(_climb_config(), 0, out, backend="serial", progress=_cut_after(60))
+    else:
+        from mkalpha_mj.evolve.controller_config import EvolutionConfig
+        from mkalpha_mj.evolve.controller_run import run_evolution
+
+        config = EvolutionConfig.preset("gp", "smoke")
+        with pytest.raises(_CutError):
+            run_evolution(config, 0, out, backend="serial", progress=_cut_after(60))
+
+
+def _full_run(kind: str, out: Path) -> None:
+    if kind == "climb":
+        from mkalpha_mj.evolve.climb_run import run_climb
+
+        run_climb(_climb_config(), 0, out, backend="serial")
+    else:
+        rc, err = run_cli(["-q", *SMOKE, "-o", str(out)])
+        assert rc == 0, err
+
+
+@pytest.mark.parametrize("kind", ["gp", "climb"])
+def test_sigkill_inside_the_journal_rewrite_loses_nothing(tmp_path: Path, kind: str) -> None:
+    """A resume SIGKILLed inside the rewrite of its fitness-cache journal (the test hook kills
+    the real process after the kept lines are written, before they replace the journal)
+    leaves the journal as it was, and the next resume ends byte-identically to a run that
+    was never interrupted (docs/hardening.md, "Resume")."""
+    full, run = tmp_path / "full", tmp_path / "run"
+    _full_run(kind, full)
+    _cut_run(kind, run)
+    journal = run / "checkpoint" / "cache.jsonl"
+    before = journal.read_bytes()
+    assert before and not (run / "best_controller.json").exists()
+    argv = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evolve", kind, "--resume", str(run)]
+    argv += ["--backend", "serial"]
+    killed = subprocess.run(argv, env={**ENV, "MKALPHA_TEST_KILL_IN": "journal"}, capture_output=True)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr.decode()
+    assert journal.read_bytes() == before  # not truncated: the rewrite went to a temporary
+    assert list((run / "checkpoint").glob(".cache.jsonl.*.tmp"))  # the half-done rewrite
+    resumed = subprocess.run(argv, env=ENV, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not list((run / "checkpoint").glob(".*.tmp"))
+    for name in ("best_controller.json", "history.csv", "checkpoint/cache.jsonl"):
+        assert (run / name).read_bytes() == (full / name).read_bytes(), name
+
+
+# ----------------------------------------------------------- climb: the same contract
+@pytest.fixture(scope="module")
+def climb_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished smoke climb (serial backend)."""
+    out = tmp_path_factory.mktemp("climb") / "base"
+    rc, err = run_cli(["-q", "evolve", "climb", "--budget", "smoke", "--backend", "serial", "-o", str(out)])
+    assert rc == 0, err
+    return out
+
+
+@pytest.mark.parametrize(
+    ("extra", "option"),
+    [
+        (["--seed", "99"], "--seed 99"),
+        (["--evaluations", "5000"], "--evaluations 5000"),
+        (["--layout", "uniform"], "--layout uniform"),
+        (["--fidelity", "planar"], "--fidelity planar"),
+        (["--budget", "quick"], "--budget quick"),
+        (["--no-random-starts"], "--no-random-starts given"),
+        (["--no-hand"], "--no-hand given"),
+    ],
+)
+def test_climb_resume_refuses_conflicting_options(climb_run: Path, extra: list[str], option: str) -> None:
+    """`evolve climb --resume DIR` with a run option that differs from the saved climb's is
+    refused in one line naming the option and the saved value, as gp, nn and codesign are."""
+    rc, err = run_cli(["-q", "evolve", "climb", "--resume", str(climb_run), *extra])
+    assert rc == 2 and f"{option} conflicts with the saved run's" in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_climb_resume_before_the_first_checkpoint_starts_afresh(climb_run: Path, tmp_path: Path) -> None:
+    """A climb killed before its first checkpoint (config.json only) resumes afresh from its
+    saved config and ends exactly as the uninterrupted climb."""
+    run = tmp_path / "run"
+    (run / "checkpoint").mkdir(parents=True)
+    (run / "config.json").write_text((climb_run / "config.json").read_text())
+    (run / "checkpoint" / ".checkpoint.json.abc.tmp").write_text("{half")
+    rc, err = run_cli(["-q", "evolve", "climb", "--resume", str(run), "--backend", "serial"])
+    assert rc == 0, err
+    for name in ("best_controller.json", "history.csv", "climbs.csv"):
+        assert (run / name).read_bytes() == (climb_run / name).read_bytes(), name
+    assert not list((run / "checkpoint").glob(".*.tmp"))
+
+
+def test_climb_directory_serves_one_process(climb_run: Path, tmp_path: Path) -> None:
+    """While one process holds a climb's directory, a resume of it is refused in one line."""
+    run = _copy(climb_run, tmp_path / "run")
+    with lock_directory(run):
+        rc, err = run_cli(["-q", "evolve", "climb", "--resume", str(run), "--backend", "serial"])
+    assert rc == 2 and "is in use by another mkalpha process" in err, err
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d["state"].update(best_fitness=999.0), "edited or damaged"),
+        (lambda d: d["state"].update(used=10**30), "used = 1000000000000000000000000000000 is outside"),
+        (lambda d: d["state"].update(next_start=-1), "next_start = -1 is outside"),
+        (lambda d: d["state"].update(best_fitness="nan"), "is not a fitness"),
+        (lambda d: d["state"]["history"][0].update(best_fitness="inf"), "is not a fitness"),
+        (lambda d: d["state"].update(best_table=[7] * 16), "table entry 7 is outside"),
+    ],
+)
+def test_climb_checkpoint_is_digest_and_range_checked(
+    climb_run: Path, tmp_path: Path, edit: Any, message: str
+) -> None:
+    """A climb checkpoint edited (its digest differs), or damaged and re-signed (a NaN or
+    infinite fitness, a count past the budget, a negative start, a command past 3), is
+    refused in one line, and the best controller's provenance is left as it was."""
+    run = _copy(climb_run, tmp_path / "run")
+    ckpt = run / "checkpoint" / "checkpoint.json"
+    data = json.loads(ckpt.read_text())
+    edit(data)
+    if message != "edited or damaged":
+        data["content_sha256"] = content_digest(data)
+    ckpt.write_text(json.dumps(data))
+    before = (run / "best_controller.json").read_bytes()
+    rc, err = run_cli(["-q", "evolve", "climb", "--resume", str(run), "--backend", "serial"])
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    assert (run / "best_controller.json").read_bytes() == before
+
+
+# ------------------------------------------------------- outputs at their final path
+@pytest.mark.parametrize("kind", ["gp", "climb", "codesign"])
+@pytest.mark.parametrize("blocker", ["history.csv", "best_controller.json", "checkpoint"])
+def test_run_files_are_checked_at_their_final_path(tmp_path: Path, kind: str, blocker: str) -> None:
+    """A directory named history.csv or best_controller.json in the run folder, or a file named
+    checkpoint, is refused in one line before any episode runs (nothing else is written)."""
+    out = tmp_path / "run"
+    out.mkdir()
+    if blocker == "checkpoint":
+        (out / blocker).write_text("")
+    else:
+        (out / blocker).mkdir()
+    rc, err = run_cli(["-q", "evolve", kind, "--budget", "smoke", "--backend", "serial", "-o", str(out)])
+    assert rc == 2 and blocker in err and len(err.strip().splitlines()) == 1, err
+    assert sorted(p.name for p in out.iterdir()) == [blocker]
+
+
+def _chattr(flag: str, path: Path) -> bool:
+    """``chattr flag path``; False where the file system or the user cannot."""
+    import shutil
+
+    if shutil.which("chattr") is None:
+        return False
+    return subprocess.run(["chattr", flag, str(path)], capture_output=True).returncode == 0
+
+
+@pytest.mark.parametrize("command", ["mjcf", "record", "evolve", "bench"])
+def test_an_immutable_output_is_refused_before_the_work(tmp_path: Path, command: str) -> None:
+    """An immutable (chattr +i) output file is refused in one line before the work, root
+    included: the rename that writes every output could not replace it."""
+    suffix = {"mjcf": ".xml", "record": ".rrd", "evolve": ".rrd", "bench": ".json"}[command]
+    target = tmp_path / f"locked{suffix}"
+    target.write_text("keep\n")
+    if not _chattr("+i", target):
+        pytest.skip("chattr +i is not available here (needs root and a file system with inode flags)")
+    ctl = tmp_path / "ctl.json"
+    ctl.write_text(json.dumps({"kind": "table", "layout": "101000010000010", "table": [0, 1, 2, 3] * 4}))
+    argv = {
+        "mjcf": ["mjcf", "-o", str(target)],
+        "record": ["record", str(ctl), "-o", str(target)],
+        "evolve": [*SMOKE, "-o", str(tmp_path / "run"), "--record", str(target)],
+        "bench": ["bench", "--quick", "--json", str(target)],
+    }[command]
+    try:
+        rc, err = run_cli(["-q", *argv])
+    finally:
+        _chattr("-i", target)
+    assert rc == 2 and "immutable" in err and len(err.strip().splitlines()) == 1, err
+    assert target.read_text() == "keep\n"
+    assert not (tmp_path / "run").exists()
