@@ -579,6 +579,55 @@ def test_an_immutable_output_is_refused_before_the_work(tmp_path: Path, command:
         rc, err = run_cli(["-q", *argv])
     finally:
         _chattr("-i", target)
-    assert rc == 2 and "immutable" in err and len(err.strip().splitlines()) == 1, err
+    assert rc == 2 and "it is immutable (chattr)" in err and len(err.strip().splitlines()) == 1, err
     assert target.read_text() == "keep\n"
     assert not (tmp_path / "run").exists()
+
+
+def _vulkan() -> bool:
+    import glob
+
+    dirs = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d")
+    return any(glob.glob(f"{d}/*.json") for d in dirs) or bool(os.environ.get("VK_ICD_FILENAMES"))
+
+
+RECORD = ["record", "{ctl}", "--arena", "box", "--steps", "20"]
+CLIMB = ["evolve", "climb", "--budget", "smoke", "--backend", "serial"]
+SYMLINKED_OUTPUTS = {
+    "mjcf -o": (["mjcf", "-o", "{o}/l.xml"], "l.xml"),
+    "record -o": ([*RECORD, "-o", "{o}/l.rrd"], "l.rrd"),
+    "record --screenshot": (
+        [*RECORD, "-o", "{o}/ok.rrd", "--screenshot", "{o}/l.png"],
+        "l.png",
+    ),
+    "export-c -o": (["export-c", "--expr", "[0]", "-o", "{o}"], "mkalpha_controller.h"),
+    "ga -o": (["ga", "--budget", "smoke", "-o", "{o}"], "convergence.png"),
+    "ga --record": (["ga", "--budget", "smoke", "-o", "{o}/g", "--record", "{o}/l.rrd"], "l.rrd"),
+    "online -o": (["online", "--minutes", "1", "-o", "{o}"], "result.json"),
+    "evolve gp -o": ([*SMOKE, "-o", "{o}"], "history.csv"),
+    "evolve gp --record": ([*SMOKE, "-o", "{o}/e", "--record", "{o}/l.rrd"], "l.rrd"),
+    "evolve climb -o": ([*CLIMB, "-o", "{o}"], "climbs.csv"),
+}
+
+
+@pytest.mark.parametrize("option", sorted(SYMLINKED_OUTPUTS))
+def test_no_output_is_written_through_a_symlink(tmp_path: Path, option: str) -> None:
+    """An output whose final path is a symlink to a file outside (`ln -s ../outside/precious
+    o/NAME`) is replaced by the new file; the file it pointed to is never written
+    (docs/hardening.md, "Outputs"). One case per option that writes."""
+    argv, name = SYMLINKED_OUTPUTS[option]
+    if "--screenshot" in argv and not (sys.platform.startswith("linux") and _vulkan()):
+        pytest.skip("no Vulkan driver for the headless rerun viewer")
+    (tmp_path / "outside").mkdir()
+    precious = tmp_path / "outside" / "precious.txt"
+    precious.write_text("precious\n")
+    o = tmp_path / "o"
+    o.mkdir()
+    (o / name).symlink_to("../outside/precious.txt")
+    ctl = tmp_path / "ctl.json"
+    ctl.write_text(json.dumps({"kind": "table", "layout": "101000010000010", "table": [0, 1, 2, 3] * 4}))
+    filled = [a.replace("{o}", str(o)).replace("{ctl}", str(ctl)) for a in argv]
+    rc, err = run_cli(["-q", *filled])
+    assert rc == 0, err
+    assert precious.read_text() == "precious\n"
+    assert not (o / name).is_symlink() and (o / name).is_file() and (o / name).stat().st_size > 0

@@ -11,7 +11,7 @@ command (``ga``, ``evolve``, ``online``): ``--record``, ``--config``/``--set``,
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
@@ -274,9 +274,11 @@ def close_printers() -> None:
         _PRINTERS.pop().close()
 
 
-def output_dir(value: str) -> Path:
-    """An output directory, tested by creating a file in it (or its nearest existing parent)."""
-    return check_writable_output(value, directory=True)
+def output_dir(value: str, files: Sequence[str] = ()) -> Path:
+    """An output directory, tested by creating a file in it (or its nearest existing parent),
+    and each of the ``files`` the command writes there at its final path
+    (:func:`mkalpha_mj.safe_io.check_replaceable`)."""
+    return check_writable_output(value, directory=True, files=files)
 
 
 def output_file(value: str, suffix: str | None = None) -> Path:

@@ -19,6 +19,24 @@ from mkalpha_mj.cli.options import (
 )
 from mkalpha_mj.safe_io import bounded_int
 
+GA_FILES = (
+    "config.json",
+    "history.csv",
+    "best_layout.json",
+    "summary.md",
+    "convergence.png",
+    "layouts_polar.png",
+)
+"""What ``mkalpha ga`` writes in its folder (checked at their final paths before the work)."""
+ONLINE_FILES = (
+    "config.json",
+    "best_controller.json",
+    "collisions_per_minute.csv",
+    "population.json",
+    "result.json",
+)
+"""What ``mkalpha online`` writes in its folder."""
+
 __all__ = ["add_ga", "add_online"]
 
 
@@ -85,7 +103,7 @@ def _cmd_ga(args: argparse.Namespace) -> int:
         variants=tuple(args.variant) if args.variant else None,
     )
     config, seed = overridden(args, config, args.seed)
-    out = output_dir(args.out)
+    out = output_dir(args.out, files=GA_FILES)
     observers = recorders(args, "sensor GA")
     result = sensors_ga.run_ga(
         config, seed, out, progress=progress_printer(not args.quiet), observers=observers
@@ -141,7 +159,7 @@ def _cmd_online(args: argparse.Namespace) -> int:
         scene=replace(default.scene, arena=args.arena, arena_seed=args.arena_seed, layout=args.layout),
     )
     config, seed = overridden(args, config, args.seed)
-    out = output_dir(args.out)
+    out = output_dir(args.out, files=ONLINE_FILES)
     observers = recorders(args, "on-line evolution")
     result = run_online(config, seed, out, progress=progress_printer(not args.quiet), observers=observers)
     close_printers()

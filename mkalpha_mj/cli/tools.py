@@ -83,7 +83,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     from mkalpha_mj import export_c
     from mkalpha_mj.controllers.files import Controller, load_controller
 
-    out = output_dir(args.out)
+    out = output_dir(args.out, files=(export_c.HEADER_NAME,))
     if args.expr is not None:
         layout = PAPER_GENOME if args.layout is None else args.layout
         ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"})

@@ -41,7 +41,7 @@ from mkalpha_mj.evolve.sensors_config import (
     build_model,
 )
 from mkalpha_mj.layout import PAPER_GENOME, SensorLayout, slot_angle_deg
-from mkalpha_mj.safe_io import atomic_write_text
+from mkalpha_mj.safe_io import atomic_path, atomic_write_text
 
 __all__ = ["HISTORY_COLUMNS", "best_layout_rows", "curve_rows", "write_outputs"]
 
@@ -398,7 +398,8 @@ def _convergence_figure(result: SensorGAResult, path: Path) -> None:
         ax.legend(fontsize=7)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    with atomic_path(path) as tmp:  # a symlink at path is replaced, never followed
+        fig.savefig(tmp, dpi=FIGURE_DPI, format=path.suffix.lstrip(".") or "png")
 
 
 def _polar_figure(result: SensorGAResult, path: Path) -> None:
@@ -419,7 +420,8 @@ def _polar_figure(result: SensorGAResult, path: Path) -> None:
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     fig.suptitle("Best layouts over the region weights (forward up, counter-clockwise)", fontsize=9)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    with atomic_path(path) as tmp:  # a symlink at path is replaced, never followed
+        fig.savefig(tmp, dpi=FIGURE_DPI, format=path.suffix.lstrip(".") or "png")
 
 
 def _polar_panel(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
@@ -147,7 +148,9 @@ def screenshot(
     from rerun.experimental import ViewerClient
 
     src = verify_rrd(rrd).resolve()
-    out = check_output(png, ".png").resolve()
+    # absolute, but not resolved: a symlink at the output is replaced, never followed
+    # (docs/hardening.md, "Outputs")
+    out = Path(os.path.abspath(check_output(png, ".png")))
     start = time.monotonic()
     deadline = start + timeout_s
     with tempfile.TemporaryDirectory(prefix="mkalpha-shot-") as tmp:
