@@ -266,7 +266,7 @@ def check_replaceable(path: str | os.PathLike[str]) -> None:
     shown = short_path(p)
     try:
         st = os.lstat(p)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # absent (its folder is the caller's to check)
         return
     except OSError as exc:
         raise ValueError(f"cannot write {shown}: {exc.strerror or exc.__class__.__name__}") from None
