@@ -15,23 +15,57 @@ import numpy as np
 
 from mkalpha_mj.safe_io import short
 
-__all__ = ["check_counts", "check_flags", "check_non_negative", "check_positive", "check_probabilities"]
+__all__ = [
+    "check_counts",
+    "check_flags",
+    "check_non_negative",
+    "check_positive",
+    "check_probabilities",
+    "check_range",
+]
 
 
 def _number(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
-def check_counts(config: Any, low: int, *names: str) -> None:
-    """Each named field is an integer (not a bool) of at least ``low``.
+def _finite(value: Any) -> bool:
+    """``math.isfinite``, False for an integer too large for a float (a 400-digit TOML
+    integer) rather than an ``OverflowError``."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+def check_counts(config: Any, low: int, *names: str, high: int | None = None) -> None:
+    """Each named field is an integer (not a bool) of at least ``low`` (and at most ``high``).
 
     Raises:
-        ValueError: ``NAME must be an integer of at least LOW, got VALUE`` for the first that is not.
+        ValueError: ``NAME must be an integer of at least LOW, got VALUE`` (above ``high``:
+            ``in LOW..HIGH``) for the first that is not.
     """
     for name in names:
         value = getattr(config, name)
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise ValueError(f"{name} must be an integer of at least {low}, got {short(value)}")
+        if high is not None and value > high:
+            raise ValueError(f"{name} must be an integer in {low}..{high}, got {short(value)}")
+
+
+def check_range(config: Any, low: float, high: float, *names: str) -> None:
+    """Each named field is a finite number in ``[low, high]``: the physical range a setting
+    is declared with (docs/hardening.md, "Bounds"), so a value that would make the physics
+    or the fitness run away (a 1e-300 s timestep, a 1e300 kg robot, an area weight that makes
+    every fitness infinite) is refused where it is set.
+
+    Raises:
+        ValueError: ``NAME must be in [LOW, HIGH], got VALUE`` for the first that is not.
+    """
+    for name in names:
+        value = getattr(config, name)
+        if not (_number(value) and _finite(value) and low <= value <= high):
+            raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {short(value)}")
 
 
 def check_positive(config: Any, *names: str) -> None:
@@ -42,7 +76,7 @@ def check_positive(config: Any, *names: str) -> None:
     """
     for name in names:
         value = getattr(config, name)
-        if not (_number(value) and math.isfinite(value) and value > 0):
+        if not (_number(value) and _finite(value) and value > 0):
             raise ValueError(f"{name} must be positive, got {short(value)}")
 
 
@@ -54,7 +88,7 @@ def check_non_negative(config: Any, *names: str) -> None:
     """
     for name in names:
         value = getattr(config, name)
-        if not (_number(value) and math.isfinite(value) and value >= 0):
+        if not (_number(value) and _finite(value) and value >= 0):
             raise ValueError(f"{name} must be >= 0, got {short(value)}")
 
 
@@ -66,7 +100,7 @@ def check_probabilities(config: Any, *names: str) -> None:
     """
     for name in names:
         value = getattr(config, name)
-        if not (_number(value) and 0.0 <= value <= 1.0):
+        if not (_number(value) and _finite(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{name} must be a probability in [0, 1], got {short(value)}")
 
 

@@ -23,8 +23,10 @@ from mkalpha_mj.checks import (
     check_non_negative,
     check_positive,
     check_probabilities,
+    check_range,
 )
 from mkalpha_mj.layout import ROBOT_SENSORS, SIMULATED_MAX_SENSORS, SensorLayout, parse_layout
+from mkalpha_mj.safe_io import MAZE_SEED_MAX
 
 ROBOT_RADIUS_M = 0.05
 """The robot's radius (10 cm across, §2): an arena corridor must hold it."""
@@ -39,6 +41,37 @@ __all__ = [
     "TaskConfig",
     "substeps",
 ]
+
+
+MIN_TIMESTEP_S = 1e-5
+"""Smallest MuJoCo timestep accepted (10 us; the reference is 25 ms)."""
+MAX_DECISIONS = 100_000
+"""Most decisions per episode (as ``--steps``)."""
+MAX_WEIGHT = 1e6
+"""Largest fitness weight (``area_weight``, ``collision_penalty``): with at most
+:data:`MAX_DECISIONS` collisions and an area of a few square metres, every fitness stays finite."""
+MAX_MAZE_CELLS = 101
+"""Most maze rows or columns (and rooms)."""
+MAX_OBJECTS = 1000
+"""Most obstacles or loose objects of one kind."""
+_ROBOT_LENGTHS = (
+    "diameter_m",
+    "height_m",
+    "ground_clearance_m",
+    "wheel_radius_m",
+    "wheel_track_m",
+    "sensor_height_m",
+    "sensor_cutoff_m",
+    "collision_release_m",
+)
+_ARENA_LENGTHS = (
+    "maze_cell_m",
+    "wall_height_m",
+    "wall_thickness_m",
+    "obstacle_radius_m",
+    "obstacle_height_m",
+    "moving_path_m",
+)
 
 
 @dataclass(frozen=True)
@@ -149,6 +182,12 @@ class RobotConfig:
             "sensor_thresholds_m",
         )
         check_positive(self, *(name for name in self.__dict__ if name not in _other))
+        # physical ranges (docs/hardening.md, "Bounds"): a robot MuJoCo can step
+        check_range(self, MIN_TIMESTEP_S, 0.025, "timestep_s")
+        check_range(self, 1e-6, 1000.0, "mass_kg", "wheel_mass_kg")
+        check_range(self, 1e-5, 10.0, *_ROBOT_LENGTHS)
+        check_range(self, 0.0, 10.0, "motor_timeconst_s", "wheel_armature")
+        check_range(self, 0.0, 1000.0, "motor_kp", "motor_kv", "motor_gain", "floor_friction")
         radius = self.diameter_m / 2
         if self.wheel_track_m / 2 + self.wheel_radius_m > radius:
             raise ValueError(
@@ -260,6 +299,13 @@ class TaskConfig:
             )
         check_probabilities(self, "sensor_error_prob", "faulty_trigger_prob", "actuator_error_prob")
         check_non_negative(self, "min_range_m", "area_weight", "collision_penalty")
+        # physical ranges (docs/hardening.md, "Bounds"); the weights keep every fitness finite
+        check_counts(self, 1, "decisions", high=MAX_DECISIONS)
+        check_range(self, 1e-3, 60.0, "decision_period_s")
+        check_range(self, 1e-5, 1.0, "step_m")
+        check_range(self, 0.0, 1.0, "min_range_m")
+        check_range(self, 1e-3, 1.0, "cell_m")
+        check_range(self, 0.0, MAX_WEIGHT, "area_weight", "collision_penalty")
 
     def noiseless(self) -> TaskConfig:
         """The same settings with every noise probability at zero."""
@@ -341,6 +387,12 @@ class ArenaConfig:
         )
         check_counts(self, 0, "maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects")
         check_non_negative(self, "obstacle_speed_m_s", "start_clearance_m")
+        # physical ranges (docs/hardening.md, "Bounds"): an arena MuJoCo can build
+        check_counts(self, 5, "maze_rows", "maze_cols", high=MAX_MAZE_CELLS)
+        check_counts(self, 0, "maze_rooms", high=MAX_MAZE_CELLS)
+        check_counts(self, 0, "fixed_obstacles", "moving_obstacles", "loose_objects", high=MAX_OBJECTS)
+        check_range(self, 1e-3, 10.0, *_ARENA_LENGTHS)
+        check_range(self, 0.0, 10.0, "obstacle_speed_m_s", "start_clearance_m")
         if self.maze_cell_m < 2 * ROBOT_RADIUS_M + 0.02:
             raise ValueError(
                 f"maze_cell_m={self.maze_cell_m} leaves no room for the 10 cm robot in a corridor"
@@ -384,6 +436,8 @@ class PlanarConfig:
     def __post_init__(self) -> None:
         check_positive(self, *(name for name in self.__dict__ if name not in _MAY_BE_ZERO))
         check_non_negative(self, *_MAY_BE_ZERO)
+        check_range(self, MIN_TIMESTEP_S, 0.25, "timestep_s")
+        check_range(self, 0.0, 1e6, *(name for name in self.__dict__ if name != "timestep_s"))
         if self.timestep_s > 0.25:
             raise ValueError(f"PlanarConfig.timestep_s={self.timestep_s} is above 0.25 s")
 
@@ -423,6 +477,7 @@ class Scene:
             raise ValueError(f"unknown arena {self.arena!r}; choose one of maze, box, complex")
         if self.fidelity not in FIDELITIES:
             raise ValueError(f"unknown fidelity {self.fidelity!r}; choose one of {', '.join(FIDELITIES)}")
+        check_counts(self, 0, "arena_seed", high=MAZE_SEED_MAX)  # labmaze takes a C int
         substeps(self.task, self.robot, self.timestep_s)
         self.robot.thresholds(self.sensor_layout.n_sensors)  # one per sensor, if any
 

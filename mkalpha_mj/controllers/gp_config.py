@@ -13,10 +13,17 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mkalpha_mj.checks import check_counts, check_non_negative, check_probabilities
+from mkalpha_mj.checks import check_counts, check_non_negative, check_probabilities, check_range
 from mkalpha_mj.controllers.gp_tree import BINARY_OPS, CONST_MAX, RELATIONAL_OPS, UNARY_OPS
 
 __all__ = ["GPConfig"]
+
+MAX_POPULATION = 100_000
+"""Largest GP population (as the GA's ``--population``)."""
+MAX_DEPTH = 30
+"""Deepest tree setting accepted (an initial depth of 30 already allows 2^30 nodes)."""
+MAX_FUNCTION_NODES = 100_000
+"""Most function nodes a tree may hold."""
 
 
 @dataclass(frozen=True)
@@ -104,13 +111,16 @@ class GPConfig:
             "complete_fraction",
             "crossover_leaf_prob",
         )
-        check_counts(self, 2, "population_size")
+        check_counts(self, 2, "population_size", high=MAX_POPULATION)
         if not 0.0 < self.tournament_fraction <= 1.0:
             raise ValueError(
                 f"GPConfig.tournament_fraction must be in (0, 1], got {self.tournament_fraction}"
             )
         check_non_negative(self, "mutation_fitness_gain")
-        check_counts(self, 1, "depth_reference")
+        check_counts(self, 1, "depth_reference", high=MAX_DEPTH)
+        check_counts(self, 1, "init_min_depth", "init_max_depth", high=MAX_DEPTH)
+        check_counts(self, 1, "max_function_nodes", high=MAX_FUNCTION_NODES)
+        check_range(self, 0.0, 1000.0, "mutation_fitness_gain")
         if not 0 <= self.const_min <= self.const_max <= CONST_MAX:
             raise ValueError(
                 f"GPConfig constants need 0 <= const_min <= const_max <= {CONST_MAX}, "
@@ -127,7 +137,7 @@ class GPConfig:
                 f"{2**self.init_max_depth - 1} function nodes, more than "
                 f"max_function_nodes={self.max_function_nodes}"
             )
-        check_counts(self, 0, "subtree_max_depth")
+        check_counts(self, 0, "subtree_max_depth", high=MAX_DEPTH)
 
     @property
     def function_set(self) -> tuple[str, ...]:

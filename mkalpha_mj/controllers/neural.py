@@ -54,6 +54,8 @@ __all__ = [
 
 N_COMMANDS = 4
 MAX_HIDDEN = 1024
+MAX_POPULATION = 100_000
+"""Largest population of a network search (as the GA's ``--population``)."""
 """Most hidden neurons a controller file may give."""
 
 
@@ -86,12 +88,12 @@ class NNConfig:
     tournament_size: int = 5
 
     def __post_init__(self) -> None:
-        check_counts(self, 1, "hidden")
+        check_counts(self, 1, "hidden", high=MAX_HIDDEN)  # what a controller file accepts
         check_probabilities(
             self, "crossover_prob", "arithmetic_share", "mutation_prob", "swap_share", "per_weight"
         )
         check_positive(self, "init_std", "sigma")
-        check_counts(self, 2, "population")
+        check_counts(self, 2, "population", high=MAX_POPULATION)
         if not 1 <= self.tournament_size <= self.population:
             raise ValueError(
                 f"tournament_size {self.tournament_size} must be in 1..population={self.population}"

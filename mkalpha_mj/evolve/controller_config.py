@@ -31,6 +31,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
+from mkalpha_mj.checks import check_counts, check_flags
 from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
@@ -148,6 +149,18 @@ class EvolutionConfig:
                 f"{MAX_EVALUATIONS}, got {short(self.runs)}, {short(self.steps)} and "
                 f"{short(self.evaluations)}"
             )
+        check_counts(self, 1, "validation_runs", "validate_top", high=MAX_RUNS)
+        check_counts(self, 1, "batch_size", "reseed_after", "checkpoint_every", high=MAX_EVALUATIONS)
+        check_flags(self, "unique_tables")
+        if self.search == "strong":  # the label means the settings (docs/hardening.md, "Bounds")
+            strong = (STRONG_POPULATION, STRONG_RESEED_AFTER, True)
+            given = (self.population, self.reseed_after, self.unique_tables)
+            if given != strong:
+                raise ValueError(
+                    f"search strong means population {STRONG_POPULATION}, reseed_after "
+                    f"{STRONG_RESEED_AFTER} and unique_tables true, got {given[0]}, {given[1]} and "
+                    f"{str(given[2]).lower()}; use --search strong (its preset sets them)"
+                )
         if self.evaluations < self.population:
             raise ValueError(
                 f"budget of {self.evaluations} evaluations is smaller than the population ({self.population})"
