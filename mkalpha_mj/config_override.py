@@ -385,7 +385,10 @@ def _check_value(value: Any, kind: Any, key: str, where: str) -> Any:
         raise ValueError(f"{where}: {key} cannot be set from a file or --set")
     ok = isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        value, ok = float(value), True
+        try:
+            value, ok = float(value), True
+        except OverflowError:  # a 400-digit TOML integer
+            raise ValueError(f"{where}: {key} must be a finite number, got {_shown(value)}") from None
     if ok and kind is float and not math.isfinite(value):
         raise ValueError(f"{where}: {key} must be a finite number, got {_shown(value)}")
     if not ok:

@@ -17,10 +17,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mkalpha_mj import mujoco_log
 from mkalpha_mj.arenas import Arena
 from mkalpha_mj.layout import SensorLayout
 from mkalpha_mj.placement import EpisodePlacement
 from mkalpha_mj.planar import PLANAR_JOINTS
+
+mujoco_log.install()  # every process that steps a scene imports this module
 
 __all__ = [
     "BUMPER",

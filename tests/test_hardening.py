@@ -631,3 +631,66 @@ def test_no_output_is_written_through_a_symlink(tmp_path: Path, option: str) -> 
     assert rc == 0, err
     assert precious.read_text() == "precious\n"
     assert not (o / name).is_symlink() and (o / name).is_file() and (o / name).stat().st_size > 0
+
+
+# ----------------------------------------------------------- bounds where declared
+BIG = "9" * 400
+OUT_OF_BOUNDS = [
+    (["gp"], "scene.robot.timestep_s=1e-300", "timestep_s must be in"),
+    (["gp"], "scene.robot.mass_kg=1e300", "mass_kg must be in"),
+    (["gp"], "task.step_m=1e300", "step_m must be in"),
+    (["gp"], "task.area_weight=1e308", "area_weight must be in"),
+    (["gp"], "scene.arena_seed=-1", "arena_seed must be an integer"),
+    (["gp"], "scene.arena_seed=2147483648", "arena_seed must be an integer in 0..2147483647"),
+    (["gp"], "scene.arena_seed=4294967296", "arena_seed must be an integer in 0..2147483647"),
+    (["nn"], "nn.hidden=1025", "hidden must be an integer in 1..1024"),
+    (["nn"], "nn.hidden=100000", "hidden must be an integer in 1..1024"),
+    (["gp"], "validation_runs=1000000000", "validation_runs must be an integer in 1..10000"),
+    (["gp"], "scene.arena_config.maze_rows=100001", "maze_rows must be an integer in 5..101"),
+    (["gp"], "scene.arena_config.fixed_obstacles=1000000", "fixed_obstacles must be an integer in 0..1000"),
+    (["gp"], "search=strong", "search strong means population 100"),
+    (["climb"], "scene.arena_seed=-1", "arena_seed must be an integer"),
+    (["codesign"], "scene.robot.timestep_s=1e-300", "timestep_s must be in"),
+]
+
+
+@pytest.mark.parametrize(("kind", "setting", "message"), OUT_OF_BOUNDS)
+def test_settings_out_of_their_bounds_are_refused_before_any_file(
+    tmp_path: Path, kind: list[str], setting: str, message: str
+) -> None:
+    """A setting outside the range it is declared with (physical ranges for timestep, mass,
+    sizes and weights; counts; the maze seed labmaze takes; nn.hidden as controller files
+    accept it; search=strong without the strong settings) is one line, exit 2, before the run
+    directory exists (no config.json, no checkpoint)."""
+    out = tmp_path / "run"
+    argv = ["-q", "evolve", *kind, "--budget", "smoke", "--backend", "serial", "-o", str(out)]
+    rc, err = run_cli([*argv, "--set", setting])
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_a_huge_toml_integer_is_one_line(tmp_path: Path) -> None:
+    """`collision_penalty = <400 digits>` in a --config TOML file is one line, not a traceback."""
+    toml = tmp_path / "big.toml"
+    toml.write_text(f"[task]\ncollision_penalty = {BIG}\n")
+    out = tmp_path / "run"
+    rc, err = run_cli(["-q", *SMOKE, "-o", str(out), "--config", str(toml)])
+    assert rc == 2 and "collision_penalty must be a finite number" in err, err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_mujoco_warnings_are_one_line_and_no_log_file(tmp_path: Path) -> None:
+    """A simulation that makes MuJoCo warn (a huge velocity, stepped three times) prints one
+    stderr line for the process and writes no MUJOCO_LOG.TXT in the working directory."""
+    code = (
+        "import mujoco\nimport mkalpha_mj.scene_runtime\n"
+        "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body><freejoint/>"
+        "<geom size=\"0.1\"/></body></worldbody></mujoco>')\n"
+        "d = mujoco.MjData(m)\n"
+        "for _ in range(3):\n    d.qvel[:] = 1e300\n    mujoco.mj_step(m, d)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=ENV, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mkalpha: MuJoCo warning: "), res.stderr
+    assert list(tmp_path.iterdir()) == []
