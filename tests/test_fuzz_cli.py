@@ -618,3 +618,142 @@ def bad_texts(draw: st.DrawFn) -> list[str]:
 def test_bad_text_options_are_refused(work: Path, argv: list[str]) -> None:
     """Bad layouts, arenas, backends, region weights and budgets are one line, writing nothing."""
     assert_refused(_fill(argv, work), work)
+
+
+# ------------------------------------------------------- settings out of their bounds
+# (kind, --set key, lowest, highest, integer): each declared with its range (docs/hardening.md)
+BOUNDED: list[tuple[str, str, float, float, bool]] = [
+    ("gp", "scene.robot.timestep_s", 1e-5, 0.025, False),
+    ("gp", "scene.robot.mass_kg", 1e-6, 1000.0, False),
+    ("gp", "scene.robot.wheel_mass_kg", 1e-6, 1000.0, False),
+    ("gp", "scene.robot.sensor_cutoff_m", 1e-5, 10.0, False),
+    ("gp", "task.step_m", 1e-5, 1.0, False),
+    ("gp", "task.area_weight", 0.0, 1e6, False),
+    ("gp", "task.collision_penalty", 0.0, 1e6, False),
+    ("gp", "scene.arena_config.maze_cell_m", 1e-3, 10.0, False),
+    ("gp", "scene.arena_seed", 0, 2**31 - 1, True),
+    ("gp", "scene.arena_config.maze_rows", 5, 101, True),
+    ("gp", "scene.arena_config.fixed_obstacles", 0, 1000, True),
+    ("gp", "scene.arena_config.loose_objects", 0, 1000, True),
+    ("gp", "validation_runs", 1, 10_000, True),
+    ("gp", "gp.population_size", 2, 100_000, True),
+    ("nn", "nn.hidden", 1, 1024, True),
+    ("climb", "scene.arena_seed", 0, 2**31 - 1, True),
+    ("codesign", "task.area_weight", 0.0, 1e6, False),
+]
+
+
+@st.composite
+def out_of_bounds(draw: st.DrawFn) -> list[str]:
+    kind, key, lo, hi, integer = draw(st.sampled_from(BOUNDED))
+    if integer:
+        value = draw(
+            st.one_of(
+                st.integers(min_value=int(hi) + 1, max_value=10**400),
+                st.integers(max_value=int(lo) - 1, min_value=-(10**400)),
+            )
+        )
+        text = str(value)
+    else:
+        value_f = draw(
+            st.one_of(
+                st.floats(min_value=hi, exclude_min=True, allow_infinity=False),
+                st.floats(max_value=lo, exclude_max=True, allow_infinity=False),
+                st.just(float("1e-300")).filter(lambda _: lo > 0),
+            )
+        )
+        text = repr(value_f)
+    prefix = ["evolve", kind, "--budget", "smoke", "--backend", "serial", "-o", "{root}/ob"]
+    return [*prefix, "--set", f"{key}={text}"]
+
+
+@settings(max_examples=600, **FUZZ)
+@given(argv=out_of_bounds())
+def test_settings_out_of_bounds_are_refused(work: Path, argv: list[str]) -> None:
+    """A setting outside its declared range (physical ranges for timestep, masses, sizes and
+    weights, counts, the maze seed, nn.hidden) is one line before any file is written, for
+    every run kind, huge integers included."""
+    assert_refused(_fill(argv, work), work)
+
+
+# ------------------------------------------------------- climb: strict resume
+@pytest.fixture(scope="module")
+def climb_base(work: Path) -> Path:
+    """A finished smoke climb beside the fuzz working directory's files."""
+    out = work / "climb_base"
+    rc, err = run_cli(["-q", "evolve", "climb", "--budget", "smoke", "--backend", "serial", "-o", str(out)])
+    assert rc == 0, err
+    return out
+
+
+climb_conflicts = st.one_of(
+    st.integers(min_value=1, max_value=2**32 - 1).map(lambda s: ["--seed", str(s)]),
+    st.integers(min_value=1, max_value=10**8)
+    .filter(lambda n: n != 150)
+    .map(lambda n: ["--evaluations", str(n)]),
+    st.integers(min_value=1, max_value=10**8)
+    .filter(lambda n: n != 250)
+    .map(lambda n: ["--checkpoint-every", str(n)]),
+    st.sampled_from(
+        [
+            ["--budget", "quick"],
+            ["--layout", "uniform"],
+            ["--fidelity", "planar"],
+            ["--no-random-starts"],
+            ["--no-hand"],
+            ["--start", "{ctl}"],
+            ["--search", "strong"],
+            ["--protocol", "resampled"],
+        ]
+    ),
+)
+
+
+@settings(max_examples=300, **FUZZ)
+@given(extra=climb_conflicts)
+def test_climb_resume_refuses_conflicting_options(work: Path, climb_base: Path, extra: list[str]) -> None:
+    """`evolve climb --resume DIR` with an option that differs from the saved climb's (seed,
+    evaluations, checkpoint interval, budget, layout, fidelity, starts), or one foreign to a
+    climb, is one line and changes no file."""
+    argv = ["evolve", "climb", "--resume", str(climb_base), "--backend", "serial", *extra]
+    assert_refused(_fill(argv, work), work)
+
+
+# ------------------------------------------------- outputs checked at their final path
+FOLDER_COMMANDS: list[tuple[list[str], tuple[str, ...]]] = [
+    (["evolve", "gp", "--budget", "smoke", "--backend", "serial"], ("history.csv", "best_controller.json")),
+    (["evolve", "climb", "--budget", "smoke", "--backend", "serial"], ("climbs.csv", "config.json")),
+    (["evolve", "codesign", "--budget", "smoke", "--backend", "serial"], ("history.csv", "checkpoint")),
+    (["ga", "--budget", "smoke"], ("convergence.png", "summary.md", "history.csv")),
+    (["online", "--minutes", "1"], ("result.json", "population.json")),
+    (["export-c", "--expr", "[0]"], ("mkalpha_controller.h",)),
+]
+
+
+@st.composite
+def blocked_folders(draw: st.DrawFn) -> tuple[list[str], str, str]:
+    command, names = draw(st.sampled_from(FOLDER_COMMANDS))
+    name = draw(st.sampled_from(names))
+    how = draw(st.sampled_from(["dir", "fifo"] if name != "checkpoint" else ["file", "fifo"]))
+    return command, name, how
+
+
+@settings(max_examples=150, **FUZZ)
+@given(case=blocked_folders())
+def test_output_files_are_checked_at_their_final_path(work: Path, case: tuple[list[str], str, str]) -> None:
+    """A directory (or a FIFO) where a command's output file goes inside its folder, or a file
+    where the run's checkpoint directory goes, is one line before the work, changing nothing."""
+    command, name, how = case
+    folder = work / "blocked"
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir()
+    if how == "dir":
+        (folder / name).mkdir()
+    elif how == "fifo":
+        os.mkfifo(folder / name)
+    else:
+        (folder / name).write_text("")
+    try:
+        assert_refused([*command, "-o", str(folder)], work)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
