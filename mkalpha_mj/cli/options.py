@@ -11,7 +11,7 @@ command (``ga``, ``evolve``, ``online``): ``--record``, ``--config``/``--set``,
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
@@ -84,11 +84,16 @@ class _GivenStoreTrue(_NoteGiven, argparse._StoreTrueAction):
     pass
 
 
+class _GivenAppend(_NoteGiven, argparse._AppendAction):
+    pass
+
+
 def track_given(p: argparse.ArgumentParser) -> None:
     """Options added to ``p`` after this note, when given, their dest in ``args.given_options``."""
     p.register("action", None, _GivenStore)
     p.register("action", "store", _GivenStore)
     p.register("action", "store_true", _GivenStoreTrue)
+    p.register("action", "append", _GivenAppend)
 
 
 def given(args: argparse.Namespace) -> set[str]:
@@ -283,9 +288,11 @@ def close_printers() -> None:
         _PRINTERS.pop().close()
 
 
-def output_dir(value: str) -> Path:
-    """An output directory, tested by creating a file in it (or its nearest existing parent)."""
-    return check_writable_output(value, directory=True)
+def output_dir(value: str, files: Sequence[str] = ()) -> Path:
+    """An output directory, tested by creating a file in it (or its nearest existing parent),
+    and each of the ``files`` the command writes there at its final path
+    (:func:`mkalpha_mj.safe_io.check_replaceable`)."""
+    return check_writable_output(value, directory=True, files=files)
 
 
 def output_file(value: str, suffix: str | None = None) -> Path:

@@ -31,6 +31,7 @@ import pandas as pd
 from mkalpha_mj.controllers.files import Controller, load_controller
 from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
 from mkalpha_mj.evolve.controller_run import run_evolution
+from mkalpha_mj.evolve.rundir import is_finished
 
 __all__ = [
     "ARMS",
@@ -114,8 +115,7 @@ def _same_config(out_dir: Path, config: EvolutionConfig, seed: int) -> bool:
 def run_finished(out_dir: Path) -> bool:
     """Whether a run folder holds a finished run: its best controller and its history (the one
     finished-run test of the studies; a run with only a checkpoint is unfinished)."""
-    out = Path(out_dir)
-    return (out / "best_controller.json").is_file() and (out / "history.csv").is_file()
+    return is_finished(out_dir)
 
 
 def history_frame(out_dir: Path) -> pd.DataFrame:
