@@ -278,7 +278,7 @@ def _border(polygon: Sequence[tuple[float, float]], cfg: ArenaConfig, prefix: st
 
 
 def _box(seed: int, cfg: ArenaConfig) -> Arena:
-    w, d = 0.60, 0.80
+    w, d = cfg.box_width_m, cfg.box_depth_m
     boundary = ((0.0, 0.0), (w, 0.0), (w, d), (0.0, d))
     return Arena(
         "box",

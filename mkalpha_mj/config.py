@@ -24,10 +24,18 @@ from mkalpha_mj.checks import (
     check_positive,
     check_probabilities,
 )
-from mkalpha_mj.layout import ROBOT_SENSORS, SIMULATED_MAX_SENSORS, SensorLayout, parse_layout
+from mkalpha_mj.layout import (
+    MAX_SENSORS,
+    ROBOT_SENSORS,
+    SENSOR_UNIT_M,
+    SIMULATED_MAX_SENSORS,
+    SensorLayout,
+    n_slots,
+    parse_layout,
+)
 
 ROBOT_RADIUS_M = 0.05
-"""The robot's radius (10 cm across, §2): an arena corridor must hold it."""
+"""MKalpha's radius (10 cm across, §2): the default robot's; a scene uses its own robot's."""
 
 __all__ = [
     "FIDELITIES",
@@ -50,7 +58,12 @@ class RobotConfig:
     masses, wheel sizes and motor constants are this project's assumptions.
 
     Attributes:
-        diameter_m: Body diameter.
+        diameter_m: Body diameter ``d`` (10 cm); with ``sensor_unit_m`` it gives the rim's
+            slots, ``floor(pi d / l)`` (§3; docs/robots.md).
+        sensor_unit_m: Width ``l`` of one sensor unit on the rim (2 cm, §3).
+        sensors: Sensors the robot carries (4, §2), 1 to
+            :data:`~mkalpha_mj.layout.MAX_SENSORS` (8: the percept is one ``uint8_t``);
+            a run configuration's layout has at most this many.
         height_m: Body height.
         mass_kg: Mass of the body (battery and board included).
         low_mass_share: Share of ``mass_kg`` in the motors and battery pack low in
@@ -104,6 +117,8 @@ class RobotConfig:
     """
 
     diameter_m: float = 0.10
+    sensor_unit_m: float = SENSOR_UNIT_M
+    sensors: int = ROBOT_SENSORS
     height_m: float = 0.10
     mass_kg: float = 0.30
     low_mass_share: float = 0.6
@@ -129,6 +144,11 @@ class RobotConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensor_thresholds_m", _thresholds(self.sensor_thresholds_m))
         check_non_negative(self, "motor_timeconst_s", "decision_jitter")
+        check_counts(self, 1, "sensors")
+        if self.sensors > MAX_SENSORS:
+            raise ValueError(
+                f"sensors={self.sensors} is more than {MAX_SENSORS}, the most a uint8_t percept holds"
+            )
         if not self.decision_jitter < 1.0:
             raise ValueError(f"decision_jitter must be in [0, 1), got {self.decision_jitter!r}")
         for k, v in enumerate(self.sensor_thresholds_m):
@@ -147,8 +167,15 @@ class RobotConfig:
             "sleep",
             "decision_jitter",
             "sensor_thresholds_m",
+            "sensors",
         )
         check_positive(self, *(name for name in self.__dict__ if name not in _other))
+        slots = n_slots(self.diameter_m, self.sensor_unit_m)
+        if self.sensors > slots:
+            raise ValueError(
+                f"sensors={self.sensors} do not fit the {slots} slots of a {self.diameter_m} m rim "
+                f"with {self.sensor_unit_m} m sensor units"
+            )
         radius = self.diameter_m / 2
         if self.wheel_track_m / 2 + self.wheel_radius_m > radius:
             raise ValueError(
@@ -164,6 +191,11 @@ class RobotConfig:
     def radius_m(self) -> float:
         """Body radius."""
         return self.diameter_m / 2
+
+    @property
+    def n_slots(self) -> int:
+        """Sensor slots on the rim, ``floor(pi d / l)`` (§3): a genome's length (15 for MKalpha)."""
+        return n_slots(self.diameter_m, self.sensor_unit_m)
 
     def thresholds(self, n_sensors: int) -> tuple[float, ...]:
         """Each sensor's detection distance: ``sensor_thresholds_m``, or the cutoff for all."""
@@ -213,6 +245,10 @@ _ROBUSTNESS_DEFAULTS: dict[str, Any] = {
     "decision_jitter": 0.0,
     "sensor_thresholds_m": (),
 }
+_GEOMETRY_DEFAULTS: dict[str, Any] = {"sensor_unit_m": SENSOR_UNIT_M, "sensors": ROBOT_SENSORS}
+"""The robot fields added for robots other than MKalpha (docs/robots.md): left out of every saved
+form while at MKalpha's values, so committed configs and scene keys stay as they were."""
+_ROBUSTNESS_DEFAULTS.update(_GEOMETRY_DEFAULTS)
 _ROBOT_ADDED_DEFAULTS: dict[str, Any] = {"solver_warmstart": True, "sleep": False, **_ROBUSTNESS_DEFAULTS}
 
 
@@ -308,6 +344,8 @@ class ArenaConfig:
         moving_path_m: Length of a moving obstacle's path.
         loose_objects: Loose objects in the complex arena.
         start_clearance_m: Extra gap between the robot and anything at the start.
+        box_width_m: Inner width (x) of the box arena (60 cm, this project's choice).
+        box_depth_m: Inner depth (y) of the box arena (80 cm).
     """
 
     maze_rows: int = 11
@@ -324,6 +362,8 @@ class ArenaConfig:
     moving_path_m: float = 0.30
     loose_objects: int = 3
     start_clearance_m: float = 0.01
+    box_width_m: float = 0.60
+    box_depth_m: float = 0.80
 
     def __post_init__(self) -> None:
         check_counts(self, 5, "maze_rows", "maze_cols")
@@ -338,13 +378,34 @@ class ArenaConfig:
             "obstacle_radius_m",
             "obstacle_height_m",
             "moving_path_m",
+            "box_width_m",
+            "box_depth_m",
         )
         check_counts(self, 0, "maze_rooms", "fixed_obstacles", "moving_obstacles", "loose_objects")
         check_non_negative(self, "obstacle_speed_m_s", "start_clearance_m")
-        if self.maze_cell_m < 2 * ROBOT_RADIUS_M + 0.02:
+
+    def check_robot(self, diameter_m: float) -> None:
+        """Refuse arena sizes that leave no room for a robot of ``diameter_m`` (a maze corridor
+        must hold it with 2 cm to spare; the box must hold it with 1 cm around).
+
+        Raises:
+            ValueError: Naming the size and the robot's diameter.
+        """
+        if self.maze_cell_m < diameter_m + 0.02:
             raise ValueError(
-                f"maze_cell_m={self.maze_cell_m} leaves no room for the 10 cm robot in a corridor"
+                f"maze_cell_m={self.maze_cell_m} leaves no room for the {diameter_m:g} m robot in a corridor"
             )
+        for name in ("box_width_m", "box_depth_m"):
+            if getattr(self, name) < diameter_m + 0.02:
+                raise ValueError(f"{name}={getattr(self, name)} leaves no room for the {diameter_m:g} m robot")
+
+    def to_json(self) -> dict[str, Any]:
+        """The settings as JSON-ready data; the box's size is left out at its default (it was
+        fixed when results were committed), so earlier configs and scene keys still match."""
+        return {k: v for k, v in asdict(self).items() if _ARENA_ADDED_DEFAULTS.get(k, ...) != v}
+
+
+_ARENA_ADDED_DEFAULTS: dict[str, Any] = {"box_width_m": 0.60, "box_depth_m": 0.80}
 
 
 FIDELITIES = ("wheeled", "planar")
@@ -398,7 +459,8 @@ class Scene:
     Attributes:
         layout: Layout text form (genome, ``uniform`` or ``angles:...``), of at most
             :data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS` sensors; the run configs hold
-            theirs to the robot's 4 (:meth:`check_robot_sensors`).
+            theirs to ``robot.sensors`` (:meth:`check_robot_sensors`). A genome has one gene
+            per slot of ``robot`` (:attr:`RobotConfig.n_slots`).
         arena: Arena name.
         arena_seed: Arena seed (the maze layout).
         task: Episode settings.
@@ -418,7 +480,15 @@ class Scene:
     planar: PlanarConfig = field(default_factory=PlanarConfig)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "layout", parse_layout(self.layout, SIMULATED_MAX_SENSORS).spec)
+        object.__setattr__(
+            self, "layout", parse_layout(self.layout, SIMULATED_MAX_SENSORS, self.robot.n_slots).spec
+        )
+        if not self.task.min_range_m < self.robot.sensor_cutoff_m:
+            raise ValueError(
+                f"task.min_range_m={self.task.min_range_m} must be below the sensor range "
+                f"robot.sensor_cutoff_m={self.robot.sensor_cutoff_m}"
+            )
+        self.arena_config.check_robot(self.robot.diameter_m)
         if self.arena not in ("maze", "box", "complex"):
             raise ValueError(f"unknown arena {self.arena!r}; choose one of maze, box, complex")
         if self.fidelity not in FIDELITIES:
@@ -458,7 +528,7 @@ class Scene:
             self.arena_seed,
             sorted(asdict(self.task).items()),
             sorted(robot.items()),
-            sorted(asdict(self.arena_config).items()),
+            sorted(self.arena_config.to_json().items()),
         )
         if self.fidelity != "wheeled":
             parts = (*parts, self.fidelity, sorted(asdict(self.planar).items()))
@@ -472,16 +542,16 @@ class Scene:
             ValueError: Naming the layout and its sensor count.
         """
         n = self.sensor_layout.n_sensors
-        if n > ROBOT_SENSORS:
+        if n > self.robot.sensors:
             raise ValueError(
                 f"{owner}: layout {self.layout!r} has {n} sensors; the robot carries at most "
-                f"{ROBOT_SENSORS} (only the co-design study's screening simulates more)"
+                f"robot.sensors={self.robot.sensors}"
             )
 
     @functools.cached_property
     def sensor_layout(self) -> SensorLayout:
         """The parsed layout (parsed once: the scene is frozen)."""
-        return parse_layout(self.layout, SIMULATED_MAX_SENSORS)
+        return parse_layout(self.layout, SIMULATED_MAX_SENSORS, self.robot.n_slots)
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready description."""
@@ -491,7 +561,7 @@ class Scene:
             "arena_seed": self.arena_seed,
             "task": asdict(self.task),
             "robot": self.robot.to_json(),
-            "arena_config": asdict(self.arena_config),
+            "arena_config": self.arena_config.to_json(),
             "fidelity": self.fidelity,
             **({"planar": asdict(self.planar)} if self.fidelity == "planar" else {}),
         }

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from mkalpha_mj.arenas import Arena
-from mkalpha_mj.config import RobotConfig, TaskConfig
+from mkalpha_mj.config import ROBOT_RADIUS_M, RobotConfig, TaskConfig
 from mkalpha_mj.placement import EpisodePlacement, moving_positions, place_episode
 from mkalpha_mj.seeding import check_seed, tagged_rng
 
@@ -148,10 +148,13 @@ class EpisodeDraws:
     mover_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))
 
 
-def draw_episode(arena: Arena, n_sensors: int, task: TaskConfig, seed: int) -> EpisodeDraws:
-    """Draw one episode's placement and noise from its integer seed (fixed order)."""
+def draw_episode(
+    arena: Arena, n_sensors: int, task: TaskConfig, seed: int, robot_radius_m: float = ROBOT_RADIUS_M
+) -> EpisodeDraws:
+    """Draw one episode's placement and noise from its integer seed (fixed order), for a robot
+    of ``robot_radius_m`` (MKalpha's by default)."""
     rng = np.random.default_rng(np.random.SeedSequence(check_seed(seed, "episode seed")))
-    placement = place_episode(arena, rng)
+    placement = place_episode(arena, rng, robot_radius_m=robot_radius_m)
     rows = task.decisions + 1
     weights = 1 << np.arange(n_sensors)
     flips = rng.random((rows, n_sensors)) < task.sensor_error_prob

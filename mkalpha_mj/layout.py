@@ -24,6 +24,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 __all__ = [
+    "MAX_SENSORS",
     "PAPER_GENOME",
     "ROBOT_DIAMETER_M",
     "ROBOT_SENSORS",
@@ -31,6 +32,7 @@ __all__ = [
     "SIMULATED_MAX_SENSORS",
     "SensorLayout",
     "n_slots",
+    "genome_slots",
     "parse_layout",
     "slot_angle_deg",
 ]
@@ -42,13 +44,18 @@ SENSOR_UNIT_M = 0.02
 """Width ``l`` of one sensor unit on the rim (paper §3)."""
 
 ROBOT_SENSORS = 4
-"""The robot carries four infrared sensors (paper §2): the limit of every controller, run
-configuration, controller file and firmware (the percept is a 4-bit number)."""
+"""MKalpha carries four infrared sensors (paper §2): the default of
+:attr:`~mkalpha_mj.config.RobotConfig.sensors`, the most a run configuration's layout has unless
+its robot says otherwise (docs/robots.md)."""
 
-SIMULATED_MAX_SENSORS = 6
-"""The most sensors a simulated :class:`~mkalpha_mj.config.Scene` may carry: the paper's future
-work (§8) asks what more sensors buy, so the co-design study screens table controllers of 5 and 6
-sensors. Nothing else accepts more than :data:`ROBOT_SENSORS`."""
+MAX_SENSORS = 8
+"""The most sensors any robot may carry: the percept is one ``uint8_t`` on the robot's
+ATmega328P (the C export and the firmware), so tables have at most 2^8 entries (docs/robots.md)."""
+
+SIMULATED_MAX_SENSORS = MAX_SENSORS
+"""The most sensors a simulated :class:`~mkalpha_mj.config.Scene` may carry, whatever its robot's
+own count: the co-design study screens table controllers of more sensors than MKalpha carries
+(paper §8, future work). Equal to :data:`MAX_SENSORS`."""
 
 PAPER_GENOME = "101000010000010"
 """The GA's reported best layout, slots 0, 2, 7, 13 = 0, 48, 168, 312 deg (paper §3)."""
@@ -214,13 +221,26 @@ class SensorLayout:
         }
 
 
-def parse_layout(text: str | SensorLayout, max_sensors: int = ROBOT_SENSORS) -> SensorLayout:
+def parse_layout(
+    text: str | SensorLayout, max_sensors: int = ROBOT_SENSORS, slots: int | None = None
+) -> SensorLayout:
     """Read a layout from its text form (genome, ``uniform`` or ``angles:...``).
 
+    Args:
+        text: The text form, or a layout (returned as it is when it fits ``slots``).
+        max_sensors: The most sensors allowed.
+        slots: The robot's slot count (:attr:`~mkalpha_mj.config.RobotConfig.n_slots`): a
+            genome must have this many genes; ``None`` is MKalpha's 15.
+
     Raises:
-        ValueError: Naming the bad text when it is none of the three forms.
+        ValueError: Naming the bad text when it is none of the three forms, or a genome whose
+            length is not ``slots`` (both lengths named).
     """
     if isinstance(text, SensorLayout):
+        if slots is not None and text.slots is not None and text.n_slots != slots:
+            raise ValueError(
+                f"genome {text.genome!r} has {text.n_slots} genes, expected {slots} (one per slot)"
+            )
         return text
     if not isinstance(text, str):
         raise ValueError(f"a layout must be given as text, got {text!r}")
@@ -233,8 +253,17 @@ def parse_layout(text: str | SensorLayout, max_sensors: int = ROBOT_SENSORS) -> 
             angles = [float(p) for p in parts]
         except ValueError:
             raise ValueError(f"layout {text!r}: angles must be numbers in degrees") from None
-        return SensorLayout.from_angles(angles, max_sensors=max_sensors)
-    return SensorLayout.from_genome(value, max_sensors=max_sensors)
+        return SensorLayout.from_angles(angles, max_sensors=max_sensors, slots=slots)
+    return SensorLayout.from_genome(value, slots=slots, max_sensors=max_sensors)
+
+
+def genome_slots(text: str) -> int | None:
+    """The slot count a layout's text form states: a genome's length, else ``None`` (a
+    controller file's genome says which rim it was made for; docs/robots.md)."""
+    value = text.strip() if isinstance(text, str) else ""
+    if value and set(value) <= {"0", "1"}:
+        return len(value)
+    return None
 
 
 def _genome_bits(genome: str | Sequence[int]) -> list[int]:

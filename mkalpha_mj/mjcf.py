@@ -350,7 +350,7 @@ def scene_spec(
     if planar is not None:
         tune_planar_servos(spec, planar)
         set_contact_times(spec, planar, BUMPER)
-    where = placement or place_episode(arena, np.random.default_rng(arena.seed))
+    where = placement or place_episode(arena, np.random.default_rng(arena.seed), robot_radius_m=cfg.radius_m)
     if bodies_at_home:
         _place_bodies(spec, arena, where)
     model = spec.compile()

@@ -92,7 +92,12 @@ def clearance_map(arena: Arena) -> ClearanceMap:
 _BATCH = 64
 
 
-def place_episode(arena: Arena, rng: np.random.Generator, max_batches: int = 200) -> EpisodePlacement:
+def place_episode(
+    arena: Arena,
+    rng: np.random.Generator,
+    max_batches: int = 200,
+    robot_radius_m: float = ROBOT_RADIUS_M,
+) -> EpisodePlacement:
     """Place the obstacles and the robot for one episode (§4: random start pose and heading).
 
     Moving obstacles go first, then the others, each drawn in a random room: a
@@ -104,6 +109,8 @@ def place_episode(arena: Arena, rng: np.random.Generator, max_batches: int = 200
     path included. Candidates are drawn in batches of 64 and the first valid
     one is taken, so the result is a pure function of the generator.
 
+    ``robot_radius_m`` is the robot's (MKalpha's 5 cm by default; docs/robots.md).
+
     Raises:
         ValueError: If no valid placement is found (a config that crowds the arena).
     """
@@ -114,7 +121,7 @@ def place_episode(arena: Arena, rng: np.random.Generator, max_batches: int = 200
     a_pts, b_pts = np.zeros((n, 2)), np.zeros((n, 2))
     rooms = np.asarray(arena.rooms or (arena.bounds,), dtype=float)
     placed: list[tuple[np.ndarray, float]] = []
-    gap = 2 * ROBOT_RADIUS_M + 0.01
+    gap = 2 * robot_radius_m + 0.01
     order = sorted(range(n), key=lambda j: arena.obstacles[j].motion != "moving")
     t = np.linspace(0.0, 1.0, 9)[None, :, None]
     for i in order:
@@ -150,7 +157,7 @@ def place_episode(arena: Arena, rng: np.random.Generator, max_batches: int = 200
         xy[i] = _triangle_point(a[k], b[k], phase[i])
         placed.append((pts[k], r))
     lo, hi = np.asarray(arena.bounds[:2]), np.asarray(arena.bounds[2:])
-    need = ROBOT_RADIUS_M + cfg.start_clearance_m
+    need = robot_radius_m + cfg.start_clearance_m
     for _ in range(max_batches):
         p = rng.uniform(lo, hi, size=(_BATCH, 2))
         heading = rng.uniform(-math.pi, math.pi, size=_BATCH)

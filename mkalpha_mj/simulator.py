@@ -64,7 +64,9 @@ class Simulator:
         """The episode's draws (memoised: placement and noise depend only on the seed)."""
         d = self._draws.get(seed)
         if d is None:
-            d = draw_episode(self.arena, self.layout.n_sensors, self.scene.task, seed)
+            d = draw_episode(
+                self.arena, self.layout.n_sensors, self.scene.task, seed, self.scene.robot.radius_m
+            )
             if len(self._draws) >= self._draw_cache:
                 self._draws.pop(next(iter(self._draws)))
             self._draws[seed] = d

@@ -195,7 +195,7 @@ class Explore(base.Task):
     def initialize_episode(self, physics: Physics) -> None:
         """Place robot and obstacles from the next episode seed; reset the metrics."""
         seed = self.episode_seed()
-        self._draws = draw_episode(self.arena, self.layout.n_sensors, self.config, seed)
+        self._draws = draw_episode(self.arena, self.layout.n_sensors, self.config, seed, self.robot.radius_m)
         apply_placement(physics.model.ptr, physics.data.ptr, physics.index, self.arena, self._draws.placement)
         self._t = 0
         self._cells: set[tuple[int, int]] = set()

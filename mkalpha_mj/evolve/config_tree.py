@@ -58,7 +58,7 @@ def flat_scene_json(scene: Scene, *, fidelity: bool = True, planar: bool = True)
         "arena_seed": scene.arena_seed,
         "task": asdict(scene.task),
         "robot": scene.robot.to_json(),
-        "arena_config": asdict(scene.arena_config),
+        "arena_config": scene.arena_config.to_json(),
     }
     if fidelity:
         data["fidelity"] = scene.fidelity
