@@ -109,7 +109,7 @@ def hash_config(config: ArenaConfig) -> str:
     """A stable short digest of an arena config."""
     import hashlib
 
-    text = repr(sorted(config.__dict__.items()))
+    text = repr(sorted(config.to_json().items()))  # new fields at their defaults left out
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

@@ -397,7 +397,9 @@ class ArenaConfig:
             )
         for name in ("box_width_m", "box_depth_m"):
             if getattr(self, name) < diameter_m + 0.02:
-                raise ValueError(f"{name}={getattr(self, name)} leaves no room for the {diameter_m:g} m robot")
+                raise ValueError(
+                    f"{name}={getattr(self, name)} leaves no room for the {diameter_m:g} m robot"
+                )
 
     def to_json(self) -> dict[str, Any]:
         """The settings as JSON-ready data; the box's size is left out at its default (it was

@@ -22,6 +22,11 @@ also accepted at its own top level: ``EvolutionConfig.FLAT_GROUPS = ("scene",)``
 ``--set task.collision_penalty=20`` means ``scene.task.collision_penalty`` and a run's flat
 ``config.json`` from before the scene was nested reads as the nested tree.
 
+A config class may also name, in a ``KEY_ALIASES`` class attribute, dotted keys that stand for
+its own fields: ``SensorGAConfig.KEY_ALIASES = {"robot.diameter_m": "robot_diameter_m", ...}``,
+so that a robot's settings have one spelling, ``robot.diameter_m``, for every command (its
+committed files keep their flat names; docs/robots.md).
+
 Every failure is one ``ValueError`` line naming the bad key or value.
 """
 
@@ -212,6 +217,33 @@ def _fields(node: Any) -> dict[str, Any]:
     return {f.name: hints[f.name] for f in dataclasses.fields(node) if f.init}
 
 
+def _aliases(node: Any) -> Mapping[str, str]:
+    """The dotted keys that stand for ``node``'s own fields (``KEY_ALIASES``)."""
+    return dict(getattr(type(node), "KEY_ALIASES", {}))
+
+
+def _unaliased(node: Any, tree: Mapping[str, Any], where: str) -> Mapping[str, Any]:
+    """``tree`` with each aliased key (``robot.diameter_m``, given nested or dotted) under the
+    field it stands for."""
+    aliases = _aliases(node)
+    if not aliases:
+        return tree
+    out: dict[str, Any] = {}
+    for name, value in tree.items():
+        pairs: list[tuple[str, Any]] = [(str(name), value)]
+        prefix = f"{name}."
+        if isinstance(value, Mapping) and any(a.startswith(prefix) for a in aliases):
+            pairs = [(f"{name}.{k}", v) for k, v in value.items()]
+        for key, v in pairs:
+            if key not in aliases and "." in key:
+                raise _unknown(key, node, (), where)
+            target = aliases.get(key, key)
+            if target in out:
+                raise ValueError(f"{where}: {key} is given twice (it is {target})")
+            out[target] = v
+    return out
+
+
 def _flat_groups(node: Any) -> tuple[str, ...]:
     """The nested groups whose keys ``node`` also takes at its own level (``FLAT_GROUPS``)."""
     return tuple(getattr(type(node), "FLAT_GROUPS", ()))
@@ -252,7 +284,7 @@ def _nested(node: Any, tree: Mapping[str, Any], where: str) -> tuple[Mapping[str
 
 
 def _unknown(name: str, node: Any, at: tuple[str, ...], where: str) -> ValueError:
-    names = list(_fields(node))
+    names = [*_aliases(node), *(n for n in _fields(node) if n not in _aliases(node).values())]
     for group in _flat_groups(node):
         names += [n for n in _fields(getattr(node, group)) if n not in names]
     group = ".".join(at) or "the config"
@@ -264,6 +296,11 @@ def _unknown(name: str, node: Any, at: tuple[str, ...], where: str) -> ValueErro
 def _field_type(config: Any, path: tuple[str, ...], where: str) -> tuple[Any, tuple[str, ...]]:
     """The type of the field at ``path`` (a leaf: not a nested dataclass), and its full path
     (a flat group's key, ``task.decisions``, is ``scene.task.decisions``)."""
+    alias = _aliases(config).get(".".join(path))
+    if alias is not None:
+        return _fields(config)[alias], (alias,)
+    if len(path) > 1 and any(a.startswith(f"{path[0]}.") for a in _aliases(config)):
+        raise _unknown(".".join(path), config, (), where)
     node = config
     full: list[str] = []
     for depth, name in enumerate(path):
@@ -301,6 +338,7 @@ def _replace(
     if not isinstance(tree, Mapping):
         group = ".".join(shown)
         raise ValueError(f"{where}: {group} is a group of settings, got {short(tree)}")
+    tree = _unaliased(node, tree, where)
     tree, flat = _nested(node, tree, where)
     types = _fields(node)
     changes: dict[str, Any] = {}

@@ -32,7 +32,6 @@ __all__ = [
     "SIMULATED_MAX_SENSORS",
     "SensorLayout",
     "n_slots",
-    "genome_slots",
     "parse_layout",
     "slot_angle_deg",
 ]
@@ -256,14 +255,6 @@ def parse_layout(
         return SensorLayout.from_angles(angles, max_sensors=max_sensors, slots=slots)
     return SensorLayout.from_genome(value, slots=slots, max_sensors=max_sensors)
 
-
-def genome_slots(text: str) -> int | None:
-    """The slot count a layout's text form states: a genome's length, else ``None`` (a
-    controller file's genome says which rim it was made for; docs/robots.md)."""
-    value = text.strip() if isinstance(text, str) else ""
-    if value and set(value) <= {"0", "1"}:
-        return len(value)
-    return None
 
 
 def _genome_bits(genome: str | Sequence[int]) -> list[int]:

@@ -50,7 +50,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mkalpha_mj.rollout import evaluate_report
 
     controller = load_controller(args.controller)
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    scene = Scene(
+        controller.layout.spec, args.arena, args.arena_seed, robot=controller.robot, fidelity=args.fidelity
+    )
     report = evaluate_report(
         controller,
         scene.with_decisions(args.steps),
@@ -120,7 +122,9 @@ def _cmd_record(args: argparse.Namespace) -> int:
     controller = load_controller(args.controller)
     show = progress_printer(not args.quiet)
     show(f"record: {args.steps} decisions in {args.arena} (arena seed {args.arena_seed})")
-    scene = Scene(controller.layout.spec, args.arena, args.arena_seed, fidelity=args.fidelity)
+    scene = Scene(
+        controller.layout.spec, args.arena, args.arena_seed, robot=controller.robot, fidelity=args.fidelity
+    )
     tr = trace.trace_recorded_episode(controller.table, scene.with_decisions(args.steps), args.seed)
     recording.write_episode(tr, out, live=viewer_url(args, str(out)))
     m = tr.metrics

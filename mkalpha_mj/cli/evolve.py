@@ -18,6 +18,7 @@ from mkalpha_mj.cli.options import (
     close_printers,
     common,
     given,
+    layout_sets,
     output_dir,
     overridden,
     progress_printer,
@@ -118,7 +119,7 @@ def _cmd_controller(args: argparse.Namespace) -> int:
         args.kind,
         args.budget,
         search=args.search,
-        layout=args.layout,
+        layout=args.layout if args.resume is not None or not layout_sets(args) else None,
         evaluations=args.evaluations,
         checkpoint_every=args.checkpoint_every,
         fidelity=args.fidelity,
@@ -128,7 +129,7 @@ def _cmd_controller(args: argparse.Namespace) -> int:
         config = replace(config, gp=replace(config.gp, relational=False))
     seed = args.seed
     if args.resume is None:  # a resumed run keeps its saved config (checked above)
-        config, seed = overridden(args, config, seed)
+        config, seed = overridden(args, config, seed, *layout_sets(args))
         if config.kind != args.kind:
             raise CliError(
                 f"--config/--set: kind {config.kind} conflicts with the command's evolve {args.kind}"
@@ -156,7 +157,7 @@ def _cmd_climb(args: argparse.Namespace) -> int:
     out = output_dir(args.resume or args.out or "logs/evolve_climb")
     config = ClimbConfig.preset(
         args.budget,
-        layout=args.layout,
+        layout=args.layout if args.resume is not None or not layout_sets(args) else None,
         evaluations=args.evaluations,
         random_starts=not args.no_random_starts,
         checkpoint_every=args.checkpoint_every,
@@ -166,7 +167,7 @@ def _cmd_climb(args: argparse.Namespace) -> int:
     if args.resume is not None:
         check_resume_overrides(args, out, lambda d: load_climb(d)[:2])
     else:
-        config, seed = overridden(args, config, seed)
+        config, seed = overridden(args, config, seed, *layout_sets(args))
     result = run_climb(
         config,
         seed,
@@ -213,16 +214,18 @@ def _cmd_codesign(args: argparse.Namespace) -> int:
         seed = args.seed
     else:
         low, high = parse_sensors(args.sensors)
+        # a given --sensors goes with the --set's (robot.sensors=N may allow it)
+        sensors = (f"min_sensors={low}", f"max_sensors={high}") if "sensors" in given(args) else ()
         config = CodesignConfig.preset(
             args.budget,
             controller=args.controller,
-            min_sensors=low,
-            max_sensors=high,
+            min_sensors=None if sensors else low,
+            max_sensors=None if sensors else high,
             evaluations=args.evaluations,
             checkpoint_every=args.checkpoint_every,
             fidelity=args.fidelity,
         )
-        config, seed = overridden(args, config, args.seed)
+        config, seed = overridden(args, config, args.seed, *sensors)
     result = run_codesign(
         config or CodesignConfig(),
         seed,

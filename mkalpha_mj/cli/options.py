@@ -39,6 +39,7 @@ __all__ = [
     "close_printers",
     "common",
     "given",
+    "layout_sets",
     "output_dir",
     "output_file",
     "overridden",
@@ -198,12 +199,24 @@ def add_run_options(p: argparse.ArgumentParser, *, record_help: str) -> None:
 
 
 # ------------------------------------------------------------- what options make
-def overridden(args: argparse.Namespace, config: T, seed: int) -> tuple[T, int]:
+def overridden(args: argparse.Namespace, config: T, seed: int, *first: str) -> tuple[T, int]:
     """``config`` with ``--config`` then ``--set`` applied, and the run's seed: a run's
-    ``config.json`` gives its own seed unless ``--seed`` was given."""
+    ``config.json`` gives its own seed unless ``--seed`` was given.
+
+    ``first`` (``KEY=VALUE`` texts of the command's own options that depend on the robot: a
+    given ``--layout``, ``evolve codesign --sensors``) are applied together with the
+    ``--set``'s, before them: a genome for another robot (``--set robot.diameter_m=0.12``) has
+    that robot's slot count, so the two must change at once (docs/robots.md)."""
     from mkalpha_mj.config_override import apply_options
 
-    return apply_options(config, seed, args.config, args.overrides, seed_given="seed" in given(args))
+    sets = [*first, *args.overrides]
+    return apply_options(config, seed, args.config, sets, seed_given="seed" in given(args))
+
+
+def layout_sets(args: argparse.Namespace) -> tuple[str, ...]:
+    """``layout=...`` when ``--layout`` was given on the command line (it then goes with the
+    ``--set``'s, :func:`overridden`), else nothing."""
+    return (f"layout={args.layout}",) if "layout" in given(args) else ()
 
 
 def check_resume_overrides(

@@ -11,6 +11,7 @@ from mkalpha_mj.cli.options import (
     add_run_options,
     close_printers,
     common,
+    layout_sets,
     output_dir,
     overridden,
     progress_printer,
@@ -138,9 +139,14 @@ def _cmd_online(args: argparse.Namespace) -> int:
         minutes=args.minutes,
         population=args.population,
         slice_decisions=args.slice,
-        scene=replace(default.scene, arena=args.arena, arena_seed=args.arena_seed, layout=args.layout),
+        scene=replace(
+            default.scene,
+            arena=args.arena,
+            arena_seed=args.arena_seed,
+            layout=default.scene.layout if layout_sets(args) else args.layout,
+        ),
     )
-    config, seed = overridden(args, config, args.seed)
+    config, seed = overridden(args, config, args.seed, *layout_sets(args))
     out = output_dir(args.out)
     observers = recorders(args, "on-line evolution")
     result = run_online(config, seed, out, progress=progress_printer(not args.quiet), observers=observers)

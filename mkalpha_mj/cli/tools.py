@@ -114,6 +114,16 @@ def add_mjcf(sub: Any) -> None:
         help="write the robot alone, without a free joint, to attach to other models (as robot.xml)",
     )
     add_fidelity(p)
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a scene setting by its dotted key, as in the run commands: robot.diameter_m=0.12, "
+        "robot.sensors=6, robot.sensor_cutoff_m=0.15, arena_config.box_width_m=0.9 (repeatable; "
+        "docs/robots.md)",
+    )
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
 
@@ -121,16 +131,20 @@ def add_mjcf(sub: Any) -> None:
 def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj import mjcf
     from mkalpha_mj.arenas import build_arena
-    from mkalpha_mj.config import PlanarConfig
-    from mkalpha_mj.layout import parse_layout
+    from mkalpha_mj.config import Scene
+    from mkalpha_mj.config_override import apply_sets
 
     out = output_file(args.out)
-    layout = parse_layout(args.layout)
-    planar = PlanarConfig() if args.fidelity == "planar" else None
+    options = [f"layout={args.layout}", f"arena={args.arena}", f"fidelity={args.fidelity}"]
+    scene = apply_sets(Scene(), [*options, *args.overrides])
+    layout, robot, planar = scene.sensor_layout, scene.robot, scene.planar_config
+    if layout.n_sensors > robot.sensors:
+        raise CliError(f"layout {layout.spec!r} has {layout.n_sensors} sensors; robot.sensors={robot.sensors}")
     if args.robot_only:
-        spec = mjcf.robot_spec(layout, planar=planar)
+        spec = mjcf.robot_spec(layout, robot, planar=planar)
     else:
-        spec = mjcf.scene_spec(layout, build_arena(args.arena, args.seed), planar=planar)
+        arena = build_arena(scene.arena, args.seed, scene.arena_config)
+        spec = mjcf.scene_spec(layout, arena, robot, planar=planar)
     xml = spec.to_xml()
     from mkalpha_mj.safe_io import atomic_write_text
 

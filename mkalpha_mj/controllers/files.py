@@ -12,6 +12,11 @@ and ``provenance`` (seed, budget, version...)::
 * ``nn``: ``weights`` (a flat list) and optionally ``hidden`` (default 20);
 * ``table``: ``table``, 2**N commands.
 
+A controller made for a robot other than MKalpha also holds ``robot``: the robot's settings
+(:class:`~mkalpha_mj.config.RobotConfig`, as a run's ``config.json`` gives them); its genome
+then has the robot's slot count and up to ``robot.sensors`` sensors (docs/robots.md). A file
+without ``robot`` is MKalpha's, as every file written before robots were configurable.
+
 A ``table`` field may accompany ``gp`` and ``nn`` files; it must then equal
 the table compiled from the controller. No pickle anywhere: files are data,
 validated on load, and every problem is one ``ValueError`` line that names the
@@ -28,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 from mkalpha_mj import __version__
+from mkalpha_mj.config import RobotConfig
+from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.layout import SensorLayout, parse_layout
@@ -52,6 +59,7 @@ class Controller:
         weights: The network weights (kind ``nn``).
         hidden: Hidden neurons of the network (kind ``nn``).
         provenance: Where it came from (seed, budget, version, ...).
+        robot: The robot it was made for (MKalpha by default).
     """
 
     kind: str
@@ -61,6 +69,7 @@ class Controller:
     weights: tuple[float, ...] | None = None
     hidden: int = 20
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    robot: RobotConfig = field(default_factory=RobotConfig)
 
     @property
     def expr(self) -> str | None:
@@ -73,11 +82,14 @@ class Controller:
         tree: gp.Tree | str,
         layout: SensorLayout | str,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """A ``gp`` controller from a tree or an expression."""
-        lay = parse_layout(layout)
+        """A ``gp`` controller from a tree or an expression, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
         t = tree if isinstance(tree, gp.Tree) else gp.parse(tree, lay.n_sensors)  # parse refuses a non-string
-        return cls("gp", lay, gp.table(t, lay.n_sensors), tree=t, provenance=_provenance(provenance))
+        table = gp.table(t, lay.n_sensors)
+        return cls("gp", lay, table, tree=t, provenance=_provenance(provenance), robot=bot)
 
     @classmethod
     def from_weights(
@@ -86,9 +98,11 @@ class Controller:
         layout: SensorLayout | str,
         hidden: int = 20,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """An ``nn`` controller from its weights."""
-        lay = parse_layout(layout)
+        """An ``nn`` controller from its weights, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
         w = neural.validate_weights(weights, lay.n_sensors, hidden)
         return cls(
             "nn",
@@ -97,6 +111,7 @@ class Controller:
             weights=tuple(float(x) for x in w),
             hidden=hidden,
             provenance=_provenance(provenance),
+            robot=bot,
         )
 
     @classmethod
@@ -105,10 +120,13 @@ class Controller:
         table: Sequence[int],
         layout: SensorLayout | str,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """A ``table`` controller."""
-        lay = parse_layout(layout)
-        return cls("table", lay, validate_table(table, lay.n_sensors), provenance=_provenance(provenance))
+        """A ``table`` controller, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
+        checked = validate_table(table, lay.n_sensors)
+        return cls("table", lay, checked, provenance=_provenance(provenance), robot=bot)
 
     def to_json(self) -> dict[str, Any]:
         """The controller file's content."""
@@ -119,8 +137,26 @@ class Controller:
             out["weights"] = list(self.weights)
             out["hidden"] = self.hidden
         out["table"] = list(self.table)
+        if self.robot != RobotConfig():
+            out["robot"] = self.robot.to_json()
         out["provenance"] = dict(self.provenance)
         return out
+
+
+def robot_layout(layout: SensorLayout | str, robot: RobotConfig) -> SensorLayout:
+    """``layout`` read for ``robot``: a genome of one gene per slot of its rim, and at most
+    ``robot.sensors`` sensors.
+
+    Raises:
+        ValueError: Naming the layout, and its length and the robot's slot count if they differ.
+    """
+    lay = parse_layout(layout, robot.sensors, robot.n_slots)
+    if lay.n_sensors > robot.sensors:
+        raise ValueError(
+            f"layout {lay.spec!r} has {lay.n_sensors} sensors; "
+            f"the robot carries robot.sensors={robot.sensors}"
+        )
+    return lay
 
 
 def _provenance(value: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -148,7 +184,10 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
     if not isinstance(provenance, Mapping):
         raise ValueError(f"{source}: 'provenance' must be an object")
     try:
-        layout = parse_layout(data["layout"])
+        robot = RobotConfig()
+        if "robot" in data:
+            robot = apply_tree(robot, data["robot"], "'robot'")
+        layout = robot_layout(data["layout"], robot)
         if kind == "gp":
             expr = data.get("expr")
             if not isinstance(expr, str):
@@ -160,6 +199,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 gp.table(tree, layout.n_sensors),
                 tree=tree,
                 provenance=dict(provenance),
+                robot=robot,
             )
         elif kind == "nn":
             hidden = data.get("hidden", 20)
@@ -176,6 +216,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 weights=tuple(float(x) for x in w),
                 hidden=hidden,
                 provenance=dict(provenance),
+                robot=robot,
             )
         else:
             if "table" not in data:
@@ -185,6 +226,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 layout,
                 validate_table(data["table"], layout.n_sensors),
                 provenance=dict(provenance),
+                robot=robot,
             )
         if kind != "table" and "table" in data:
             given = validate_table(data["table"], layout.n_sensors)

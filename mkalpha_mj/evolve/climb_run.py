@@ -205,5 +205,6 @@ def run_climb(
         "steps": config.steps,
         "scene": scene.key,
     }
-    save_controller(Controller.from_table(result.table, layout, provenance), out / "best_controller.json")
+    controller = Controller.from_table(result.table, layout, provenance, robot=scene.robot)
+    save_controller(controller, out / "best_controller.json")
     return result

@@ -242,9 +242,9 @@ def run_codesign(
         if config.scene.fidelity != "wheeled":
             provenance["fidelity"] = config.scene.fidelity
         if isinstance(best.controller, gp.Tree):
-            controller = Controller.from_tree(best.controller, genome, provenance)
+            controller = Controller.from_tree(best.controller, genome, provenance, robot=config.scene.robot)
         else:
-            controller = Controller.from_table(best.controller, genome, provenance)
+            controller = Controller.from_table(best.controller, genome, provenance, robot=config.scene.robot)
         save_controller(controller, out / "best_controller.json")
     layouts = {r.get("best_layout") for r in result.history}
     return CodesignResult(

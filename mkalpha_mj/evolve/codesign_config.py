@@ -18,7 +18,7 @@ from mkalpha_mj.evolve.codesign_ops import genome_of
 from mkalpha_mj.evolve.config_tree import flat_scene_json, read_config_tree, split_scene
 from mkalpha_mj.evolve.controller_config import BUDGETS, GENERATION
 from mkalpha_mj.evolve.steady_state import SteadyStateConfig
-from mkalpha_mj.layout import ROBOT_SENSORS, n_slots
+from mkalpha_mj.layout import MAX_SENSORS, ROBOT_SENSORS
 from mkalpha_mj.safe_io import short
 
 __all__ = [
@@ -90,10 +90,11 @@ class CodesignConfig:
             raise ValueError(
                 f"scene.layout {short(self.scene.layout)} cannot be set: co-design evolves the layout"
             )
-        if not 1 <= self.min_sensors <= self.max_sensors <= ROBOT_SENSORS:
+        carried = self.scene.robot.sensors
+        if not 1 <= self.min_sensors <= self.max_sensors <= carried:
             raise ValueError(
                 f"sensor count range {self.min_sensors}..{self.max_sensors} must lie within "
-                f"1..{ROBOT_SENSORS}"
+                f"1..{carried} (robot.sensors={carried})"
             )
         check_counts(self, 1, "runs", "steps", "batch_size", "checkpoint_every", "reseed_after")
         check_probabilities(
@@ -118,8 +119,8 @@ class CodesignConfig:
 
     @property
     def n_slots(self) -> int:
-        """Slots on the rim (15 for the paper's robot)."""
-        return n_slots()
+        """Slots on the robot's rim, ``floor(pi d / l)`` (15 for the paper's robot)."""
+        return self.scene.robot.n_slots
 
     @property
     def sensors(self) -> str:
@@ -164,14 +165,15 @@ def parse_sensors(text: str) -> tuple[int, int]:
     """``4`` or ``2-4`` as (min, max) sensors.
 
     Raises:
-        ValueError: On anything else, or a range outside 1..4.
+        ValueError: On anything else, or a range outside 1..8 (the robot's own count is
+            checked by :class:`CodesignConfig`).
     """
     parts = text.split("-")
     if len(parts) not in (1, 2) or not all(p.isascii() and p.isdigit() and len(p) <= 2 for p in parts):
         raise ValueError(f"--sensors {short(text)}: give a count N or a range MIN-MAX, e.g. 4 or 2-4")
     lo, hi = int(parts[0]), int(parts[-1])
-    if not 1 <= lo <= hi <= ROBOT_SENSORS:
-        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{ROBOT_SENSORS}")
+    if not 1 <= lo <= hi <= MAX_SENSORS:
+        raise ValueError(f"--sensors {short(text)}: the range must lie within 1..{MAX_SENSORS}")
     return lo, hi
 
 

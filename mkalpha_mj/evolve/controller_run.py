@@ -371,9 +371,11 @@ def _evolve(
         if scene.fidelity != "wheeled":
             provenance["fidelity"] = scene.fidelity
         if config.kind == "gp":
-            controller = Controller.from_tree(best, layout, provenance)
+            controller = Controller.from_tree(best, layout, provenance, robot=scene.robot)
         else:
-            controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+            controller = Controller.from_weights(
+                best, layout, config.nn.hidden, provenance, robot=scene.robot
+            )
         save_controller(controller, out / "best_controller.json")
         report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))
     finally:

@@ -298,6 +298,7 @@ def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineRe
                 "slices": best.evaluations,
                 "mean_slice_fitness": best.mean_fitness,
             },
+            robot=config.scene.robot,
         )
     return result
 

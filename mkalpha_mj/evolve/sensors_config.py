@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from types import MappingProxyType
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -38,6 +38,7 @@ from mkalpha_mj.evolve.sensor_fitness import (
 )
 from mkalpha_mj.evolve.sensor_weights import WeightsForGenome
 from mkalpha_mj.layout import (
+    MAX_SENSORS,
     ROBOT_DIAMETER_M,
     ROBOT_SENSORS,
     SENSOR_UNIT_M,
@@ -69,9 +70,12 @@ class SensorGAConfig:
     """Everything that defines a sensor-GA run; defaults are the paper's (§3, Table 1).
 
     Attributes:
-        max_sensors: Sensors available (4, §2); fixed-count variants use exactly this many.
-        robot_diameter_m: Robot diameter ``d`` (10 cm).
-        sensor_size_m: Sensor unit width ``l`` (2 cm); slots = floor(pi d / l) = 15.
+        max_sensors: Sensors available (4, §2), 1 to
+            :data:`~mkalpha_mj.layout.MAX_SENSORS`; fixed-count variants use exactly this many.
+            Set as ``robot.sensors``.
+        robot_diameter_m: Robot diameter ``d`` (10 cm). Set as ``robot.diameter_m``.
+        sensor_size_m: Sensor unit width ``l`` (2 cm); slots = floor(pi d / l) = 15. Set as
+            ``robot.sensor_unit_m``.
         region_weights: Desirability of the 8 regions, forward first, CCW.
         region_start_deg: Start of region 0 (forward); -22.5 centres it on forward.
         n_strings: Random desirability strings per run (100).
@@ -92,6 +96,16 @@ class SensorGAConfig:
         log_every: Evaluations per history row (1000).
         budget: Name of the preset the run came from (``custom`` when overridden).
     """
+
+    KEY_ALIASES: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "robot.diameter_m": "robot_diameter_m",
+            "robot.sensor_unit_m": "sensor_size_m",
+            "robot.sensors": "max_sensors",
+        }
+    )
+    """The robot's keys, as every other command spells them (``--set robot.diameter_m=0.12``);
+    the fields keep the names the committed runs' ``config.json`` has (docs/robots.md)."""
 
     max_sensors: int = ROBOT_SENSORS
     robot_diameter_m: float = ROBOT_DIAMETER_M
@@ -133,7 +147,7 @@ class SensorGAConfig:
         slots = n_slots(self.robot_diameter_m, self.sensor_size_m)
         if slots < 2:
             raise ValueError(f"the GA needs at least 2 slots, the robot has {slots}")
-        int_in("max_sensors", self.max_sensors, 1, slots)
+        int_in("max_sensors", self.max_sensors, 1, min(slots, MAX_SENSORS))
         int_in("n_strings", self.n_strings, 1, None)
         int_in("population_size", self.population_size, 2, None)
         int_in("tournament_size", self.tournament_size, 1, self.population_size)
@@ -187,7 +201,7 @@ class SensorGAConfig:
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> SensorGAConfig:
         """The inverse of :meth:`to_json`, validated."""
-        known = {f for f in cls.__dataclass_fields__}
+        known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown sensor-GA config keys: {', '.join(unknown)}")
