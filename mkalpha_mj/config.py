@@ -547,7 +547,7 @@ class Scene:
         if n > self.robot.sensors:
             raise ValueError(
                 f"{owner}: layout {self.layout!r} has {n} sensors; the robot carries at most "
-                f"robot.sensors={self.robot.sensors}"
+                f"{self.robot.sensors} (robot.sensors)"
             )
 
     @functools.cached_property

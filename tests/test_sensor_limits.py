@@ -1,8 +1,8 @@
-"""Five and six simulated sensors (issue 14, item 3: what each extra sensor buys), and the robot's four.
+"""More simulated sensors than the robot carries, and the robot's own count (docs/robots.md).
 
-A :class:`Scene` may carry up to ``SIMULATED_MAX_SENSORS`` sensors, so the
-co-design study can screen table controllers of 5 and 6 sensors; every run
-config, the CLI and controller files keep the robot's 4 (a 4-bit percept).
+A :class:`Scene` may carry up to ``SIMULATED_MAX_SENSORS`` (8, a ``uint8_t`` percept) sensors,
+so the co-design study can screen table controllers of 5 and 6 sensors on MKalpha; every run
+config and controller file keeps its robot's ``robot.sensors`` (MKalpha's 4 by default).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ SIX = "110110000000011"
 
 def test_a_six_sensor_scene_simulates_a_64_entry_table() -> None:
     scene = Scene(SIX, fidelity="planar", task=TaskConfig(decisions=40))
-    assert scene.sensor_layout.n_sensors == 6 == SIMULATED_MAX_SENSORS
+    assert scene.sensor_layout.n_sensors == 6 < SIMULATED_MAX_SENSORS == 8
     table = reactive_table(scene.sensor_layout.angles_deg)
     assert len(table) == 64
     df = evaluate([table], scene, episodes=2, backend="serial", seed=1)
@@ -30,9 +30,10 @@ def test_a_six_sensor_scene_simulates_a_64_entry_table() -> None:
     assert df["encountered_cases"].max() <= 64
 
 
-def test_seven_sensors_are_refused() -> None:
-    with pytest.raises(ValueError, match="7 sensors, more than max_sensors=6"):
-        Scene("111111100000000")
+def test_nine_sensors_are_refused() -> None:
+    """A ninth sensor does not fit the uint8_t percept: one line naming the count."""
+    with pytest.raises(ValueError, match="9 sensors, more than max_sensors=8"):
+        Scene("111111111000000")
 
 
 @pytest.mark.parametrize("config", [EvolutionConfig, ClimbConfig, OnlineConfig])

@@ -139,7 +139,10 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
     scene = apply_sets(Scene(), [*options, *args.overrides])
     layout, robot, planar = scene.sensor_layout, scene.robot, scene.planar_config
     if layout.n_sensors > robot.sensors:
-        raise CliError(f"layout {layout.spec!r} has {layout.n_sensors} sensors; robot.sensors={robot.sensors}")
+        raise CliError(
+            f"layout {layout.spec!r} has {layout.n_sensors} sensors; "
+            f"the robot carries at most {robot.sensors} (robot.sensors)"
+        )
     if args.robot_only:
         spec = mjcf.robot_spec(layout, robot, planar=planar)
     else:

@@ -154,7 +154,7 @@ def robot_layout(layout: SensorLayout | str, robot: RobotConfig) -> SensorLayout
     if lay.n_sensors > robot.sensors:
         raise ValueError(
             f"layout {lay.spec!r} has {lay.n_sensors} sensors; "
-            f"the robot carries robot.sensors={robot.sensors}"
+            f"the robot carries at most {robot.sensors} (robot.sensors)"
         )
     return lay
 
