@@ -76,20 +76,40 @@ def add_export_c(sub: Any) -> None:
         help="sensor layout of --expr (genome, 'uniform' or 'angles:...'; "
         f"default the paper's {PAPER_GENOME})",
     )
+    _add_robot_sets(p, "the robot of --expr (a controller file names its own): ")
     p.set_defaults(handler=_cmd_export_c)
+
+
+def _add_robot_sets(p: argparse.ArgumentParser, what: str) -> None:
+    """``--set KEY=VALUE``: a scene or robot setting by the run commands' dotted key."""
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"{what}a setting by its dotted key, as in the run commands: robot.diameter_m=0.12, "
+        "robot.sensors=6, robot.sensor_cutoff_m=0.15 (repeatable; docs/robots.md)",
+    )
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
     from mkalpha_mj import export_c
+    from mkalpha_mj.config import RobotConfig
+    from mkalpha_mj.config_override import apply_sets
     from mkalpha_mj.controllers.files import Controller, load_controller
 
     out = output_dir(args.out)
     if args.expr is not None:
         layout = PAPER_GENOME if args.layout is None else args.layout
-        ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"})
+        bad = [s for s in args.overrides if not s.startswith("robot.")]
+        if bad:
+            raise CliError(f"--set {bad[0][:60]}: export-c takes the robot's keys only (robot.KEY=VALUE)")
+        robot = apply_sets(RobotConfig(), [s.removeprefix("robot.") for s in args.overrides])
+        ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"}, robot=robot)
     else:
-        if args.layout is not None:
-            raise CliError("--layout goes with --expr; a controller file names its own layout")
+        if args.layout is not None or args.overrides:
+            raise CliError("--layout and --set go with --expr; a controller file names its own layout and robot")
         ctl = load_controller(args.controller)
     path = export_c.write_header(ctl, out)
     print(path)
@@ -114,16 +134,7 @@ def add_mjcf(sub: Any) -> None:
         help="write the robot alone, without a free joint, to attach to other models (as robot.xml)",
     )
     add_fidelity(p)
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a scene setting by its dotted key, as in the run commands: robot.diameter_m=0.12, "
-        "robot.sensors=6, robot.sensor_cutoff_m=0.15, arena_config.box_width_m=0.9 (repeatable; "
-        "docs/robots.md)",
-    )
+    _add_robot_sets(p, "the scene (arena_config.box_width_m=0.9 too): ")
     p.add_argument("--out", "-o", required=True, help="output .xml file")
     p.set_defaults(handler=_cmd_mjcf)
 

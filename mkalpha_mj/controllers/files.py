@@ -37,7 +37,7 @@ from mkalpha_mj.config import RobotConfig
 from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.layout import MAX_SENSORS, SensorLayout, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
 __all__ = ["KINDS", "Controller", "controller_from_json", "load_controller", "save_controller"]
@@ -150,7 +150,7 @@ def robot_layout(layout: SensorLayout | str, robot: RobotConfig) -> SensorLayout
     Raises:
         ValueError: Naming the layout, and its length and the robot's slot count if they differ.
     """
-    lay = parse_layout(layout, robot.sensors, robot.n_slots)
+    lay = parse_layout(layout, MAX_SENSORS, robot.n_slots)
     if lay.n_sensors > robot.sensors:
         raise ValueError(
             f"layout {lay.spec!r} has {lay.n_sensors} sensors; "
