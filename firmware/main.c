@@ -25,8 +25,8 @@
 #ifndef F_CPU
 #error "F_CPU must be defined (16000000UL on an Arduino Uno)"
 #endif
-#if MKALPHA_N_SENSORS > 4
-#error "the firmware wires 4 sensors; the controller wants more"
+#if MKALPHA_N_SENSORS > 8
+#error "the firmware wires 8 sensors (a uint8_t percept); the controller wants more"
 #endif
 
 /* Arduino Uno pin number -> AVR register and bit. */
@@ -79,6 +79,18 @@ static void mk_setup_sensor(void)
 #if MKALPHA_N_SENSORS > 3
     MK_SENSOR_PIN(MKALPHA_PIN_SENSOR3);
 #endif
+#if MKALPHA_N_SENSORS > 4
+    MK_SENSOR_PIN(MKALPHA_PIN_SENSOR4);
+#endif
+#if MKALPHA_N_SENSORS > 5
+    MK_SENSOR_PIN(MKALPHA_PIN_SENSOR5);
+#endif
+#if MKALPHA_N_SENSORS > 6
+    MK_SENSOR_PIN(MKALPHA_PIN_SENSOR6);
+#endif
+#if MKALPHA_N_SENSORS > 7
+    MK_SENSOR_PIN(MKALPHA_PIN_SENSOR7);
+#endif
 #undef MK_SENSOR_PIN
 }
 
@@ -95,6 +107,18 @@ static uint8_t mk_read_percepts(void)
 #endif
 #if MKALPHA_N_SENSORS > 3
     if (MK_SEES(MKALPHA_PIN_SENSOR3)) p |= 8u;
+#endif
+#if MKALPHA_N_SENSORS > 4
+    if (MK_SEES(MKALPHA_PIN_SENSOR4)) p |= 16u;
+#endif
+#if MKALPHA_N_SENSORS > 5
+    if (MK_SEES(MKALPHA_PIN_SENSOR5)) p |= 32u;
+#endif
+#if MKALPHA_N_SENSORS > 6
+    if (MK_SEES(MKALPHA_PIN_SENSOR6)) p |= 64u;
+#endif
+#if MKALPHA_N_SENSORS > 7
+    if (MK_SEES(MKALPHA_PIN_SENSOR7)) p |= 128u;
 #endif
     return p;
 }

@@ -248,7 +248,9 @@ def test_sigkill_then_resume_ends_like_an_uninterrupted_run(tmp_path: Path) -> N
 @pytest.mark.parametrize(
     ("args", "match"),
     [
-        (["--sensors", "0-5"], "within 1..4"),
+        (["--sensors", "0-5"], "within 1..8"),
+        (["--sensors", "9"], "within 1..8"),
+        (["--sensors", "2-6"], r"2..6 must lie within 1..4 (robot.sensors=4)"),
         (["--sensors", "two"], "count N or a range"),
         (["--controller", "nn"], "invalid choice"),
         (["--budget", "smoke", "--evaluations", "10"], "smaller than the population"),

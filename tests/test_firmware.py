@@ -33,6 +33,7 @@ from c_batch import (
 from conftest import require, require_tool
 
 from mkalpha_mj import c_header, export_c
+from mkalpha_mj.config import RobotConfig
 from mkalpha_mj.controllers import gp
 from mkalpha_mj.controllers.files import Controller
 
@@ -225,6 +226,20 @@ def test_simavr_table_controller_other_layout(toolchain: Path, tmp_path: Path) -
     for elf in (b.main, b.sketch):
         rows = _drive_robot(b, elf, list(range(16)))
         assert [c for _, c, *_ in rows] == list(table)
+
+
+def test_simavr_six_sensor_robot_equals_python_on_all_64_percepts(toolchain: Path, tmp_path: Path) -> None:
+    """Invariant (docs/robots.md): the 12 cm, 6-sensor robot's GP controller, exported, runs in
+    both firmwares (sensors 4 and 5 on A0 and A1) as Python's table on every one of the 64
+    percepts, table and expression forms."""
+    robot = RobotConfig(diameter_m=0.12, sensors=6, sensor_cutoff_m=0.15)
+    ctl = Controller.from_tree("((([5] << 1) ^ [4]) + ([0] - [3]))", "111000000000000111", robot=robot)
+    assert len(ctl.table) == 64 and set(ctl.table) == {0, 1, 2, 3}
+    for name, flags in (("table", ""), ("expression", "-DMKALPHA_USE_EXPRESSION")):
+        b = _build(tmp_path / name, toolchain, ctl, flags)
+        for elf in (b.main, b.sketch):
+            rows = _drive_robot(b, elf, list(range(64)))
+            assert [c for _, c, *_ in rows] == list(ctl.table), (name, elf.name)
 
 
 def test_harness_bounds_every_run(toolchain: Path, tmp_path: Path) -> None:

@@ -27,7 +27,11 @@ from mkalpha_mj.layout import n_slots
 WIDE = RobotConfig(diameter_m=0.12, sensors=6, sensor_cutoff_m=0.15)
 """The second robot of docs/robots.md: 12 cm, 6 sensors, 15 cm sensor range."""
 WIDE_GENOME = "111000000000000111"
-WIDE_SETS = ["--set", "robot.diameter_m=0.12", "--set", "robot.sensors=6", "--set", "robot.sensor_cutoff_m=0.15"]
+WIDE_SETS = [
+    *("--set", "robot.diameter_m=0.12"),
+    *("--set", "robot.sensors=6"),
+    *("--set", "robot.sensor_cutoff_m=0.15"),
+]
 
 
 @pytest.mark.parametrize(
@@ -100,7 +104,7 @@ def test_bad_robot_settings_are_one_line() -> None:
     """A ninth sensor, and a genome of the wrong length (both lengths named), are refused."""
     with pytest.raises(ValueError, match=r"^sensors=9 is more than 8, the most a uint8_t percept holds$"):
         RobotConfig(sensors=9)
-    with pytest.raises(ValueError, match=r"genome '101000010000010' has 15 genes, expected 18 \(one per slot\)"):
+    with pytest.raises(ValueError, match=r"genome '101000010000010' has 15 genes, expected 18 \(one per"):
         Scene("101000010000010", robot=WIDE)
     with pytest.raises(ValueError, match=r"robot\.mass_kg"):
         apply_sets(SensorGAConfig(), ["robot.mass_kg=1"])
@@ -117,7 +121,10 @@ def test_bad_robot_settings_are_one_line() -> None:
             ["evolve", "gp", "--budget", "smoke", "--layout", WIDE_GENOME],
             "genome '111000000000000111' has 18 genes, expected 15",
         ),
-        (["export-c", "--expr", "[5]", "--layout", "111111000000000"], "has 6 sensors; the robot carries at most 4"),
+        (
+            ["export-c", "--expr", "[5]", "--layout", "111111000000000"],
+            "has 6 sensors; the robot carries at most 4",
+        ),
         (
             ["export-c", "--expr", "[8]", "--layout", "111111111000000", "--set", "robot.sensors=8"],
             "9 sensors, more than max_sensors=8",
@@ -134,7 +141,9 @@ def test_cli_refuses_bad_robots_in_one_line(
     assert message in err and "\n" not in err and not out.exists()
 
 
-def test_a_12_cm_six_sensor_robot_through_the_pipeline(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_12_cm_six_sensor_robot_through_the_pipeline(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """ga gives an 18-slot genome; evolve gp runs on it; evaluate runs its file; export-c of it
     matches Python on all 64 percepts; mjcf writes 6 rangefinders at the slots' angles."""
     ga = tmp_path / "ga"
@@ -154,7 +163,8 @@ def test_a_12_cm_six_sensor_robot_through_the_pipeline(tmp_path: Path, capsys: p
     require_tool("gcc")
     assert main(["-q", "export-c", str(run / "best_controller.json"), "-o", str(tmp_path / "c")]) == 0
     expr_c = tmp_path / "expr"
-    expr_argv = ["-q", "export-c", "--expr", "[5]", "--layout", WIDE_GENOME, *WIDE_SETS[:4], "-o", str(expr_c)]
+    expr_argv = ["-q", "export-c", "--expr", "[5]", "--layout", WIDE_GENOME, *WIDE_SETS[:4]]
+    expr_argv += ["-o", str(expr_c)]
     assert main(expr_argv) == 0 and "MKALPHA_N_SENSORS 6" in (expr_c / "mkalpha_controller.h").read_text()
     decide = load_host_controller(tmp_path / "c" / "mkalpha_controller.h")
     assert [decide(p) for p in range(64)] == list(ctl.table)

@@ -16,12 +16,34 @@
 #include "mkalpha_controller.h"
 #include "mkalpha_motion.h"
 
-#if MKALPHA_N_SENSORS > 4
-#error "the sketch wires 4 sensors; the controller wants more"
+#if MKALPHA_N_SENSORS > 8
+#error "the sketch wires 8 sensors (a uint8_t percept); the controller wants more"
 #endif
 
-static const uint8_t kSensorPins[4] = {
-    MKALPHA_PIN_SENSOR0, MKALPHA_PIN_SENSOR1, MKALPHA_PIN_SENSOR2, MKALPHA_PIN_SENSOR3};
+static const uint8_t kSensorPins[MKALPHA_N_SENSORS] = {
+    MKALPHA_PIN_SENSOR0
+#if MKALPHA_N_SENSORS > 1
+    , MKALPHA_PIN_SENSOR1
+#endif
+#if MKALPHA_N_SENSORS > 2
+    , MKALPHA_PIN_SENSOR2
+#endif
+#if MKALPHA_N_SENSORS > 3
+    , MKALPHA_PIN_SENSOR3
+#endif
+#if MKALPHA_N_SENSORS > 4
+    , MKALPHA_PIN_SENSOR4
+#endif
+#if MKALPHA_N_SENSORS > 5
+    , MKALPHA_PIN_SENSOR5
+#endif
+#if MKALPHA_N_SENSORS > 6
+    , MKALPHA_PIN_SENSOR6
+#endif
+#if MKALPHA_N_SENSORS > 7
+    , MKALPHA_PIN_SENSOR7
+#endif
+};
 
 static uint16_t turnRandom = MKALPHA_RANDOM_SEED;
 static unsigned long periodStart;

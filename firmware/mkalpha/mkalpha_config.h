@@ -17,7 +17,8 @@
  * "Angles"); with the paper's genome 101000010000010: sensor 0 at 0 deg
  * (ahead), 1 at 48 deg, 2 at 168 deg, 3 at 312 deg (counter-clockwise seen
  * from above). Only the first MKALPHA_N_SENSORS (from the controller
- * header) are read. */
+ * header) are read; sensors 4-7, for robots of more sensors (up to 8: the
+ * percept is one uint8_t; docs/robots.md), are on A0-A3. */
 #ifndef MKALPHA_PIN_SENSOR0
 #define MKALPHA_PIN_SENSOR0 2   /* PD2 */
 #endif
@@ -29,6 +30,18 @@
 #endif
 #ifndef MKALPHA_PIN_SENSOR3
 #define MKALPHA_PIN_SENSOR3 5   /* PD5 */
+#endif
+#ifndef MKALPHA_PIN_SENSOR4
+#define MKALPHA_PIN_SENSOR4 14  /* A0, PC0 */
+#endif
+#ifndef MKALPHA_PIN_SENSOR5
+#define MKALPHA_PIN_SENSOR5 15  /* A1, PC1 */
+#endif
+#ifndef MKALPHA_PIN_SENSOR6
+#define MKALPHA_PIN_SENSOR6 16  /* A2, PC2 */
+#endif
+#ifndef MKALPHA_PIN_SENSOR7
+#define MKALPHA_PIN_SENSOR7 17  /* A3, PC3 */
 #endif
 
 /* Polarity. Most IR obstacle modules (comparator boards such as FC-51 or

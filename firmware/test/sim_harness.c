@@ -125,7 +125,7 @@ static avr_t *load(const char *path)
     return avr;
 }
 
-static pin_t sensors[4];
+static pin_t sensors[8]; /* all 8 are driven; the firmware reads its MKALPHA_N_SENSORS */
 static pin_t motors[4]; /* left fwd, left rev, right fwd, right rev */
 static pin_t enables[2];
 
@@ -141,7 +141,7 @@ static unsigned wheels_now(avr_t *avr)
 
 static void drive_sensors(avr_t *avr, unsigned percept)
 {
-    for (unsigned k = 0; k < 4; k++) {
+    for (unsigned k = 0; k < 8; k++) {
         const int seen = (percept >> k) & 1u;
         set_input(avr, sensors[k], MKALPHA_SENSOR_ACTIVE_LOW ? !seen : seen);
     }
@@ -199,6 +199,10 @@ static int run_robot(avr_t *avr, int n, char **percepts)
     sensors[1] = uno_pin(MKALPHA_PIN_SENSOR1);
     sensors[2] = uno_pin(MKALPHA_PIN_SENSOR2);
     sensors[3] = uno_pin(MKALPHA_PIN_SENSOR3);
+    sensors[4] = uno_pin(MKALPHA_PIN_SENSOR4);
+    sensors[5] = uno_pin(MKALPHA_PIN_SENSOR5);
+    sensors[6] = uno_pin(MKALPHA_PIN_SENSOR6);
+    sensors[7] = uno_pin(MKALPHA_PIN_SENSOR7);
     motors[0] = uno_pin(MKALPHA_PIN_LEFT_FWD);
     motors[1] = uno_pin(MKALPHA_PIN_LEFT_REV);
     motors[2] = uno_pin(MKALPHA_PIN_RIGHT_FWD);
@@ -211,8 +215,8 @@ static int run_robot(avr_t *avr, int n, char **percepts)
     printf("warmup %d %llu %llu\n", command, start, drive);
     for (int i = 0; i < n; i++) {
         const unsigned long long p = parse_number(percepts[i], "percept");
-        if (p > 15) {
-            fprintf(stderr, "sim_harness: percept %llu is outside 0..15\n", p);
+        if (p > 255) {
+            fprintf(stderr, "sim_harness: percept %llu is outside 0..255\n", p);
             return EXIT_USAGE;
         }
         /* the motors just stopped: the period's idle part, before the next reading */

@@ -109,7 +109,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
         ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"}, robot=robot)
     else:
         if args.layout is not None or args.overrides:
-            raise CliError("--layout and --set go with --expr; a controller file names its own layout and robot")
+            raise CliError("--layout and --set go with --expr; a controller file names its layout and robot")
         ctl = load_controller(args.controller)
     path = export_c.write_header(ctl, out)
     print(path)
