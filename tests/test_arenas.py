@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mkalpha_mj.arenas import ARENA_NAMES, build_arena
-from mkalpha_mj.config import ROBOT_RADIUS_M, ArenaConfig
+from mkalpha_mj.config import ROBOT_RADIUS_M, ArenaConfig, RobotConfig, Scene
 from mkalpha_mj.placement import clearance_map, moving_positions, place_episode
 
 
@@ -93,8 +93,13 @@ def test_bad_names_and_configs() -> None:
         build_arena("maze", -1)
     with pytest.raises(ValueError, match="maze_rows"):
         ArenaConfig(maze_rows=10)
-    with pytest.raises(ValueError, match="no room"):
-        ArenaConfig(maze_cell_m=0.10)
+    # a corridor or box too small for the scene's robot (docs/robots.md: the check takes its diameter)
+    with pytest.raises(ValueError, match=r"maze_cell_m=0.1 leaves no room for the 0.1 m robot"):
+        Scene(arena_config=ArenaConfig(maze_cell_m=0.10))
+    with pytest.raises(ValueError, match=r"maze_cell_m=0.15 leaves no room for the 0.14 m robot"):
+        Scene("1" + "0" * 20, robot=RobotConfig(diameter_m=0.14), arena_config=ArenaConfig(maze_cell_m=0.15))
+    with pytest.raises(ValueError, match=r"box_width_m=0.1 leaves no room"):
+        Scene(arena_config=ArenaConfig(box_width_m=0.10))
 
 
 def test_a_crowded_arena_is_a_clear_error() -> None:
@@ -102,3 +107,18 @@ def test_a_crowded_arena_is_a_clear_error() -> None:
     crowded = build_arena("maze", 0, ArenaConfig(fixed_obstacles=40))
     with pytest.raises(ValueError, match="crowds it"):
         place_episode(crowded, np.random.default_rng(0), max_batches=20)
+
+
+def test_box_size_and_robot_radius_are_settings() -> None:
+    """The box's size comes from ArenaConfig (60 x 80 cm by default, as before), and a start
+    pose keeps the given robot's radius plus the clearance from every wall (docs/robots.md)."""
+    assert build_arena("box").bounds == (0.0, 0.0, 0.60, 0.80)
+    box = build_arena("box", 0, ArenaConfig(box_width_m=0.9, box_depth_m=1.2))
+    assert box.bounds == (0.0, 0.0, 0.9, 1.2)
+    assert ArenaConfig().to_json() == ArenaConfig(box_width_m=0.6).to_json()
+    assert "box_width_m" in ArenaConfig(box_width_m=0.9).to_json()
+    for arena, radius in ((build_arena("maze", 0), 0.06), (box, 0.2)):
+        for seed in range(5):
+            start = place_episode(arena, np.random.default_rng(seed), robot_radius_m=radius).robot_xy
+            gap = clearance_map(arena).lookup(np.asarray([start]))[0]
+            assert gap >= radius + arena.config.start_clearance_m
