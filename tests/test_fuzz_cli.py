@@ -117,7 +117,7 @@ NUMBERS: list[tuple[list[str], str, int, int]] = [
     (["online", "-o", "{root}/onl"], "--arena-seed", 0, 2**31 - 1),
     (["ga", "--budget", "smoke", "-o", "{root}/ga"], "--population", 2, 100_000),
     (["ga", "--budget", "smoke", "-o", "{root}/ga"], "--evaluations", 1, 10**8),
-    (["ga", "--budget", "smoke", "-o", "{root}/ga"], "--max-sensors", 1, 15),
+    (["ga", "--budget", "smoke", "-o", "{root}/ga"], "--max-sensors", 1, 8),
     (["evolve", "gp", "--budget", "smoke", "-o", "{root}/ev"], "--evaluations", 1, 10**8),
     (["evolve", "gp", "--budget", "smoke", "-o", "{root}/ev"], "--checkpoint-every", 1, 10**8),
     (["evolve", "gp", "--budget", "smoke", "-o", "{root}/ev"], "--workers", 1, 256),

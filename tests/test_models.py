@@ -277,7 +277,7 @@ def test_mjcf_command_writes_a_standalone_scene(tmp_path: Path) -> None:
     ("args", "match"),
     [
         (["--layout", "1111100000000000"], "genes"),
-        (["--layout", "111110000000000"], "max_sensors"),
+        (["--layout", "111110000000000"], "the robot carries at most 4 (robot.sensors)"),
         (["--arena", "kitchen"], "unknown arena"),
         (["--seed", "-2"], "seed"),
     ],

@@ -56,7 +56,10 @@ def add_ga(sub: Any) -> None:
         "(default 0.7,0.55,0.4,0.25,0.1,0.25,0.4,0.55)",
     )
     p.add_argument(
-        "--max-sensors", type=bounded_int(1, 15), default=None, help="sensors available, 1..15 (default 4)"
+        "--max-sensors",
+        type=bounded_int(1, 8),
+        default=None,
+        help="sensors available, 1..8 (default 4; the same as --set robot.sensors=N)",
     )
     p.add_argument(
         "--population", type=bounded_int(2, 100_000), default=None, help="population size (default 200)"
