@@ -256,7 +256,6 @@ def parse_layout(
     return SensorLayout.from_genome(value, slots=slots, max_sensors=max_sensors)
 
 
-
 def _genome_bits(genome: str | Sequence[int]) -> list[int]:
     if isinstance(genome, str):
         bad = sorted({c for c in genome if c not in "01"})
