@@ -178,3 +178,22 @@ def test_a_12_cm_six_sensor_robot_through_the_pipeline(
         x, y, _ = (float(v) for v in pos[1].split())
         assert math.isclose(math.degrees(math.atan2(y, x)) % 360, deg, abs_tol=1e-4)
         assert math.isclose(math.hypot(x, y), 0.06, abs_tol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("robot", "message"),
+    [
+        ("x", "'robot' must be an object of robot settings, got x"),
+        ({"diameter_m": "big"}, "'robot': diameter_m must be a number, got 'big'"),
+        ({"diameter_m": 0.12, "sensors": 6, "foo": 1}, "unknown key 'foo'"),
+        ({"diameter_m": 0.12, "sensors": 2}, "has 6 sensors; the robot carries at most 2 (robot.sensors)"),
+        ({"sensors": 6}, "genome '111000000000000111' has 18 genes, expected 15 (one per slot)"),
+    ],
+)
+def test_a_controller_files_robot_is_validated(robot: object, message: str) -> None:
+    """A controller file's ``robot`` is checked like a config, and its genome against that robot."""
+    data = {"kind": "table", "layout": WIDE_GENOME, "table": [0] * 64, "robot": robot}
+    with pytest.raises(ValueError) as exc:
+        controller_from_json(data, "f.json")
+    assert str(exc.value).startswith("f.json: ") and message in str(exc.value)
+    assert "\n" not in str(exc.value)

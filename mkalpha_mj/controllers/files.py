@@ -186,6 +186,8 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
     try:
         robot = RobotConfig()
         if "robot" in data:
+            if not isinstance(data["robot"], Mapping):
+                raise ValueError(f"'robot' must be an object of robot settings, got {short(data['robot'])}")
             robot = apply_tree(robot, data["robot"], "'robot'")
         layout = robot_layout(data["layout"], robot)
         if kind == "gp":
