@@ -197,3 +197,19 @@ def test_a_controller_files_robot_is_validated(robot: object, message: str) -> N
         controller_from_json(data, "f.json")
     assert str(exc.value).startswith("f.json: ") and message in str(exc.value)
     assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["online", "--minutes", "1", "--arena", "box"],
+        ["evolve", "climb", "--budget", "smoke", "--backend", "serial"],
+    ],
+)
+def test_online_and_climb_run_the_second_robot(argv: list[str], tmp_path: Path) -> None:
+    """The on-line baseline and the table climb take the same --layout and robot keys, and
+    their controller file carries the robot."""
+    out = tmp_path / "run"
+    assert main(["-q", *argv, "--layout", WIDE_GENOME, *WIDE_SETS, "-o", str(out)]) == 0
+    ctl = load_controller(out / "best_controller.json")
+    assert ctl.robot == WIDE and len(ctl.table) == 64

@@ -20,7 +20,7 @@ from mkalpha_mj.evaluator import Evaluator
 from mkalpha_mj.evolve.checkpoints import CheckpointError
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
-from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
 __all__ = [
@@ -60,7 +60,7 @@ def load_climb(out_dir: str | os.PathLike[str]) -> tuple[ClimbConfig, int, list[
 
 
 def start_tables(
-    layout: str, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
+    layout: str | SensorLayout, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
 ) -> list[tuple[str, tuple[int, ...]]]:
     """The starts of a climb: the hand-written rule, then each controller file in order.
 
@@ -144,7 +144,7 @@ def run_climb(
             raise CheckpointError(
                 f"{out} already holds a run; use --resume to continue it or choose another --out"
             )
-        starts = start_tables(config.scene.layout, start_files, hand)
+        starts = start_tables(config.scene.sensor_layout, start_files, hand)
         out.mkdir(parents=True, exist_ok=True)
         meta = {
             "config": config.to_json(),

@@ -66,7 +66,6 @@ from mkalpha_mj.controllers.files import Controller, save_controller
 from mkalpha_mj.evolve.observers import EvolutionObserver, Observers
 from mkalpha_mj.evolve.online_config import OnlineConfig
 from mkalpha_mj.evolve.online_life import LifeResult, _Life, life_seed
-from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import split_streams
 
@@ -206,7 +205,7 @@ def best_episode(controller: Controller, config: OnlineConfig, seed: int) -> Epi
 def _live_online(config: OnlineConfig, seed: int, report: Observers) -> OnlineResult:
     """The life of :func:`run_online`, its status lines to ``report``."""
     init_rng, breed_rng, select_rng = split_streams(seed, 3)
-    n = parse_layout(config.scene.layout).n_sensors
+    n = config.scene.sensor_layout.n_sensors
     gcfg = config.gp
 
     def member(tree: gp.Tree, born: int) -> Member:

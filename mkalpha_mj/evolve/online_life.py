@@ -20,7 +20,6 @@ import pandas as pd
 from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.episode import CollisionTracker, EpisodeMetrics, cell_of
 from mkalpha_mj.evolve.online_config import OnlineConfig
-from mkalpha_mj.layout import parse_layout
 from mkalpha_mj.seeding import episode_seed
 
 __all__ = [
@@ -100,7 +99,7 @@ class _Life:
         self.forward = np.zeros(m, dtype=np.int64)
         self.triggers = np.zeros(m, dtype=np.int64)
         self.fitness = np.zeros(m)
-        self._bits = [bin(p).count("1") for p in range(1 << parse_layout(config.scene.layout).n_sensors)]
+        self._bits = [bin(p).count("1") for p in range(1 << config.scene.sensor_layout.n_sensors)]
         c = config
         self._pleasure = (c.forward_pleasure, 0.0, 0.0, c.backward_pleasure)
 
@@ -185,7 +184,7 @@ def fixed_life(table: Sequence[int], config: OnlineConfig | None = None, seed: i
         seed: Root seed; the same as an on-line run's gives the same start and noise.
     """
     cfg = config or OnlineConfig()
-    lut = validate_table(table, parse_layout(cfg.scene.layout).n_sensors)
+    lut = validate_table(table, cfg.scene.sensor_layout.n_sensors)
     start = time.perf_counter()
     life = _Life(cfg, seed)
     while not life.done:
