@@ -426,12 +426,13 @@ def suite_scene(
     the names :func:`load` and the Gymnasium environments take (``layout``, ``task_config``, ...)."""
     if fidelity not in FIDELITIES:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
+    robot = robot_config or RobotConfig()
     scene = Scene(
-        parse_layout(layout).spec,
+        parse_layout(layout, robot.sensors, robot.n_slots).spec,
         "maze" if isinstance(arena, Arena) else arena,
         arena_seed,
         task_config or TaskConfig(),
-        robot_config or RobotConfig(),
+        robot,
         arena_config or ArenaConfig(),
         fidelity=fidelity,
         planar=planar_config or PlanarConfig(),

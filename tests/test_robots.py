@@ -144,8 +144,9 @@ def test_cli_refuses_bad_robots_in_one_line(
 def test_a_12_cm_six_sensor_robot_through_the_pipeline(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """ga gives an 18-slot genome; evolve gp runs on it; evaluate runs its file; export-c of it
-    matches Python on all 64 percepts; mjcf writes 6 rangefinders at the slots' angles."""
+    """ga gives an 18-slot genome; evolve gp runs on it; evaluate and record run its file;
+    export-c of it matches Python on all 64 percepts; mjcf writes 6 rangefinders at the slots'
+    angles."""
     ga = tmp_path / "ga"
     assert main(["-q", "ga", "--budget", "smoke", *WIDE_SETS[:4], "-o", str(ga)]) == 0
     genomes = re.findall(r"\b[01]{18}\b", (ga / "best_layout.json").read_text())
@@ -160,6 +161,9 @@ def test_a_12_cm_six_sensor_robot_through_the_pipeline(
     assert main([*evaluate, "--backend", "serial"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["failed_episodes"] == 0
+    rrd = tmp_path / "wide.rrd"
+    assert main(["-q", "record", str(run / "best_controller.json"), "--steps", "20", "-o", str(rrd)]) == 0
+    assert rrd.stat().st_size > 0
     require_tool("gcc")
     assert main(["-q", "export-c", str(run / "best_controller.json"), "-o", str(tmp_path / "c")]) == 0
     expr_c = tmp_path / "expr"
@@ -213,3 +217,18 @@ def test_online_and_climb_run_the_second_robot(argv: list[str], tmp_path: Path) 
     assert main(["-q", *argv, "--layout", WIDE_GENOME, *WIDE_SETS, "-o", str(out)]) == 0
     ctl = load_controller(out / "best_controller.json")
     assert ctl.robot == WIDE and len(ctl.table) == 64
+
+
+def test_the_dm_control_task_takes_the_second_robot() -> None:
+    """``tasks.load`` builds the 12 cm robot's scene: 6 range observations up to its 15 cm range,
+    and its steps run."""
+    from mkalpha_mj import tasks
+
+    env = tasks.load("mkalpha", "explore_box", {"random": 0, "layout": WIDE_GENOME, "robot_config": WIDE})
+    spec = env.observation_spec()["ranges"]
+    assert spec.shape == (6,) and spec.maximum == pytest.approx(0.15)
+    step = env.reset()
+    for _ in range(3):
+        step = env.step(np.array([0]))
+    ranges = step.observation["ranges"]
+    assert ranges.shape == (6,) and np.isfinite(ranges).all()

@@ -127,7 +127,7 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
     }
     for name, value in given.items():
         if name == "layout":
-            value = parse_layout(value).spec
+            value = parse_layout(value, config.scene.robot.sensors, config.scene.robot.n_slots).spec
         if value != saved[name]:
             option = RESUME_OPTIONS[name]
             shown = "given" if name == "relational" else short(value)
