@@ -269,7 +269,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument(
         "--sensor-counts",
         default="4",
-        help="future work: comma-separated sensor counts within 1..6 to screen (4 is the landscape)",
+        help="future work: comma-separated sensor counts within 1..8 to screen (4 is the landscape)",
     )
     add_figure_format(ap)
     args = ap.parse_args(argv)
