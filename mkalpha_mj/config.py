@@ -537,8 +537,9 @@ class Scene:
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
     def check_robot_sensors(self, owner: str) -> None:
-        """Refuse a layout of more sensors than the robot carries, for ``owner`` (a run config:
-        its controllers, files and firmware read a 4-bit percept).
+        """Refuse a layout of more sensors than the robot carries (``robot.sensors``), for
+        ``owner`` (a run config: its controllers, files and firmware read an N-bit percept;
+        docs/robots.md).
 
         Raises:
             ValueError: Naming the layout and its sensor count.

@@ -232,3 +232,16 @@ def test_the_dm_control_task_takes_the_second_robot() -> None:
         step = env.step(np.array([0]))
     ranges = step.observation["ranges"]
     assert ranges.shape == (6,) and np.isfinite(ranges).all()
+
+
+def test_committed_flat_ga_config_loads_as_before() -> None:
+    """A committed sensor-GA config.json (the flat robot_diameter_m, sensor_size_m, max_sensors)
+    reads back, through --config, to MKalpha's 15 slots and 4 sensors."""
+    from mkalpha_mj.config_override import apply_options
+
+    path = Path(__file__).resolve().parents[1] / "logs" / "ga_sensor_layout" / "paper_weights_literal"
+    config, seed = apply_options(SensorGAConfig(), 7, str(path / "config.json"), [], seed_given=False)
+    saved = json.loads((path / "config.json").read_text())
+    assert config == SensorGAConfig.from_json(saved["config"]) and seed == saved["seed"]
+    assert config.n_slots == 15 and config.max_sensors == 4
+    assert config.to_json() == saved["config"]
