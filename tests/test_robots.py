@@ -245,3 +245,13 @@ def test_committed_flat_ga_config_loads_as_before() -> None:
     assert config == SensorGAConfig.from_json(saved["config"]) and seed == saved["seed"]
     assert config.n_slots == 15 and config.max_sensors == 4
     assert config.to_json() == saved["config"]
+
+
+def test_design_writes_the_second_robots_controller(tmp_path: Path) -> None:
+    """``mkalpha design`` over the 18 slots of the 12 cm robot (1 sensor, smoke size) writes a
+    controller file that carries the robot and reads back for it."""
+    out = tmp_path / "design"
+    argv = ["-q", "design", "--budget", "smoke", "--sensors", "1", *WIDE_SETS]
+    assert main([*argv, "--set", f"layout={WIDE_GENOME}", "-o", str(out)]) == 0
+    ctl = load_controller(out / "best_controller.json")
+    assert ctl.robot == WIDE and ctl.layout.n_slots == 18 and ctl.layout.n_sensors == 1

@@ -239,7 +239,7 @@ def write_outputs(
         "scene": scene.to_json(),
         "scene_key": scene.key,
     }
-    controller = Controller.from_table(result.table, layout, provenance)
+    controller = Controller.from_table(result.table, layout, provenance, robot=scene.robot)
     save_controller(controller, out / "best_controller.json")
     write_header(controller, out)
     spec = mjcf.scene_spec(layout, scene_arena(scene), config=scene.robot)
