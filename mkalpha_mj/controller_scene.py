@@ -56,9 +56,10 @@ def scene_block(scene: Scene) -> dict[str, Any] | None:
     return block or None
 
 
-def check_block(block: Any) -> dict[str, Any] | None:
+def check_block(block: Any, layout: Any = None) -> dict[str, Any] | None:
     """Validate a file's ``"scene"`` block (``None`` when absent): an object of
-    :data:`SCENE_GROUPS` that applies to the default scene.
+    :data:`SCENE_GROUPS` that applies to the default scene, with the file's ``layout`` (text)
+    when given (a genome has the block's robot's slot count; docs/robots.md).
 
     Raises:
         ValueError: One line naming the bad key or value.
@@ -70,7 +71,7 @@ def check_block(block: Any) -> dict[str, Any] | None:
     for name in block:
         if name not in SCENE_GROUPS:
             raise ValueError(f"'scene' has {str(name)[:40]!r}; it holds only {', '.join(SCENE_GROUPS)}")
-    apply_tree(Scene(), block, "'scene'")
+    apply_tree(Scene(), {**block, "layout": layout} if isinstance(layout, str) else block, "'scene'")
     return {str(k): v for k, v in block.items()}
 
 
@@ -89,12 +90,14 @@ def made_in(layout: str, provenance: Mapping[str, Any], block: Mapping[str, Any]
     fidelities = [provenance["fidelity"]] if "fidelity" in provenance else ["wheeled", "planar"]
     for fidelity in fidelities:
         try:
-            scene = Scene(layout, provenance["arena"], provenance.get("arena_seed", 0), fidelity=fidelity)
+            scene = Scene(
+                arena=provenance["arena"], arena_seed=provenance.get("arena_seed", 0), fidelity=fidelity
+            )
             steps = provenance.get("steps")
             if isinstance(steps, int) and not isinstance(steps, bool) and steps > 0:
                 scene = scene.with_decisions(steps)
-            if block:
-                scene = apply_tree(scene, block, "'scene'")
+            # the layout with the block: a genome has the block's robot's slots (docs/robots.md)
+            scene = apply_tree(scene, {**(block or {}), "layout": layout}, "'scene'")
         except (ValueError, TypeError):
             return None  # a provenance this reader does not know: as before, the command's defaults
         if not isinstance(digest, str) or digest == scene.key:

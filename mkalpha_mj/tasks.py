@@ -197,7 +197,7 @@ class Explore(base.Task):
     def initialize_episode(self, physics: Physics) -> None:
         """Place robot and obstacles from the next episode seed; reset the metrics."""
         seed = self.episode_seed()
-        self._draws = draw_episode(self.arena, self.layout.n_sensors, self.config, seed)
+        self._draws = draw_episode(self.arena, self.layout.n_sensors, self.config, seed, self.robot.radius_m)
         apply_placement(physics.model.ptr, physics.data.ptr, physics.index, self.arena, self._draws.placement)
         self._t = 0
         self._cells: set[tuple[int, int]] = set()
@@ -441,12 +441,13 @@ def suite_scene(
     the names :func:`load` and the Gymnasium environments take (``layout``, ``task_config``, ...)."""
     if fidelity not in FIDELITIES:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
+    robot = robot_config or RobotConfig()
     scene = Scene(
-        parse_layout(layout).spec,
+        parse_layout(layout, robot.sensors, robot.n_slots).spec,
         "maze" if isinstance(arena, Arena) else arena,
         arena_seed,
         task_config or TaskConfig(),
-        robot_config or RobotConfig(),
+        robot,
         arena_config or ArenaConfig(),
         fidelity=fidelity,
         planar=planar_config or PlanarConfig(),

@@ -17,7 +17,17 @@ from mkalpha_mj.controllers.files import controller_from_json, load_controller
 from mkalpha_mj.rollout import evaluate_report
 
 ROOT = Path(__file__).resolve().parents[1]
-ROBOT = ["--set", "robot.diameter_m=0.12", "--set", "robot.sensor_cutoff_m=0.15"]
+# 25 mm sensor units keep the 12 cm rim at 15 slots (floor(pi d / l), docs/robots.md), so the
+# paper's genome fits it
+ROBOT = [
+    "--set",
+    "robot.diameter_m=0.12",
+    "--set",
+    "robot.sensor_unit_m=0.025",
+    "--set",
+    "robot.sensor_cutoff_m=0.15",
+]
+BIG = {"diameter_m": 0.12, "sensor_unit_m": 0.025, "sensor_cutoff_m": 0.15}
 SMOKE = ["evolve", "gp", "--budget", "smoke", "--evaluations", "60", "--backend", "serial"]
 
 
@@ -31,14 +41,14 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _big_scene() -> Scene:
-    return Scene(robot=RobotConfig(diameter_m=0.12, sensor_cutoff_m=0.15)).with_decisions(60)
+    return Scene(robot=RobotConfig(**BIG)).with_decisions(60)
 
 
 def test_a_run_writes_the_settings_off_the_defaults(runs: Path) -> None:
     """The 12 cm run's file holds them under "scene" (on main it held none), and they rebuild
     the run's scene exactly (its digest); the default run's file has no block at all."""
     data = json.loads((runs / "big" / "best_controller.json").read_text())
-    assert data["scene"] == {"robot": {"diameter_m": 0.12, "sensor_cutoff_m": 0.15}}
+    assert data["scene"] == {"robot": BIG}
     controller = load_controller(runs / "big" / "best_controller.json")
     assert controller.made_in() == _big_scene()
     assert "scene" not in json.loads((runs / "plain" / "best_controller.json").read_text())
@@ -67,7 +77,8 @@ def test_an_option_off_the_file_is_one_line_naming_both(
     runs: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """--arena box for a maze controller runs in the box and says so in one line naming both;
-    --set robot.diameter_m=0.1 likewise; --config of the run's own config.json restates the
+    --set robot.sensor_cutoff_m=0.1 likewise (another diameter is another slot count, which the
+    file's genome refuses: docs/robots.md); --config of the run's own config.json restates the
     scene and says nothing."""
     path = str(runs / "big" / "best_controller.json")
     base = ["-q", "evaluate", path, "--runs", "1", "--steps", "10", "--backend", "serial"]
@@ -76,10 +87,11 @@ def test_an_option_off_the_file_is_one_line_naming_both(
     (line,) = captured.err.strip().splitlines()
     assert "--arena box" in line and "maze" in line
     assert "in box" in captured.out
-    assert "scene off the defaults: robot.diameter_m=0.12, robot.sensor_cutoff_m=0.15" in captured.out
-    assert cli.main([*base, "--set", "robot.diameter_m=0.1"]) == 0
+    off = "robot.diameter_m=0.12, robot.sensor_unit_m=0.025, robot.sensor_cutoff_m=0.15"
+    assert f"scene off the defaults: {off}" in captured.out
+    assert cli.main([*base, "--set", "robot.sensor_cutoff_m=0.1"]) == 0
     (line,) = capsys.readouterr().err.strip().splitlines()
-    assert "robot.diameter_m" in line and "0.12" in line and "0.1" in line
+    assert "robot.sensor_cutoff_m" in line and "0.15" in line and "0.1" in line
     assert cli.main([*base, "--config", str(runs / "big" / "config.json")]) == 0
     assert capsys.readouterr().err == ""
 
@@ -146,7 +158,7 @@ def test_mjcf_and_export_c_read_the_scene(runs: Path, tmp_path: Path) -> None:
         ([1], "'scene' must be an object"),
         ({"wheels": {}}, "'scene' has 'wheels'"),
         ({"robot": {"diameter_m": "big"}}, "diameter_m"),
-        ({"robot": {"diameter_m": 0.2}}, "does not give the scene of its provenance"),
+        ({"robot": {**BIG, "sensor_cutoff_m": 0.2}}, "does not give the scene of its provenance"),
     ],
 )
 def test_a_bad_scene_block_is_one_line(runs: Path, block: object, match: str) -> None:

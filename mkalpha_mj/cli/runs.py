@@ -11,6 +11,7 @@ from mkalpha_mj.cli.options import (
     add_run_options,
     close_printers,
     common,
+    layout_sets,
     output_dir,
     overridden,
     progress_printer,
@@ -73,7 +74,10 @@ def add_ga(sub: Any) -> None:
         "(default 0.7,0.55,0.4,0.25,0.1,0.25,0.4,0.55)",
     )
     p.add_argument(
-        "--max-sensors", type=bounded_int(1, 15), default=None, help="sensors available, 1..15 (default 4)"
+        "--max-sensors",
+        type=bounded_int(1, 8),
+        default=None,
+        help="sensors available, 1..8 (default 4; the same as --set robot.sensors=N)",
     )
     p.add_argument(
         "--population", type=bounded_int(2, 100_000), default=None, help="population size (default 200)"
@@ -156,9 +160,14 @@ def _cmd_online(args: argparse.Namespace) -> int:
         minutes=args.minutes,
         population=args.population,
         slice_decisions=args.slice,
-        scene=replace(default.scene, arena=args.arena, arena_seed=args.arena_seed, layout=args.layout),
+        scene=replace(
+            default.scene,
+            arena=args.arena,
+            arena_seed=args.arena_seed,
+            layout=default.scene.layout if layout_sets(args) else args.layout,
+        ),
     )
-    config, seed = overridden(args, config, args.seed)
+    config, seed = overridden(args, config, args.seed, *layout_sets(args))
     out = output_dir(args.out, files=ONLINE_FILES)
     observers = recorders(args, "on-line evolution")
     result = run_online(config, seed, out, progress=progress_printer(not args.quiet), observers=observers)

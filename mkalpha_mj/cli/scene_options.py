@@ -86,14 +86,21 @@ def resolve_scene(
         CliError: ``--config``/``--set`` changing the layout of a controller file.
         ValueError: A bad file, key or value, in one line.
     """
-    from mkalpha_mj.config import Scene
+    from mkalpha_mj.config import RobotConfig, Scene
     from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
     from mkalpha_mj.safe_io import short, short_path
 
     made = controller.made_in() if controller is not None else None
     chosen = given(args)
     if made is None:
-        scene = Scene(layout, **{field: getattr(args, dest) for dest, field in options.items()})
+        scene = Scene(**{field: getattr(args, dest) for dest, field in options.items()})
+        # the layout with the file's robot, in one step: a genome has its robot's slots
+        tree: dict[str, Any] = {"layout": layout}
+        if controller is not None and controller.robot != RobotConfig():
+            tree["robot"] = controller.robot.to_json()
+        if controller is not None or (args.config is None and not args.overrides):
+            scene = apply_tree(scene, tree, "--layout" if controller is None else str(args.controller))
+        # else the layout goes with --config/--set below (--set robot.diameter_m=...)
         unsaid = controller is not None and "scene" in controller.provenance
         if unsaid and args.config is None and not args.overrides:
             _note(
@@ -113,9 +120,12 @@ def resolve_scene(
     before = scene
     if args.config is not None:
         tree, _ = read_tree(args.config)
-        scene = apply_tree(scene, _scene_tree(tree), f"--config {short_path(args.config)}")
+        # the layout goes with the file's robot settings (docs/robots.md); its own layout wins
+        given_tree = {"layout": layout, **_scene_tree(tree)}
+        scene = apply_tree(scene, given_tree, f"--config {short_path(args.config)}")
     sets: Sequence[str] = [s.removeprefix("scene.") for s in args.overrides]
-    scene = apply_sets(scene, sets)
+    if sets:
+        scene = apply_sets(scene, [f"layout={layout}", *sets])
     if scene.layout != layout:
         raise CliError(f"--config/--set: layout {scene.layout}, but the controller's is {layout}")
     found = first_difference(before.with_decisions(1), scene.with_decisions(1))

@@ -94,7 +94,12 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     out = output_dir(args.out, files=(export_c.HEADER_NAME,))
     if args.expr is not None:
         layout = PAPER_GENOME if args.layout is None else args.layout
-        ctl = Controller.from_tree(args.expr, layout, {"source": "mkalpha export-c --expr"})
+        source = {"source": "mkalpha export-c --expr"}
+        if args.config is None and not args.overrides:
+            ctl = Controller.from_tree(args.expr, layout, source)
+        else:  # another robot's layout: --set robot.sensors=6 ... (docs/robots.md)
+            scene = resolve_scene(args, None, layout, options={})
+            ctl = Controller.from_tree(args.expr, scene.sensor_layout, source, robot=scene.robot)
     else:
         if args.layout is not None:
             raise CliError("--layout goes with --expr; a controller file names its own layout")
@@ -143,27 +148,36 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
     from mkalpha_mj.arenas import build_arena
     from mkalpha_mj.config import PlanarConfig, RobotConfig
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.layout import parse_layout
+    from mkalpha_mj.layout import MAX_SENSORS, parse_layout
 
     out = output_file(args.out)
     controller = None
     if args.controller is not None:
         controller = load_controller(args.controller)
-        if "layout" in given(args) and parse_layout(args.layout).spec != controller.layout.spec:
+        slots = controller.robot.n_slots
+        if "layout" in given(args) and parse_layout(args.layout, 8, slots).spec != controller.layout.spec:
             raise CliError(
                 f"--layout {args.layout} differs from the controller's {controller.layout.spec}; "
                 "a controller file names its own layout"
             )
-        layout = controller.layout
+        text = controller.layout.spec
     else:
-        layout = parse_layout(args.layout)
+        text = args.layout
     if controller is None and args.config is None and not args.overrides:  # any layout, as before
+        robot = RobotConfig()
+        layout = parse_layout(text, MAX_SENSORS, robot.n_slots)
+        if layout.n_sensors > robot.sensors:
+            raise CliError(
+                f"layout {layout.spec!r} has {layout.n_sensors} sensors; the robot carries at most "
+                f"{robot.sensors} (robot.sensors)"
+            )
         planar = PlanarConfig() if args.fidelity == "planar" else None
-        robot, arena = RobotConfig(), build_arena(args.arena, args.seed)
-    else:
+        arena = build_arena(args.arena, args.seed)
+    else:  # the layout is read for the scene's robot (docs/robots.md)
         options = {"arena": "arena", "seed": "arena_seed", "fidelity": "fidelity"}
-        scene = resolve_scene(args, controller, layout.spec, options=options)
-        planar, robot = scene.planar_config, scene.robot
+        scene = resolve_scene(args, controller, text, options=options)
+        scene.check_robot_sensors("mjcf")
+        layout, planar, robot = scene.sensor_layout, scene.planar_config, scene.robot
         arena = build_arena(scene.arena, scene.arena_seed, scene.arena_config)
     if args.robot_only:
         spec = mjcf.robot_spec(layout, robot, planar=planar)

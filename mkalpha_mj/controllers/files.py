@@ -12,6 +12,11 @@ and ``provenance`` (seed, budget, version...)::
 * ``nn``: ``weights`` (a flat list) and optionally ``hidden`` (default 20);
 * ``table``: ``table``, 2**N commands.
 
+A controller made for a robot other than MKalpha gives it in its ``scene`` block's ``robot``
+group (below); its genome then has that robot's slot count and up to ``robot.sensors``
+sensors (docs/robots.md). A file without it is MKalpha's, as every file written before
+robots were configurable.
+
 A ``table`` field may accompany ``gp`` and ``nn`` files; it must then equal
 the table compiled from the controller. A run's file may also hold a ``scene`` object:
 the robot, task, arena and planar settings it was made with that differ from the
@@ -30,9 +35,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj import __version__
+from mkalpha_mj.config import RobotConfig
+from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.layout import SensorLayout, parse_layout
+from mkalpha_mj.layout import MAX_SENSORS, SensorLayout, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
 
 if TYPE_CHECKING:
@@ -59,6 +66,8 @@ class Controller:
         provenance: Where it came from (seed, budget, version, ...).
         scene: The settings of the scene it was made in that differ from the defaults
             (``None``: all at their defaults, or a file from before scenes were recorded).
+        robot: The robot it was made for (MKalpha by default); written as the ``robot``
+            group of the ``scene`` block.
     """
 
     kind: str
@@ -69,6 +78,14 @@ class Controller:
     hidden: int = 20
     provenance: Mapping[str, Any] = field(default_factory=dict)
     scene: Mapping[str, Any] | None = None
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+    def __post_init__(self) -> None:
+        # the robot, when not MKalpha's, is written as the scene block's robot group
+        if self.robot != RobotConfig() and not (self.scene and "robot" in self.scene):
+            default = RobotConfig().every_field_json()
+            robot = {k: v for k, v in self.robot.every_field_json().items() if default.get(k) != v}
+            object.__setattr__(self, "scene", {**(self.scene or {}), "robot": robot})
 
     @property
     def expr(self) -> str | None:
@@ -81,11 +98,14 @@ class Controller:
         tree: gp.Tree | str,
         layout: SensorLayout | str,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """A ``gp`` controller from a tree or an expression."""
-        lay = parse_layout(layout)
+        """A ``gp`` controller from a tree or an expression, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
         t = tree if isinstance(tree, gp.Tree) else gp.parse(tree, lay.n_sensors)  # parse refuses a non-string
-        return cls("gp", lay, gp.table(t, lay.n_sensors), tree=t, provenance=_provenance(provenance))
+        table = gp.table(t, lay.n_sensors)
+        return cls("gp", lay, table, tree=t, provenance=_provenance(provenance), robot=bot)
 
     @classmethod
     def from_weights(
@@ -94,9 +114,11 @@ class Controller:
         layout: SensorLayout | str,
         hidden: int = 20,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """An ``nn`` controller from its weights."""
-        lay = parse_layout(layout)
+        """An ``nn`` controller from its weights, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
         w = neural.validate_weights(weights, lay.n_sensors, hidden)
         return cls(
             "nn",
@@ -105,6 +127,7 @@ class Controller:
             weights=tuple(float(x) for x in w),
             hidden=hidden,
             provenance=_provenance(provenance),
+            robot=bot,
         )
 
     @classmethod
@@ -113,10 +136,13 @@ class Controller:
         table: Sequence[int],
         layout: SensorLayout | str,
         provenance: Mapping[str, Any] | None = None,
+        robot: RobotConfig | None = None,
     ) -> Controller:
-        """A ``table`` controller."""
-        lay = parse_layout(layout)
-        return cls("table", lay, validate_table(table, lay.n_sensors), provenance=_provenance(provenance))
+        """A ``table`` controller, for ``robot`` (MKalpha by default)."""
+        bot = robot or RobotConfig()
+        lay = robot_layout(layout, bot)
+        checked = validate_table(table, lay.n_sensors)
+        return cls("table", lay, checked, provenance=_provenance(provenance), robot=bot)
 
     def to_json(self) -> dict[str, Any]:
         """The controller file's content."""
@@ -143,7 +169,23 @@ class Controller:
         """This controller recording ``scene`` as the one it was made in."""
         from mkalpha_mj.controller_scene import scene_block
 
-        return replace(self, scene=scene_block(scene))
+        return replace(self, scene=scene_block(scene), robot=scene.robot)
+
+
+def robot_layout(layout: SensorLayout | str, robot: RobotConfig) -> SensorLayout:
+    """``layout`` read for ``robot``: a genome of one gene per slot of its rim, and at most
+    ``robot.sensors`` sensors.
+
+    Raises:
+        ValueError: Naming the layout, and its length and the robot's slot count if they differ.
+    """
+    lay = parse_layout(layout, MAX_SENSORS, robot.n_slots)
+    if lay.n_sensors > robot.sensors:
+        raise ValueError(
+            f"layout {lay.spec!r} has {lay.n_sensors} sensors; "
+            f"the robot carries at most {robot.sensors} (robot.sensors)"
+        )
+    return lay
 
 
 def _provenance(value: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -171,7 +213,13 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
     if not isinstance(provenance, Mapping):
         raise ValueError(f"{source}: 'provenance' must be an object")
     try:
-        layout = parse_layout(data["layout"])
+        from mkalpha_mj.controller_scene import check_block
+
+        block = check_block(data["scene"], data["layout"]) if "scene" in data else None
+        robot = RobotConfig()
+        if block and "robot" in block:
+            robot = apply_tree(robot, block["robot"], "'scene'")
+        layout = robot_layout(data["layout"], robot)
         if kind == "gp":
             expr = data.get("expr")
             if not isinstance(expr, str):
@@ -183,6 +231,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 gp.table(tree, layout.n_sensors),
                 tree=tree,
                 provenance=dict(provenance),
+                robot=robot,
             )
         elif kind == "nn":
             hidden = data.get("hidden", 20)
@@ -199,6 +248,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 weights=tuple(float(x) for x in w),
                 hidden=hidden,
                 provenance=dict(provenance),
+                robot=robot,
             )
         else:
             if "table" not in data:
@@ -208,15 +258,14 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
                 layout,
                 validate_table(data["table"], layout.n_sensors),
                 provenance=dict(provenance),
+                robot=robot,
             )
         if kind != "table" and "table" in data:
             given = validate_table(data["table"], layout.n_sensors)
             if given != ctl.table:
                 raise ValueError(f"its 'table' does not match the table compiled from its {kind}")
-        if "scene" in data:
-            from mkalpha_mj.controller_scene import check_block
-
-            ctl = replace(ctl, scene=check_block(data["scene"]))
+        if block is not None:
+            ctl = replace(ctl, scene=block)
             ctl.made_in()  # a block must agree with the provenance's scene digest
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None

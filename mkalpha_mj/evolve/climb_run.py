@@ -21,7 +21,7 @@ from mkalpha_mj.evolve import rundir
 from mkalpha_mj.evolve.climb_config import ClimbConfig
 from mkalpha_mj.evolve.hill_climb import ClimbResult, hill_climb
 from mkalpha_mj.evolve.rundir import load_run_config
-from mkalpha_mj.layout import parse_layout
+from mkalpha_mj.layout import SensorLayout, parse_layout
 from mkalpha_mj.safe_io import atomic_write_text
 from mkalpha_mj.seeding import check_seed
 
@@ -93,19 +93,20 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
         "start": [],
         "hand": bool(starts) and starts[0][0] == "hand_reactive",
     }
+    robot = config.scene.robot
     rundir.check_resume_options(
         out_dir,
         given,
         saved,
         RESUME_OPTIONS,
-        normalise={"layout": lambda v: parse_layout(v).spec},
+        normalise={"layout": lambda v: parse_layout(v, robot.sensors, robot.n_slots).spec},
         hidden=frozenset({"random_starts", "start", "hand"}),
     )
     return config
 
 
 def start_tables(
-    layout: str, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
+    layout: str | SensorLayout, start_files: Sequence[str | os.PathLike[str]] = (), hand: bool = True
 ) -> list[tuple[str, tuple[int, ...]]]:
     """The starts of a climb: the hand-written rule, then each controller file in order.
 
@@ -186,7 +187,7 @@ def run_climb(
         config, seed, starts = load_climb(out)
     else:
         rundir.refuse_existing(out)
-        starts = start_tables(config.scene.layout, start_files, hand)
+        starts = start_tables(config.scene.sensor_layout, start_files, hand)
     check_seed(seed)
     rundir.check_run_outputs(out, ("climbs.csv",))
     scene = config.scene
@@ -252,6 +253,7 @@ def run_climb(
             "steps": config.steps,
             "scene": scene.key,
         }
-        controller = Controller.from_table(result.table, layout, provenance).with_scene(scene)
+        controller = Controller.from_table(result.table, layout, provenance, robot=scene.robot)
+        controller = controller.with_scene(scene)
         save_controller(controller, out / "best_controller.json")
     return result

@@ -108,8 +108,9 @@ def check_resume_options(out_dir: str | os.PathLike[str], given: dict[str, Any])
         "protocol": config.protocol,
         "search": config.search,
     }
+    slots = (config.scene.robot.sensors, config.scene.robot.n_slots)
     rundir.check_resume_options(
-        out_dir, given, saved, RESUME_OPTIONS, normalise={"layout": lambda v: parse_layout(v).spec}
+        out_dir, given, saved, RESUME_OPTIONS, normalise={"layout": lambda v: parse_layout(v, *slots).spec}
     )
     return config
 
@@ -332,9 +333,11 @@ def _evolve(
         if scene.fidelity != "wheeled":
             provenance["fidelity"] = scene.fidelity
         if config.kind == "gp":
-            controller = Controller.from_tree(best, layout, provenance)
+            controller = Controller.from_tree(best, layout, provenance, robot=scene.robot)
         else:
-            controller = Controller.from_weights(best, layout, config.nn.hidden, provenance)
+            controller = Controller.from_weights(
+                best, layout, config.nn.hidden, provenance, robot=scene.robot
+            )
         controller = controller.with_scene(scene)  # the settings off their defaults, if any
         save_controller(controller, out / "best_controller.json")
         report.on_finish(controller, lambda: _best_episode(config, int(seed), controller))

@@ -18,7 +18,6 @@ from mkalpha_mj.checks import check_counts, check_non_negative, check_positive
 from mkalpha_mj.config import Scene
 from mkalpha_mj.evolve.config_tree import split_scene
 from mkalpha_mj.evolve.halving import HalvingConfig, all_genomes, halving_schedule
-from mkalpha_mj.layout import SENSOR_UNIT_M, n_slots
 
 __all__ = ["DESIGN_BUDGETS", "DesignConfig"]
 
@@ -155,9 +154,9 @@ class DesignConfig:
     # ------------------------------------------------------------ the layouts
     @property
     def slots(self) -> int:
-        """Slots on the rim, ``floor(pi * d / l)`` of the robot's diameter (paper §3) and the
-        sensor unit's width (the one place to read the robot's own unit once it has one)."""
-        return n_slots(self.scene.robot.diameter_m, SENSOR_UNIT_M)
+        """Slots on the rim, ``floor(pi * d / l)`` of the robot's diameter and sensor unit width
+        (paper §3; :attr:`~mkalpha_mj.config.RobotConfig.n_slots`, docs/robots.md)."""
+        return self.scene.robot.n_slots
 
     @property
     def n_sensors(self) -> int:
