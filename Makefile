@@ -47,7 +47,7 @@ test: setup lint
 
 # the fuzz suite's extra cases (more of what make test already fuzzes)
 test-fuzz: setup
-	$(BIN)/python -m pytest -m fuzz_extra tests/test_fuzz_cli.py
+	$(BIN)/python -m pytest -m fuzz_extra tests/contracts/test_fuzz_cli.py
 
 demo: setup
 	$(BIN)/python studies/demo.py  # into logs/demo/, which git ignores
@@ -59,10 +59,10 @@ firmware: setup
 	$(MAKE) -C firmware
 
 models: $(STAMP)
-	$(BIN)/python -m mkalpha_mj.models_dir
+	$(BIN)/python -m mkalpha_mj.mjcf.models_dir
 
 # The API reference from the docstrings (pdoc, Google style) into $(DOCS)/index.html; any
-# warning fails tests/test_docs.py. pdoc refuses subprocesses during imports unless allowed:
+# warning fails tests/contracts/test_docs.py. pdoc refuses subprocesses during imports unless allowed:
 # glfw (imported by gymnasium's MuJoCo renderer) runs one to find its library.
 DOCS ?= build/docs
 docs: $(STAMP)

@@ -94,7 +94,7 @@ $(BUILD)/gen/export.args: FORCE
 	@mkdir -p $(@D)
 	@echo "$(EXPORT_ARGS)" | cmp -s - $@ || echo "$(EXPORT_ARGS)" > $@
 
-$(HEADER): $(BUILD)/gen/export.args $(EXPORT_DEPS) ../mkalpha_mj/export_c.py ../mkalpha_mj/c_header.py
+$(HEADER): $(BUILD)/gen/export.args $(EXPORT_DEPS) ../mkalpha_mj/export/controller.py ../mkalpha_mj/export/header.py
 	$(PYTHON) -m mkalpha_mj.cli export-c $(EXPORT_ARGS) -o $(@D)
 endif
 

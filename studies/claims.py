@@ -1,18 +1,18 @@
 """The paper's claims as computed comparisons: one definition per claim (docs/studies.md).
 
 Study code, beside the study specs (:mod:`studies.registry`): each claim names a study folder
-and the CSV columns it reads. The statistics are the library's (:mod:`mkalpha_mj.comparisons`,
-:mod:`mkalpha_mj.stats`).
+and the CSV columns it reads. The statistics are the library's (:mod:`mkalpha_mj.analysis.comparisons`,
+:mod:`mkalpha_mj.analysis.stats`).
 
 Each :class:`Claim` names the study that tests it, the paper's figure, its one
 primary metric, the two arms, the claimed direction and how the values pair;
 :func:`evaluate_claim` reads the study's own CSV (never re-simulating) and
-returns a :class:`mkalpha_mj.comparisons.Comparison`. The studies' summaries and
+returns a :class:`mkalpha_mj.analysis.comparisons.Comparison`. The studies' summaries and
 ``studies/report.py`` use the same definitions, so a claim's verdict is the
 same number wherever it is printed; the report adds Holm's correction across
-all of them (:func:`mkalpha_mj.comparisons.holm_family`).
+all of them (:func:`mkalpha_mj.analysis.comparisons.holm_family`).
 
-**Verdict rule** (:func:`mkalpha_mj.stats.verdict`): ``agrees`` when the
+**Verdict rule** (:func:`mkalpha_mj.analysis.stats.verdict`): ``agrees`` when the
 bootstrap 95% interval of the mean difference (``a - b``, 10,000 resamples,
 seed 0; paired when the values pair) excludes 0 in the claimed direction,
 ``disagrees`` when it excludes 0 in the other, ``inconclusive`` otherwise. The
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import comparisons, stats
+from mkalpha_mj.analysis import comparisons, stats
 
 __all__ = ["CLAIMS", "MIN_VALUES", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
 
@@ -94,7 +94,7 @@ def paired_by(
 
     Rows of arm ``a`` are those with ``frame[arm_col] == a``; several rows of one
     arm and ``on`` value (the pooled bests of one episode) are averaged; a value
-    missing on one side is NaN (and :func:`mkalpha_mj.comparisons.compare` drops the pair).
+    missing on one side is NaN (and :func:`mkalpha_mj.analysis.comparisons.compare` drops the pair).
     """
     sub = frame[frame[arm_col].isin([a, b])]
     table = sub.groupby([on, arm_col])[value].mean().unstack(arm_col)
@@ -224,7 +224,8 @@ CLAIMS: tuple[Claim, ...] = (
         "conclusive",
         "training on fresh episodes every generation equivalent, the best chosen on held-out "
         "validation episodes (our `resampled` protocol), gives bests that do better on unseen episodes "
-        "than the paper's 10 fixed training episodes (ours, issue 13: overfitting), paper layout, "
+        "than the paper's 10 fixed training episodes (ours, docs/decisions.md D12.2: overfitting), "
+        "paper layout, "
         "at 200 GE",
         "(not in the paper)",
         _SCALE_METRIC,
@@ -378,7 +379,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "online_advantage_per_cell",
         "offline_vs_online",
-        "the same advantage, per area explored (issue 13: the rate per minute rewards standing still)",
+        "the same advantage, per area explored (docs/decisions.md D12.3: the rate per minute "
+        "rewards standing still)",
         "(not in the paper)",
         "collisions per 100 cells explored over the whole life",
         "lives.csv",

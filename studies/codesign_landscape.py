@@ -1,4 +1,5 @@
-"""Study: ground truth of layout x controller, and co-evolution against the sequential design (issue 14).
+"""Study: ground truth of layout x controller, and co-evolution against the sequential design
+(docs/decisions.md D13).
 
 The paper designs in two stages: the sensor GA picks the layout by formula (1)
 (§3), then the GP evolves a controller for it (§4). This study measures that
@@ -8,7 +9,7 @@ with the best layouts re-scored in the wheeled one:
 
 1. **screen** every layout at one small, stated budget: the best table that
    ``screen_evals`` evaluations of the table optimiser find
-   (:func:`mkalpha_mj.evolve.hill_climb.hill_climb`: first-improvement hill
+   (:func:`mkalpha_mj.evolve.climb.search.hill_climb`: first-improvement hill
    climbing over one-entry changes from the hand-written reactive rule), on the
    training episodes of seed ``--seed`` (shared by every layout: common random
    numbers), evaluations counted as the GP counts them; its table scored on
@@ -29,7 +30,7 @@ with the best layouts re-scored in the wheeled one:
    refined layouts are also re-scored in the wheeled fidelity on the
    refinement held-out set (rank agreement of the two models);
 4. **formula (1)**: every layout's expected score under each sensor-GA variant
-   (:mod:`mkalpha_mj.evolve.sensor_fitness`, the region weights' expectation),
+   (:mod:`mkalpha_mj.evolve.sensors.fitness`, the region weights' expectation),
    and Spearman's rho against the true fitness;
 5. **compare** at equal evaluation budgets (``compare_evals`` per run,
    ``compare_seeds`` seeds, paired by seed): the sequential design (our sensor
@@ -59,7 +60,7 @@ Future-work variants of the paper (§8), as options:
   4-sensor ones (all 15 single sensors; a seeded sample of ``count_layouts`` of
   the 105 pairs, 455 triples, 3,003 quintuples and 5,005 sextuples; 20 each at ``full``):
   ``counts.csv``, what each extra sensor buys. 5 and 6 sensors are simulated
-  only (:data:`~mkalpha_mj.layout.SIMULATED_MAX_SENSORS`): the robot and every
+  only (:data:`~mkalpha_mj.world.layout.SIMULATED_MAX_SENSORS`): the robot and every
   run config carry 4;
 * ``--motion``: evolved motion, step length and turn range as genes: the best
   refined layout's and the paper's tables climbed again at every point
@@ -108,14 +109,14 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.evolve.codesign import run_codesign
-from mkalpha_mj.evolve.codesign_config import CodesignConfig
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.evolve.controller_run import run_evolution
-from mkalpha_mj.evolve.sensors_config import SensorGAConfig
-from mkalpha_mj.evolve.sensors_ga import run_ga
-from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.evolve.codesign.config import CodesignConfig
+from mkalpha_mj.evolve.codesign.run import run_codesign
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.evolve.controllers.run import run_evolution
+from mkalpha_mj.evolve.sensors.config import SensorGAConfig
+from mkalpha_mj.evolve.sensors.ga import run_ga
+from mkalpha_mj.util.safe_io import bounded_int
+from mkalpha_mj.world.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
 from studies.codesign.summary import angles_text, figures, summary
 from studies.codesign.variants import (
     analog_frame,

@@ -1,4 +1,4 @@
-"""Study: the conclusive runs of issue 13 (paper §4, §5, §6 at 10 seeds and scale).
+"""Study: the conclusive runs of docs/decisions.md D12 (paper §4, §5, §6 at 10 seeds and scale).
 
 The layout claim (paper §6, experiment 1: the GA's layout against the uniform
 one, and against our sensor GA's best) and the GP-against-NN claim (§5) at the
@@ -17,7 +17,7 @@ text below takes it.
 Arms: ``gp_paper_ga``, ``gp_uniform``, ``gp_our_ga`` (GP on each layout of
 :data:`studies.common.runs.ARMS`) and ``nn_paper_ga`` (the GA-evolved
 network on the paper's layout); ``gp_paper_ga_strong`` and ``gp_uniform_strong``
-(our stronger search, issue 13 item 4) and ``gp_paper_ga_resampled`` (our
+(our stronger search, docs/decisions.md D12.4) and ``gp_paper_ga_resampled`` (our
 ``resampled`` training protocol, item 2). Seeds pair across arms: seed ``s``
 gives every paper-protocol arm the same training episodes, and every arm the
 same unseen test episodes.
@@ -44,7 +44,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.util.safe_io import bounded_int
 from studies.common.contract import SEED, add_backend, add_out, check_owner, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import (

@@ -1,4 +1,4 @@
-"""The conclusive study's plan and runs (issue 13, item 7): arms, seeds per budget, the order runs
+"""The conclusive study's plan and runs (docs/decisions.md D12.7): arms, seeds per budget, the order runs
 go in, and running (or reusing, or resuming) each one. ``studies/conclusive.py`` is the entry point."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
 from studies.common.runs import ARMS, RunRecord, ensure_run, load_run, run_dir, run_finished
 
 OUT = Path("logs/conclusive")
@@ -26,16 +26,16 @@ RUN_ARMS: dict[str, tuple[str, str]] = {
 }
 """Each arm's controller kind and layout (a key of :data:`studies.common.runs.ARMS`)."""
 SEARCH: dict[str, str] = {"gp_paper_ga_strong": "strong", "gp_uniform_strong": "strong"}
-"""The arms run with our ``strong`` search (issue 13, item 4: population 100, reseeding after 200
+"""The arms run with our ``strong`` search (docs/decisions.md D12.4: population 100, reseeding after 200
 evaluations without a new best, no repeated tables); every other arm uses the paper's Table 3."""
 PROTOCOL: dict[str, str] = {"gp_paper_ga_resampled": "resampled"}
-"""The arms trained under our ``resampled`` protocol (issue 13, item 2: fresh training episodes every
+"""The arms trained under our ``resampled`` protocol (docs/decisions.md D12.2: fresh training episodes every
 generation equivalent, the reported best chosen on held-out validation episodes, never on test ones);
 every other arm uses the paper's 10 fixed episodes."""
 PLAN: dict[str, int] = {"scale": 10, "paper": 3}
-"""Seeds per arm at each budget (issue 13, item 7)."""
+"""Seeds per arm at each budget (docs/decisions.md D12.7)."""
 PLAN_ARMS: dict[str, tuple[str, ...]] = {"paper": ("gp_paper_ga", "gp_uniform", "nn_paper_ga", "gp_our_ga")}
-"""The arms a budget runs, where not all (issue 13, item 7 asks the paper's 1000 GE of the layout
+"""The arms a budget runs, where not all (docs/decisions.md D12.7 asks the paper's 1000 GE of the layout
 claim's three layouts and of GP against NN, under the paper's search and protocol; our strong
 search and resampled protocol run at ``scale`` only)."""
 SMOKE_PLAN: dict[str, int] = {"smoke": 2}
@@ -44,7 +44,7 @@ FIDELITY = "planar"
 RESCORE = {"planar": "wheeled", "wheeled": "planar"}
 """The fidelity each evolution fidelity's bests are re-scored in (its columns are prefixed with its name)."""
 N_TEST = 100
-"""Unseen test episodes per best (issue 13, item 2: at least 100)."""
+"""Unseen test episodes per best (docs/decisions.md D12.2: at least 100)."""
 REFERENCES = ("hand_reactive", "always_forward")
 """Reference tables tested beside the bests, per layout."""
 CLIMB_BUDGET = "quick"

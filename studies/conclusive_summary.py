@@ -1,4 +1,4 @@
-"""The conclusive study's figure and ``summary.md`` (issue 13, Done when: each claim with its primary
+"""The conclusive study's figure and ``summary.md`` (docs/decisions.md D12.9: each claim with its primary
 metric, test, interval, effect size and verdict; every secondary table; how long it took)."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import stats
-from mkalpha_mj.comparisons import Comparison, holm
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.analysis import stats
+from mkalpha_mj.analysis.comparisons import Comparison, holm
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
 from studies.common.output import (
     PAPER_AREA,
     md_table,
@@ -116,7 +116,7 @@ def _few_pairs_note(prim: Sequence[Comparison]) -> list[str]:
     """A caveat for claims with few pairs: the paired percentile bootstrap of n pairs excludes 0
     whenever all n differences share a sign, which with no effect (differences symmetric about 0)
     happens with probability 2 * 0.5**n = 1/2**(n-1) (n = 3: 1 in 4), a lower bound of the rule's
-    false-verdict rate; below :data:`~mkalpha_mj.stats.SMALL_N` pairs the verdict therefore uses the
+    false-verdict rate; below :data:`~mkalpha_mj.analysis.stats.SMALL_N` pairs the verdict therefore uses the
     wider of the bootstrap and t intervals (docs/collision-rule.md, "Small-n verdicts")."""
     ns = sorted({c.n_a for c in prim if 2 <= c.n_a <= FEW_PAIRS})
     if not ns:
@@ -132,7 +132,7 @@ def _few_pairs_note(prim: Sequence[Comparison]) -> list[str]:
 
 
 def _budgets_part(final: pd.DataFrame, short: str = "scale", long: str = "paper") -> list[str]:
-    """The same seeds at 200 GE and at the paper's 1000 GE (issue 13, item 7): does the longer search
+    """The same seeds at 200 GE and at the paper's 1000 GE (docs/decisions.md D12.7): does the longer search
     change the best? Per arm and seed, training and test fitness at both budgets (a paper-budget run
     repeats its scale run's first 10,000 evaluations, so the difference is what the last 800 GE add)."""
     per = final.set_index(["arm", "seed", "budget"])
@@ -211,7 +211,7 @@ def summary(
         for b, per_arm in seeds.items()
     )
     lines = [
-        "# Study: the conclusive runs (issue 13; paper §5, §6, §7)",
+        "# Study: the conclusive runs (docs/decisions.md D12; paper §5, §6, §7)",
         "",
         f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
         f"Every run evolves in {model[evolved]} with the paper's "
@@ -280,7 +280,8 @@ def summary(
                 "",
             ]
     lines += [
-        "Verdict (interval rule, `mkalpha_mj.stats.verdict`): **agrees** when the paired bootstrap 95% "
+        "Verdict (interval rule, `mkalpha_mj.analysis.stats.verdict`): **agrees** when the paired "
+        "bootstrap 95% "
         "interval of the mean difference (10,000 resamples) excludes 0 in the claimed direction, "
         "**disagrees** when it excludes 0 in the other, **inconclusive** otherwise; p-values are "
         "given beside it. Below 6 pairs the verdict is taken from the wider of that interval and the "
@@ -378,7 +379,7 @@ def summary(
     lines.append("")
     if len(ceiling):
         lines += [
-            "## The ceiling: hill climbing from the GP's best (issue 13, item 1)",
+            "## The ceiling: hill climbing from the GP's best (docs/decisions.md D12.1)",
             "",
             "First-improvement hill climbing over one-entry table changes (`mkalpha evolve climb`), on the "
             "GP run's own training episodes, from the hand rule, that seed's GP best (on the paper layout "
@@ -418,7 +419,7 @@ def summary(
     if len(methods):
         lines += _methods_part(methods, config.evaluations)
     lines += [
-        "## Sensitivity to the collision weight (issue 13, item 6)",
+        "## Sensitivity to the collision weight (docs/decisions.md D12.6)",
         "",
         "The same bests and test episodes, fitness re-scored as `area - w * collisions` (evolution used "
         "w = 10; "
@@ -441,7 +442,7 @@ def summary(
     )
     lines += [
         "",
-        f"## Area at other cell sizes (issue 13, item 6; the paper's best covers {PAPER_AREA}, "
+        f"## Area at other cell sizes (docs/decisions.md D12.6; the paper's best covers {PAPER_AREA}, "
         "unit not given)",
         "",
     ]
@@ -451,7 +452,7 @@ def summary(
     )
     lines += [
         "",
-        "## The sensor GA's region alignment (issue 13, item 6)",
+        "## The sensor GA's region alignment (docs/decisions.md D12.6)",
         "",
         "Region 0 (forward, 45 degrees) starting at -22.5 degrees (centred on forward: our default) or "
         "at 0 (starting at forward). Every tied exact optimum is listed in `ga_alignment.csv`.",
@@ -539,7 +540,7 @@ def summary(
 
 
 def _methods_part(methods: pd.DataFrame, gp_evaluations: int) -> list[str]:
-    """Each method's gap to the best table its seed's climbs found (issue 13, item 1), mean over seeds
+    """Each method's gap to the best table its seed's climbs found (docs/decisions.md D12.1), mean over seeds
     (and over random starts), on training and on the test episodes."""
     per_seed = methods.groupby(["gp_arm", "seed"])["evaluations"].sum()
     spent = f"{int(per_seed.min()):,}"

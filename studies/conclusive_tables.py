@@ -1,4 +1,5 @@
-"""The conclusive study's tables (issue 13, items 1, 2, 5, 6): the unseen test episodes of every best,
+"""The conclusive study's tables (docs/decisions.md D12.1, D12.2, D12.5, D12.6): the unseen test episodes of
+every best,
 one row per run, the claims' paired comparisons, the collision-weight and cell-size sweeps, the GA's
 region alignment and the ceiling climbs. Every function takes the evolution fidelity ``evolved``;
 the other fidelity is the re-score."""
@@ -14,18 +15,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj import stats
-from mkalpha_mj.comparisons import Comparison, compare
-from mkalpha_mj.config import Scene, TaskConfig
+from mkalpha_mj.analysis import stats
+from mkalpha_mj.analysis.comparisons import Comparison, compare
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.evolve.climb_config import ClimbConfig
-from mkalpha_mj.evolve.climb_run import run_climb
-from mkalpha_mj.evolve.sensors_config import SensorGAConfig
-from mkalpha_mj.evolve.sensors_ga import run_ga
-from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.motion_scores import score_motion
-from mkalpha_mj.unseen import unseen_seeds
+from mkalpha_mj.evaluate.motion_scores import score_motion
+from mkalpha_mj.evaluate.unseen import unseen_seeds
+from mkalpha_mj.evolve.climb.config import ClimbConfig
+from mkalpha_mj.evolve.climb.run import run_climb
+from mkalpha_mj.evolve.sensors.config import SensorGAConfig
+from mkalpha_mj.evolve.sensors.ga import run_ga
+from mkalpha_mj.world.config import Scene, TaskConfig
+from mkalpha_mj.world.layout import SensorLayout, parse_layout
 from studies.claims import CLAIMS, MIN_VALUES, paired_by
 from studies.common.output import (
     PAPER_AREA,
@@ -159,7 +160,7 @@ PER_RUN = (
 
 def _validation(r: RunRecord) -> float:
     """The reported best's fitness on the held-out validation episodes (``resampled`` protocol,
-    issue 13, item 2); ``nan`` for a run trained on the paper's fixed episodes, whose reported best is
+    docs/decisions.md D12.2); ``nan`` for a run trained on the paper's fixed episodes, whose reported best is
     its training best."""
     value = r.final.get("validation_fitness", math.nan) if r.config.protocol == "resampled" else math.nan
     return float(value) if pd.notna(value) else math.nan
@@ -205,7 +206,7 @@ SCALE_CLAIM_KEYS = (
 )
 """The claims judged at the ``scale`` budget (and, for the smoke study, at ``smoke``)."""
 PAPER_CLAIM_KEYS = ("layout_paper", "our_layout_paper", "gp_vs_nn_paper")
-"""The claims judged at the paper's 1000 GE (issue 13, item 7: 3 seeds per arm)."""
+"""The claims judged at the paper's 1000 GE (docs/decisions.md D12.7: 3 seeds per arm)."""
 CLAIM_KEYS = SCALE_CLAIM_KEYS + PAPER_CLAIM_KEYS
 """The claims of this study, defined in :data:`studies.claims.CLAIMS` (primary metric ``test_fitness``)."""
 SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
@@ -284,7 +285,7 @@ def comparisons(
 
 
 def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str = FIDELITY) -> pd.DataFrame:
-    """The layout claims re-scored with each collision weight (issue 13, item 6): the same controllers
+    """The layout claims re-scored with each collision weight (docs/decisions.md D12.6): the same controllers
     and test episodes (in the evolution fidelity), fitness ``area_weight * area - w * collisions``;
     evolution used the default."""
     best = test[(test["name"] == "best") & (test["fidelity"] == evolved) & (test["budget"] == budget)].copy()
@@ -323,7 +324,7 @@ def comparison_row(c: Comparison) -> dict[str, Any]:
 
 
 def cell_sizes(final: pd.DataFrame, budget: str) -> pd.DataFrame:
-    """Area of the bests at 1, 2 and 4 cm cells (issue 13, item 6), beside the paper's 254."""
+    """Area of the bests at 1, 2 and 4 cm cells (docs/decisions.md D12.6), beside the paper's 254."""
     sub = final[final["budget"] == budget]
     rows = []
     for arm, g in sub.groupby("arm", sort=False):
@@ -343,7 +344,7 @@ def cell_sizes(final: pd.DataFrame, budget: str) -> pd.DataFrame:
 
 def ga_alignment(seed: int = 0, budget: str = "paper") -> pd.DataFrame:
     """The sensor GA with region 0 starting at -22.5 (centred on forward, our default) and at 0 degrees
-    (issue 13, item 6): per variant the GA's best and every tied exact optimum."""
+    (docs/decisions.md D12.6): per variant the GA's best and every tied exact optimum."""
     rows = []
     for start in REGION_STARTS:
         result = run_ga(SensorGAConfig.preset(budget, region_start_deg=start), seed)
@@ -377,7 +378,7 @@ def ceiling_climbs(
     backend: str,
     workers: int | None,
 ) -> list[dict[str, Any]]:
-    """Per GP layout arm and seed, a hill climb (issue 13, item 1) on the GP run's own training
+    """Per GP layout arm and seed, a hill climb (docs/decisions.md D12.1) on the GP run's own training
     episodes, from the hand rule, that seed's GP best (and NN best, on its layout) at ``budget`` and
     random tables, at the
     ``quick`` climb budget (1000 evaluations, counted as the GP counts them)."""
@@ -388,7 +389,7 @@ def ceiling_climbs(
             if r.seed != seed or _budget(r) != budget or r.config.kind != "gp" or not paper:
                 continue  # the ceiling measures the paper's search and protocol
             d = run_dir(runs, f"climb_{climb_budget}", r.arm, seed)
-            others = [  # the NN best of the same seed and layout: a second start (issue 13, item 1)
+            others = [  # the NN best of the same seed and layout: a second start (docs/decisions.md D12.1)
                 o.out_dir / "best_controller.json"
                 for o in records
                 if o.seed == seed
@@ -479,7 +480,7 @@ def ceiling_methods(
     budget: str,
     evolved: str = FIDELITY,
 ) -> pd.DataFrame:
-    """Each method's gap to the best table found (issue 13, item 1): one row per climb start of each
+    """Each method's gap to the best table found (docs/decisions.md D12.1): one row per climb start of each
     climb seed (the GP best, the NN best on its layout, the hand rule, random tables), with the
     start's training fitness, where its own climb ended, the best table of all that seed's climbs,
     and on the test episodes (in ``evolved``) the start's fitness beside the best table's. Random

@@ -1,9 +1,10 @@
-"""``make demo``: the whole pipeline of the paper at a small budget, from a fresh clone (issue 7).
+"""``make demo``: the whole pipeline of the paper at a small budget, from a fresh clone (docs/decisions.md
+D14).
 
 Stages, each through the library (the GP stage through the ``mkalpha evolve``
 command itself, in-process, because its ``--record`` is what is being shown):
 
-1. **Sensor GA** (§3, Table 1): :func:`mkalpha_mj.evolve.sensors_ga.run_ga` at the
+1. **Sensor GA** (§3, Table 1): :func:`mkalpha_mj.evolve.sensors.ga.run_ga` at the
    GA budget of the same name; the layout handed on is the ``fixed_count``
    variant's best (formula (1) with the count held at the robot's 4 sensors: the
    literal formula divides by the count and always picks one sensor), or the
@@ -11,7 +12,7 @@ command itself, in-process, because its ``--record`` is what is being shown):
 2. **GP run** (§4, Table 3) for that layout: ``mkalpha evolve gp --budget B
    --layout G --record DIR/evolution.rrd`` (:func:`run_evolution`).
 3. **Arenas it never saw** (§7): the best controller through
-   :func:`mkalpha_mj.rollout.evaluate_report` (what ``mkalpha evaluate --json``
+   :func:`mkalpha_mj.evaluate.rollout.evaluate_report` (what ``mkalpha evaluate --json``
    prints) in another maze, the box and the complex arena, beside the training
    maze with fresh episode seeds: ``unseen_arenas.csv`` and ``demo.png``.
 4. **Recording** of its episode in the complex arena (``episode.rrd``) and a
@@ -99,8 +100,8 @@ def vulkan_driver() -> bool:
 
 def stage_layout(demo: Demo, layout_choice: str) -> str:
     """Stage 1: the sensor GA; hand on the fixed-count best (or the paper's genome)."""
-    from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, run_ga
-    from mkalpha_mj.layout import PAPER_GENOME, parse_layout
+    from mkalpha_mj.evolve.sensors.ga import SensorGAConfig, run_ga
+    from mkalpha_mj.world.layout import PAPER_GENOME, parse_layout
 
     budget = DEMO_BUDGETS[demo.budget]["ga"]
     result = run_ga(SensorGAConfig.preset(budget), demo.seed, _fresh(demo.out / "ga"))
@@ -137,12 +138,11 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
     """Stage 2: ``mkalpha evolve gp`` for the layout, recording the evolution."""
     from mkalpha_mj import cli
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.evolve.controller_run import load_config, read_history
+    from mkalpha_mj.evolve.controllers.run import load_config, read_history
 
     genome = demo.notes["layout"]["genome"]
     run_dir = _fresh(demo.out / "gp", create=False)
-    argv = [
-        "--quiet",
+    argv = [  # not --quiet: its progress lines keep the stage from a silent stretch (stderr)
         "evolve",
         "gp",
         "--budget",
@@ -170,7 +170,7 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
     config, _ = load_config(run_dir)
     last = history[-1]
     demo.notes["gp"] = {
-        "command": "mkalpha " + " ".join(a for a in argv if a != "--quiet"),
+        "command": "mkalpha " + " ".join(argv),
         "controller": controller,
         "history": history,
         "task": config.scene.task,
@@ -188,8 +188,8 @@ def stage_gp(demo: Demo, backend: str, workers: int | None) -> str:
 
 def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
     """Stage 3: the best controller in arenas it never saw (``unseen_arenas.csv``)."""
-    from mkalpha_mj.config import Scene
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.evaluate.rollout import evaluate_report
+    from mkalpha_mj.world.config import Scene
 
     controller = demo.notes["gp"]["controller"]
     runs, steps = DEMO_BUDGETS[demo.budget]["runs"], DEMO_BUDGETS[demo.budget]["steps"]
@@ -216,8 +216,9 @@ def stage_unseen(demo: Demo, backend: str, workers: int | None) -> str:
 
 def stage_record(demo: Demo) -> str:
     """Stage 4: ``episode.rrd`` in the complex arena and its headless screenshot."""
-    from mkalpha_mj import recording, trace
-    from mkalpha_mj.config import Scene
+    from mkalpha_mj import recording
+    from mkalpha_mj.sim import trace
+    from mkalpha_mj.world.config import Scene
 
     controller = demo.notes["gp"]["controller"]
     arena, arena_seed = RECORD_ARENA
@@ -255,7 +256,7 @@ def stage_record(demo: Demo) -> str:
 
 def stage_firmware(demo: Demo) -> str:
     """Stage 5: the C header and, with avr-gcc, both firmwares built with it."""
-    from mkalpha_mj import export_c
+    from mkalpha_mj.export import controller as export_c
 
     fw = _fresh(demo.out / "firmware")
     header = export_c.export_c(demo.notes["gp"]["controller"], fw)

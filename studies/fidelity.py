@@ -1,6 +1,6 @@
-"""Study: the planar fidelity against the wheeled reference, on the same episodes (issue 12, item 2).
+"""Study: the planar fidelity against the wheeled reference, on the same episodes (docs/decisions.md D5.2).
 
-The ``planar`` fidelity (:mod:`mkalpha_mj.planar`) is about three times
+The ``planar`` fidelity (:mod:`mkalpha_mj.mjcf.planar`) is about three times
 cheaper than the ``wheeled`` model. Before any study evolves in it, this study
 measures how far its results are from the wheeled model's:
 
@@ -46,12 +46,12 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.config import PlanarConfig, Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.planar_calibration import calibrated
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.mjcf.planar_calibration import calibrated
+from mkalpha_mj.world.config import PlanarConfig, Scene, TaskConfig
+from mkalpha_mj.world.seeding import episode_seeds
 from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import finish_study, md_table, save_figure
@@ -272,7 +272,7 @@ def _summary(
     agree: pd.DataFrame, timing: pd.DataFrame, ctl: pd.DataFrame, cfg: dict[str, Any], sweep: pd.DataFrame
 ) -> str:
     lines = [
-        "# Planar fidelity against the wheeled reference (issue 12)",
+        "# Planar fidelity against the wheeled reference (docs/decisions.md D5)",
         "",
         f"{len(ctl)} controllers ({', '.join(f'{n} {s}' for s, n in ctl['source'].value_counts().items())}) "
         f"over the three layouts; {cfg['episodes']} episodes of {cfg['decisions']} decisions per controller "
@@ -365,7 +365,7 @@ def _summary(
             "## The planar timestep (maze, seeds A)",
             "",
             "Each timestep with its own step and turn scales from the chain rule "
-            "(`mkalpha_mj.planar_calibration.calibrated`); the default is the first row.",
+            "(`mkalpha_mj.mjcf.planar_calibration.calibrated`); the default is the first row.",
             "",
             *md_table(
                 [

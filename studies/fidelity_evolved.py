@@ -4,15 +4,15 @@
 controllers. A study that evolves in the planar model needs more: its *evolved bests* must
 score alike in both models, since evolution finds exactly where a model is wrong. This study
 evolves GP runs of the paper's GA layout and of the uniform layout in each fidelity, under the
-study's collision rule (:data:`mkalpha_mj.config.STUDY_COLLISION_RULE`), scores every best in
+study's collision rule (:data:`mkalpha_mj.world.config.STUDY_COLLISION_RULE`), scores every best in
 both fidelities on the same unseen episodes, and reports:
 
 * per evolution fidelity, over its bests: Spearman's rank correlation of the fitness in the two
   models, the mean absolute gap ``mean |planar - wheeled|`` and the mean relative gap
   ``mean |planar - wheeled| / mean |wheeled|`` (the wheeled model is the reference);
 * per cell of {evolved in} x {scored in}: the layout claim (paper's GA layout above uniform,
-  paired by seed, :func:`mkalpha_mj.comparisons.compare`, small-n rule included) and the bests'
-  behaviour labels (:mod:`mkalpha_mj.behaviour`).
+  paired by seed, :func:`mkalpha_mj.analysis.comparisons.compare`, small-n rule included) and the bests'
+  behaviour labels (:mod:`mkalpha_mj.sim.behaviour`).
 
 Runs live in ``<runs>/<fidelity>/<preset>/<arm>/seed_<n>/`` (ordinary ``mkalpha evolve gp``
 folders, reused or resumed by :func:`studies.common.runs.ensure_run`). Writes ``scores.csv``,
@@ -38,13 +38,13 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.behaviour import controller_descriptors, label
-from mkalpha_mj.comparisons import compare
-from mkalpha_mj.config import FIDELITIES, STUDY_COLLISION_RULE
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.rollout import evaluate
-from mkalpha_mj.safe_io import bounded_int
-from mkalpha_mj.unseen import UNSEEN_PURPOSE
+from mkalpha_mj.analysis.comparisons import compare
+from mkalpha_mj.evaluate.rollout import evaluate
+from mkalpha_mj.evaluate.unseen import UNSEEN_PURPOSE
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.sim.behaviour import controller_descriptors, label
+from mkalpha_mj.util.safe_io import bounded_int
+from mkalpha_mj.world.config import FIDELITIES, STUDY_COLLISION_RULE
 from studies.common.contract import (
     EPISODES,
     SEED,

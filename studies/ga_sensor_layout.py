@@ -1,4 +1,4 @@
-"""Study: the sensor-placement GA of paper §3 (Table 1), taken at its word (issue 4).
+"""Study: the sensor-placement GA of paper §3 (Table 1), taken at its word (docs/decisions.md D7).
 
 Writes under ``logs/ga_sensor_layout/`` (or ``--out``):
 
@@ -31,16 +31,16 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.evolve.sensors_ga import (
+from mkalpha_mj.analysis.stats import censored_median
+from mkalpha_mj.evolve.sensors.ga import (
     SensorGAConfig,
     SensorGAResult,
     optimal_share,
     run_ga,
 )
-from mkalpha_mj.evolve.sensors_report import REGION_NAMES
-from mkalpha_mj.layout import PAPER_GENOME
-from mkalpha_mj.safe_io import bounded_int
-from mkalpha_mj.stats import censored_median
+from mkalpha_mj.evolve.sensors.report import REGION_NAMES
+from mkalpha_mj.util.safe_io import bounded_int
+from mkalpha_mj.world.layout import PAPER_GENOME
 from studies.common.contract import SEED, SEED_COUNT, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import finish_study, say
@@ -59,8 +59,8 @@ def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object
 
 def _mujoco_rows(result: SensorGAResult) -> list[list[object]]:
     """Compile each best layout into a scene and read its rangefinder angles back."""
-    from mkalpha_mj import mjcf
-    from mkalpha_mj.arenas import build_arena
+    from mkalpha_mj.mjcf import builder as mjcf
+    from mkalpha_mj.world.arenas import build_arena
 
     arena = build_arena("box", 0)
     rows: list[list[object]] = []

@@ -1,13 +1,13 @@
-"""Study: the sensor GA's speed before and after its fast loop, side by side (issue 12, item 5).
+"""Study: the sensor GA's speed before and after its fast loop, side by side (docs/decisions.md D5.5).
 
 For every fitness variant at the paper budget (200,000 evaluations,
 population 200), one process times, interleaved per round, the shared
-steady-state loop (:func:`mkalpha_mj.evolve.steady_state.run`, what
-:func:`~mkalpha_mj.evolve.sensors_ga.run_ga` ran before) and its bit-mask
-specialisation (:func:`~mkalpha_mj.evolve.sensors_ga.run_masks`, what it runs
+steady-state loop (:func:`mkalpha_mj.evolve.loop.steady_state.run`, what
+:func:`~mkalpha_mj.evolve.sensors.ga.run_ga` ran before) and its bit-mask
+specialisation (:func:`~mkalpha_mj.evolve.sensors.ga.run_masks`, what it runs
 now), checks that both give the same result, and reports wall and CPU
 seconds. Then the DEAP twin (:mod:`mkalpha_mj.benchmarks.ga_deap`) against both
-on the ``literal`` variant, as :func:`~mkalpha_mj.evolve.sensors_ga.benchmark`
+on the ``literal`` variant, as :func:`~mkalpha_mj.evolve.sensors.ga.benchmark`
 measures ``ga_vs_deap`` (20,000 evaluations a round). Prints a markdown table;
 writes nothing.
 
@@ -28,10 +28,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj.benchmarks.ga_deap import run_deap_ga
-from mkalpha_mj.evolve.loop_types import SteadyStateConfig
-from mkalpha_mj.evolve.sensor_fitness import VARIANTS, draw_strings
-from mkalpha_mj.evolve.sensors_ga import SensorGAConfig, SensorLayoutProblem, build_model, run_masks
-from mkalpha_mj.evolve.steady_state import run
+from mkalpha_mj.evolve.loop.contract import SteadyStateConfig
+from mkalpha_mj.evolve.loop.steady_state import run
+from mkalpha_mj.evolve.sensors.fitness import VARIANTS, draw_strings
+from mkalpha_mj.evolve.sensors.ga import SensorGAConfig, SensorLayoutProblem, build_model, run_masks
 
 
 def _timed(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[Any, float, float]:
@@ -42,7 +42,7 @@ def _timed(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[Any, float, f
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Time both loops and the DEAP twin; returns 0."""
-    from mkalpha_mj.safe_io import bounded_int
+    from mkalpha_mj.util.safe_io import bounded_int
     from studies.common.contract import SEED, study_arguments
 
     ap = study_arguments("ga_speed.py", __doc__)

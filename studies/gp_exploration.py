@@ -1,4 +1,5 @@
-"""Study: exploration and collisions of the GP's best over generations (paper §7, Fig. 3a; issue 5, 7b).
+"""Study: exploration and collisions of the GP's best over generations (paper §7, Fig. 3a; docs/decisions.md
+D11.2).
 
 Reads (or makes) the GP runs of the paper's GA layout that
 ``studies/gp_layout_vs_uniform.py`` uses (``<runs>/<budget>/paper_ga/seed_<n>``)
@@ -31,8 +32,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj.controllers.files import Controller
-from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
-from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
+from mkalpha_mj.evaluate.unseen import unseen_episodes, unseen_seeds
+from mkalpha_mj.evolve.controllers.config import BUDGETS, EvolutionConfig
 from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
@@ -192,7 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             fmt=args.format,
         )
         if status["controller"] is not None:
-            from mkalpha_mj.evolve.controller_run import load_config
+            from mkalpha_mj.evolve.controllers.run import load_config
 
             paper_cfg, _ = load_config(args.paper_run)
             for row in best_on_unseen(status["controller"], paper_cfg, eval_runs, args.eval_seed):

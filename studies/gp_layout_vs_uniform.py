@@ -1,4 +1,5 @@
-"""Study: GP on the GA's sensor layout against the uniform layout (paper §6, experiment 1; issue 5, 7a).
+"""Study: GP on the GA's sensor layout against the uniform layout (paper §6, experiment 1; docs/decisions.md
+D11.1).
 
 Same GP, same budget, same seeds; only the sensor layout differs. Three arms:
 the paper's GA layout ``101000010000010``, the uniform layout (0/90/180/270
@@ -35,13 +36,13 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj import rollout
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.controller_config import BUDGETS
-from mkalpha_mj.layout import parse_layout
-from mkalpha_mj.seeding import episode_seeds
+from mkalpha_mj.evaluate import rollout
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.evolve.controllers.config import BUDGETS
+from mkalpha_mj.world.layout import parse_layout
+from mkalpha_mj.world.seeding import episode_seeds
 from studies.claims import claims_of
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
@@ -276,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if status is not None and len(status["history"]):
         _paper_figure(status, out, args.format)
     if status is not None and status["controller"] is not None:
-        from mkalpha_mj.evolve.controller_run import load_config
+        from mkalpha_mj.evolve.controllers.run import load_config
 
         pcfg, pseed = load_config(args.paper_run)
         again = rollout.evaluate(

@@ -1,4 +1,4 @@
-"""The summary of the layout study (paper §6, experiment 1; issue 5, 7a, 13).
+"""The summary of the layout study (paper §6, experiment 1; docs/decisions.md D11.1, D12).
 
 Turns the tables of :mod:`studies.gp_layout_vs_uniform` (final bests, unseen
 episodes, one-entry neighbours, the paper-budget run) into ``summary.md``: the

@@ -1,4 +1,5 @@
-"""Study: the evolved GP controllers in arenas they never saw (paper §8 robustness claim; issue 5, 7c).
+"""Study: the evolved GP controllers in arenas they never saw (paper §8 robustness claim; docs/decisions.md
+D11.3).
 
 §8 (and the abstract): "The evolved controller showed robustness even if the
 robot was placed in a completely different environment or if the obstacles were
@@ -8,7 +9,7 @@ are run, with simple reference controllers of the same layout, in:
 
 * the training maze with new episodes (obstacles re-placed, new starts and noise);
 * the training maze with more moving obstacles, more fixed obstacles, faster movers
-  (:class:`mkalpha_mj.config.ArenaConfig` fields);
+  (:class:`mkalpha_mj.world.config.ArenaConfig` fields);
 * other mazes (arena seeds 1 and 2);
 * the 60 x 80 cm box and the 140 x 180 cm complex arena (§6).
 
@@ -35,12 +36,13 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj import comparisons, rollout
-from mkalpha_mj.config import ArenaConfig
+from mkalpha_mj.analysis import comparisons
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.evolve.controller_config import BUDGETS, EvolutionConfig
-from mkalpha_mj.evolve.controller_run import load_config
+from mkalpha_mj.evaluate import rollout
+from mkalpha_mj.evolve.controllers.config import BUDGETS, EvolutionConfig
+from mkalpha_mj.evolve.controllers.run import load_config
+from mkalpha_mj.world.config import ArenaConfig
 from studies.claims import claim_lines, claims_of, evaluate_claim, paired_by
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser

@@ -1,4 +1,5 @@
-"""Study: GP equation trees against the GA-evolved neural controller (paper §5, §6, Fig. 3; issue 6).
+"""Study: GP equation trees against the GA-evolved neural controller (paper §5, §6, Fig. 3; docs/decisions.md
+D10).
 
 Both searches run through the same steady-state loop with the same
 population (50), crossover (0.95) and mutation (0.05) probabilities,
@@ -40,11 +41,11 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj import comparisons, stats
-from mkalpha_mj.config import Scene
-from mkalpha_mj.evolve.compare import generations_to_reach
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.rollout import evaluate
+from mkalpha_mj.analysis import comparisons, stats
+from mkalpha_mj.analysis.compare import generations_to_reach
+from mkalpha_mj.evaluate.rollout import evaluate
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.world.config import Scene
 from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.contract import (
     EPISODES,

@@ -1,10 +1,11 @@
-"""Study: the offline GP against on-line evolution in the Nordin-Banzhaf style (paper §6, §7; issue 6).
+"""Study: the offline GP against on-line evolution in the Nordin-Banzhaf style (paper §6, §7;
+docs/decisions.md D10).
 
 The paper tested its offline GP's best on the robot in the complex arena for 60
 minutes, counted collisions per minute, and set them beside Nordin and
 Banzhaf's on-line curve (their Fig. 7). Here both live in the same MuJoCo
 ``complex`` arena (140 x 180 cm), per seed from the same start pose with the
-same noise draws (:func:`mkalpha_mj.evolve.online_life.life_seed`):
+same noise draws (:func:`mkalpha_mj.evolve.online.life.life_seed`):
 
 * ``offline``: the best GP controller of ``mkalpha evolve gp`` (by default
   the paper layout's runs of ``studies/conclusive.py``: budget ``scale``, 200
@@ -47,14 +48,14 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj import stats
+from mkalpha_mj.analysis import stats
+from mkalpha_mj.analysis.compare import minutes_below
 from mkalpha_mj.controllers.reference import reference_tables
-from mkalpha_mj.evolve.compare import minutes_below
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
-from mkalpha_mj.evolve.online import run_online
-from mkalpha_mj.evolve.online_config import OnlineConfig
-from mkalpha_mj.evolve.online_life import LifeResult, fixed_life
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.evolve.online.config import OnlineConfig
+from mkalpha_mj.evolve.online.evolution import run_online
+from mkalpha_mj.evolve.online.life import LifeResult, fixed_life
+from mkalpha_mj.util.safe_io import bounded_int
 from studies.claims import claim_lines, claims_of, evaluate_claim
 from studies.common.contract import (
     BACKENDS,

@@ -1,4 +1,5 @@
-"""Why planar-evolved controllers lose fitness in the wheeled model: walls (issue 13, item 7; paper §2, §4).
+"""Why planar-evolved controllers lose fitness in the wheeled model: walls (docs/decisions.md D12.7; paper
+§2, §4).
 
 The planar fidelity (``logs/fidelity/``) ranks random, reference and committed
 controllers as the wheeled model does (maze fitness Spearman 0.91), yet the
@@ -9,7 +10,7 @@ Those bests spend about 70% of their decisions in bumper contact: they follow
 walls by pushing into them. This study measures where the two fidelities part
 there, in three parts:
 
-1. **The wall-slide primitive** (:func:`mkalpha_mj.planar_calibration.wall_slide`):
+1. **The wall-slide primitive** (:func:`mkalpha_mj.mjcf.planar_calibration.wall_slide`):
    12 forward steps into a wall at 10-75 degrees from its normal, wheeled
    against planar at a grid of ``PlanarConfig.lateral_damping`` values (the
    wheels' sideways grip, absent from the default planar chassis). The damping
@@ -45,12 +46,12 @@ from scipy.stats import spearmanr
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
 from mkalpha_mj.cli.options import WORKERS
-from mkalpha_mj.config import PlanarConfig, Scene
 from mkalpha_mj.controllers.files import Controller, load_controller
-from mkalpha_mj.episode import COMMANDS
-from mkalpha_mj.motion_scores import score_motion
-from mkalpha_mj.planar_calibration import WALL_ANGLES_DEG, wall_slide
-from mkalpha_mj.unseen import unseen_episodes, unseen_seeds
+from mkalpha_mj.evaluate.motion_scores import score_motion
+from mkalpha_mj.evaluate.unseen import unseen_episodes, unseen_seeds
+from mkalpha_mj.mjcf.planar_calibration import WALL_ANGLES_DEG, wall_slide
+from mkalpha_mj.sim.episode import COMMANDS
+from mkalpha_mj.world.config import PlanarConfig, Scene
 from studies.common.contract import SEED, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import finish_study, md_table, save_figure, say
@@ -260,7 +261,7 @@ def summary(
 ) -> str:
     names = [m[0] for m in models]
     lines = [
-        "# Planar against wheeled at walls (issue 13)",
+        "# Planar against wheeled at walls (docs/decisions.md D12)",
         "",
         "Why bests evolved in the planar fidelity score lower in the wheeled one (`logs/conclusive/`). "
         f"{len(evolved)} planar-evolved bests, {size['episodes']} unseen maze episodes each "

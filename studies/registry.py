@@ -75,7 +75,7 @@ STUDIES: tuple[Study, ...] = (
     ),
     Study(
         "conclusive",
-        "The conclusive runs: layouts and GP against NN at 10 seeds and 200 GE (issue 13)",
+        "The conclusive runs: layouts and GP against NN at 10 seeds and 200 GE (docs/decisions.md D12)",
         "With the same GP, the GA-evolved sensor arrangement gives a better average fitness than 4 "
         "uniformly spaced sensors (§6), and GP a better control strategy than the evolved neural "
         "controller (§7, Fig. 3b), both over 1000 generation equivalents.",
@@ -122,7 +122,8 @@ STUDIES: tuple[Study, ...] = (
     ),
     Study(
         "fidelity",
-        "The planar fidelity against the wheeled model (ours, issue 12; not a claim of the paper)",
+        "The planar fidelity against the wheeled model (ours, docs/decisions.md D5; not a claim of "
+        "the paper)",
         "(Not in the paper.) A planar rigid-body model of MKalpha, about 3x cheaper than the wheeled "
         "one, ranks controllers as the wheeled model does: fitness rank correlation >= 0.9 in the maze "
         "on the same episodes, with the wheeled retest on other episodes as the ceiling.",
@@ -131,7 +132,8 @@ STUDIES: tuple[Study, ...] = (
     ),
     Study(
         "planar_walls",
-        "Planar against wheeled at walls: why planar-evolved bests lose when re-scored (ours, issue 13)",
+        "Planar against wheeled at walls: why planar-evolved bests lose when re-scored (ours, "
+        "docs/decisions.md D12)",
         "(Not in the paper.) The planar fidelity validated on random and committed controllers should also "
         "rank the controllers evolved in it as the wheeled model does; where it does not, the wall-slide "
         "primitive shows where the two models part.",
@@ -140,7 +142,8 @@ STUDIES: tuple[Study, ...] = (
     ),
     Study(
         "codesign",
-        "Sensor layout x controller: the ground truth of 1,365 layouts, and co-evolution (ours, issue 14)",
+        "Sensor layout x controller: the ground truth of 1,365 layouts, and co-evolution (ours, "
+        "docs/decisions.md D13)",
         "(Not in the paper, which designs in two stages: the GA picks the layout by formula (1), §3, then "
         "the GP evolves its controller, §4.) How good is that sequential choice against the best layout "
         "for the task, how well does formula (1) rank layouts, and does evolving layout and controller "

@@ -1,4 +1,4 @@
-"""The study report: ``logs/REPORT.md`` from what is under ``logs/`` (issue 7).
+"""The study report: ``logs/REPORT.md`` from what is under ``logs/`` (docs/decisions.md D14).
 
 Reads only the committed files under the logs (those git tracks; every file outside a
 git work tree: :mod:`studies.common.committed`, docs/studies.md), never re-runs an
@@ -248,7 +248,7 @@ def _is_ga(cfg: dict[str, Any]) -> bool:
 def real_budget(cfg: dict[str, Any]) -> str:
     """A run's budget by its real size: the preset whose evaluations, runs and steps it has, else
     ``custom (...)`` (a run whose ``budget`` field says ``quick`` but has smoke sizes is ``smoke``)."""
-    from mkalpha_mj.evolve.controller_config import BUDGETS
+    from mkalpha_mj.evolve.controllers.config import BUDGETS
 
     size = {k: cfg.get(k) for k in ("evaluations", "runs", "steps")}
     named = cfg.get("budget")

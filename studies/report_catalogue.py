@@ -1,4 +1,5 @@
-"""What the study report covers (issue 7): the studies of the paper, their claims, and the settings
+"""What the study report covers (docs/decisions.md D14): the studies of the paper, their claims, and the
+settings
 the paper leaves open, as :mod:`studies.report` renders them into ``logs/REPORT.md``.
 
 :data:`STUDIES` lists each experiment (its folder under the logs, its title with the

@@ -83,7 +83,7 @@ def claims_table(
 ) -> list[str]:
     """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all), from
     the studies' committed CSV files."""
-    from mkalpha_mj import comparisons, stats
+    from mkalpha_mj.analysis import comparisons, stats
     from studies.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
     files = files or CommittedFiles(logs)
@@ -151,7 +151,8 @@ MODEL_VIEWS = (
 
 
 def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
-    """The conclusive claims in each physics model (issue 13): the primary planar verdict beside the
+    """The conclusive claims in each physics model (docs/decisions.md D12): the primary planar verdict beside
+    the
     wheeled re-score of the same bests and, where those runs exist, bests evolved in the wheeled model."""
     import pandas as pd
 

@@ -13,7 +13,7 @@
 
 /* ---- sensors ---------------------------------------------------------
  * Arduino Uno digital pin of sensor k. Sensor k is bit k of the percept
- * number, in the layout's sensor order (ascending slot index, DESIGN.md
+ * number, in the layout's sensor order (ascending slot index, docs/design.md
  * "Angles"); with the paper's genome 101000010000010: sensor 0 at 0 deg
  * (ahead), 1 at 48 deg, 2 at 168 deg, 3 at 312 deg (counter-clockwise seen
  * from above). Only the first MKALPHA_N_SENSORS (from the controller
@@ -77,7 +77,7 @@
 
 /* ---- motion primitives: these mirror the simulator's settings -----------
  * Keep them equal to the simulator's defaults, the Python dataclass
- * TaskConfig in mkalpha_mj/episode.py (each line names its field;
+ * TaskConfig in mkalpha_mj/sim/episode.py (each line names its field;
  * tests/test_firmware.py checks that they agree).
  * Commands: 0 forward step, 1 turn right, 2 turn left (in place, by an
  * angle drawn uniformly from [MIN, MAX] degrees at each decision), 3 back

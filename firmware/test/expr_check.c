@@ -1,4 +1,4 @@
-/* expr_check.c: test firmware that runs K exported controllers on the AVR (issue 8, check 3).
+/* expr_check.c: test firmware that runs K exported controllers on the AVR (docs/decisions.md D15.3).
  *
  * The tests export K controllers, each to its own mkalpha_controller.h, and
  * generate mkalpha_checklist.h, which includes them one after another under

@@ -1,4 +1,4 @@
-/* host_check.c: the same K controllers as test/expr_check.c, on the host (issue 8, check 1).
+/* host_check.c: the same K controllers as test/expr_check.c, on the host (docs/decisions.md D15.1).
  *
  * Built with gcc and UBSan (-fsanitize=undefined -fno-sanitize-recover=all)
  * by the tests, against their generated mkalpha_checklist.h. Prints one line

@@ -1,4 +1,4 @@
-/* sim_harness.c: run MKalpha firmware in simavr and watch its pins or RAM (issue 8, check 3).
+/* sim_harness.c: run MKalpha firmware in simavr and watch its pins or RAM (docs/decisions.md D15.3).
  *
  * Built for the host against libsimavr, with the firmware's own pin map
  * (-include mkalpha/mkalpha_config.h, see ../Makefile `harness`).

@@ -1,18 +1,18 @@
 """``mkalpha bench``: the performance figures, measured side by side in one run.
 
 These machines are noisy (the same configuration reads anywhere from 50k to
-95k steps/s within minutes, ``../shared/notes/mujoco.md``), so every figure
+95k steps/s within minutes, ``docs/design.md``, "MuJoCo facts"), so every figure
 that is a ratio is measured in alternating rounds within this one process and
 quoted from the medians of the rounds:
 
 * ``raw_steps_per_s``: bare ``mj_step`` on the maze scene model, wheel targets
   changed every decision as the closed loop does;
 * ``raw_decision_steps_per_s``, ``closed_loop_over_raw_decision``: the same with
-  :func:`mkalpha_mj.scene_runtime.step_decision` (sensors on a decision's last step only,
+  :func:`mkalpha_mj.mjcf.scene_runtime.step_decision` (sensors on a decision's last step only,
   as the closed loop steps), so the second ratio is the closed loop's own
   overhead alone, while ``closed_loop_over_raw`` also counts that saving;
 * ``closed_loop_steps_per_s``, ``closed_loop_over_raw``: the fast engine's
-  episodes (:class:`mkalpha_mj.simulator.Simulator`), MuJoCo steps per second;
+  episodes (:class:`mkalpha_mj.sim.simulator.Simulator`), MuJoCo steps per second;
 * ``dm_control_over_raw``: the same episodes through dm-control's
   ``Environment.step``;
 * ``evals_per_s_1_worker``, ``evals_per_s_all_workers``, ``workers``,
@@ -42,12 +42,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mkalpha_mj.config import FIDELITIES, Scene
-from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.scene_runtime import step_decision
-from mkalpha_mj.seeding import episode_seeds, tagged_rng
-from mkalpha_mj.simulator import Simulator
+from mkalpha_mj.evaluate.cache import FitnessCache
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.mjcf.scene_runtime import step_decision
+from mkalpha_mj.sim.simulator import Simulator
+from mkalpha_mj.world.config import FIDELITIES, Scene
+from mkalpha_mj.world.seeding import episode_seeds, tagged_rng
 
 __all__ = ["run"]
 
@@ -107,9 +107,9 @@ def _evals_per_s(ev: Evaluator, tables: list[tuple[int, ...]], seeds: tuple[int,
 
 def _gp_stream_hit_rate(scene: Scene, evaluations: int, seed: int, workers: int) -> tuple[float, int]:
     from mkalpha_mj.controllers import gp
-    from mkalpha_mj.evolve.controller_problems import GPProblem
-    from mkalpha_mj.evolve.loop_types import SteadyStateConfig
-    from mkalpha_mj.evolve.steady_state import run as run_loop
+    from mkalpha_mj.evolve.controllers.problems import GPProblem
+    from mkalpha_mj.evolve.loop.contract import SteadyStateConfig
+    from mkalpha_mj.evolve.loop.steady_state import run as run_loop
 
     cfg = gp.GPConfig()
     cache = FitnessCache()
@@ -136,7 +136,7 @@ def fidelity_figures(
     wheeled_hit_rate: float,
     say: Callable[[str], None],
 ) -> dict[str, Any]:
-    """Per fidelity (``wheeled``, ``planar``; issue 12): evaluations per second of the paper's
+    """Per fidelity (``wheeled``, ``planar``; docs/decisions.md D5): evaluations per second of the paper's
     size on one worker process, on all workers (process pool) and on all threads (batch
     backend), measured in alternating rounds on the same controllers, and what follows:
 

@@ -1,9 +1,9 @@
 """Which ceiling method: a measurement (docs/ceiling-and-design.md, "Choosing the method").
 
 At one budget, on the same layouts and seeds, it runs the ceiling search
-(:func:`mkalpha_mj.evolve.ceiling.ceiling_search`) with each method (``ils``:
+(:func:`mkalpha_mj.evolve.design.ceiling.ceiling_search`) with each method (``ils``:
 kicks from the incumbent; ``restarts``: random tables) and today's climb
-(:func:`mkalpha_mj.evolve.hill_climb.hill_climb`: fixed training episodes, every
+(:func:`mkalpha_mj.evolve.climb.search.hill_climb`: fixed training episodes, every
 entry's changes, choice on training fitness), all from the hand rule, and scores
 each one's table on held-out test episodes (seed purpose ``evaluate``)::
 
@@ -18,12 +18,12 @@ import time
 from dataclasses import asdict
 from typing import Any
 
-from mkalpha_mj.config import Scene
 from mkalpha_mj.controllers.table import reactive_table
-from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.ceiling import CeilingSettings, ceiling_search
-from mkalpha_mj.evolve.hill_climb import hill_climb
-from mkalpha_mj.seeding import child_rng, episode_seeds
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.evolve.climb.search import hill_climb
+from mkalpha_mj.evolve.design.ceiling import CeilingSettings, ceiling_search
+from mkalpha_mj.world.config import Scene
+from mkalpha_mj.world.seeding import child_rng, episode_seeds
 
 __all__ = ["measure"]
 

@@ -1,6 +1,6 @@
 """The sensor-placement GA of paper §3 written with DEAP, and the benchmark against it.
 
-The same algorithm as :mod:`mkalpha_mj.evolve.sensors_ga` in DEAP's idiom:
+The same algorithm as :mod:`mkalpha_mj.evolve.sensors.ga` in DEAP's idiom:
 ``creator`` classes, a ``Toolbox``, ``tools.selTournament`` (size 3, two
 parents), ``tools.cxOnePoint``, the four mutations written DEAP-style (in
 place, on lists, with the ``random`` module), repair, and replace-worst, with
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from mkalpha_mj.evolve.loop_types import SteadyStateConfig
-from mkalpha_mj.evolve.sensor_fitness import FitnessModel, draw_strings
-from mkalpha_mj.evolve.sensors_config import SensorGAConfig, build_model
-from mkalpha_mj.evolve.sensors_ga import SensorLayoutProblem, run_masks
+from mkalpha_mj.evolve.loop.contract import SteadyStateConfig
+from mkalpha_mj.evolve.sensors.config import SensorGAConfig, build_model
+from mkalpha_mj.evolve.sensors.fitness import FitnessModel, draw_strings
+from mkalpha_mj.evolve.sensors.ga import SensorLayoutProblem, run_masks
 
 __all__ = ["benchmark", "run_deap_ga"]
 
@@ -165,8 +165,8 @@ def benchmark(
     Both run the ``literal`` variant with population 200, tournament 3 and the
     paper's operators, on the same fitness terms, ``rounds`` times each,
     interleaved in this process; the ratio is the median of the per-round
-    ratios (robust to load from other processes). Ours is :func:`~mkalpha_mj.evolve.sensors_ga.run_masks`
-    (what :func:`~mkalpha_mj.evolve.sensors_ga.run_ga` runs: bit masks, each child evaluated through a memo
+    ratios (robust to load from other processes). Ours is :func:`~mkalpha_mj.evolve.sensors.ga.run_masks`
+    (what :func:`~mkalpha_mj.evolve.sensors.ga.run_ga` runs: bit masks, each child evaluated through a memo
     of ``fitness_one``); the DEAP twin calls ``fitness_one`` for every child,
     as a DEAP user would. Without ``with_deap`` (DEAP is only in the ``test``
     extra) only this project's GA is timed.

@@ -1,4 +1,4 @@
-"""Benchmark: where a wheeled MuJoCo step goes, and which options cut it (issue 12, item 3).
+"""Benchmark: where a wheeled MuJoCo step goes, and which options cut it (docs/decisions.md D5.3).
 
 Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
 
@@ -10,14 +10,14 @@ Writes ``logs/bench_wheeled_profile.md`` (or ``--out``):
   in this one process (rounds in shuffled order, CPU time: these machines are
   shared and noisy), raw steps and whole fitness evaluations (10 episodes of
   600 decisions, the fast engine, one process);
-* ``eval_cost_raw_steps_wheeled`` as issue 12 defines it: raw wheeled maze
+* ``eval_cost_raw_steps_wheeled`` as docs/decisions.md D5 defines it: raw wheeled maze
   steps per second (today's model, same rounds) over evaluations per second;
 * each variant's accuracy, measured as the README states today's: a step and
   a turn from rest on an open floor, the middle 90% of 300 random commands,
   the deepest wall penetration while pushing into the box's walls, and MuJoCo
   warnings.
 
-A variant is a :class:`~mkalpha_mj.config.RobotConfig`; today's is its default.
+A variant is a :class:`~mkalpha_mj.world.config.RobotConfig`; today's is its default.
 Run: ``mkalpha bench --wheeled-profile FILE.md`` or ``python -m mkalpha_mj.benchmarks.wheeled_profile``
 (a few minutes on one core).
 """
@@ -30,94 +30,26 @@ import statistics
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from mkalpha_mj.arenas import Arena, build_arena, open_floor
-from mkalpha_mj.config import RobotConfig, Scene, TaskConfig, substeps
-from mkalpha_mj.episode import draw_episode, wheel_increments, yaw_of
-from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.mjcf import build_model
-from mkalpha_mj.scene_runtime import SceneIndex, apply_placement, step_decision
-from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.simulator import Simulator
+from mkalpha_mj.benchmarks.wheeled_variants import SCENES, TIMERS, Variant, variants
+from mkalpha_mj.mjcf.builder import build_model
+from mkalpha_mj.mjcf.scene_runtime import SceneIndex, apply_placement, step_decision
+from mkalpha_mj.sim.episode import draw_episode, wheel_increments, yaw_of
+from mkalpha_mj.sim.simulator import Simulator
+from mkalpha_mj.world.arenas import Arena, build_arena, open_floor
+from mkalpha_mj.world.config import RobotConfig, Scene, TaskConfig, substeps
+from mkalpha_mj.world.layout import SensorLayout, parse_layout
+from mkalpha_mj.world.seeding import episode_seeds
 
 OUT = Path("logs/bench_wheeled_profile.md")
 LAYOUT = "101000010000010"
-SCENES = ("maze", "box", "complex")
-TIMERS = (
-    ("step", "mjTIMER_STEP"),
-    ("  forward", "mjTIMER_FORWARD"),
-    ("    position", "mjTIMER_POSITION"),
-    ("      kinematics", "mjTIMER_POS_KINEMATICS"),
-    ("      inertia", "mjTIMER_POS_INERTIA"),
-    ("      collision", "mjTIMER_POS_COLLISION"),
-    ("        broad phase", "mjTIMER_COL_BROAD"),
-    ("        narrow phase", "mjTIMER_COL_NARROW"),
-    ("      make constraints", "mjTIMER_POS_MAKE"),
-    ("      project", "mjTIMER_POS_PROJECT"),
-    ("    velocity", "mjTIMER_VELOCITY"),
-    ("    actuation", "mjTIMER_ACTUATION"),
-    ("    constraint solve", "mjTIMER_CONSTRAINT"),
-    ("  advance (integrate)", "mjTIMER_ADVANCE"),
-)
-
-
-@dataclass(frozen=True)
-class Variant:
-    """One physics option to measure: a robot config and what it changes.
-
-    ``exact_speedups=False`` builds the model as it was before this study (without
-    :func:`~mkalpha_mj.scene_runtime.exact_speedups`): the reference all ratios are taken against.
-    ``opt`` sets ``model.opt`` fields and ``disable`` adds disable flags on the compiled
-    model: options tried that no config field offers (they were rejected).
-    """
-
-    name: str
-    robot: RobotConfig
-    note: str
-    exact_speedups: bool = True
-    opt: tuple[tuple[str, float], ...] = ()
-    disable: int = 0
-
-
-def variants() -> list[Variant]:
-    """The model before this study first, then today's default, then each option."""
-    base = RobotConfig()
-    return [
-        Variant("before", base, "the model before issue 12 (midphase and islands on)", False),
-        Variant("exact", base, "default now: `exact_speedups` (no midphase; no islands with one tree)"),
-        Variant(
-            "no_warmstart", replace(base, solver_warmstart=False), "`RobotConfig(solver_warmstart=False)`"
-        ),
-        Variant("sleep", replace(base, sleep=True), "`RobotConfig(sleep=True)`: bodies at rest sleep"),
-        Variant(
-            "no_warmstart_sleep",
-            replace(base, solver_warmstart=False, sleep=True),
-            "`RobotConfig(solver_warmstart=False, sleep=True)`",
-        ),
-        Variant("elliptic", base, "tried: elliptic friction cones (`opt.cone`)", opt=(("cone", 1),)),
-        Variant(
-            "tolerance_1e-5", base, "tried: solver tolerance 1e-5 (from 1e-8)", opt=(("tolerance", 1e-5),)
-        ),
-        Variant("pgs", base, "tried: PGS solver (from Newton)", opt=(("solver", 0),)),
-        Variant("cg", base, "tried: CG solver (from Newton)", opt=(("solver", 1),)),
-        Variant("iterations_1", base, "tried: one Newton iteration a step", opt=(("iterations", 1),)),
-        Variant(
-            "no_refsafe",
-            base,
-            "tried: `mjDSBL_REFSAFE` (contact time constant 0.02 s below 2 timesteps)",
-            disable=int(mujoco.mjtDisableBit.mjDSBL_REFSAFE),
-        ),
-    ]
-
-
 def _model(layout: SensorLayout, arena: Arena, v: Variant) -> tuple[mujoco.MjModel, SceneIndex]:
     model, index = build_model(layout, arena, v.robot)
-    if not v.exact_speedups:  # undo exact_speedups: the model as it was built before issue 12
+    if not v.exact_speedups:  # undo exact_speedups: the model as it was built before docs/decisions.md D5.3
         model.opt.disableflags &= ~int(
             mujoco.mjtDisableBit.mjDSBL_MIDPHASE | mujoco.mjtDisableBit.mjDSBL_ISLAND
         )
@@ -437,7 +369,7 @@ def measure(rounds: int, decisions: int, evals: int, seed: int) -> dict[str, obj
 def parser() -> argparse.ArgumentParser:
     """The benchmark's options, bounded as the CLI's (one-line errors, exit status 2)."""
     from mkalpha_mj.cli.options import Parser, output_file
-    from mkalpha_mj.safe_io import SEED_MAX, bounded_int
+    from mkalpha_mj.util.safe_io import SEED_MAX, bounded_int
 
     ap = Parser(prog="wheeled_profile", description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--out", type=output_file, default=OUT, help=f"the markdown written (default {OUT})")
@@ -452,7 +384,8 @@ def parser() -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> str:
     """Measure, write ``args.out`` (atomically) and return the markdown."""
-    from mkalpha_mj.safe_io import atomic_write_text
+    from mkalpha_mj.benchmarks.wheeled_profile_report import render
+    from mkalpha_mj.util.safe_io import atomic_write_text
 
     t0 = time.perf_counter()
     res = measure(args.rounds, args.decisions, args.evals, args.seed)
@@ -473,222 +406,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("wheeled_profile: interrupted", file=sys.stderr)
         return 130
     return 0
-
-
-def findings(res: dict[str, object]) -> list[str]:
-    """The write-up's summary, in numbers from this run."""
-    vs: list[Variant] = res["variants"]  # type: ignore[assignment]
-    timers: dict[tuple[str, str], dict[str, float]] = res["timers"]  # type: ignore[assignment]
-    speed: dict[tuple[str, str], float] = res["speed"]  # type: ignore[assignment]
-    eval_speed: dict[str, float] = res["eval_speed"]  # type: ignore[assignment]
-    cost: dict[str, float] = res["cost"]  # type: ignore[assignment]
-    base = vs[0].name
-    t = timers[(base, "maze")]
-    share = {k: 100 * t[k] / t["step"] for k in t if k in {lab for lab, _ in TIMERS}}
-
-    acc: dict[str, dict[str, float]] = res["accuracy"]  # type: ignore[assignment]
-    agree: dict[str, dict[str, dict[str, float]]] = res["agreement"]  # type: ignore[assignment]
-    figures = [k for k in acc[base] if k not in ("final_x", "final_y", "warnings")]
-
-    def effect(name: str) -> str:
-        a, ref = acc[name], acc[base]
-        moved = max(abs(a[k] - ref[k]) for k in figures)
-        drift = 1000 * math.hypot(a["final_x"] - ref["final_x"], a["final_y"] - ref["final_y"])
-        same = sum(agree[arena][name]["identical"] for arena in SCENES)
-        metric = max(max(agree[arena][name]["area"], agree[arena][name]["collisions"]) for arena in SCENES)
-        return (
-            f"the motion figures move by at most {moved:.3g} (cm or degrees), the end point of 300 "
-            f"commands by {drift:.2g} mm; {same:.0f} of {8 * len(SCENES)} test episodes are identical "
-            f"and the largest mean change of an episode metric (area cells, collisions) is {metric:.2g}"
-        )
-
-    def ratios(name: str) -> str:
-        return (
-            f"raw steps {speed[(name, 'maze')]:.2f}x (maze), {speed[(name, 'box')]:.2f}x (box), "
-            f"{speed[(name, 'complex')]:.2f}x (complex); evaluations {eval_speed[name]:.2f}x"
-        )
-
-    best_option = min(cost.values())
-    verdict = (
-        "the issue's target of 30,000 is met in this run"
-        if cost["exact"] <= 30_000
-        else "the issue's target of 30,000 needs fewer steps per evaluation (the planar fidelity), "
-        "not only a cheaper step"
-    )
-    return [
-        f"- Where a maze step goes (`{base}`, MuJoCo's timers): collision "
-        f"{share['      collision']:.0f}% (narrow phase {share['        narrow phase']:.0f}%), making "
-        f"the constraints {share['      make constraints']:.0f}%, solving them "
-        f"{share['    constraint solve']:.0f}%, kinematics {share['      kinematics']:.0f}%, the rest "
-        f"(velocity, actuation, integration) the remainder; {t['contacts']:.1f} contacts and "
-        f"{t['constraint rows']:.1f} constraint rows a step (wheels and casters on the floor), "
-        f"{t['solver iterations']:.2f} solver iterations.",
-        f"- `exact` (now unconditional, `mjcf.exact_speedups`): {ratios('exact')}; bit-identical "
-        "episodes in all three arenas (tested).",
-        f"- `no_warmstart` (`RobotConfig.solver_warmstart=False`, off by default): {ratios('no_warmstart')}; "
-        f"{effect('no_warmstart')}.",
-        f"- `sleep` (`RobotConfig.sleep=True`, off by default): {ratios('sleep')}: it pays "
-        "mainly in the complex arena, whose loose objects rest most of the time (the robot "
-        f"itself never sleeps: it is driven every decision); {effect('sleep')}.",
-        "- Tried and rejected (no config field): "
-        + "; ".join(
-            f"`{v.name}` {speed[(v.name, 'maze')] / speed[('exact', 'maze')]:.2f}x raw maze against `exact`, "
-            + (
-                f"{acc[v.name]['warnings']:.0f} MuJoCo warnings"
-                if acc[v.name]["warnings"]
-                else f"turn errors {acc[v.name]['turn_p5_deg']:+.2f}..{acc[v.name]['turn_p95_deg']:+.2f} deg"
-            )
-            for v in vs
-            if v.note.startswith("tried")
-        )
-        + ". None was kept: PGS and CG are slower, one iteration and `no_refsafe` blow up, "
-        "elliptic cones change the turns, and the tolerance's gain was not consistent: over six "
-        "runs of this script and its prototype on this shared machine (December 2026) tolerance "
-        "1e-5 or 1e-6 read 0.97-1.19x and even `exact` read 1.19-1.34x, so ratios move by about "
-        "0.1-0.2 from run to run.",
-        "- A larger timestep (the one change that would cut the steps per evaluation) broke the "
-        "step and turn accuracy at every servo setting tried (last section): rejected.",
-        f"- `eval_cost_raw_steps_wheeled` against the reference raw step: {cost[base]:,.0f} before, "
-        f"{cost['exact']:,.0f} with the exact speed-ups, {best_option:,.0f} at best with "
-        f"the config options (an evaluation is 60,000 steps): {verdict}.",
-    ]
-
-
-def render(res: dict[str, object], args: argparse.Namespace, seconds: float) -> str:
-    """The markdown write-up."""
-    vs: list[Variant] = res["variants"]  # type: ignore[assignment]
-    timers: dict[tuple[str, str], dict[str, float]] = res["timers"]  # type: ignore[assignment]
-    speed: dict[tuple[str, str], float] = res["speed"]  # type: ignore[assignment]
-    eval_speed: dict[str, float] = res["eval_speed"]  # type: ignore[assignment]
-    cost: dict[str, float] = res["cost"]  # type: ignore[assignment]
-    acc: dict[str, dict[str, float]] = res["accuracy"]  # type: ignore[assignment]
-    agree: dict[str, dict[str, dict[str, float]]] = res["agreement"]  # type: ignore[assignment]
-    scan: list[tuple[float, float, float, dict[str, float]]] = res["scan"]  # type: ignore[assignment]
-    eval_s: dict[str, float] = res["eval_s"]  # type: ignore[assignment]
-    n_sub: dict[str, int] = res["n_sub"]  # type: ignore[assignment]
-    lines = [
-        "# Where a wheeled step goes, and what cuts it (issue 12, item 3)",
-        "",
-        "`python -m mkalpha_mj.benchmarks.wheeled_profile "
-        f"--rounds {args.rounds} --decisions {args.decisions} --evals {args.evals} --seed {args.seed}` "
-        f"({seconds:.0f} s; mujoco {mujoco.__version__}, "
-        "2-core machine shared with other work: speeds are CPU-time ratios from interleaved rounds, "
-        "absolute microseconds are only indicative).",
-        "",
-        "## Findings",
-        "",
-        *findings(res),
-        "",
-        "## Variants",
-        "",
-        "| variant | substeps per decision | what it changes |",
-        "| --- | --- | --- |",
-    ]
-    lines += [f"| `{v.name}` | {n_sub[v.name]} | {v.note} |" for v in vs]
-    lines += ["", "## MuJoCo timers, microseconds per step", ""]
-    for arena in SCENES:
-        lines += [f"### {arena}", "", "| timer | " + " | ".join(f"`{v.name}`" for v in vs) + " |"]
-        lines.append("| --- |" + " --- |" * len(vs))
-        for label in [t[0] for t in TIMERS] + [
-            "contacts",
-            "constraint rows",
-            "solver iterations",
-            "warnings",
-        ]:
-            cells = [f"{timers[(v.name, arena)][label]:.2f}" for v in vs]
-            name = label.strip()
-            indent = "&nbsp;" * (len(label) - len(label.lstrip()))
-            lines.append(f"| {indent}{name} | " + " | ".join(cells) + " |")
-        lines.append("")
-    lines += [
-        f"## Speed against `{vs[0].name}` (ratio > 1 is faster)",
-        "",
-        "| variant | raw step maze | raw step box | raw step complex "
-        "| evaluation (fast engine, maze) | evaluation CPU s | `eval_cost_raw_steps_wheeled` "
-        "| the same against its own raw steps |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    own_cost: dict[str, float] = res["own_cost"]  # type: ignore[assignment]
-    base = vs[0].name
-    for v in vs:
-        evals = (
-            f"{eval_speed[v.name]:.2f} | {eval_s[v.name]:.2f} | {cost[v.name]:,.0f} | {own_cost[v.name]:,.0f}"
-            if v.name in cost
-            else "not timed (rejected) | | |"
-        )
-        lines.append(
-            f"| `{v.name}` | {speed[(v.name, 'maze')]:.2f} | {speed[(v.name, 'box')]:.2f} "
-            f"| {speed[(v.name, 'complex')]:.2f} | {evals} |"
-        )
-    lines += [
-        "",
-        f"`eval_cost_raw_steps_wheeled` = raw steps per second of the `{base}` maze model "
-        f"({res['raw_per_s']:,.0f}, CPU time, same rounds) times the CPU seconds of one evaluation "
-        "(10 episodes x 600 decisions = 60,000 steps, one process, no cache): how many raw "
-        "wheeled steps of the issue's reference model one evaluation costs. `mkalpha bench` "
-        "takes the raw steps of the model it runs (now `exact`) and a worker process's wall "
-        "time: that is the last column, which the exact speed-ups cannot lower, since they "
-        "make the raw steps faster too.",
-        "",
-        "## Accuracy (README tolerances in the first row)",
-        "",
-        "Steps and turns from rest (6 placements each), 300 random commands on an open floor, "
-        "pushing forward into the box's walls for 4 x 120 decisions (deepest bumper penetration "
-        "on any substep); the last column is how far the robot ends up, after the 300 commands, "
-        f"from where `{base}` ends up.",
-        "",
-        "| variant | step from rest cm | turn from rest, worst error deg | steps, middle 90% cm "
-        "| turn errors, middle 90% deg | wall penetration mm | warnings | end point vs "
-        f"`{base}` mm |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        "| README | 1.96 | 0.3 | 1.81-2.03 | -0.8..+0.5 | ~1 | 0 | |",
-    ]
-    ref = acc[base]
-    for v in vs:
-        a = acc[v.name]
-        drift = 1000 * math.hypot(a["final_x"] - ref["final_x"], a["final_y"] - ref["final_y"])
-        lines.append(
-            f"| `{v.name}` | {a['step_rest_cm']:.3f} | {a['turn_rest_err_deg']:.3f} "
-            f"| {a['step_p5_cm']:.3f}-{a['step_p95_cm']:.3f} "
-            f"| {a['turn_p5_deg']:+.3f}..{a['turn_p95_deg']:+.3f} "
-            f"| {a['penetration_mm']:.2f} | {a['warnings']:.0f} | {drift:.2g} |"
-        )
-    lines += [
-        "",
-        f"## Episodes against `{base}` (8 episodes of 300 decisions per arena, random tables, noise on)",
-        "",
-        "| arena | variant | identical trajectories | mean abs. difference, area cells "
-        "| mean abs. difference, collisions | failed |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
-    for arena in SCENES:
-        for v in vs:
-            g = agree[arena][v.name]
-            lines.append(
-                f"| {arena} | `{v.name}` | {g['identical']:.0f} of 8 | {g['area']:.2f} "
-                f"| {g['collisions']:.2f} | {g['failed']:.0f} |"
-            )
-    lines += [
-        "",
-        "## Tried and rejected: a larger timestep",
-        "",
-        "Fewer substeps per decision would cut an evaluation's cost in proportion. With the servo "
-        "retuned (critically damped at omega, target filter time constant tc), none of these "
-        "keeps the README's figures: the 25 ms limit of `RobotConfig` stays.",
-        "",
-        "| dt ms (substeps) | omega rad/s | tc s | step from rest cm | turn from rest, worst error deg "
-        "| steps, middle 90% cm | turn errors, middle 90% deg | wall penetration mm | warnings |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for dt, omega, tc, a in scan:
-        lines.append(
-            f"| {1000 * dt:.2f} ({round(0.25 / dt)}) | {omega:.0f} | {tc:.2f} | {a['step_rest_cm']:.2f} "
-            f"| {a['turn_rest_err_deg']:.2f} | {a['step_p5_cm']:.2f}-{a['step_p95_cm']:.2f} "
-            f"| {a['turn_p5_deg']:+.2f}..{a['turn_p95_deg']:+.2f} | {a['penetration_mm']:.2f} "
-            f"| {a['warnings']:.0f} |"
-        )
-    lines.append("")
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 from mkalpha_mj.cli import design, episodes, evolve, runs, tools
 from mkalpha_mj.cli.options import EXIT_BAD_INPUT, EXIT_TERMINATED, CliError, Parser, close_printers
-from mkalpha_mj.safe_io import one_line
+from mkalpha_mj.util.safe_io import one_line
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -85,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mkalpha`` console script."""
-    from mkalpha_mj.lifecycle import Terminated, sigterm_as_interrupt
+    from mkalpha_mj.util.lifecycle import Terminated, sigterm_as_interrupt
 
     parser = _parser()
     try:

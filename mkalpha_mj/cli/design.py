@@ -94,8 +94,8 @@ def add_design(sub: Any) -> None:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.design_config import DesignConfig
-    from mkalpha_mj.evolve.design_run import load_design, run_design
+    from mkalpha_mj.evolve.design.config import DesignConfig
+    from mkalpha_mj.evolve.design.run import load_design, run_design
 
     out = output_dir(args.resume or args.out or "logs/design")
     seed = args.seed

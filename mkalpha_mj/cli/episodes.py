@@ -19,7 +19,7 @@ from mkalpha_mj.cli.options import (
     viewer_url,
 )
 from mkalpha_mj.cli.scene_options import add_scene_options, resolve_scene, track_scene
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.util.safe_io import bounded_int
 
 __all__ = ["add_evaluate", "add_record", "add_view"]
 
@@ -60,7 +60,7 @@ def add_evaluate(sub: Any) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.rollout import evaluate_report
+    from mkalpha_mj.evaluate.rollout import evaluate_report
 
     controller = load_controller(args.controller)
     scene = resolve_scene(args, controller, controller.layout.spec)
@@ -84,7 +84,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             f"(arena seed {scene.arena_seed}), {args.runs} runs x {args.steps} decisions, seed {args.seed}, "
             f"{scene.fidelity} fidelity, collision rule {scene.task.collision_rule}"
         )
-        from mkalpha_mj.controller_scene import scene_block, scene_text
+        from mkalpha_mj.controllers.scene import scene_block, scene_text
 
         off = scene_text(scene_block(scene))
         if off:  # the robot or task it ran with, when not the defaults
@@ -150,8 +150,9 @@ def add_record(sub: Any) -> None:
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
-    from mkalpha_mj import recording, trace
+    from mkalpha_mj import recording
     from mkalpha_mj.controllers.files import load_controller
+    from mkalpha_mj.sim import trace
 
     out = recording.check_output(args.out, ".rrd")
     shot = recording.check_output(args.screenshot, ".png") if args.screenshot else None
@@ -166,7 +167,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     show(f"record: area {m.area_cells} cells, {m.collisions} collisions, fitness {m.fitness:g}")
     print(out)
     if figure is not None:
-        from mkalpha_mj.episode_figure import write_episode_figure
+        from mkalpha_mj.sim.episode_figure import write_episode_figure
 
         print(write_episode_figure(tr, figure))
     if shot is not None:

@@ -27,7 +27,7 @@ from mkalpha_mj.cli.options import (
     recorders,
     track_given,
 )
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.util.safe_io import bounded_int
 
 __all__ = ["add_evolve"]
 
@@ -144,9 +144,9 @@ def _cmd_controller(args: argparse.Namespace) -> int:
     """``evolve gp`` and ``evolve nn``."""
     from dataclasses import replace
 
-    from mkalpha_mj.config_override import apply_sets
-    from mkalpha_mj.evolve.controller_config import EvolutionConfig
-    from mkalpha_mj.evolve.controller_run import load_config, run_evolution
+    from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+    from mkalpha_mj.evolve.controllers.run import load_config, run_evolution
+    from mkalpha_mj.util.overrides import apply_sets
 
     out = output_dir(args.resume or args.out or f"logs/evolve_{args.kind}")
     # --arena/--arena-seed are the scene's settings, as --set arena=... (applied before --config)
@@ -192,8 +192,8 @@ def _cmd_controller(args: argparse.Namespace) -> int:
 
 
 def _cmd_climb(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.climb_config import ClimbConfig
-    from mkalpha_mj.evolve.climb_run import check_resume_options, load_climb, run_climb
+    from mkalpha_mj.evolve.climb.config import ClimbConfig
+    from mkalpha_mj.evolve.climb.run import check_resume_options, load_climb, run_climb
 
     out = output_dir(args.resume or args.out or "logs/evolve_climb")
     options = given(args)
@@ -255,8 +255,8 @@ def _cmd_climb(args: argparse.Namespace) -> int:
 
 
 def _cmd_codesign(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve.codesign import check_resume_options, load_codesign, run_codesign
-    from mkalpha_mj.evolve.codesign_config import CodesignConfig, parse_sensors
+    from mkalpha_mj.evolve.codesign.config import CodesignConfig, parse_sensors
+    from mkalpha_mj.evolve.codesign.run import check_resume_options, load_codesign, run_codesign
 
     out = output_dir(args.resume or args.out or "logs/evolve_codesign")
     options = given(args)
@@ -329,7 +329,7 @@ _CODESIGN_RUN_OPTIONS = (
 
 def _check_resume(args: argparse.Namespace, out: Path) -> None:
     """Refuse run options given with --resume that differ from the saved run's (one line)."""
-    from mkalpha_mj.evolve.controller_run import check_resume_options
+    from mkalpha_mj.evolve.controllers.run import check_resume_options
 
     values = {
         "seed": args.seed,

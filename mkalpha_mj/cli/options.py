@@ -5,7 +5,7 @@ Option groups (each added by one function, the same text in every command that h
 ``--backend``/``--workers``/``--address``, ``--fidelity``, and the options of every run
 command (``ga``, ``evolve``, ``online``): ``--record``, ``--config``/``--set``,
 ``--connect``/``--spawn`` (:func:`add_run_options`). The run's subscribers made from them
-(:mod:`mkalpha_mj.evolve.observers`): :func:`recorders` and :func:`progress_printer`.
+(:mod:`mkalpha_mj.evolve.loop.observers`): :func:`recorders` and :func:`progress_printer`.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
-from mkalpha_mj.layout import PAPER_GENOME
-from mkalpha_mj.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
+from mkalpha_mj.util.safe_io import MAZE_SEED_MAX, SEED_MAX, bounded_int, check_writable_output, one_line
+from mkalpha_mj.world.layout import PAPER_GENOME
 
 if TYPE_CHECKING:
-    from mkalpha_mj.progress import ProgressPrinter
     from mkalpha_mj.recording import RunRecording
+    from mkalpha_mj.util.progress import ProgressPrinter
 
 __all__ = [
     "ARENA_SEED",
@@ -104,7 +104,7 @@ def given(args: argparse.Namespace) -> set[str]:
 
 # ------------------------------------------------------------- option groups
 def _arena(text: str) -> str:
-    from mkalpha_mj.arenas import ARENA_NAMES
+    from mkalpha_mj.world.arenas import ARENA_NAMES
 
     if text not in ARENA_NAMES:
         choose = ", ".join(ARENA_NAMES)
@@ -143,7 +143,7 @@ def add_layout(
     default: str | None = PAPER_GENOME,
     help: str = "genome string, 'uniform' or 'angles:A,B,..' (default the paper's)",
 ) -> None:
-    """``--layout``: the sensor layout as text (:func:`mkalpha_mj.layout.parse_layout`)."""
+    """``--layout``: the sensor layout as text (:func:`mkalpha_mj.world.layout.parse_layout`)."""
     p.add_argument("--layout", default=default, help=help)
 
 
@@ -193,7 +193,7 @@ def add_run_options(p: argparse.ArgumentParser, *, record_help: str) -> None:
     """The options of every run command (``ga``, ``evolve``, ``online``): ``--record
     FILE.rrd`` (what it records: ``record_help``), ``--config FILE`` and ``--set
     KEY=VALUE`` (the run's config tree from a file, and dotted overrides,
-    :mod:`mkalpha_mj.config_override`; applied after the command's own options), and
+    :mod:`mkalpha_mj.util.overrides`; applied after the command's own options), and
     ``--connect``/``--spawn``."""
     p.add_argument("--record", default=None, metavar="FILE.rrd", help=record_help)
     p.add_argument(
@@ -226,7 +226,7 @@ def overridden(args: argparse.Namespace, config: T, seed: int, *first: str) -> t
     given ``--layout``, ``evolve codesign --sensors``) are applied together with the
     ``--set``'s, before them: a genome for another robot (``--set robot.diameter_m=0.12``) has
     that robot's slot count, so the two must change at once (docs/robots.md)."""
-    from mkalpha_mj.config_override import apply_options
+    from mkalpha_mj.util.overrides import apply_options
 
     sets = [*first, *args.overrides]
     return apply_options(config, seed, args.config, sets, seed_given="seed" in given(args))
@@ -243,8 +243,8 @@ def check_resume_overrides(
 ) -> None:
     """Refuse ``--config``/``--set`` on ``--resume`` that change the saved config or seed (one
     line); ones that restate it are accepted (the saved config is what runs)."""
-    from mkalpha_mj.config_override import check_restated
-    from mkalpha_mj.safe_io import short_path
+    from mkalpha_mj.util.overrides import check_restated
+    from mkalpha_mj.util.safe_io import short_path
 
     if args.config is None and not args.overrides:
         return
@@ -285,10 +285,10 @@ _PRINTERS: list[ProgressPrinter] = []
 
 
 def progress_printer(enabled: bool) -> ProgressPrinter:
-    """A progress printer on stderr (:class:`mkalpha_mj.progress.ProgressPrinter`: a tqdm
+    """A progress printer on stderr (:class:`mkalpha_mj.util.progress.ProgressPrinter`: a tqdm
     bar with rate and time left on a terminal, a line every few seconds when piped), closed
     by :func:`close_printers`."""
-    from mkalpha_mj.progress import ProgressPrinter
+    from mkalpha_mj.util.progress import ProgressPrinter
 
     printer = ProgressPrinter(enabled)
     _PRINTERS.append(printer)
@@ -304,7 +304,7 @@ def close_printers() -> None:
 def output_dir(value: str, files: Sequence[str] = ()) -> Path:
     """An output directory, tested by creating a file in it (or its nearest existing parent),
     and each of the ``files`` the command writes there at its final path
-    (:func:`mkalpha_mj.safe_io.check_replaceable`)."""
+    (:func:`mkalpha_mj.util.safe_io.check_replaceable`)."""
     return check_writable_output(value, directory=True, files=files)
 
 

@@ -18,7 +18,7 @@ from mkalpha_mj.cli.options import (
     recorders,
     track_given,
 )
-from mkalpha_mj.safe_io import bounded_int
+from mkalpha_mj.util.safe_io import bounded_int
 
 GA_FILES = (
     "config.json",
@@ -42,7 +42,7 @@ __all__ = ["add_ga", "add_online"]
 
 
 def add_ga(sub: Any) -> None:
-    from mkalpha_mj.evolve.sensor_fitness import VARIANTS
+    from mkalpha_mj.evolve.sensors.fitness import VARIANTS
 
     p = sub.add_parser(
         "ga",
@@ -96,7 +96,8 @@ def add_ga(sub: Any) -> None:
 
 
 def _cmd_ga(args: argparse.Namespace) -> int:
-    from mkalpha_mj.evolve import sensors_config, sensors_ga
+    from mkalpha_mj.evolve.sensors import config as sensors_config
+    from mkalpha_mj.evolve.sensors import ga as sensors_ga
 
     config = sensors_config.SensorGAConfig.preset(
         args.budget,
@@ -152,8 +153,8 @@ def add_online(sub: Any) -> None:
 def _cmd_online(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from mkalpha_mj.evolve.online import run_online
-    from mkalpha_mj.evolve.online_config import OnlineConfig
+    from mkalpha_mj.evolve.online.config import OnlineConfig
+    from mkalpha_mj.evolve.online.evolution import run_online
 
     default = OnlineConfig()
     config = OnlineConfig(

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 from mkalpha_mj.cli.options import CliError, given, track_given
 
 if TYPE_CHECKING:
-    from mkalpha_mj.config import Scene
     from mkalpha_mj.controllers.files import Controller
+    from mkalpha_mj.world.config import Scene
 
 __all__ = ["add_scene_options", "resolve_scene", "track_scene"]
 
@@ -56,7 +56,7 @@ def _note(text: str) -> None:
 def _scene_tree(tree: Mapping[str, Any]) -> dict[str, Any]:
     """The scene part of a ``--config`` tree: a run config's ``scene`` (nested), the scene keys
     at its top (a flat run config), or the tree itself."""
-    from mkalpha_mj.config import Scene
+    from mkalpha_mj.world.config import Scene
 
     if isinstance(tree.get("scene"), Mapping):
         return dict(tree["scene"])
@@ -86,9 +86,9 @@ def resolve_scene(
         CliError: ``--config``/``--set`` changing the layout of a controller file.
         ValueError: A bad file, key or value, in one line.
     """
-    from mkalpha_mj.config import RobotConfig, Scene
-    from mkalpha_mj.config_override import apply_sets, apply_tree, first_difference, read_tree
-    from mkalpha_mj.safe_io import short, short_path
+    from mkalpha_mj.util.overrides import apply_sets, apply_tree, first_difference, read_tree
+    from mkalpha_mj.util.safe_io import short, short_path
+    from mkalpha_mj.world.config import RobotConfig, Scene
 
     made = controller.made_in() if controller is not None else None
     chosen = given(args)

@@ -21,8 +21,8 @@ from mkalpha_mj.cli.options import (
     refuse_seed,
 )
 from mkalpha_mj.cli.scene_options import add_scene_options, resolve_scene, track_scene
-from mkalpha_mj.layout import PAPER_GENOME
-from mkalpha_mj.safe_io import MAZE_SEED_MAX
+from mkalpha_mj.util.safe_io import MAZE_SEED_MAX
+from mkalpha_mj.world.layout import PAPER_GENOME
 
 __all__ = ["add_bench", "add_export_c", "add_gp", "add_mjcf"]
 
@@ -88,8 +88,8 @@ def add_export_c(sub: Any) -> None:
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
-    from mkalpha_mj import export_c
     from mkalpha_mj.controllers.files import Controller, load_controller
+    from mkalpha_mj.export import controller as export_c
 
     out = output_dir(args.out, files=(export_c.HEADER_NAME,))
     if args.expr is not None:
@@ -144,11 +144,11 @@ def add_mjcf(sub: Any) -> None:
 
 
 def _cmd_mjcf(args: argparse.Namespace) -> int:
-    from mkalpha_mj import mjcf
-    from mkalpha_mj.arenas import build_arena
-    from mkalpha_mj.config import PlanarConfig, RobotConfig
     from mkalpha_mj.controllers.files import load_controller
-    from mkalpha_mj.layout import MAX_SENSORS, parse_layout
+    from mkalpha_mj.mjcf import builder as mjcf
+    from mkalpha_mj.world.arenas import build_arena
+    from mkalpha_mj.world.config import PlanarConfig, RobotConfig
+    from mkalpha_mj.world.layout import MAX_SENSORS, parse_layout
 
     out = output_file(args.out)
     controller = None
@@ -184,7 +184,7 @@ def _cmd_mjcf(args: argparse.Namespace) -> int:
     else:
         spec = mjcf.scene_spec(layout, arena, robot, planar=planar)
     xml = spec.to_xml()
-    from mkalpha_mj.safe_io import atomic_write_text
+    from mkalpha_mj.util.safe_io import atomic_write_text
 
     atomic_write_text(out, xml)
     print(out)
@@ -234,7 +234,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     text = json.dumps(figures, indent=2, sort_keys=True)
     print(text)
     if json_out is not None:
-        from mkalpha_mj.safe_io import atomic_write_text
+        from mkalpha_mj.util.safe_io import atomic_write_text
 
         atomic_write_text(json_out, text + "\n")
     return 0

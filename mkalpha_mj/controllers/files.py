@@ -1,4 +1,4 @@
-"""Controller files: the JSON contract every tool reads and writes (DESIGN.md).
+"""Controller files: the JSON contract every tool reads and writes (docs/design.md, "Controller file").
 
 A controller file is JSON with at least ``kind`` (``gp``, ``nn`` or ``table``),
 ``layout`` (the layout's text form: a genome string such as
@@ -20,7 +20,7 @@ robots were configurable.
 A ``table`` field may accompany ``gp`` and ``nn`` files; it must then equal
 the table compiled from the controller. A run's file may also hold a ``scene`` object:
 the robot, task, arena and planar settings it was made with that differ from the
-defaults (:mod:`mkalpha_mj.controller_scene`; docs/newcomer.md). No pickle anywhere: files are data,
+defaults (:mod:`mkalpha_mj.controllers.scene`; docs/newcomer.md). No pickle anywhere: files are data,
 validated on load, and every problem is one ``ValueError`` line that names the
 file and the bad value.
 """
@@ -35,15 +35,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mkalpha_mj import __version__
-from mkalpha_mj.config import RobotConfig
-from mkalpha_mj.config_override import apply_tree
 from mkalpha_mj.controllers import gp, neural
 from mkalpha_mj.controllers.table import validate_table
-from mkalpha_mj.layout import MAX_SENSORS, SensorLayout, parse_layout
-from mkalpha_mj.safe_io import atomic_write_text, read_json_file, short
+from mkalpha_mj.util.overrides import apply_tree
+from mkalpha_mj.util.safe_io import atomic_write_text, read_json_file, short
+from mkalpha_mj.world.config import RobotConfig
+from mkalpha_mj.world.layout import MAX_SENSORS, SensorLayout, parse_layout
 
 if TYPE_CHECKING:
-    from mkalpha_mj.config import Scene
+    from mkalpha_mj.world.config import Scene
 
 __all__ = ["KINDS", "Controller", "controller_from_json", "load_controller", "save_controller"]
 
@@ -160,14 +160,14 @@ class Controller:
 
     def made_in(self) -> Scene | None:
         """The scene this controller was made in, or ``None`` when its file cannot say
-        (:func:`mkalpha_mj.controller_scene.made_in`)."""
-        from mkalpha_mj.controller_scene import made_in
+        (:func:`mkalpha_mj.controllers.scene.made_in`)."""
+        from mkalpha_mj.controllers.scene import made_in
 
         return made_in(self.layout.spec, self.provenance, self.scene)
 
     def with_scene(self, scene: Scene) -> Controller:
         """This controller recording ``scene`` as the one it was made in."""
-        from mkalpha_mj.controller_scene import scene_block
+        from mkalpha_mj.controllers.scene import scene_block
 
         return replace(self, scene=scene_block(scene), robot=scene.robot)
 
@@ -213,7 +213,7 @@ def controller_from_json(data: Any, source: str = "controller") -> Controller:
     if not isinstance(provenance, Mapping):
         raise ValueError(f"{source}: 'provenance' must be an object")
     try:
-        from mkalpha_mj.controller_scene import check_block
+        from mkalpha_mj.controllers.scene import check_block
 
         block = check_block(data["scene"], data["layout"]) if "scene" in data else None
         robot = RobotConfig()

@@ -13,8 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mkalpha_mj.checks import check_counts, check_non_negative, check_probabilities, check_range
 from mkalpha_mj.controllers.gp_tree import BINARY_OPS, CONST_MAX, RELATIONAL_OPS, UNARY_OPS
+from mkalpha_mj.world.checks import check_counts, check_non_negative, check_probabilities, check_range
 
 __all__ = ["GPConfig"]
 

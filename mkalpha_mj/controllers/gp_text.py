@@ -1,4 +1,4 @@
-"""Text form of GP equation trees: parse and print (paper §4, Table 2; DESIGN.md "GP text form").
+"""Text form of GP equation trees: parse and print (paper §4, Table 2; docs/design.md "GP text form").
 
 Grammar: ``[k]`` is input k, a decimal literal 0..32767 is a constant, binary
 operators ``+ - * & | ^ << >> < > == <= >= !=``, prefix unary ``-`` and ``~``,
@@ -32,7 +32,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from mkalpha_mj.controllers.gp_tree import CONST, CONST_MAX, INPUT, OPS, Node, Tree
-from mkalpha_mj.safe_io import short
+from mkalpha_mj.util.safe_io import short
 
 __all__ = ["DEFAULT_MAX_FUNCTION_NODES", "PRECEDENCE", "parse", "to_text"]
 

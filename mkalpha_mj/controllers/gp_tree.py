@@ -257,7 +257,7 @@ _BINARY_SCALAR: dict[str, Callable[[int, int], int]] = {
 
 
 def evaluate(tree: Tree, inputs: Sequence[int]) -> int:
-    """The int16 value of ``tree`` for one percept (paper §4; DESIGN.md "GP semantics").
+    """The int16 value of ``tree`` for one percept (paper §4; docs/design.md "GP semantics").
 
     Iterative (a stack over the prefix tuple read right to left), so any depth works.
 
@@ -297,7 +297,7 @@ def evaluate(tree: Tree, inputs: Sequence[int]) -> int:
 def command(tree: Tree, inputs: Sequence[int]) -> int:
     """The motor command for one percept: ``evaluate(tree, inputs) & 3`` (paper §4).
 
-    0 forward, 1 turn right, 2 turn left, 3 backward (DESIGN.md "Percepts").
+    0 forward, 1 turn right, 2 turn left, 3 backward (docs/design.md "Percepts").
     """
     return evaluate(tree, inputs) & 3
 
@@ -368,7 +368,7 @@ def _const_array(value: int, size: int) -> np.ndarray:
 def values(tree: Tree, n_sensors: int) -> np.ndarray:
     """The int16 values of ``tree`` for every percept ``0 .. 2**n_sensors - 1`` at once.
 
-    Input ``[k]`` of percept ``p`` is ``(p >> k) & 1`` (DESIGN.md "Percepts").
+    Input ``[k]`` of percept ``p`` is ``(p >> k) & 1`` (docs/design.md "Percepts").
     numpy int16 arithmetic wraps exactly like :func:`evaluate`; shifts go
     through uint16 so that ``SHL`` of negative values is well defined.
 

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from mkalpha_mj.checks import check_counts, check_positive, check_probabilities
+from mkalpha_mj.world.checks import check_counts, check_positive, check_probabilities
 
 __all__ = [
     "NNConfig",

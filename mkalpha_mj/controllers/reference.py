@@ -8,13 +8,13 @@ hand-written reactive rule (:func:`mkalpha_mj.controllers.table.reactive_table`)
 from __future__ import annotations
 
 from mkalpha_mj.controllers.table import reactive_table
-from mkalpha_mj.layout import SensorLayout, parse_layout
-from mkalpha_mj.seeding import tagged_rng
+from mkalpha_mj.world.layout import SensorLayout, parse_layout
+from mkalpha_mj.world.seeding import tagged_rng
 
 __all__ = ["RANDOM_TABLES_TAG", "reference_tables"]
 
 RANDOM_TABLES_TAG = 0x5EED
-"""The stream tag of :func:`reference_tables`' random tables (:func:`mkalpha_mj.seeding.tagged_rng`)."""
+"""The stream tag of :func:`reference_tables`' random tables (:func:`mkalpha_mj.world.seeding.tagged_rng`)."""
 
 
 def reference_tables(

@@ -1,14 +1,14 @@
 """Evolutionary searches of the paper: the shared steady-state loop and its problems."""
 
-from mkalpha_mj.evolve.checkpoints import CheckpointError
-from mkalpha_mj.evolve.loop_types import (
+from mkalpha_mj.evolve.loop.contract import (
     Evaluation,
     Problem,
     Progress,
     RunResult,
     SteadyStateConfig,
 )
-from mkalpha_mj.evolve.steady_state import run
+from mkalpha_mj.evolve.loop.files import CheckpointError
+from mkalpha_mj.evolve.loop.steady_state import run
 
 __all__ = [
     "CheckpointError",

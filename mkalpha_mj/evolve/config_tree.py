@@ -1,12 +1,12 @@
 """The scene inside a run config, the flat form of runs made before it was nested, and the
-range checks the run configs share (issue 11).
+range checks the run configs share (docs/decisions.md D6).
 
 A run config (``EvolutionConfig``, ``ClimbConfig``, ``CodesignConfig``, ``OnlineConfig``) holds
-the :class:`~mkalpha_mj.config.Scene` its episodes run in as one ``scene`` field. Runs committed
+the :class:`~mkalpha_mj.world.config.Scene` its episodes run in as one ``scene`` field. Runs committed
 before that wrote the scene's fields at the config's own top level (``"layout"``, ``"task"``,
 ...): :func:`flat_scene_json` gives that flat form back (checkpoint fingerprints and the reuse
 of committed runs are computed from it, so they do not change), and
-:func:`~mkalpha_mj.config_override.apply_tree` reads it, through the config's ``FLAT_GROUPS``.
+:func:`~mkalpha_mj.util.overrides.apply_tree` reads it, through the config's ``FLAT_GROUPS``.
 
 :func:`check_counts`, :func:`check_probabilities` and :func:`check_non_negative` are the
 range checks of the run configs' ``__post_init__``, each a one-line ``ValueError`` naming
@@ -19,9 +19,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, fields, is_dataclass, replace
 from typing import Any, TypeVar
 
-from mkalpha_mj.config import Scene
-from mkalpha_mj.config_override import apply_tree
-from mkalpha_mj.safe_io import short
+from mkalpha_mj.util.overrides import apply_tree
+from mkalpha_mj.util.safe_io import short
+from mkalpha_mj.world.config import Scene
 
 T = TypeVar("T")
 

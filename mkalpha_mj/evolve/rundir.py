@@ -25,9 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-from mkalpha_mj.evolve.checkpoints import DECODE_ERRORS, CheckpointError
-from mkalpha_mj.lifecycle import lock_directory
-from mkalpha_mj.safe_io import (
+from mkalpha_mj.evolve.loop.files import DECODE_ERRORS, CheckpointError
+from mkalpha_mj.util.lifecycle import lock_directory
+from mkalpha_mj.util.safe_io import (
     atomic_write_text,
     check_replaceable,
     clean_leftover_temporaries,
@@ -142,7 +142,7 @@ def check_resume_options(
 
 def check_run_outputs(out_dir: str | os.PathLike[str], extra: tuple[str, ...] = ()) -> None:
     """Before the work: every file the run writes, at its final path, can be replaced
-    (:func:`mkalpha_mj.safe_io.check_replaceable`), and ``checkpoint`` is a directory if it exists.
+    (:func:`mkalpha_mj.util.safe_io.check_replaceable`), and ``checkpoint`` is a directory if it exists.
 
     Raises:
         ValueError: One line naming the first path that cannot be written.

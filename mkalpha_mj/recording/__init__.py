@@ -4,7 +4,7 @@
   entity paths are documented there);
 * :mod:`~mkalpha_mj.recording.evolution_log`: fitness curves and the best's episode of a run,
   and :class:`RunRecording`, the subscriber that ``--record`` attaches to a run (``evolve``,
-  ``ga``, ``online``: :mod:`mkalpha_mj.evolve.observers`);
+  ``ga``, ``online``: :mod:`mkalpha_mj.evolve.loop.observers`);
 * :mod:`~mkalpha_mj.recording.blueprints`: the view layouts stored in each file;
 * :mod:`~mkalpha_mj.recording.streams`: recording streams saving to a file (and a live viewer);
 * :mod:`~mkalpha_mj.recording.viewer`: the viewer process (``mkalpha view``, ``--connect``/

@@ -64,10 +64,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from mkalpha_mj.arena_geometry import ObstacleSpec
-from mkalpha_mj.arenas import Arena
-from mkalpha_mj.episode import COMMANDS
-from mkalpha_mj.mjcf_arena import prism_mesh
+from mkalpha_mj.mjcf.arena import prism_mesh
 from mkalpha_mj.recording.blueprints import (
     COLLISIONS,
     DECISIONS,
@@ -86,8 +83,11 @@ from mkalpha_mj.recording.blueprints import (
     episode_blueprint,
 )
 from mkalpha_mj.recording.streams import check_output, close_stream, open_stream
-from mkalpha_mj.safe_io import atomic_path
-from mkalpha_mj.trace import EpisodeTrace
+from mkalpha_mj.sim.episode import COMMANDS
+from mkalpha_mj.sim.trace import EpisodeTrace
+from mkalpha_mj.util.safe_io import atomic_path
+from mkalpha_mj.world.arena_geometry import ObstacleSpec
+from mkalpha_mj.world.arenas import Arena
 
 __all__ = ["log_episode", "trajectory_every", "write_episode"]
 
@@ -355,7 +355,7 @@ def write_episode(
     """Write one episode as an ``.rrd`` file with its default blueprint.
 
     Args:
-        trace: The episode (:func:`mkalpha_mj.trace.trace_recorded_episode`).
+        trace: The episode (:func:`mkalpha_mj.sim.trace.trace_recorded_episode`).
         path: The ``.rrd`` file to write (its directory must exist).
         recording_id: Rerun's recording id (default: random).
         live: A viewer's gRPC url (:func:`live_url`) that receives the recording too.

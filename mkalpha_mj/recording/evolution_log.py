@@ -33,8 +33,8 @@ import rerun as rr
 from mkalpha_mj.recording.blueprints import EVOLUTION, evolution_blueprint
 from mkalpha_mj.recording.episode_log import log_episode
 from mkalpha_mj.recording.streams import check_output, close_stream, open_stream
-from mkalpha_mj.safe_io import atomic_path
-from mkalpha_mj.trace import EpisodeTrace
+from mkalpha_mj.sim.trace import EpisodeTrace
+from mkalpha_mj.util.safe_io import atomic_path
 
 __all__ = ["EvolutionRecorder", "RunRecording"]
 
@@ -169,7 +169,7 @@ class EvolutionRecorder:
 
 class RunRecording:
     """A run's recording, as a subscriber of the run
-    (:class:`mkalpha_mj.evolve.observers.EvolutionObserver`): ``--record FILE.rrd`` of
+    (:class:`mkalpha_mj.evolve.loop.observers.EvolutionObserver`): ``--record FILE.rrd`` of
     ``mkalpha evolve``, ``ga`` and ``online``.
 
     The path is checked when it is made; the file is opened when the run starts

@@ -23,7 +23,7 @@ from mkalpha_mj.recording.viewer import (
     verify_rrd,
     viewer_binary,
 )
-from mkalpha_mj.safe_io import atomic_path
+from mkalpha_mj.util.safe_io import atomic_path
 
 __all__ = ["ScreenshotResult", "screenshot"]
 

@@ -8,7 +8,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from mkalpha_mj.recording.blueprints import APP_ID
-from mkalpha_mj.safe_io import check_writable_output, one_line
+from mkalpha_mj.util.safe_io import check_writable_output, one_line
 
 __all__ = ["check_output", "close_stream", "open_stream"]
 
@@ -16,7 +16,7 @@ __all__ = ["check_output", "close_stream", "open_stream"]
 def check_output(path: str | Path, suffix: str = ".rrd") -> Path:
     """Check that ``path`` can be written as a file ending in ``suffix``; return it.
 
-    The test creates (and removes) a file beside it (:func:`mkalpha_mj.safe_io.check_writable_output`),
+    The test creates (and removes) a file beside it (:func:`mkalpha_mj.util.safe_io.check_writable_output`),
     so it holds for root too.
 
     Raises:

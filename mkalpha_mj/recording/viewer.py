@@ -160,7 +160,7 @@ def view(path: str | Path, *, web: bool = False) -> int:
         )
     for port in VIEWER_PORTS if web else VIEWER_PORTS[:1]:
         _check_port_free(port)
-    from mkalpha_mj.lifecycle import parent_death_signal
+    from mkalpha_mj.util.lifecycle import parent_death_signal
 
     # its own process group, killed on any exit of ours (Ctrl-C, SIGTERM via the CLI);
     # and it dies with us if we are killed outright

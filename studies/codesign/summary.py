@@ -1,9 +1,9 @@
-"""The co-design study's figures and ``summary.md`` (issue 14), from its tables and journal.
+"""The co-design study's figures and ``summary.md`` (docs/decisions.md D13), from its tables and journal.
 
 Every number here is read from ``layouts.csv``'s frame, ``compare.csv``'s and
 the journal (:mod:`studies.codesign.work`): nothing is re-simulated. Losses
 of one layout against another are paired over episodes (the same seeds for
-every layout) and judged by :func:`mkalpha_mj.comparisons.compare`; the
+every layout) and judged by :func:`mkalpha_mj.analysis.comparisons.compare`; the
 co-evolution claim pairs its runs with the sequential ones by seed.
 """
 
@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj.comparisons import Comparison, compare
-from mkalpha_mj.evolve.sensor_fitness import VARIANTS
-from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
-from mkalpha_mj.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS, parse_layout
+from mkalpha_mj.analysis.comparisons import Comparison, compare
+from mkalpha_mj.evolve.sensors.config import DEFAULT_REGION_WEIGHTS
+from mkalpha_mj.evolve.sensors.fitness import VARIANTS
+from mkalpha_mj.world.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS, parse_layout
 from studies.codesign.work import N_SENSORS, N_SLOTS, Journal
 from studies.common.output import md_table, save_figure
 
@@ -180,13 +180,15 @@ def summary(
     journal: Journal,
     best: str,
 ) -> str:
-    """``summary.md``'s body: the answers of issue 14, with numbers (the caller appends provenance)."""
+    """``summary.md``'s body: the answers of docs/decisions.md D13, with numbers (the caller appends
+    provenance)."""
     n = len(frame)
     refined = frame.dropna(subset=["refined_heldout"])
     sample = frame[frame["sampled"]]
     top_screened = frame.sort_values("screened_heldout", ascending=False).iloc[0]
     lines = [
-        f"# Sensor layout x controller: the ground truth, and co-evolution (issue 14; budget {args.budget})",
+        f"# Sensor layout x controller: the ground truth, and co-evolution (docs/decisions.md D13; "
+        f"budget {args.budget})",
         "",
         f"{n} four-sensor layouts{' (all of them)' if n == 1365 else ' (a seeded sample, not all 1,365)'} on "
         f"the 15 slots of §3, planar fidelity. Every layout gets the same **screening**: first-improvement "
@@ -208,7 +210,8 @@ def summary(
         "",
         "Primary metric of every claim below: held-out fitness (cells - 10 x collisions per episode, the "
         "paper's fitness with this project's defaults); losses are on the confirmation episodes, paired by "
-        "episode, with a paired bootstrap 95% CI and the symmetric verdict of `mkalpha_mj.comparisons`.",
+        "episode, with a paired bootstrap 95% CI and the symmetric verdict of "
+        "`mkalpha_mj.analysis.comparisons`.",
         "",
         "## Where the paper's layout and our GA's rank",
         "",

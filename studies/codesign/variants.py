@@ -1,4 +1,4 @@
-"""The co-design study's future-work variants (issue 14, items 3 and 4): their tables and sections.
+"""The co-design study's future-work variants (docs/decisions.md D13.3 and D13.4): their tables and sections.
 
 Each variant of :mod:`studies.codesign_landscape` has a ``*_frame`` that runs it
 through the :class:`~studies.codesign.work.Landscape` (journalled) and returns its
@@ -20,8 +20,8 @@ from typing import Any
 
 import pandas as pd
 
-from mkalpha_mj.comparisons import compare
-from mkalpha_mj.layout import PAPER_GENOME
+from mkalpha_mj.analysis.comparisons import compare
+from mkalpha_mj.world.layout import PAPER_GENOME
 from studies.codesign.work import (
     ANALOG_THRESHOLDS_M,
     DIGITAL_THRESHOLD_M,

@@ -1,4 +1,5 @@
-"""The co-design study's work (issue 14): its journal, the layouts, and the evaluations it journals.
+"""The co-design study's work (docs/decisions.md D13): its journal, the layouts, and the evaluations it
+journals.
 
 :mod:`studies.codesign_landscape` runs the study; this module holds what it
 runs on: :class:`Journal` (finished work, one JSON line each, surviving a
@@ -38,18 +39,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mkalpha_mj.config import Scene, TaskConfig
 from mkalpha_mj.controllers.files import load_controller
 from mkalpha_mj.controllers.table import reactive_table, table_text
-from mkalpha_mj.evaluator import Evaluator
-from mkalpha_mj.evolve.hill_climb import hill_climb
-from mkalpha_mj.evolve.sensor_fitness import VARIANTS, FitnessModel, slot_regions
-from mkalpha_mj.evolve.sensors_config import DEFAULT_REGION_WEIGHTS
-from mkalpha_mj.fitness_cache import FitnessCache
-from mkalpha_mj.layout import SIMULATED_MAX_SENSORS, parse_layout
-from mkalpha_mj.safe_io import atomic_write_text
-from mkalpha_mj.seeding import episode_seeds
-from mkalpha_mj.unseen import UNSEEN_PURPOSE, unseen_seeds
+from mkalpha_mj.evaluate.cache import FitnessCache
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.evaluate.unseen import UNSEEN_PURPOSE, unseen_seeds
+from mkalpha_mj.evolve.climb.search import hill_climb
+from mkalpha_mj.evolve.sensors.config import DEFAULT_REGION_WEIGHTS
+from mkalpha_mj.evolve.sensors.fitness import VARIANTS, FitnessModel, slot_regions
+from mkalpha_mj.util.safe_io import atomic_write_text
+from mkalpha_mj.world.config import Scene, TaskConfig
+from mkalpha_mj.world.layout import SIMULATED_MAX_SENSORS, parse_layout
+from mkalpha_mj.world.seeding import episode_seeds
 
 N_SLOTS = 15
 N_SENSORS = 4
@@ -63,7 +64,7 @@ ROBUSTNESS: dict[str, tuple[float, ...]] = {
     "robot.motor_gain": (0.8, 0.9, 1.0, 1.1, 1.2),
     "robot.decision_jitter": (0.0, 0.1, 0.2, 0.4),
 }
-"""The robustness sweep (issue 14, item 4; domain randomisation one factor at a time, in the
+"""The robustness sweep (docs/decisions.md D13.4; domain randomisation one factor at a time, in the
 wheeled fidelity): sensor range (the 10 cm cutoff of §2), sensor noise (a percept bit's flip
 probability, 0.02 by default), the wheels' floor friction (1 as calibrated), the motor gain
 (wheel rotation per commanded rotation) and the decision jitter (each decision's length varied
@@ -74,9 +75,9 @@ ANALOG_RANGE_M = 0.15
 DIGITAL_THRESHOLD_M = 0.10
 """The digital sensor's detection distance (§2), every analog threshold's start."""
 ANALOG_THRESHOLDS_M: tuple[float, ...] = (0.04, 0.06, 0.08, 0.10, 0.12, 0.15)
-"""The detection distances an analog sensor's threshold gene takes (issue 14, item 3)."""
+"""The detection distances an analog sensor's threshold gene takes (docs/decisions.md D13.3)."""
 MOTION_STEPS_M: tuple[float, ...] = (0.01, 0.02, 0.03, 0.04)
-"""Step lengths of the evolved-motion variant (issue 14, item 3; 2 cm is this project's default)."""
+"""Step lengths of the evolved-motion variant (docs/decisions.md D13.3; 2 cm is this project's default)."""
 MOTION_TURNS_DEG: tuple[tuple[float, float], ...] = ((5.0, 10.0), (10.0, 20.0), (20.0, 40.0))
 """Turn-angle ranges of the evolved-motion variant (§7: 10 to 20 degrees)."""
 
@@ -309,7 +310,8 @@ class Landscape:
         return dataclasses.replace(self.scene(layout, fidelity), robot=robot)
 
     def analog(self, layout: str, table: str, arm: str) -> dict[str, Any]:
-        """The analog-sensor variant (§8's future work, issue 14): thresholds evolved with the table.
+        """The analog-sensor variant (§8's future work, docs/decisions.md D13.3): thresholds evolved with the
+        table.
 
         Both arms start from ``table`` with every threshold at the digital sensor's 10 cm and
         spend the same evaluations on the training episodes (planar fidelity):

@@ -2,7 +2,7 @@
 
 * :func:`study_arguments`: one parser builder; each option means one thing in every study
   (``--seeds N`` is a count, seeds ``0..N-1``; ``--seed-list S [S ...]`` names them) and is
-  parsed by the CLI's bounded types (:mod:`mkalpha_mj.cli.options`, :mod:`mkalpha_mj.safe_io`);
+  parsed by the CLI's bounded types (:mod:`mkalpha_mj.cli.options`, :mod:`mkalpha_mj.util.safe_io`);
 * :func:`claim_folder`, :func:`check_owner`: an output folder is owned by one study (its
   :data:`OWNER_FILE` names it; a ``config.json`` of another study counts too): another study's
   folder is refused before any work;
@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from mkalpha_mj.cli.options import EXIT_BAD_INPUT, EXIT_TERMINATED, WORKERS, Parser
-from mkalpha_mj.safe_io import SEED_MAX, bounded_int, check_writable_output, one_line
+from mkalpha_mj.util.safe_io import SEED_MAX, bounded_int, check_writable_output, one_line
 
 __all__ = [
     "BACKENDS",
@@ -151,9 +151,9 @@ def run_study(
 
     A ``ValueError`` or ``OSError`` (a bad value, a refused folder, an unwritable output) is one
     line ``<name>: error: ...`` and status 2; Ctrl-C is ``<name>: interrupted`` and 130, SIGTERM
-    ``<name>: terminated`` and 143 (:func:`mkalpha_mj.lifecycle.sigterm_as_interrupt`).
+    ``<name>: terminated`` and 143 (:func:`mkalpha_mj.util.lifecycle.sigterm_as_interrupt`).
     """
-    from mkalpha_mj.lifecycle import Terminated, sigterm_as_interrupt
+    from mkalpha_mj.util.lifecycle import Terminated, sigterm_as_interrupt
 
     try:
         with sigterm_as_interrupt():

@@ -49,7 +49,7 @@ def study_out(
     seeds: int | None = None,
     label: str | None = None,
 ) -> Path:
-    """Where a study run writes (issue 13, item 8: results are safe); the one rule of every study.
+    """Where a study run writes (docs/decisions.md D12.8: results are safe); the one rule of every study.
 
     * ``out`` given: there;
     * else, at the committed budget (the one whose results are kept in git

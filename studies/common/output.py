@@ -19,7 +19,7 @@ from typing import Any
 
 import pandas as pd
 
-from mkalpha_mj.evolve.controller_config import EvolutionConfig
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
 
 __all__ = [
     "FIGURE_DPI",
@@ -133,7 +133,7 @@ def provenance_md(study: str, argv: Sequence[str] | None, seconds: float) -> str
 def write_summary(out: Path, study: str, text: str, argv: Sequence[str] | None, seconds: float) -> Path:
     """A study's ``summary.md``: its text, then the provenance epilogue (:func:`provenance_md`),
     written atomically; the one place every study ends its summary."""
-    from mkalpha_mj.safe_io import atomic_write_text
+    from mkalpha_mj.util.safe_io import atomic_write_text
 
     path = Path(out) / "summary.md"
     atomic_write_text(path, text + provenance_md(study, argv, seconds))

@@ -1,10 +1,10 @@
-"""The evolution runs the GP studies share (paper §6-§8, issue 5 part 7): reuse, records, spreads.
+"""The evolution runs the GP studies share (paper §6-§8, docs/decisions.md D11): reuse, records, spreads.
 
 The three GP studies (``studies/gp_layout_vs_uniform.py``,
 ``studies/gp_exploration.py``, ``studies/gp_robustness.py``), and the
 baseline and conclusive studies, share one set of evolution runs,
 ``<runs>/<budget>/<arm>/seed_<n>/``, each an ordinary ``mkalpha evolve gp``
-directory (:mod:`mkalpha_mj.evolve.controller_run`):
+directory (:mod:`mkalpha_mj.evolve.controllers.run`):
 
 * :func:`ensure_run`: reuse a finished run whose ``config.json`` is the one
   asked for, resume an interrupted one, or run it; never overwrite a run made
@@ -29,8 +29,8 @@ from typing import Any
 import pandas as pd
 
 from mkalpha_mj.controllers.files import Controller, load_controller
-from mkalpha_mj.evolve.controller_config import EvolutionConfig, config_from_json
-from mkalpha_mj.evolve.controller_run import run_evolution
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig, config_from_json
+from mkalpha_mj.evolve.controllers.run import run_evolution
 from mkalpha_mj.evolve.rundir import is_finished
 
 __all__ = [
@@ -132,7 +132,7 @@ def hit_rate(history: pd.DataFrame) -> float:
 
 def load_run(out_dir: Path, arm: str, reused: bool = True) -> RunRecord:
     """Read a finished run directory (``config.json``, ``history.csv``, ``best_controller.json``)."""
-    from mkalpha_mj.evolve.controller_run import load_config
+    from mkalpha_mj.evolve.controllers.run import load_config
 
     out = Path(out_dir)
     config, seed = load_config(out)

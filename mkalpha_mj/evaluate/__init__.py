@@ -1,0 +1,1 @@
+"""Scoring controllers: the evaluator, its fitness cache, rollouts, unseen tests and motion scores."""

@@ -1,0 +1,1 @@
+"""Nordin and Banzhaf's on-line evolution, simulated (paper section 6)."""

@@ -1,0 +1,1 @@
+"""The sensor-layout GA (paper section 3)."""

@@ -1,0 +1,1 @@
+"""The controller as C for the ATmega328: the generator, the header, the host build and templates."""

@@ -1,0 +1,1 @@
+"""Simulation: episodes, the dm-control tasks, the Gymnasium env, the simulators and traces."""

@@ -1,0 +1,1 @@
+"""Plumbing shared by every layer: safe file output, overrides, lifecycle, progress and MuJoCo's log."""

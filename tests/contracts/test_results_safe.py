@@ -1,0 +1,257 @@
+"""Results are safe (docs/decisions.md D12.8) and the figures' format and bars (docs/decisions.md D16).
+
+* :func:`studies.common.options.study_out`: the committed folder only at the
+  committed budget, a ``budget_<label>`` folder otherwise, ``--out`` when given;
+  a folder holding results of a larger budget or more seeds is refused;
+* ``studies/report.py`` states each study's budget and errors with ``--budget``
+  when one differs;
+* every study figure can be png, svg or pdf; the robustness figure's collision
+  bars never go below 0 (read from the plotted bars, on the committed data).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from helpers.common import load_study
+
+from mkalpha_mj.world.config import ArenaConfig
+from studies.common.options import study_out
+from studies.common.output import save_figure, write_study_config
+
+LOGS = Path(__file__).resolve().parents[2] / "logs"
+
+
+def _results(folder: Path, budget: str | None, seeds: int = 5) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "summary.md").write_text("# results\n")
+    if budget is not None:
+        write_study_config(folder, "x", budget, seeds)
+    return folder
+
+
+def test_default_folder_only_at_the_committed_budget(tmp_path: Path) -> None:
+    """At the committed budget the default folder; any other budget a budget_<b> folder beside the
+    committed results; an explicit --out wins."""
+    default = tmp_path / "logs" / "study"
+    assert study_out(default, "quick", "quick", None) == default
+    assert study_out(default, "quick", "smoke", None) == default / "budget_smoke"
+    assert study_out(default, "quick", "paper", None) == default / "budget_paper"
+    assert study_out(default, "quick", "quick", None, label="quick_1min") == default / "budget_quick_1min"
+    assert study_out(default, "quick", "smoke", tmp_path / "mine") == tmp_path / "mine"
+    with pytest.raises(ValueError, match="unknown budget"):
+        study_out(default, "quick", "huge", None)
+
+
+def test_smaller_runs_never_overwrite_results(tmp_path: Path) -> None:
+    """A folder with results refuses a smaller budget, fewer seeds, another run label, or (without a
+    config.json, outside the default folder) an unknown budget; the same or a larger run is allowed."""
+    default = tmp_path / "study"
+    _results(default, None)  # committed results without config.json: taken as the committed budget
+    with pytest.raises(ValueError, match="would overwrite"):
+        study_out(default, "quick", "smoke", default)
+    assert study_out(default, "quick", "quick", None) == default
+    assert study_out(default, "quick", "paper", default) == default
+    held = _results(tmp_path / "held", "quick", seeds=5)
+    with pytest.raises(ValueError, match="5 seeds"):
+        study_out(default, "quick", "quick", held, seeds=3)
+    with pytest.raises(ValueError):
+        study_out(default, "quick", "smoke", held, seeds=10)
+    with pytest.raises(ValueError):
+        study_out(default, "quick", "quick", held, seeds=5, label="quick_1min")
+    assert study_out(default, "quick", "quick", held, seeds=10) == held
+    unknown = _results(tmp_path / "unknown", None)
+    with pytest.raises(ValueError, match="unknown budget"):
+        study_out(default, "quick", "quick", unknown)
+    assert study_out(default, "quick", "smoke", tmp_path / "empty") == tmp_path / "empty"
+
+
+def test_a_study_script_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The rule is wired into the scripts: a smoke run pointed at a folder of quick results exits with
+    a one-line error (status 2) before running anything."""
+    from studies.common.contract import run_study
+
+    held = _results(tmp_path / "held", "quick", seeds=5)
+    before = sorted(p.name for p in held.iterdir())
+    for study, args in (
+        ("gp_layout_vs_uniform", ["--seeds", "1"]),
+        ("gp_vs_nn", ["--seeds", "1"]),
+        ("offline_vs_online", ["--seeds", "1", "--minutes", "1"]),
+        ("ga_sensor_layout", ["--seeds", "1"]),
+    ):
+        argv = ["--budget", "smoke", "--out", str(held), *args]
+        assert run_study(study, load_study(study).main, argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "would overwrite" in err[0], err
+    assert sorted(p.name for p in held.iterdir()) == before
+
+
+def test_report_states_budgets_and_refuses_a_required_one(tmp_path: Path) -> None:
+    """The report reads each study's budget (config.json, else its summary's command line) and shows
+    it; with --budget, a study at another budget is an error (exit 2), not a silent mix."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    # without its config.json the committed gp_vs_nn exercises the fallback: its summary's command line
+    shutil.copytree(
+        LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs", "config.json")
+    )
+    _results(logs / "gp_layout_vs_uniform", "smoke", seeds=1)
+    text = report.render_report(logs, logs)
+    assert report.study_budget(LOGS / "gp_vs_nn") == ("quick", "config.json")
+    assert "`gp_vs_nn` quick (from summary.md" in text and "`gp_layout_vs_uniform` smoke" in text
+    assert "different budgets" in text
+    assert report.main(["--logs", str(logs), "--budget", "quick", "--out", str(tmp_path / "r.md")]) == 2
+    assert not (tmp_path / "r.md").exists()
+
+
+def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
+    """The table of claims is computed from the study's CSV: the gp_vs_nn row's means are the means of
+    test.csv's maze_fitness per arm, with a paired test, an effect size and a verdict."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs"))
+    text = report.render_report(logs, logs)
+    test = pd.read_csv(logs / "gp_vs_nn" / "test.csv")
+    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
+    gp = test.loc[test["arm"] == "gp", "maze_fitness"].mean()
+    nn = test.loc[test["arm"] == "nn", "maze_fitness"].mean()
+    assert f"gp {gp:.2f} vs nn {nn:.2f}" in row and "paired t" in row and "dz = " in row
+    assert any(f"**{v}**" in row for v in ("agrees", "disagrees", "inconclusive"))
+    assert "nan" not in row.replace("n/a", "")
+    missing = next(line for line in text.splitlines() if line.startswith("| `layout`"))
+    assert "not computed" in missing
+    # the 20-GE claim points to the conclusive study's claim of the same statement, not yet computed here
+    assert "superseded by `gp_vs_nn_scale` (more seeds, 10x the budget) (not computed yet)" in row
+    shutil.copytree(
+        LOGS / "conclusive", logs / "conclusive", ignore=shutil.ignore_patterns("runs*", "wheeled*")
+    )
+    text = report.render_report(logs, logs)
+    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
+    later = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn_scale`"))
+    verdict = re.search(r"\*\*(agrees|disagrees|inconclusive)\*\* \(claim", later)
+    assert (
+        verdict
+        and f"superseded by `gp_vs_nn_scale` (more seeds, 10x the budget): **{verdict[1]}** there" in row
+    )
+
+
+def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> None:
+    """Beside the claims table, the conclusive claims in each physics model, read from the committed
+    comparisons: the planar primary and the wheeled re-score; wheeled-evolved runs with one seed are
+    'not enough seeds', never a verdict."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    (logs / "conclusive" / "wheeled_evolved").mkdir(parents=True)
+    comps = pd.read_csv(LOGS / "conclusive" / "comparisons.csv", dtype={"budget": str})
+    comps.to_csv(logs / "conclusive" / "comparisons.csv", index=False)
+    one = comps[comps["metric"] == "test_fitness"].assign(n=1)
+    one.to_csv(logs / "conclusive" / "wheeled_evolved" / "comparisons.csv", index=False)
+    lines = report.models_table(logs)
+    row = next(line for line in lines if line.startswith("| `layout_scale`"))
+    primary = comps[(comps["claim"] == "layout_scale") & (comps["metric"] == "test_fitness")].iloc[0]
+    rescore = comps[(comps["claim"] == "layout_scale") & (comps["metric"] == "wheeled_fitness")].iloc[0]
+    cells = row.split(" | ")
+    assert f"{primary['difference']:+.1f}" in cells[1] and f"**{primary['verdict']}**" in cells[1]
+    assert f"{rescore['difference']:+.1f}" in cells[2] and f"**{rescore['verdict']}**" in cells[2]
+    assert "not enough seeds" in cells[3]
+    assert report.models_table(tmp_path / "nothing") == []
+
+
+def test_figures_in_each_format(tmp_path: Path) -> None:
+    """save_figure writes png, svg and pdf (the --format choices) and refuses others."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    for fmt, magic in (("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")):
+        assert save_figure(fig, tmp_path, "f", fmt).read_bytes().startswith(magic)
+    with pytest.raises(ValueError):
+        save_figure(fig, tmp_path, "f", "jpg")
+
+
+def test_robustness_collision_bars_stay_at_or_above_zero(tmp_path: Path) -> None:
+    """On the committed robustness.csv (where mean - std < 0 for some groups), every plotted collision
+    error bar's lower end is at or above 0 and its upper end is mean + std."""
+    rob = load_study("gp_robustness")
+    agg = pd.read_csv(LOGS / "gp_robustness" / "robustness.csv")
+    assert ((agg["collisions_mean"] - agg["collisions_std"]) < 0).any()  # the case that needs clipping
+    cases = rob.scenarios(ArenaConfig())
+    fig = rob._figure(agg, "paper_ga", cases, tmp_path, "svg")
+    assert (tmp_path / "robustness.svg").is_file()
+    ax2 = fig.axes[1]
+    lows, highs = [], []
+    for container in ax2.containers:
+        if type(container).__name__ != "ErrorbarContainer":
+            continue
+        for coll in container.lines[2]:
+            for seg in coll.get_segments():
+                lows.append(min(seg[:, 1]))
+                highs.append(max(seg[:, 1]))
+    assert lows and min(lows) >= 0.0
+    a = agg[agg["arm"] == "paper_ga"]
+    assert max(highs) == pytest.approx((a["collisions_mean"] + a["collisions_std"]).max())
+
+
+def test_study_config_names_the_primary_metric(tmp_path: Path) -> None:
+    """write_study_config records budget, seeds and the claims' primary metrics, as JSON."""
+    from studies.claims import claims_of
+
+    write_study_config(tmp_path, "gp_vs_nn", "smoke", 1, claims=[c.to_json() for c in claims_of("gp_vs_nn")])
+    data = json.loads((tmp_path / "config.json").read_text())
+    assert (data["budget"], data["seeds"], data["run_label"]) == ("smoke", 1, "smoke")
+    assert data["claims"][0]["primary_metric"].startswith("fitness of each seed's best")
+
+
+def test_runs_are_labelled_by_their_real_size() -> None:
+    """The report's list of runs names a run's budget by its sizes, not by its label alone: smoke
+    sizes labelled quick are 'smoke (labelled quick)'; other sizes are custom."""
+    report = load_study("report")
+    smoke = {"budget": "quick", "evaluations": 150, "runs": 2, "steps": 60}
+    assert report.real_budget(smoke) == "smoke (labelled quick)"
+    assert report.real_budget({**smoke, "budget": "smoke"}) == "smoke"
+    assert report.real_budget({"budget": "quick", "evaluations": 1000, "runs": 10, "steps": 600}) == "quick"
+    assert report.real_budget({**smoke, "evaluations": 7}).startswith("custom (7 evaluations")
+
+
+def test_demo_at_another_budget_goes_beside_the_committed_one(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The demo's default folder is logs/demo only at quick; a smoke demo without --out is routed to
+    logs/demo/budget_smoke (the folder the demo is given, its stages stopped before any work)."""
+    demo = load_study("demo")
+    monkeypatch.chdir(tmp_path)
+    seen: dict[str, Path] = {}
+
+    def stop(self, out, seed, budget):  # type: ignore[no-untyped-def]
+        seen["out"] = out
+        raise ValueError("stopped before the stages")
+
+    monkeypatch.setattr(demo.Demo, "__init__", stop)
+    with pytest.raises(ValueError, match="stopped"):
+        demo.main(["--budget", "smoke"])
+    assert seen["out"] == Path("logs/demo/budget_smoke")
+    with pytest.raises(ValueError, match="stopped"):
+        demo.main(["--budget", "quick"])
+    assert seen["out"] == Path("logs/demo")
+
+
+def test_report_from_the_committed_logs_has_no_stale_summary(tmp_path: Path) -> None:
+    """Every committed summary that judges a claim carries the computed verdict (docs/decisions.md D12.5), so
+    the report flags none as written before the rule; a claim whose arms never ran is 'not computed'
+    in the table of claims, never 'inconclusive'."""
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    for study in ("conclusive", "gp_layout_vs_uniform", "gp_exploration", "gp_robustness", "gp_vs_nn"):
+        shutil.copytree(LOGS / study, logs / study, ignore=shutil.ignore_patterns("runs*", "work"))
+    text = report.render_report(logs, logs)
+    assert "written before the computed verdict rule" not in text
+    final = pd.read_csv(logs / "conclusive" / "final.csv")
+    final = final[~final["arm"].astype(str).str.endswith("_strong")]
+    final.to_csv(logs / "conclusive" / "final.csv", index=False)
+    row = next(
+        line for line in report.render_report(logs, logs).splitlines() if "`layout_strong_scale`" in line
+    )
+    assert "not computed" in row and "inconclusive" not in row

@@ -1,0 +1,1 @@
+"""Helpers shared by the tests (system requirements, study loading, C batches, event logs)."""
