@@ -73,7 +73,10 @@ def checkpoint_file(out_dir: str | os.PathLike[str]) -> Path:
 
 
 def load_run_config(
-    out_dir: str | os.PathLike[str], parse: Callable[[dict[str, Any]], T], what: str = "run"
+    out_dir: str | os.PathLike[str],
+    parse: Callable[[dict[str, Any]], T],
+    what: str = "run",
+    max_bytes: int = CONFIG_MAX_BYTES,
 ) -> tuple[T, int]:
     """The config (``parse`` of the whole ``config.json`` object) and seed of a run folder.
 
@@ -82,6 +85,7 @@ def load_run_config(
         parse: Makes the run's config from the ``config.json`` object; raises
             ``KeyError``/``TypeError``/``ValueError`` on a foreign or bad one.
         what: The run kind, for messages (``"climb"``).
+        max_bytes: The largest ``config.json`` read (a design run's holds its start tables).
 
     Raises:
         CheckpointError: One line: no ``config.json``, or one that is corrupt or another kind's.
@@ -90,7 +94,7 @@ def load_run_config(
     if not path.is_file():
         raise CheckpointError(f"no {what} to resume in {short_path(out_dir)} (config.json is missing)")
     try:
-        data = read_json_file(path, CONFIG_MAX_BYTES, f"{what} config")
+        data = read_json_file(path, max_bytes, f"{what} config")
         if not isinstance(data, dict):
             raise ValueError("it is not a JSON object")
         seed = data["seed"]
@@ -176,9 +180,10 @@ class RunStart:
     afresh: bool
 
 
-def refuse_existing(out_dir: Path) -> None:
-    """A fresh start over a folder that holds a checkpoint is refused (one line)."""
-    if checkpoint_file(out_dir).exists():
+def refuse_existing(out_dir: Path, marker: str | None = None) -> None:
+    """A fresh start over a folder that holds a checkpoint (or ``marker``, a file of the run
+    folder that only a started run has: a design run's ``config.json``) is refused (one line)."""
+    if (checkpoint_file(out_dir) if marker is None else Path(out_dir) / marker).exists():
         raise CheckpointError(
             f"{short_path(out_dir)} already holds a run; use --resume to continue it or choose another --out"
         )

@@ -23,9 +23,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
 
-from mkalpha_mj.evolve.loop.files import CheckpointError, fingerprint_digest
+from mkalpha_mj.evolve import rundir
+from mkalpha_mj.evolve.loop.files import fingerprint_digest
 from mkalpha_mj.util.lifecycle import lock_directory
-from mkalpha_mj.util.safe_io import atomic_write_text, read_json_file, short, short_path
+from mkalpha_mj.util.safe_io import atomic_write_text
 
 __all__ = ["DESIGN_FORMAT", "DesignDir"]
 
@@ -55,16 +56,12 @@ class DesignDir:
         Raises:
             CheckpointError: If the directory already holds a run.
         """
-        if (self.path / "config.json").exists():
-            raise CheckpointError(
-                f"{short_path(self.path)} already holds a run; "
-                "use --resume to continue it or choose another --out"
-            )
+        rundir.refuse_existing(self.path, rundir.CONFIG_FILE)
         self.path.mkdir(parents=True, exist_ok=True)
         material = {"config": config_json, "seed": int(seed), "starts": starts}
         self.fingerprint = fingerprint_digest(material)
         meta = {"format": DESIGN_FORMAT, **material, "fingerprint": self.fingerprint, "version": version}
-        atomic_write_text(self.path / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
+        rundir.write_run_config(self.path, meta)
 
     def load(self) -> dict[str, Any]:
         """``config.json`` of an existing run, its fingerprint checked.
@@ -72,20 +69,16 @@ class DesignDir:
         Raises:
             CheckpointError: If it is missing, corrupt or not a design run's.
         """
-        path = self.path / "config.json"
-        if not path.is_file():
-            raise CheckpointError(
-                f"no design run to resume in {short_path(self.path)} (config.json is missing)"
-            )
-        try:
-            meta = read_json_file(path, _CONFIG_MAX_BYTES, "design config")
-            if not isinstance(meta, dict) or meta.get("format") != DESIGN_FORMAT:
+
+        def parse(meta: dict[str, Any]) -> dict[str, Any]:
+            if meta.get("format") != DESIGN_FORMAT:
                 raise ValueError("not a design run's config.json")
             material = {"config": meta["config"], "seed": meta["seed"], "starts": meta["starts"]}
             if fingerprint_digest(material) != meta["fingerprint"]:
                 raise ValueError("its fingerprint does not match its content (edited?)")
-        except (KeyError, TypeError, ValueError) as exc:
-            raise CheckpointError(f"{short_path(path)} is corrupt: {short(str(exc), 120)}") from None
+            return meta
+
+        meta, _ = rundir.load_run_config(self.path, parse, "design run", _CONFIG_MAX_BYTES)
         self.fingerprint = str(meta["fingerprint"])
         return meta
 
