@@ -32,7 +32,16 @@ import pandas as pd
 
 from mkalpha_mj.analysis import comparisons, stats
 
-__all__ = ["CLAIMS", "MIN_VALUES", "Claim", "claim_lines", "claims_of", "evaluate_claim", "paired_by"]
+__all__ = [
+    "CLAIMS",
+    "MIN_VALUES",
+    "Claim",
+    "behaviour_text",
+    "claim_lines",
+    "claims_of",
+    "evaluate_claim",
+    "paired_by",
+]
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,23 @@ def paired_by(
         if arm not in table.columns:
             table[arm] = np.nan
     return table[a].to_numpy(dtype=float), table[b].to_numpy(dtype=float)
+
+
+def behaviour_text(frame: pd.DataFrame, arm: str) -> str:
+    """An arm's bests' behaviour labels (docs/collision-rule.md, "Behaviour descriptors") and mean
+    bumper-contact share, e.g. ``avoider 8/10, wall-pusher 2/10; contact 0.15`` (``frame``: one row
+    per best, columns ``arm``, ``label``, ``contact_share``; ``-`` when the arm has none); the most
+    common label first, ties in :data:`mkalpha_mj.sim.behaviour.LABELS` order."""
+    from mkalpha_mj.sim.behaviour import LABELS
+
+    g = frame[frame["arm"] == arm]
+    if not len(g):
+        return "-"
+    counts = g["label"].value_counts()
+    order = [x for x in (*LABELS, "unknown") if x in counts.index]
+    order.sort(key=lambda x: -int(counts[x]))
+    labels = ", ".join(f"{x} {int(counts[x])}/{len(g)}" for x in order)
+    return f"{labels}; contact {float(g['contact_share'].mean()):.2f}"
 
 
 def _layout(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:

@@ -44,12 +44,21 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
+from mkalpha_mj.evaluate.unseen import HELD_OUT_EPISODES, HELD_OUT_MAZES
 from mkalpha_mj.util.safe_io import bounded_int
+from mkalpha_mj.world.seeding import held_out_arena_seeds
 from studies.common.contract import SEED, add_backend, add_out, check_owner, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
     say,
     write_study_config,
+)
+from studies.conclusive_held_out import (
+    behaviour_frame,
+    comparisons_held_out,
+    comparisons_held_out_frame,
+    held_out_frame,
+    held_out_part,
 )
 from studies.conclusive_plan import (
     CLIMB_BUDGET,
@@ -125,6 +134,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="seeds whose GP bests get a hill climb (default 3 for planar runs, 0 for wheeled ones)",
     )
+    ap.add_argument(
+        "--held-out-mazes",
+        type=bounded_int(0, 1000),
+        default=None,
+        help=f"held-out mazes each best is also tested in, 0: none ({HELD_OUT_MAZES}; 2 at smoke)",
+    )
+    ap.add_argument(
+        "--held-out-episodes",
+        type=bounded_int(1, 10_000),
+        default=None,
+        help=f"test episodes per held-out maze ({HELD_OUT_EPISODES}; 2 at smoke)",
+    )
     add_backend(ap)
     ap.add_argument("--hours", type=HOURS, default=None, help="start no run after this many hours")
     ap.add_argument(
@@ -162,6 +183,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     plan_seeds = SMOKE_PLAN if smoke else PLAN
     budget = next(iter(plan_seeds))
     n_test = args.test_episodes or (4 if smoke else N_TEST)
+    n_mazes = (2 if smoke else HELD_OUT_MAZES) if args.held_out_mazes is None else args.held_out_mazes
+    n_maze_episodes = args.held_out_episodes or (2 if smoke else HELD_OUT_EPISODES)
     deadline = None if args.hours is None else time.time() + 3600 * args.hours
     workers = args.workers or os.cpu_count() or 1
     runs_name = "runs" if evolved == FIDELITY else f"runs_{evolved}"
@@ -212,6 +235,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         claims=[claim_json(c, evolved) for c in study_claims()],
         collision_weights=list(COLLISION_WEIGHTS),
         region_starts_deg=list(REGION_STARTS),
+        held_out_mazes=n_mazes,
+        held_out_episodes=n_maze_episodes,
+        held_out_arena_seeds=list(held_out_arena_seeds(args.eval_seed, n_mazes)),
     )
     climb_budget = "smoke" if smoke else CLIMB_BUDGET
     climbs = ceiling_climbs(
@@ -228,6 +254,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k, m, role, c in rows
         ]
     ).to_csv(out / "comparisons.csv", index=False, float_format="%.6g")
+    held = (
+        held_out_frame(used, out, n_mazes, n_maze_episodes, args.eval_seed, args.backend, args.workers)
+        if n_mazes
+        else None
+    )
+    behaviour = behaviour_frame(used, held, out, n_test, args.eval_seed, args.backend, args.workers, final)
+    held_comps = comparisons_held_out(behaviour, list(plan_seeds))
+    comparisons_held_out_frame(held_comps).to_csv(
+        out / "comparisons_held_out.csv", index=False
+    )  # full precision
+    held_lines = (
+        held_out_part(behaviour, held_comps, held, n_mazes, n_maze_episodes, evolved)
+        if held is not None
+        else []
+    )
     sweep = weight_sweep(test, budget, used[0].config.scene.task, evolved)
     sweep.to_csv(out / "collision_weight.csv", index=False, float_format="%.6g")
     cells = cell_sizes(final, budget)
@@ -256,6 +297,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv=argv,
         seconds=time.perf_counter() - t0,
         evolved=evolved,
+        behaviour=behaviour,
+        held_out=held_lines,
     )
     (out / "summary.md").write_text(text + "\n", encoding="utf-8")
     say(f"conclusive: wrote {out / 'summary.md'}")

@@ -14,6 +14,7 @@ import pandas as pd
 from mkalpha_mj.analysis import stats
 from mkalpha_mj.analysis.comparisons import Comparison, holm
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from studies.claims import behaviour_text
 from studies.common.output import (
     PAPER_AREA,
     md_table,
@@ -87,6 +88,12 @@ def _comp_cells(c: Comparison) -> list[str]:
         _f(c.a12, 2),
         f"**{c.verdict}**",
     ]
+
+
+def _behaviour_cell(behaviour: pd.DataFrame, budget: str, c: Comparison) -> str:
+    """Both arms' bests' labels and mean contact share on the training maze (``behaviour.csv``)."""
+    sub = behaviour[(behaviour["budget"] == budget) & (behaviour["test_set"] == "training_maze")]
+    return f"`{c.a}` {behaviour_text(sub, c.a)}; `{c.b}` {behaviour_text(sub, c.b)}"
 
 
 def _models_part(evolved: str) -> list[str]:
@@ -197,9 +204,12 @@ def summary(
     argv: Sequence[str] | None,
     seconds: float,
     evolved: str = FIDELITY,
+    behaviour: pd.DataFrame | None = None,
+    held_out: Sequence[str] = (),
 ) -> str:
     """``summary.md``: the claims with their statistics, then every secondary table (runs evolved in
-    ``evolved``, re-scored in the other fidelity)."""
+    ``evolved``, re-scored in the other fidelity); ``behaviour`` (``behaviour.csv``) adds each arm's
+    bests' labels to the claims' table, ``held_out`` is the held-out mazes' section."""
     other = RESCORE[evolved]
     model = {
         "planar": "the **planar** fidelity (validated in `logs/fidelity/`)",
@@ -254,9 +264,21 @@ def summary(
             adjusted = holm([r[3].test.pvalue for r in prim])
             lines += [f"## Claims at budget `{b}`", ""]
             lines += md_table(
-                [*head[:-1], f"p (Holm, {len(prim)} claim{'' if len(prim) == 1 else 's'})", head[-1]],
                 [
-                    [key, col, *_comp_cells(c)[:-1], stats.fmt_p(p), _comp_cells(c)[-1]]
+                    *head[:-1],
+                    f"p (Holm, {len(prim)} claim{'' if len(prim) == 1 else 's'})",
+                    head[-1],
+                    *(["bests' behaviour, training maze (a; b)"] if behaviour is not None else []),
+                ],
+                [
+                    [
+                        key,
+                        col,
+                        *_comp_cells(c)[:-1],
+                        stats.fmt_p(p),
+                        _comp_cells(c)[-1],
+                        *([_behaviour_cell(behaviour, b, c)] if behaviour is not None else []),
+                    ]
                     for (key, col, _, c), p in zip(prim, adjusted, strict=True)
                 ],
             )
@@ -328,6 +350,7 @@ def summary(
                 f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the {evolved} verdict {same}."
             )
         lines += ["", *_models_part(evolved), ""]
+    lines += list(held_out)
     lines += _budgets_part(final)
     lines += [f"## How the bests move (test episodes, {evolved}; mean over seeds)", ""]
     mcols = [

@@ -24,7 +24,6 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
-
 _BUDGET_IN_SUMMARY = re.compile(r"--budget (smoke|quick|paper)\b|budget `(smoke|quick|paper)`")
 
 
@@ -108,9 +107,13 @@ def claims_table(
         "narrower than a t interval, and at 3 it excludes 0 whenever the three differences share a "
         "sign, 1 time in 4 with no effect; so a verdict whose Holm p is above 0.05 is a weak one).",
         "",
+        "The last column gives each arm's bests' behaviour where the study records it (the labels of "
+        'docs/collision-rule.md, "Behaviour descriptors", on the same test episodes, and the mean share '
+        "of decisions in bumper contact; the study's `behaviour.csv`).",
+        "",
         "| claim | study (budget) | the paper | primary metric | ours: a vs b; a - b [95% CI] | test "
-        "(Holm p) | effect size | verdict |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "(Holm p) | effect size | verdict | bests' behaviour (a; b) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for c, _ in done:
         r = by_key.get(c.key)
@@ -119,7 +122,7 @@ def claims_table(
         if r is None:
             lines.append(
                 f"{head} not computed: `{c.study}/{c.source}` missing, or fewer than "
-                f"{MIN_VALUES} values per arm | | | n/a |"
+                f"{MIN_VALUES} values per arm | | | n/a | - |"
             )
             continue
         sign = ">" if c.direction == "greater" else "<"
@@ -127,9 +130,28 @@ def claims_table(
         lines.append(
             f"{head} {c.a} {stats.fmt(r.mean_a, 2)} vs {c.b} {stats.fmt(r.mean_b, 2)} (n = {r.n_a}, "
             f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
-            f"**{r.verdict}** (claim: {c.a} {sign} {c.b})" + _superseded(c, by_key) + " |"
+            f"**{r.verdict}** (claim: {c.a} {sign} {c.b})"
+            + _superseded(c, by_key)
+            + f" | {_behaviour(c, logs, files)} |"
         )
     return [*lines, "", *models_table(logs, files)]
+
+
+def _behaviour(claim: Any, logs: Path, files: CommittedFiles) -> str:
+    """Both arms' bests' behaviour (:func:`studies.claims.behaviour_text`) from the study's committed
+    ``behaviour.csv`` (its ``training_maze`` rows at the claim's budget), or ``-`` without one."""
+    import pandas as pd
+
+    from studies.claims import behaviour_text
+
+    path = logs / claim.study / "behaviour.csv"
+    if not files.has(path):
+        return "-"
+    f = pd.read_csv(path, dtype={"budget": str})
+    f = f[f["test_set"] == "training_maze"]
+    if claim.budget:
+        f = f[f["budget"] == claim.budget]
+    return f"{claim.a}: {behaviour_text(f, claim.a)}; {claim.b}: {behaviour_text(f, claim.b)}"
 
 
 def _superseded(claim: Any, by_key: dict[str, Any]) -> str:
@@ -142,12 +164,26 @@ def _superseded(claim: Any, by_key: dict[str, Any]) -> str:
     return f"; superseded by `{key}` (more seeds, 10x the budget){now}"
 
 
-MODEL_VIEWS = (
-    ("planar-evolved, planar test (primary)", "conclusive/comparisons.csv", "test_fitness"),
-    ("planar-evolved, re-scored wheeled", "conclusive/comparisons.csv", "wheeled_fitness"),
-    ("wheeled-evolved, wheeled test", "conclusive/wheeled_evolved/comparisons.csv", "test_fitness"),
+MODEL_VIEWS: tuple[tuple[str, str, str, str], ...] = (
+    ("planar-evolved, planar test (primary)", "conclusive/comparisons.csv", "test_fitness", ""),
+    ("planar-evolved, re-scored wheeled", "conclusive/comparisons.csv", "wheeled_fitness", ""),
+    (
+        "planar-evolved, planar test in held-out mazes",
+        "conclusive/comparisons_held_out.csv",
+        "fitness",
+        "held_out_mazes",
+    ),
+    ("wheeled-evolved, wheeled test", "conclusive/wheeled_evolved/comparisons.csv", "test_fitness", ""),
+    (
+        "wheeled-evolved, wheeled test in held-out mazes",
+        "conclusive/wheeled_evolved/comparisons_held_out.csv",
+        "fitness",
+        "held_out_mazes",
+    ),
 )
-"""The conclusive claims seen three ways: (label, comparisons file under ``logs``, metric)."""
+"""The conclusive claims seen five ways: (label, comparisons file under ``logs``, metric, test set:
+``""`` for a file without a ``test_set`` column; docs/collision-rule.md, "Held-out mazes"); a view
+whose file is not committed is left out."""
 
 
 def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
@@ -158,10 +194,12 @@ def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
 
     files = files or CommittedFiles(logs)
     frames = {}
-    for label, rel, metric in MODEL_VIEWS:
+    for label, rel, metric, test_set in MODEL_VIEWS:
         path = logs / rel
         if files.has(path):
             f = pd.read_csv(path, dtype={"budget": str})
+            if test_set:
+                f = f[f["test_set"] == test_set]
             frames[label] = f[(f["metric"] == metric) & f["budget"].isin(["scale", "paper"])].set_index(
                 "claim"
             )
@@ -173,7 +211,8 @@ def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
         "difference a - b [95% CI], n "
         "paired seeds, verdict by the same rule). The planar column is the declared primary metric; the "
         "wheeled columns say whether the robot model agrees (`logs/conclusive/`, "
-        "`logs/conclusive/wheeled_evolved/`, `logs/planar_walls/`):",
+        "`logs/conclusive/wheeled_evolved/`, `logs/planar_walls/`), the held-out columns whether the "
+        "verdict holds in mazes never trained in (`comparisons_held_out.csv`):",
         "",
         "| claim | " + " | ".join(frames) + " |",
         "| --- |" + " --- |" * len(frames),

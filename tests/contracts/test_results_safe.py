@@ -138,6 +138,18 @@ def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
         verdict
         and f"superseded by `gp_vs_nn_scale` (more seeds, 10x the budget): **{verdict[1]}** there" in row
     )
+    # each arm's bests' behaviour beside the fitness, from the committed behaviour.csv
+    behaviour = pd.read_csv(logs / "conclusive" / "behaviour.csv", dtype={"budget": str})
+    nn = behaviour[
+        (behaviour["arm"] == "nn_paper_ga")
+        & (behaviour["budget"] == "scale")
+        & (behaviour["test_set"] == "training_maze")
+    ]
+    top = nn["label"].value_counts()
+    cell = later.split(" | ")[-1]
+    assert f"nn_paper_ga: {top.index[0]} {top.iloc[0]}/{len(nn)}" in cell
+    assert f"contact {nn['contact_share'].mean():.2f}" in cell
+    assert "| - |" in row  # gp_vs_nn's study records no behaviour
 
 
 def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> None:
@@ -151,6 +163,8 @@ def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> Non
     comps.to_csv(logs / "conclusive" / "comparisons.csv", index=False)
     one = comps[comps["metric"] == "test_fitness"].assign(n=1)
     one.to_csv(logs / "conclusive" / "wheeled_evolved" / "comparisons.csv", index=False)
+    held = pd.read_csv(LOGS / "conclusive" / "comparisons_held_out.csv", dtype={"budget": str})
+    held.to_csv(logs / "conclusive" / "comparisons_held_out.csv", index=False)
     lines = report.models_table(logs)
     row = next(line for line in lines if line.startswith("| `layout_scale`"))
     primary = comps[(comps["claim"] == "layout_scale") & (comps["metric"] == "test_fitness")].iloc[0]
@@ -158,7 +172,14 @@ def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> Non
     cells = row.split(" | ")
     assert f"{primary['difference']:+.1f}" in cells[1] and f"**{primary['verdict']}**" in cells[1]
     assert f"{rescore['difference']:+.1f}" in cells[2] and f"**{rescore['verdict']}**" in cells[2]
-    assert "not enough seeds" in cells[3]
+    out = held[(held["claim"] == "layout_scale") & (held["metric"] == "fitness")]
+    out = out[out["test_set"] == "held_out_mazes"].iloc[0]  # the planar test in held-out mazes
+    header = next(line for line in lines if line.startswith("| claim |"))
+    assert header.split(" | ")[3] == "planar-evolved, planar test in held-out mazes"
+    assert (
+        f"{out['difference']:+.1f} [{out['ci_low']:+.1f}" in cells[3] and f"**{out['verdict']}**" in cells[3]
+    )
+    assert "not enough seeds" in cells[4]
     assert report.models_table(tmp_path / "nothing") == []
 
 

@@ -89,12 +89,98 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert "Not computed" not in summary  # every arm ran: every claim is compared
     assert not re.search(r"\bnan\b", summary)
     assert (out / "conclusive.png").read_bytes().startswith(b"\x89PNG")
+    _check_held_out(out, final, prim, summary, cfg)
     before = (out / "test.csv").stat().st_mtime_ns
     runs_before = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("history.csv")}
     assert study.main(argv) == 0  # everything reused: the same test rows, no run rewritten
     assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("history.csv")} == runs_before
     pd.testing.assert_frame_equal(pd.read_csv(out / "test.csv", dtype={"budget": str}), test)
     assert (out / "test.csv").stat().st_mtime_ns >= before
+    held = pd.read_csv(out / "held_out.csv", dtype={"budget": str, "table": str})
+    assert study.main([*argv, "--held-out-mazes", "0"]) == 0  # held-out mazes off: no section, no rows
+    assert "## Held-out mazes" not in (out / "summary.md").read_text()
+    behaviour = pd.read_csv(out / "behaviour.csv")
+    assert set(behaviour["test_set"]) == {"training_maze"}
+    pd.testing.assert_frame_equal(
+        pd.read_csv(out / "held_out.csv", dtype={"budget": str, "table": str}), held
+    )
+
+
+def _check_held_out(
+    out: Path, final: pd.DataFrame, prim: pd.DataFrame, summary: str, cfg: dict[str, object]
+) -> None:
+    """The smoke run's held-out mazes (2 mazes x 2 episodes at smoke) and behaviour tables."""
+    from mkalpha_mj.sim.behaviour import DESCRIPTOR_COLUMNS, LABELS
+    from mkalpha_mj.world.seeding import HELD_OUT_FLOOR, held_out_arena_seeds
+
+    held = pd.read_csv(out / "held_out.csv", dtype={"budget": str, "table": str})
+    assert len(held) == 2 * len(final)  # every final best in each of 2 held-out mazes
+    assert list(dict.fromkeys(held["arena_seed"])) == list(held_out_arena_seeds(0, 2))
+    assert cfg["held_out_arena_seeds"] == list(held_out_arena_seeds(0, 2))
+    assert (held["arena_seed"] >= HELD_OUT_FLOOR).all() and (held["episodes"] == 2).all()
+    assert held[["fitness", *DESCRIPTOR_COLUMNS]].notna().all().all()
+    assert set(held["label"]) <= set(LABELS)
+    behaviour = pd.read_csv(out / "behaviour.csv", dtype={"budget": str})
+    assert behaviour.groupby("test_set").size().to_dict() == {
+        "held_out_mazes": len(final),
+        "training_maze": len(final),
+    }
+    train = behaviour[behaviour["test_set"] == "training_maze"].set_index(["arm", "seed"])
+    # the training maze's row is the same unseen episodes as test.csv: the same fitness (final.csv: 6 digits)
+    assert (train["fitness"] - final.set_index(["arm", "seed"])["test_fitness"]).abs().max() < 1e-4
+    assert (
+        train["contact_share"] - final.set_index(["arm", "seed"])["test_contact_share"]
+    ).abs().max() < 1e-5
+    ho = behaviour[behaviour["test_set"] == "held_out_mazes"].set_index(["arm", "seed"])
+    assert (ho["fitness"] - held.groupby(["arm", "seed"])["fitness"].mean()).abs().max() < 1e-9
+    comps = pd.read_csv(out / "comparisons_held_out.csv")
+    assert list(comps.columns[:5]) == ["budget", "claim", "metric", "role", "test_set"]
+    p = comps[comps["role"] == "primary"]
+    assert set(p["test_set"]) == {"training_maze", "held_out_mazes"}
+    assert list(p[p["test_set"] == "held_out_mazes"]["claim"]) == list(tables.SCALE_CLAIM_KEYS)
+    same = p[p["test_set"] == "training_maze"].set_index("claim")["difference"]
+    assert (same - prim.set_index("claim")["difference"]).abs().max() < 1e-6  # = comparisons.csv's
+    assert "## Held-out mazes" in summary
+    assert "in mazes never trained in" in summary and "| `layout_scale` | n = 2 |" in summary
+    assert "bests' behaviour, training maze (a; b)" in summary
+    row = next(ln for ln in summary.splitlines() if ln.startswith("| layout_scale | test_fitness |"))
+    assert re.search(r"`gp_paper_ga` [a-z-]+ \d/2.*; contact \d\.\d\d; `gp_uniform` ", row), row
+
+
+def test_held_out_frame_scores_the_episodes_of_score_held_out(tmp_path: Path) -> None:
+    """The study scores many bests per maze at once; each best's rows are those of the library's
+    :func:`mkalpha_mj.evaluate.unseen.score_held_out` for it alone (the same mazes and episodes), and a
+    rerun reuses them."""
+    from types import SimpleNamespace
+
+    from mkalpha_mj.controllers.reference import reference_tables
+    from mkalpha_mj.evaluate.unseen import score_held_out
+    from studies.common.runs import ARMS
+    from studies.conclusive_held_out import held_out_frame
+
+    job = plan.Job("gp_paper_ga", "smoke", 0)
+    config = job.config()
+    recs = [
+        SimpleNamespace(
+            arm=arm,
+            seed=0,
+            config=config,
+            controller=SimpleNamespace(table=reference_tables(ARMS["paper_ga"])[name][0]),
+        )
+        for arm, name in (("a", "hand_reactive"), ("b", "always_forward"))
+    ]
+    held = held_out_frame(recs, tmp_path, 2, 3, 5, "serial", None)  # type: ignore[arg-type]
+    assert len(held) == 4 and list(held["arm"]) == ["a", "a", "b", "b"]
+    for r in recs:
+        lib = score_held_out(r.controller.table, config.scene, 5, 2, 3).groupby("maze")["fitness"].mean()
+        ours = held[held["arm"] == r.arm].set_index("maze")["fitness"]
+        assert np.allclose(ours.to_numpy(), lib.to_numpy())
+    assert held["fitness"].nunique() > 1
+    cached = pd.read_csv(tmp_path / "held_out.csv", dtype={"budget": str, "table": str})
+    cached.loc[0, "fitness"] = -12345.0
+    cached.to_csv(tmp_path / "held_out.csv", index=False)
+    again = held_out_frame(recs, tmp_path, 2, 3, 5, "serial", None)  # type: ignore[arg-type]
+    assert again["fitness"].iloc[0] == -12345.0  # reused from the file, not simulated again
 
 
 def test_conclusive_wheeled_evolved_smoke(tmp_path: Path) -> None:
