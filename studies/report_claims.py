@@ -103,9 +103,10 @@ def claims_table(
         "and computed (`studies.claims`): **agrees** when the interval excludes 0 in the claimed "
         "direction, **disagrees** when it excludes 0 in the other, **inconclusive** otherwise; the "
         f"paired t-test's p-value is Holm-adjusted across the {len(have)} claims computed here and "
-        "shown beside it (the verdict does not require it; with 3 to 6 seeds the percentile interval is "
-        "narrower than a t interval, and at 3 it excludes 0 whenever the three differences share a "
-        "sign, 1 time in 4 with no effect; so a verdict whose Holm p is above 0.05 is a weak one).",
+        "shown beside it (the verdict does not require it). Below 6 pairs the percentile interval is "
+        "narrower than a t interval (at 3 it excludes 0 whenever the three differences share a sign, "
+        "1 time in 4 with no effect), so there the verdict is taken from the wider of the two, shown "
+        'as `t [...] (verdict)` (docs/collision-rule.md, "Small-n verdicts").',
         "",
         "The last column gives each arm's bests' behaviour where the study records it (the labels of "
         'docs/collision-rule.md, "Behaviour descriptors", on the same test episodes, and the mean share '
@@ -208,8 +209,8 @@ def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
     claims = list(next(iter(frames.values())).index)
     lines = [
         "The conclusive claims in each physics model (`_scale`: 200 GE, `_paper`: the paper's 1000 GE; "
-        "difference a - b [95% CI], n "
-        "paired seeds, verdict by the same rule). The planar column is the declared primary metric; the "
+        "difference a - b [bootstrap 95% CI], n paired seeds, verdict by the same rule, from the t "
+        "interval where it is shown). The planar column is the declared primary metric; the "
         "wheeled columns say whether the robot model agrees (`logs/conclusive/`, "
         "`logs/conclusive/wheeled_evolved/`, `logs/planar_walls/`), the held-out columns whether the "
         "verdict holds in mazes never trained in (`comparisons_held_out.csv`):",
@@ -224,8 +225,13 @@ def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
                 cells.append("not run")
                 continue
             r = f.loc[claim]
+            used = (
+                f"; t [{r['t_low']:+.1f}, {r['t_high']:+.1f}] (verdict)"
+                if r.get("verdict_from") == "t" and pd.notna(r.get("t_low"))
+                else ""
+            )
             cells.append(
-                f"{r['difference']:+.1f} [{r['ci_low']:+.1f}, {r['ci_high']:+.1f}], n = {int(r['n'])}: "
+                f"{r['difference']:+.1f} [{r['ci_low']:+.1f}, {r['ci_high']:+.1f}]{used}, n = {int(r['n'])}: "
                 f"**{r['verdict']}**"
                 if int(r["n"]) >= 2
                 else f"n = {int(r['n'])}: not enough seeds"

@@ -180,6 +180,11 @@ def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> Non
         f"{out['difference']:+.1f} [{out['ci_low']:+.1f}" in cells[3] and f"**{out['verdict']}**" in cells[3]
     )
     assert "not enough seeds" in cells[4]
+    small = comps[(comps["claim"] == "layout_paper") & (comps["metric"] == "test_fitness")].iloc[0]
+    assert small["verdict_from"] == "t"  # n = 3: the verdict's interval is the wider t one, and shown
+    paper_row = next(line for line in lines if line.startswith("| `layout_paper`"))
+    assert f"t [{small['t_low']:+.1f}, {small['t_high']:+.1f}] (verdict)" in paper_row.split(" | ")[1]
+    assert "(verdict)" not in cells[1]  # n = 10: the bootstrap interval alone
     assert report.models_table(tmp_path / "nothing") == []
 
 
