@@ -23,7 +23,14 @@ import sys
 from collections.abc import Sequence
 
 from mkalpha_mj.cli import design, episodes, evolve, runs, tools
-from mkalpha_mj.cli.options import EXIT_BAD_INPUT, EXIT_TERMINATED, CliError, Parser, close_printers
+from mkalpha_mj.cli.options import (
+    EXIT_BAD_INPUT,
+    EXIT_TERMINATED,
+    EXIT_WORKERS_DIED,
+    CliError,
+    Parser,
+    close_printers,
+)
 from mkalpha_mj.util.safe_io import one_line
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -85,7 +92,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mkalpha`` console script."""
-    from mkalpha_mj.util.lifecycle import Terminated, sigterm_as_interrupt
+    from mkalpha_mj.util.lifecycle import Terminated, WorkersDiedError, sigterm_as_interrupt
 
     parser = _parser()
     try:
@@ -103,6 +110,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = one_line(text.splitlines()[0]) if text else type(exc).__name__
         print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except WorkersDiedError as exc:  # not the input's fault: exit 1, one line
+        close_printers()
+        message = one_line(str(exc).strip() or "the evaluation workers died")
+        print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
+        return EXIT_WORKERS_DIED
     except Terminated:
         print(f"mkalpha {args.command}: terminated", file=sys.stderr)
         return EXIT_TERMINATED

@@ -26,6 +26,7 @@ __all__ = [
     "ARENA_SEED",
     "EXIT_BAD_INPUT",
     "EXIT_TERMINATED",
+    "EXIT_WORKERS_DIED",
     "WORKERS",
     "CliError",
     "Parser",
@@ -53,6 +54,8 @@ __all__ = [
 T = TypeVar("T")
 EXIT_BAD_INPUT = 2
 EXIT_TERMINATED = 143
+EXIT_WORKERS_DIED = 1
+"""The evaluation workers died for good (``lifecycle.WorkersDiedError``): one line, no traceback."""
 WORKERS = bounded_int(1, 256)
 ARENA_SEED = bounded_int(0, MAZE_SEED_MAX)
 

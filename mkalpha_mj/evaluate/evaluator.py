@@ -10,7 +10,9 @@ consulting the exact :class:`~mkalpha_mj.evaluate.cache.FitnessCache` first:
   nothing is lost or counted twice (workers that die every time, doing
   nothing, are an error after :data:`MAX_FRUITLESS_RESTARTS` tries);
 * ``ray`` (the ``[ray]`` extra): joins a cluster with ``address``, else starts a
-  local Ray on 127.0.0.1; task retries cover lost workers;
+  local Ray that listens on 127.0.0.1 only and dies with this process
+  (:mod:`mkalpha_mj.evaluate.ray_backend`); task retries cover lost workers, and a
+  lost raylet is :class:`WorkersDiedError`;
 * ``batch``: in this process, every episode of a call as one simulation of a
   ``mujoco.batch.Batch`` stepped in ``workers`` C threads
   (:mod:`mkalpha_mj.sim.batch_engine`).
@@ -21,7 +23,9 @@ the worker, so every backend and worker count gives the same bytes.
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
+import logging
 import os
 import resource
 import time
@@ -37,9 +41,10 @@ from mkalpha_mj.controllers.table import validate_table
 from mkalpha_mj.evaluate.cache import FitnessCache
 from mkalpha_mj.sim.episode import EpisodeResult
 from mkalpha_mj.sim.simulator import Simulator
+from mkalpha_mj.util.lifecycle import WorkersDiedError
 from mkalpha_mj.world.config import Scene
 
-__all__ = ["BACKENDS", "Evaluator", "Timing", "run_chunk"]
+__all__ = ["BACKENDS", "Evaluator", "Timing", "WorkersDiedError", "run_chunk"]
 
 BACKENDS = ("serial", "process", "ray", "batch")
 MAX_FRUITLESS_RESTARTS = 3
@@ -236,7 +241,7 @@ class Evaluator:
         fruitless = 0  # pool replacements in a row that finished no chunk
         while len(done) < len(chunks):
             if fruitless > MAX_FRUITLESS_RESTARTS:
-                raise RuntimeError(
+                raise WorkersDiedError(
                     f"evaluation workers died {fruitless} times in a row without finishing any work; "
                     "they cannot run this scene (see the worker's error above)"
                 )
@@ -270,22 +275,29 @@ class Evaluator:
             import ray
         except ImportError:
             raise ValueError("the ray backend needs the [ray] extra: pip install 'mkalpha-mj[ray]'") from None
+        from mkalpha_mj.evaluate import ray_backend
+
         if self._ray_fn is None:
             if not ray.is_initialized():
                 if self.address:
-                    ray.init(address=self.address, log_to_driver=False)
+                    ray.init(address=self.address, log_to_driver=False, logging_level=logging.WARNING)
                 else:
-                    ray.init(
-                        num_cpus=self.workers,
-                        include_dashboard=False,
-                        log_to_driver=False,
-                        _node_ip_address="127.0.0.1",
-                    )
+                    ray_backend.start_local(self.workers)
+            ray_backend.route_messages()  # stdout stays the command's own (--json)
             self._ray_fn = ray.remote(max_retries=3)(run_chunk)
-        scene_ref = ray.put(self.scene)
-        refs = [self._ray_fn.remote(scene_ref, c) for c in chunks]
+        try:
+            scene_ref = ray.put(self.scene)
+            got = ray.get([self._ray_fn.remote(scene_ref, c) for c in chunks])
+        except ray.exceptions.RayTaskError:
+            raise  # run_chunk's own error (also an instance of its type), as in the other backends
+        except ray.exceptions.RayError as exc:  # the raylet or the workers are gone for good
+            if not self.address:
+                # Ray's shutdown, now or at exit, would wait ~15 s on the dead raylet and end
+                # the process (exit 1, C++ lines on stderr): the reaper stops what is left
+                atexit.unregister(ray.shutdown)
+            raise WorkersDiedError(ray_backend.lost(exc)) from None
         parts = []
-        for results, _pid, rss in ray.get(refs):
+        for results, _pid, rss in got:
             parts.append(results)
             self.timing.peak_rss_mb_per_worker = max(self.timing.peak_rss_mb_per_worker, rss)
         return parts

@@ -15,6 +15,10 @@
   temporary files are removed.
 * :func:`lock_directory`: an exclusive ``flock`` on a run directory itself (no
   lock file is created); a second process gets a one-line ``ValueError``.
+* :func:`start_reaper`: for processes this one does not start itself (a local Ray's
+  agents and workers, started by its raylet), a watchdog process that, once this one has
+  died however it died, kills (``SIGKILL``) every process whose environment carries
+  ``OWNER_ENV=<token>`` (docs/hardening.md "Ray").
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ import contextlib
 import ctypes
 import ctypes.util
 import os
+import secrets
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -31,13 +37,30 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
-__all__ = ["Terminated", "die_with_parent", "lock_directory", "parent_death_signal", "sigterm_as_interrupt"]
+__all__ = [
+    "OWNER_ENV",
+    "Terminated",
+    "WorkersDiedError",
+    "die_with_parent",
+    "kill_owned",
+    "lock_directory",
+    "owner_token",
+    "parent_death_signal",
+    "sigterm_as_interrupt",
+    "start_reaper",
+]
 
 _PR_SET_PDEATHSIG = 1
 
 
 class Terminated(KeyboardInterrupt):
     """Raised in the main thread on ``SIGTERM`` (see :func:`sigterm_as_interrupt`)."""
+
+
+class WorkersDiedError(RuntimeError):
+    """Evaluation workers died and cannot be replaced: a process pool broken too many times
+    in a row doing nothing, or a Ray whose raylet or workers are lost beyond its retries
+    (``mkalpha_mj.evaluate.evaluator``). The CLI reports it in one line, exit 1."""
 
 
 def _watch_parent(parent: int, period_s: float) -> None:
@@ -113,3 +136,74 @@ def lock_directory(directory: str | os.PathLike[str], what: str = "run directory
         yield
     finally:
         os.close(fd)
+
+
+# ----------------------------------------------------------------------- reaper
+OWNER_ENV = "MKALPHA_OWNER"
+"""The environment variable that marks the processes a reaper kills (see :func:`start_reaper`)."""
+
+REAPER_PERIOD_S = 0.1
+REAPER_PATIENCE_S = 5.0
+"""How long the reaper keeps sweeping after the owner's death (a dying raylet may still fork)."""
+
+
+def owner_token() -> str:
+    """A token no other process holds: this process's id and 64 random bits."""
+    return f"{os.getpid()}-{secrets.token_hex(8)}"
+
+
+def kill_owned(token: str) -> int:
+    """``SIGKILL`` every process (but this one) whose *initial* environment holds
+    ``OWNER_ENV=token``, read from ``/proc/<pid>/environ`` (processes of other users cannot
+    be read and are left alone); return how many were signalled."""
+    needle = f"{OWNER_ENV}={token}".encode()
+    killed = 0
+    for entry in Path("/proc").iterdir() if Path("/proc").is_dir() else ():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes()
+        except OSError:
+            continue
+        if needle in environ.split(b"\0"):
+            with contextlib.suppress(OSError):
+                os.kill(int(entry.name), signal.SIGKILL)
+                killed += 1
+    return killed
+
+
+def start_reaper(token: str) -> subprocess.Popen[bytes]:
+    """Start a watchdog that outlives this process by at most a few seconds and kills what
+    this process leaves behind: every process whose environment carries ``OWNER_ENV=token``
+    (give that variable to the processes to watch when they are started).
+
+    The watchdog reads its stdin, a pipe whose only writer is this process: end of file
+    means this process is gone, however it ended (``SIGKILL`` included), and the watchdog
+    sweeps for :data:`REAPER_PATIENCE_S` at most, then exits. It runs in its own session,
+    so Ctrl-C on the terminal reaches the CLI, which cleans up first. Keep the returned
+    handle for as long as the watched processes may run: its pipe closes with it.
+    """
+    env = {k: v for k, v in os.environ.items() if k != OWNER_ENV}
+    return subprocess.Popen(
+        [sys.executable, "-m", "mkalpha_mj.util.lifecycle", token],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
+
+
+def _reap(token: str) -> None:
+    with contextlib.suppress(OSError):
+        while sys.stdin.buffer.read(4096):
+            pass  # nothing is written; end of file means the owner is gone
+    deadline = time.monotonic() + REAPER_PATIENCE_S
+    quiet = 0  # sweeps in a row that found nothing
+    while quiet < 3 and time.monotonic() < deadline:
+        quiet = quiet + 1 if kill_owned(token) == 0 else 0
+        time.sleep(REAPER_PERIOD_S)
+
+
+if __name__ == "__main__":
+    _reap(sys.argv[1])
