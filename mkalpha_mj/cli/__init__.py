@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import sys
 from collections.abc import Sequence
 
@@ -114,6 +115,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         close_printers()
         message = one_line(str(exc).strip() or "the evaluation workers died")
         print(f"mkalpha {args.command}: error: {message}", file=sys.stderr)
+        if exc.exit_at_once:  # a dead local raylet: the interpreter's teardown would crash
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(EXIT_WORKERS_DIED)
         return EXIT_WORKERS_DIED
     except Terminated:
         print(f"mkalpha {args.command}: terminated", file=sys.stderr)

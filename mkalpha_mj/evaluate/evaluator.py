@@ -295,7 +295,7 @@ class Evaluator:
                 # Ray's shutdown, now or at exit, would wait ~15 s on the dead raylet and end
                 # the process (exit 1, C++ lines on stderr): the reaper stops what is left
                 atexit.unregister(ray.shutdown)
-            raise WorkersDiedError(ray_backend.lost(exc)) from None
+            raise WorkersDiedError(ray_backend.lost(exc), exit_at_once=not self.address) from None
         parts = []
         for results, _pid, rss in got:
             parts.append(results)

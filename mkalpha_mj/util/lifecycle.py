@@ -28,6 +28,7 @@ import ctypes
 import ctypes.util
 import os
 import secrets
+import select
 import signal
 import subprocess
 import sys
@@ -60,7 +61,16 @@ class Terminated(KeyboardInterrupt):
 class WorkersDiedError(RuntimeError):
     """Evaluation workers died and cannot be replaced: a process pool broken too many times
     in a row doing nothing, or a Ray whose raylet or workers are lost beyond its retries
-    (``mkalpha_mj.evaluate.evaluator``). The CLI reports it in one line, exit 1."""
+    (``mkalpha_mj.evaluate.evaluator``). The CLI reports it in one line, exit 1.
+
+    ``exit_at_once`` is set when this process cannot end normally: a local Ray whose raylet
+    died leaves Ray's C++ core worker in a state whose teardown at interpreter exit crashes
+    (SIGSEGV after our line), so the CLI flushes its streams and ends with ``os._exit``.
+    """
+
+    def __init__(self, message: str, *, exit_at_once: bool = False) -> None:
+        super().__init__(message)
+        self.exit_at_once = exit_at_once
 
 
 def _watch_parent(parent: int, period_s: float) -> None:
@@ -145,6 +155,9 @@ OWNER_ENV = "MKALPHA_OWNER"
 REAPER_PERIOD_S = 0.1
 REAPER_PATIENCE_S = 5.0
 """How long the reaper keeps sweeping after the owner's death (a dying raylet may still fork)."""
+REAPER_WATCH_S = 0.5
+"""How often the reaper notes the owned processes while their owner lives (their
+descendants, whose parents may die first, are then still known at the owner's death)."""
 
 
 def owner_token() -> str:
@@ -152,30 +165,56 @@ def owner_token() -> str:
     return f"{os.getpid()}-{secrets.token_hex(8)}"
 
 
-def kill_owned(token: str) -> int:
-    """``SIGKILL`` every process (but this one) whose *initial* environment holds
-    ``OWNER_ENV=token``, read from ``/proc/<pid>/environ`` (processes of other users cannot
-    be read and are left alone); return how many were signalled."""
-    needle = f"{OWNER_ENV}={token}".encode()
-    killed = 0
+def _processes() -> dict[int, tuple[int, str, bytes]]:
+    """``pid -> (parent pid, start time, initial environment)`` of every process ``/proc``
+    lets this user read, this process left out."""
+    found: dict[int, tuple[int, str, bytes]] = {}
     for entry in Path("/proc").iterdir() if Path("/proc").is_dir() else ():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
             continue
         try:
+            stat = (entry / "stat").read_text()
             environ = (entry / "environ").read_bytes()
         except OSError:
             continue
-        if needle in environ.split(b"\0"):
-            with contextlib.suppress(OSError):
-                os.kill(int(entry.name), signal.SIGKILL)
-                killed += 1
+        fields = stat[stat.rfind(")") + 2 :].split()  # after "pid (comm) ": state, ppid, ...
+        found[int(entry.name)] = (int(fields[1]), fields[19], environ)
+    return found
+
+
+def owned_processes(token: str, known: dict[int, str] | None = None) -> dict[int, str]:
+    """``pid -> start time`` of the processes this token owns: those whose *initial*
+    environment holds ``OWNER_ENV=token``, their descendants (a process that renames itself,
+    as Ray's agents do, overwrites the environment ``/proc`` shows), and the processes of
+    ``known`` still alive with the same start time (so a reused pid is never taken)."""
+    needle = f"{OWNER_ENV}={token}".encode()
+    procs = _processes()
+    owned = {pid: st for pid, (_, st, env) in procs.items() if needle in env.split(b"\0")}
+    owned.update({pid: st for pid, st in (known or {}).items() if pid in procs and procs[pid][1] == st})
+    grown = True
+    while grown:
+        children = {pid: st for pid, (ppid, st, _) in procs.items() if ppid in owned and pid not in owned}
+        owned.update(children)
+        grown = bool(children)
+    return owned
+
+
+def kill_owned(token: str, known: dict[int, str] | None = None) -> int:
+    """``SIGKILL`` every process :func:`owned_processes` names (processes of other users
+    cannot be read and are left alone); return how many were signalled."""
+    killed = 0
+    for pid in owned_processes(token, known):
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+            killed += 1
     return killed
 
 
 def start_reaper(token: str) -> subprocess.Popen[bytes]:
     """Start a watchdog that outlives this process by at most a few seconds and kills what
     this process leaves behind: every process whose environment carries ``OWNER_ENV=token``
-    (give that variable to the processes to watch when they are started).
+    (give that variable to the processes to watch when they are started) and their
+    descendants, which it notes every :data:`REAPER_WATCH_S` while this process lives.
 
     The watchdog reads its stdin, a pipe whose only writer is this process: end of file
     means this process is gone, however it ended (``SIGKILL`` included), and the watchdog
@@ -195,13 +234,17 @@ def start_reaper(token: str) -> subprocess.Popen[bytes]:
 
 
 def _reap(token: str) -> None:
+    known: dict[int, str] = {}  # what the token owned while the owner lived (kept by start time)
     with contextlib.suppress(OSError):
-        while sys.stdin.buffer.read(4096):
-            pass  # nothing is written; end of file means the owner is gone
+        while True:  # nothing is written; end of file means the owner is gone
+            ready, _, _ = select.select([sys.stdin.buffer], [], [], REAPER_WATCH_S)
+            if ready and not os.read(sys.stdin.fileno(), 4096):
+                break
+            known = owned_processes(token, known)
     deadline = time.monotonic() + REAPER_PATIENCE_S
     quiet = 0  # sweeps in a row that found nothing
     while quiet < 3 and time.monotonic() < deadline:
-        quiet = quiet + 1 if kill_owned(token) == 0 else 0
+        quiet = quiet + 1 if kill_owned(token, known) == 0 else 0
         time.sleep(REAPER_PERIOD_S)
 
 

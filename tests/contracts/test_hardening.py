@@ -12,10 +12,12 @@ import contextlib
 import io
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -697,3 +699,152 @@ def test_mujoco_warnings_are_one_line_and_no_log_file(tmp_path: Path) -> None:
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mkalpha: MuJoCo warning: "), res.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+# -------------------------------------------------------------------- Ray backend
+RAY_WORKER_LINE = "mkalpha: a Ray worker died; Ray retries its tasks (results unchanged)"
+RAY_CONTROLLER = {
+    "kind": "table",
+    "layout": "101000010000010",
+    "table": [0, 1, 2, 1, 2, 1, 2, 1, 3, 1, 2, 1, 2, 1, 2, 1],
+    "provenance": {"seed": 0},
+}
+RAY_CXX_LOG = re.compile(r"^\[\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d+ [A-Z] \d+ \d+\] ")  # Ray's C++ log lines
+
+
+def _ray_evaluate(tmp_path: Path, backend: str = "ray") -> list[str]:
+    controller = tmp_path / "controller.json"
+    controller.write_text(json.dumps(RAY_CONTROLLER))
+    argv = [sys.executable, "-m", "mkalpha_mj.cli", "-q", "evaluate", str(controller), "--backend", backend]
+    return [*argv, "--workers", "2", "--runs", "24", "--steps", "300", "--seed", "3", "--json"]
+
+
+@contextlib.contextmanager
+def _local_ray_run(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[str], set[int]]]:
+    """`mkalpha evaluate --backend ray` (a local Ray) once its tasks run: the process and
+    its descendants then; whatever is left at the end is killed by pid."""
+    env = {**ENV, "RAY_USAGE_STATS_ENABLED": "0"}
+    proc = subprocess.Popen(
+        _ray_evaluate(tmp_path), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    kids: set[int] = set()
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            kids = _descendants(proc.pid)
+            if len(_ray_pids(kids, b"ray::run_chunk")) >= 1:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None and _ray_pids(kids, b"ray::run_chunk"), "Ray's tasks never started"
+        yield proc, kids
+    finally:
+        for pid in [proc.pid, *kids]:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+        proc.communicate()
+
+
+def _ray_pids(pids: set[int], marker: bytes) -> list[int]:
+    found = []
+    for pid in pids:
+        with contextlib.suppress(OSError):
+            if marker in Path(f"/proc/{pid}/cmdline").read_bytes():
+                found.append(pid)
+    return found
+
+
+def _listening_sockets(pids: set[int]) -> list[tuple[int, str]]:
+    """(pid, address) of every listening TCP socket the processes hold, from /proc/net/tcp{,6}."""
+    import ipaddress
+    import socket
+
+    addresses: dict[str, str] = {}
+    for table, family in (("tcp", socket.AF_INET), ("tcp6", socket.AF_INET6)):
+        with contextlib.suppress(OSError):
+            for row in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+                fields = row.split()
+                if fields[3] != "0A":  # LISTEN
+                    continue
+                raw = bytes.fromhex(fields[1].split(":")[0])
+                packed = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))  # host-order words
+                addr = ipaddress.ip_address(socket.inet_ntop(family, packed))
+                mapped = getattr(addr, "ipv4_mapped", None)
+                addresses[fields[9]] = str(mapped or addr)
+    found = []
+    for pid in pids:
+        for fd in Path(f"/proc/{pid}/fd").glob("*"):
+            with contextlib.suppress(OSError):
+                target = os.readlink(fd)
+                if target.startswith("socket:[") and target[8:-1] in addresses:
+                    found.append((pid, addresses[target[8:-1]]))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
+def test_a_local_ray_listens_on_loopback_only(tmp_path: Path) -> None:
+    """Every TCP socket a local Ray run listens on (gcs_server, raylet, agents, workers, the
+    driver) is bound to 127.0.0.1, not to every interface (`*:PORT`)."""
+    pytest.importorskip("ray")
+    with _local_ray_run(tmp_path) as (proc, kids):
+        time.sleep(1.0)  # the agents' servers start beside the first tasks
+        sockets = _listening_sockets({proc.pid, *_descendants(proc.pid)})
+        gcs = set(_ray_pids(kids, b"gcs_server"))  # while it runs: /proc forgets it once killed
+    assert sockets, "found no listening socket of Ray"
+    assert {pid for pid, _ in sockets} & gcs, "the GCS was not seen"
+    wide = [(pid, addr) for pid, addr in sockets if not addr.startswith("127.")]
+    assert not wide, f"listening beyond loopback (pid, address): {wide}"
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_a_killed_ray_worker_keeps_stdout_one_json_object(tmp_path: Path) -> None:
+    """A Ray worker SIGKILLed mid-run is retried: exit 0, stdout is exactly the JSON, equal to
+    the serial backend's (timing aside), and Ray's `(raylet) A worker died...` messages are
+    not printed; stderr holds at most our one line about it."""
+    pytest.importorskip("ray")
+    with _local_ray_run(tmp_path) as (proc, kids):
+        os.kill(_ray_pids(kids, b"ray::run_chunk")[0], signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert set(err.strip().splitlines()) <= {RAY_WORKER_LINE}, err
+    ray_result = json.loads(out)
+    serial = subprocess.run(
+        _ray_evaluate(tmp_path, "serial"), env=ENV, capture_output=True, text=True, timeout=120, check=True
+    )
+    expected = json.loads(serial.stdout)
+    ray_result.pop("timing", None)
+    expected.pop("timing", None)
+    assert ray_result == expected
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_a_killed_raylet_is_one_line(tmp_path: Path) -> None:
+    """SIGKILL of the local raylet mid-run: exit 1, nothing on stdout, no traceback, one
+    `mkalpha evaluate: error:` line; the only other stderr lines Ray's driver may print are
+    its own C++ log lines (timestamped, written by Ray's core worker, not Python)."""
+    pytest.importorskip("ray")
+    with _local_ray_run(tmp_path) as (proc, kids):
+        os.kill(_ray_pids(kids, b"raylet/raylet")[0], signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert out == "" and "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    ours = [ln for ln in lines if not RAY_CXX_LOG.match(ln)]
+    assert len(ours) == 1 and ours[0].startswith("mkalpha evaluate: error: the Ray workers were lost"), err
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_no_ray_process_outlives_a_killed_cli(tmp_path: Path) -> None:
+    """SIGKILL of `mkalpha evaluate --backend ray`: within 10 s no process of its local Ray
+    is alive (gcs_server, raylet, the dashboard and runtime-env agents, workers, the reaper)."""
+    pytest.importorskip("ray")
+    with _local_ray_run(tmp_path) as (proc, kids):
+        time.sleep(1.0)  # the agents are up
+        kids |= _descendants(proc.pid)
+        assert _ray_pids(kids, b"ray::DashboardAgent") or _ray_pids(kids, b"raylet/raylet")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_alive(k) for k in kids):
+            time.sleep(0.2)
+        left = {k: Path(f"/proc/{k}/comm").read_text().strip() for k in kids if _alive(k)}
+    assert not left, f"outlived the CLI: {left}"
