@@ -82,9 +82,13 @@ def run_config(arm: str, preset: str, fidelity: str, rule: str = STUDY_COLLISION
 def evolve_runs(
     runs: Path, preset: str, seeds: int, *, backend: str = "process", workers: int | None = None
 ) -> dict[str, list[RunRecord]]:
-    """Every run of each evolution fidelity (reused, resumed or run now), fidelity by fidelity."""
+    """Every run of each evolution fidelity (reused, resumed or run now), fidelity by fidelity.
+
+    The planar runs go first: they take about a fifth of a wheeled run's time, so a study
+    stopped early (and resumed later) has one fidelity's runs whole rather than a few of each.
+    """
     out: dict[str, list[RunRecord]] = {}
-    for fidelity in FIDELITIES:
+    for fidelity in sorted(FIDELITIES, key=lambda f: f != "planar"):
         recs = []
         for seed in range(seeds):
             for arm in LAYOUT_ARMS:
