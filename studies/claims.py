@@ -64,6 +64,8 @@ class Claim:
             conclusive study's ``scale`` and ``paper``); ``""``: the study's own budget.
         superseded_by: The key of a claim that tests the same statement at a larger budget and
             more seeds (the report says so beside the verdict), or ``""``.
+        figure: The study's committed figure that shows the claim (relative to the study folder);
+            ``""``: the first of the study's figures (:attr:`studies.registry.Study.figures`).
     """
 
     key: str
@@ -79,6 +81,7 @@ class Claim:
     values: Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]
     budget: str = ""
     superseded_by: str = ""
+    figure: str = ""
 
     def to_json(self) -> dict[str, Any]:
         """The claim's definition (without the reader), for a study's ``config.json``."""
@@ -321,6 +324,7 @@ CLAIMS: tuple[Claim, ...] = (
         "seed",
         _layout,
         superseded_by="layout_scale",
+        figure="unseen.png",
     ),
     Claim(
         "gp_vs_nn",
@@ -335,6 +339,7 @@ CLAIMS: tuple[Claim, ...] = (
         "seed",
         _gp_nn,
         superseded_by="gp_vs_nn_scale",
+        figure="fitness.png",
     ),
     Claim(
         "collisions_fall",
@@ -348,6 +353,7 @@ CLAIMS: tuple[Claim, ...] = (
         "less",
         "seed",
         _first_last("collisions"),
+        figure="exploration.png",
     ),
     Claim(
         "area_rises",
@@ -361,6 +367,7 @@ CLAIMS: tuple[Claim, ...] = (
         "greater",
         "seed",
         _first_last("area"),
+        figure="exploration.png",
     ),
     Claim(
         "robust_complex",

@@ -31,6 +31,10 @@ class Study:
         committed_budget: The budget whose results are kept in git under ``logs/<key>/``; a run at
             another budget writes ``logs/<key>/budget_<b>/`` (ignored).
         name: The study's name in its ``config.json`` and :data:`OWNER_FILE` marker, when not the key.
+        runs_from: The study whose committed runs it tests, when not its own (the report reads their
+            collision rule and fidelity from those runs' ``config.json``).
+        headline: The heading of its ``summary.md`` whose first finding the report quotes in the
+            study's short section (for a study without claims of the paper; ``""``: ``Verdict``).
     """
 
     key: str
@@ -40,6 +44,8 @@ class Study:
     script: str = ""
     committed_budget: str = "quick"
     name: str = ""
+    runs_from: str = ""
+    headline: str = ""
 
     @property
     def out(self) -> Path:
@@ -72,6 +78,7 @@ STUDIES: tuple[Study, ...] = (
         "(0.7) is given.",
         ("default_weights/convergence.png", "default_weights/layouts_polar.png"),
         committed_budget="paper",
+        headline="Does the GA reach the optimum?",
     ),
     Study(
         "conclusive",
@@ -96,6 +103,7 @@ STUDIES: tuple[Study, ...] = (
         "point the average of 10 runs); the best GP individual covers an area of 254 in 600 decision "
         "steps (the unit is not given).",
         committed_budget="quick",
+        runs_from="gp_layout_vs_uniform",
     ),
     Study(
         "gp_robustness",
@@ -103,6 +111,7 @@ STUDIES: tuple[Study, ...] = (
         "The evolved controller shows robust performance even when the robot is placed in a completely "
         "different, dynamically changing environment, or when the obstacles are moved around.",
         committed_budget="quick",
+        runs_from="gp_layout_vs_uniform",
     ),
     Study(
         "gp_vs_nn",
@@ -139,6 +148,7 @@ STUDIES: tuple[Study, ...] = (
         "primitive shows where the two models part.",
         ("walls.png",),
         committed_budget="scale",
+        headline="1. The wall-slide primitive",
     ),
     Study(
         "codesign",
@@ -153,6 +163,7 @@ STUDIES: tuple[Study, ...] = (
         "--analog --sensor-counts 1,2,3,4,5,6",
         committed_budget="paper",
         name="codesign_landscape",
+        headline="Where the paper's layout and our GA's rank",
     ),
 )
 

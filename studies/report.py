@@ -2,24 +2,27 @@
 
 Reads only the committed files under the logs (those git tracks; every file outside a
 git work tree: :mod:`studies.common.committed`, docs/studies.md), never re-runs an
-experiment, and writes one section per
-study of the paper, each with the paper's claim in a short header and the
-study's own ``summary.md`` (which puts our numbers beside the paper's) with its
-figures embedded by relative path; then the benchmark (``bench.json``), the
-demo (``--demo DIR``'s ``demo_summary.md``: the demo's own report; ``logs/demo/`` is
-never committed), every committed controller-evolution run under the
-logs, and the settings the paper leaves open with the values the runs used
-(from their ``config.json`` files). A study whose outputs are missing gets one
-line: ``not run yet: `python studies/<study>.py` ``.
+experiment. The layout (docs/studies.md, "The report's layout"), answer first:
 
-At the top, the table of claims (:data:`studies.claims.CLAIMS`, :mod:`studies.report_claims`): per claim
-the paper's figure, ours with its bootstrap 95% interval, the paired test with
-its Holm-adjusted p-value across all the claims, the effect size and the
-computed verdict, each read from the study's CSV (nothing is simulated).
-Budgets are never mixed silently: each study's budget is read from its
-``config.json`` (else from its ``summary.md``'s command line) and shown beside
-its claims; when they differ, the report says so above the table, and
-``--budget B`` makes any study at another budget an error.
+1. the table of claims (:data:`studies.claims.CLAIMS`, :mod:`studies.report_claims`): per claim
+   the paper's statement and figure, ours (a - b with its bootstrap 95% interval, n, the computed
+   verdict), the collision rule and physics fidelity it was measured under (read from the
+   committed ``config.json`` files, :mod:`studies.report_conditions`), the same claim under the
+   other rule and in the other fidelity where a committed run has them (else ``not run``), and the
+   bests' behaviour; beside it the conclusive claims in each physics model;
+2. one figure per claim, then one short section per study (what it ran and its verdicts, quoted
+   or computed from its files, with a link to its full ``summary.md``), the demo (``--demo DIR``'s
+   ``demo_summary.md``; ``logs/demo/`` is never committed), and every study's provenance in one
+   table (:mod:`studies.report_body`);
+3. appendices: superseded results (claims a larger study tests again, and the studies whose
+   every claim is), the claims in full (tests, effect sizes), every committed controller-evolution
+   run, the benchmark (``bench.json``) and, once, the settings the paper leaves open with the
+   values the runs used (from their ``config.json`` files).
+
+A study whose outputs are missing gets one line: ``not run yet: `python studies/<study>.py` ``.
+Budgets are never mixed silently: each study's budget is read from its ``config.json`` (else from
+its ``summary.md``'s command line) and shown beside its claims; when they differ, the report says
+so below the table, and ``--budget B`` makes any study at another budget an error.
 
 Run: ``python studies/report.py [--logs logs] [--out logs/REPORT.md] [--demo logs/demo] [--budget B]``.
 """
@@ -31,7 +34,7 @@ import json
 import os
 import re
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,22 +43,33 @@ if str(REPO) not in sys.path:  # run as a script from anywhere: the library besi
     sys.path.insert(0, str(REPO))
 
 from studies.common.committed import CommittedFiles  # noqa: E402  (after the path set-up above)
+from studies.report_body import (  # noqa: E402
+    figures_section,
+    not_run,
+    provenance_section,
+    rebase_markdown,
+    rel,
+    short_study_section,
+    superseded_studies,
+)
 from studies.report_catalogue import (  # noqa: E402
     BENCH_CLAIM,
     DEMO_CLAIM,
     EVOLUTION_SETTINGS,
     GA_SETTINGS,
     STUDIES,
-    Study,
 )
 from studies.report_claims import (  # noqa: E402
     MODEL_VIEWS,
     _read_json,
     budgets,
     check_budgets,
+    claims_full_table,
     claims_table,
+    computed_claims,
     models_table,
     study_budget,
+    superseded_table,
 )
 
 __all__ = [
@@ -74,124 +88,26 @@ __all__ = [
     "runs_section",
     "settings_section",
     "study_budget",
-    "study_section",
     "write_report",
 ]
 
-MAX_LINKED_FIGURES = 12
+APPENDIX = "## Appendix"
+"""How each appendix heading starts: the report's body is everything before the first."""
+SETTINGS_TITLE = "Settings the paper leaves open"
 DEMO_NOT_COMMITTED = (
     "Not committed: `make demo` writes its outputs, and a report of its own, to `logs/demo/`, "
     "which git ignores (`python studies/report.py --demo logs/demo --out logs/demo/REPORT.md` "
     "renders them)."
 )
 
-_LINK = re.compile(r"(!?\[[^\]]*\])\(([^)\s]+)\)")
 
-
-# ------------------------------------------------------------------ markdown
-def _rel(path: Path, base: Path) -> str:
-    return Path(os.path.relpath(path.resolve(), base.resolve())).as_posix()
-
-
-def rebase_markdown(
-    text: str, src_dir: Path, report_dir: Path, demote: int = 2
-) -> tuple[list[str], set[Path]]:
-    """A summary's lines for the report: its title dropped, headings demoted, links rebased.
-
-    Returns:
-        The lines, and the files its relative links point to (to avoid embedding twice).
-    """
-    lines = text.splitlines()
-    if lines and lines[0].startswith("# "):
-        lines = lines[1:]
-    out: list[str] = []
-    linked: set[Path] = set()
-    fenced = False
-
-    def relink(m: re.Match[str]) -> str:
-        target = m.group(2)
-        if re.match(r"^([a-z]+:|#|/)", target):
-            return m.group(0)
-        path = src_dir / target
-        linked.add(path.resolve())
-        return f"{m.group(1)}({_rel(path, report_dir)})"
-
-    for line in lines:
-        if line.lstrip().startswith("```"):
-            fenced = not fenced
-        elif not fenced and re.match(r"^#{1,6} ", line):
-            line = "#" * demote + line
-        out.append(line if fenced else _LINK.sub(relink, line))
-    while out and not out[0].strip():
-        out.pop(0)
-    return out, linked
-
-
-def _figures(
-    src: Path, globs: Iterable[str], report_dir: Path, skip: set[Path], files: CommittedFiles
-) -> list[str]:
-    """Embedded figures matching ``globs``, then links to the study's other (committed) figures."""
-    shown: list[Path] = []
-    for pattern in globs:
-        for p in files.glob(src, pattern):
-            if p.resolve() not in skip and p not in shown:
-                shown.append(p)
-    lines = [f"![{p.relative_to(src).as_posix()}]({_rel(p, report_dir)})" for p in shown]
-    others = [p for p in files.rglob(src, "*.png") if p not in shown and p.resolve() not in skip]
-    if others:
-        links = ", ".join(
-            f"[{p.relative_to(src).as_posix()}]({_rel(p, report_dir)})" for p in others[:MAX_LINKED_FIGURES]
-        )
-        more = f" and {len(others) - MAX_LINKED_FIGURES} more" if len(others) > MAX_LINKED_FIGURES else ""
-        lines.append(f"Other figures: {links}{more}.")
-    return [x for line in lines for x in (line, "")]
-
-
-def _not_run(command: str, detail: str = "") -> list[str]:
-    script = command.split()[1] if command.startswith("python ") else ""
-    missing = " (the script is not in this checkout yet)" if script and not (REPO / script).is_file() else ""
-    return [f"not run yet: `{command}`{missing}{detail}", ""]
-
-
-# ------------------------------------------------------------------ sections
-def study_section(
-    number: int, study: Study, logs: Path, report_dir: Path, files: CommittedFiles | None = None
-) -> tuple[list[str], bool]:
-    """One study's section, and whether its (committed) results were found."""
+def bench_section(label: str, logs: Path, files: CommittedFiles | None = None) -> tuple[list[str], bool]:
+    """The performance benchmark's figures (``bench.json``, when committed), under heading ``label``."""
     files = files or CommittedFiles(logs)
-    src = logs / study.key
-    head = [f"## {number}. {study.title}", "", f"**The paper's claim.** {study.claim}", ""]
-    summary = src / "summary.md"
-    if not files.has(summary):
-        detail = f" (`{study.key}/` exists but has no `summary.md` yet)" if src.is_dir() else ""
-        return head + _not_run(study.command, detail), False
-    text = summary.read_text(encoding="utf-8")
-    body, linked = rebase_markdown(text, src, report_dir)
-    source = f"**Our results** (`{_rel(summary, report_dir)}`, from `{study.command}`):"
-    budget, where = study_budget(src, files)
-    head.append(f"**Budget:** {budget or 'unknown'} (from {where}).")
-    head.append("")
-    from studies.claims import claims_of
-
-    for c in claims_of(study.key):
-        head += [f"**Primary metric of claim `{c.key}`:** {c.metric} (`{c.source}`).", ""]
-    if claims_of(study.key) and "verdict (interval rule" not in text.lower():
-        head += [
-            "*This `summary.md` was written before the computed verdict rule; where its own verdict "
-            "words differ from the table of claims at the top, the table (computed from the same "
-            "CSV files) is the current verdict.*",
-            "",
-        ]
-    return [*head, source, "", *body, "", *_figures(src, study.figures, report_dir, linked, files)], True
-
-
-def bench_section(number: int, logs: Path, files: CommittedFiles | None = None) -> tuple[list[str], bool]:
-    """The performance benchmark's figures (``bench.json``, when committed)."""
-    files = files or CommittedFiles(logs)
-    head = [f"## {number}. Performance benchmark (`mkalpha bench`)", "", f"**The paper.** {BENCH_CLAIM}", ""]
+    head = [f"## {label}. Performance benchmark (`mkalpha bench`)", "", f"**The paper.** {BENCH_CLAIM}", ""]
     path = logs / "bench.json"
     if not files.has(path):
-        return head + _not_run("make bench", " (writes `logs/bench.json`)"), False
+        return head + not_run("make bench", REPO, " (writes `logs/bench.json`)"), False
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
@@ -203,18 +119,18 @@ def bench_section(number: int, logs: Path, files: CommittedFiles | None = None) 
 
 
 def demo_section(
-    number: int, demo_dir: Path, report_dir: Path, files: CommittedFiles | None = None
+    demo_dir: Path, report_dir: Path, files: CommittedFiles | None = None
 ) -> tuple[list[str], bool]:
     """The demo's summary (``demo_summary.md``): read from ``demo_dir`` when that folder was named
     (the demo's own report), else only if committed (``logs/demo/`` is ignored: never, in git)."""
-    head = [f"## {number}. The demo (`make demo`)", "", f"**The paper.** {DEMO_CLAIM}", ""]
+    head = ["## The demo (`make demo`)", "", f"**The paper.** {DEMO_CLAIM}", ""]
     summary = demo_dir / "demo_summary.md"
     if files is not None and files.in_git and not files.has(summary):
         return [*head, DEMO_NOT_COMMITTED, ""], False
     if not summary.is_file():
-        return head + _not_run("make demo", f" (writes `{_rel(demo_dir, report_dir)}/`)"), False
-    body, _ = rebase_markdown(summary.read_text(encoding="utf-8"), demo_dir, report_dir)
-    return [*head, f"**Last run** (`{_rel(summary, report_dir)}`):", "", *body, ""], True
+        return head + not_run("make demo", REPO, f" (writes `{rel(demo_dir, report_dir)}/`)"), False
+    body, _ = rebase_markdown(summary.read_text(encoding="utf-8"), demo_dir, report_dir, demote=1)
+    return [*head, f"**Last run** (`{rel(summary, report_dir)}`):", "", *body, ""], True
 
 
 def _configs(
@@ -259,10 +175,10 @@ def real_budget(cfg: dict[str, Any]) -> str:
     return f"custom ({size['evaluations']} evaluations of {size['runs']} x {size['steps']})"
 
 
-def runs_section(number: int, logs: Path, report_dir: Path, files: CommittedFiles | None = None) -> list[str]:
+def runs_section(label: str, logs: Path, report_dir: Path, files: CommittedFiles | None = None) -> list[str]:
     """Every committed controller-evolution run under the logs, one row each (config, history, best)."""
     files = files or CommittedFiles(logs)
-    lines = [f"## {number}. Controller evolution runs under `logs/`", ""]
+    lines = [f"## {label}. Controller evolution runs under `logs/`", ""]
     rows = []
     for path, data in _configs(logs, _is_evolution, files):
         cfg, run = data["config"], path.parent
@@ -280,7 +196,7 @@ def runs_section(number: int, logs: Path, report_dir: Path, files: CommittedFile
             what = what[:77] + "...`"
         what = what.replace("|", "\\|")  # a pipe ends a table cell even in a code span (GFM)
         rows.append(
-            f"| `{_rel(run, report_dir)}` | {cfg['kind']} | {real_budget(cfg)} | `{cfg['layout']}` | "
+            f"| `{rel(run, report_dir)}` | {cfg['kind']} | {real_budget(cfg)} | `{cfg['layout']}` | "
             f"{data.get('seed', '')} | {done} of {int(cfg['evaluations']):,} | {fit} | {what} |"
         )
     if not rows:
@@ -290,12 +206,13 @@ def runs_section(number: int, logs: Path, report_dir: Path, files: CommittedFile
 
 
 def settings_section(
-    number: int, logs: Path, report_dir: Path, files: CommittedFiles | None = None
+    label: str, logs: Path, report_dir: Path, files: CommittedFiles | None = None
 ) -> list[str]:
-    """The settings the paper leaves open and the values the committed runs under the logs used."""
+    """The settings the paper leaves open and the values the committed runs under the logs used (the
+    report's one list of them)."""
     files = files or CommittedFiles(logs)
     lines = [
-        f"## {number}. Settings the paper leaves open",
+        f"## {label}. {SETTINGS_TITLE}",
         "",
         "Each is a config field with a stated default; the values below are read from the runs' "
         "`config.json` files (where runs differ, each value is given with the number of runs using it).",
@@ -321,7 +238,12 @@ def settings_section(
     online = [
         p for p in files.rglob(logs / "offline_vs_online", "config.json") if "checkpoint" not in p.parts
     ]
-    online = [p for p in online if not _is_evolution((_read_json(p) or {}).get("config") or {})]
+    online = [  # a life's own config.json (the study's beside them names no setting of the life)
+        p
+        for p in online
+        if isinstance((_read_json(p) or {}).get("config"), dict)
+        and not _is_evolution((_read_json(p) or {})["config"])
+    ]
     lines += ["### On-line evolution (Nordin-Banzhaf)", ""]
     if not online:
         lines += ["no run under `logs/offline_vs_online/` yet.", ""]
@@ -329,7 +251,7 @@ def settings_section(
         data = _read_json(online[0]) or {}
         lines += [
             f"Only partly confirmed from public sources, so every number is a setting; from "
-            f"`{_rel(online[0], report_dir)}`:",
+            f"`{rel(online[0], report_dir)}`:",
             "",
             "| setting | value |",
             "| --- | --- |",
@@ -392,41 +314,67 @@ def render_report(
     files = CommittedFiles(logs)
     found = budgets(logs, files)
     budget_lines = check_budgets(found, budget)
-    sections: list[tuple[str, list[str], bool]] = []
-    for i, study in enumerate(STUDIES, start=1):
-        body, ok = study_section(i, study, logs, report_dir, files)
-        sections.append((study.title, body, ok))
-    n = len(STUDIES)
-    body, ok = bench_section(n + 1, logs, files)
-    sections.append(("Performance benchmark", body, ok))
+    results = computed_claims(logs, files)
+    old = superseded_studies(results)
+    current = [s for s in STUDIES if s.key not in old]
+    later = [s for s in STUDIES if s.key in old]
     if demo_dir is None:  # the committed logs only: the demo's folder is ignored
-        body, ok = demo_section(n + 2, logs / "demo", report_dir, files)
+        demo, _ = demo_section(logs / "demo", report_dir, files)
     else:  # a demo's own report names its folder
-        body, ok = demo_section(n + 2, demo_dir, report_dir)
-    sections.append(("The demo", body, ok))
+        demo, _ = demo_section(demo_dir, report_dir)
+    appendices = [
+        ("A", "Superseded results"),
+        ("B", "The claims in full"),
+        ("C", "Controller evolution runs"),
+        ("D", "Performance benchmark"),
+        ("E", SETTINGS_TITLE),
+    ]
     lines = [
         "# mkalpha_mj: the study report",
         "",
-        "The paper's claims beside our results, one section per experiment (Chandrasekaran, Nadig, "
-        "Rasheed: *Evolving Efficient Sensor Arrangement and Obstacle Avoidance Control Logic for a "
-        "Miniature Robot*). Generated by `python studies/report.py` from the files under `logs/` "
-        "only; nothing is re-run here. Each section quotes the study's own `summary.md`.",
+        "The paper's claims beside our results (Chandrasekaran, Nadig, Rasheed: *Evolving Efficient "
+        "Sensor Arrangement and Obstacle Avoidance Control Logic for a Miniature Robot*). Generated "
+        "by `python studies/report.py` from the committed files under `logs/` only; nothing is "
+        "re-run here. The answer first: the table of claims; then one figure per claim, one short "
+        "section per study (each links its full `summary.md`), the provenance of every study in one "
+        "table, and the appendices ("
+        + "; ".join(f"{k}: {t[0].lower()}{t[1:]}" for k, t in appendices)
+        + ").",
         "",
+        *claims_table(logs, found, files, results),
         *budget_lines,
-        *claims_table(logs, found, files),
-        "| section | status |",
-        "| --- | --- |",
+        "## Figures: one per claim",
+        "",
+        *figures_section(logs, report_dir, files, results),
+        "## The studies, one short section each",
+        "",
     ]
-    for i, (title, body, ok) in enumerate(sections, start=1):
-        status = "results below" if ok else "not committed" if DEMO_NOT_COMMITTED in body else "not run yet"
-        lines.append(f"| {i}. {title} | {status} |")
-    lines.append(f"| {len(sections) + 1}. Controller evolution runs | |")
-    lines.append(f"| {len(sections) + 2}. Settings the paper leaves open | |")
-    lines.append("")
-    for _, body, _ in sections:
-        lines += body
-    lines += runs_section(len(sections) + 1, logs, report_dir, files)
-    lines += settings_section(len(sections) + 2, logs, report_dir, files)
+    for i, study in enumerate(current, start=1):
+        lines += short_study_section(str(i), study, logs, report_dir, files, results, REPO)[0]
+    lines += demo
+    lines += ["## Provenance", "", *provenance_section(logs, report_dir, files, STUDIES)]
+    lines += [
+        f"{APPENDIX} A. Superseded results",
+        "",
+        "Claims a larger study tests again (more seeds, 10x the budget), each at its own budget beside "
+        "the verdict of the claim that supersedes it, then the studies whose every claim is superseded.",
+        "",
+        *superseded_table(logs, found, files, results),
+        *figures_section(logs, report_dir, files, results, superseded=True),
+    ]
+    for i, study in enumerate(later, start=1):
+        lines += short_study_section(f"A.{i}", study, logs, report_dir, files, results, REPO)[0]
+    lines += [
+        f"{APPENDIX} B. The claims in full",
+        "",
+        "Every claim with its primary metric, both arms' means, the paired t-test (Holm-adjusted across "
+        "the claims computed) and the rank test, and the effect sizes.",
+        "",
+        *claims_full_table(logs, found, files, results),
+    ]
+    lines += runs_section(f"{APPENDIX[3:]} C", logs, report_dir, files)
+    lines += bench_section(f"{APPENDIX[3:]} D", logs, files)[0]
+    lines += settings_section(f"{APPENDIX[3:]} E", logs, report_dir, files)
     text = "\n".join(lines)
     return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
 

@@ -13,7 +13,17 @@ from typing import Any
 from studies.common.committed import CommittedFiles
 from studies.registry import STUDIES
 
-__all__ = ["MODEL_VIEWS", "budgets", "check_budgets", "claims_table", "models_table", "study_budget"]
+__all__ = [
+    "MODEL_VIEWS",
+    "budgets",
+    "check_budgets",
+    "claims_full_table",
+    "claims_table",
+    "computed_claims",
+    "models_table",
+    "study_budget",
+    "superseded_table",
+]
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
@@ -52,7 +62,8 @@ def budgets(logs: Path, files: CommittedFiles | None = None) -> dict[str, tuple[
 
 
 def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None) -> list[str]:
-    """Markdown lines on the budgets; with ``required``, any other budget is an error.
+    """A warning (markdown lines) when the studies ran at different budgets; with ``required``, any
+    other budget is an error.
 
     Raises:
         ValueError: When ``required`` is given and a study ran at another (or an unknown) budget.
@@ -65,24 +76,26 @@ def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None
                 + ", ".join(f"{k} is at {b or 'an unknown budget'}" for k, b in sorted(wrong.items()))
             )
     kinds = sorted({b or "unknown" for b, _ in found.values()})
-    lines = ["Budgets of the studies (read from each one's files): "]
-    lines[0] += "; ".join(f"`{k}` {b or 'unknown'} (from {where})" for k, (b, where) in found.items()) + "."
-    if len(kinds) > 1:
-        lines += [
-            "",
-            f"**The studies ran at different budgets ({', '.join(kinds)})**: claims from different "
-            "studies are not at the same scale. (The sensor GA's `paper` budget is the GA's own preset; "
-            "the GP studies' `quick` is 20 generation equivalents, 2% of the paper's 1000.)",
-        ]
-    return [*lines, ""]
+    if len(kinds) < 2:
+        return []
+    return [
+        f"**The studies ran at different budgets ({', '.join(kinds)})**: claims from different studies "
+        "are not at the same scale (each claim's budget is in its row; each study's, and where it was "
+        "read, in the provenance table). The sensor GA's `paper` budget is the GA's own preset; the GP "
+        "studies' `quick` is 20 generation equivalents, 2% of the paper's 1000.",
+        "",
+    ]
 
 
-def claims_table(
-    logs: Path, found: dict[str, tuple[str | None, str]], files: CommittedFiles | None = None
-) -> list[str]:
-    """The table of claims: paper, ours with CI, test, effect size, verdict (Holm across all), from
-    the studies' committed CSV files."""
-    from mkalpha_mj.analysis import comparisons, stats
+ClaimResult = tuple[Any, Any]
+"""A claim (:class:`studies.claims.Claim`) and its comparison, ``None`` when it is not computed."""
+
+
+def computed_claims(logs: Path, files: CommittedFiles | None = None) -> list[ClaimResult]:
+    """Every claim (:data:`studies.claims.CLAIMS`, in order) with its comparison from the study's
+    committed CSV, Holm-adjusted across the claims computed; ``None`` where the CSV is missing or an
+    arm has fewer than :data:`studies.claims.MIN_VALUES` values."""
+    from mkalpha_mj.analysis import comparisons
     from studies.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
     files = files or CommittedFiles(logs)
@@ -94,32 +107,152 @@ def claims_table(
     have = [(c, r) for c, r in done if r is not None]
     adjusted = comparisons.holm_family([r for _, r in have])
     by_key = {c.key: r for (c, _), r in zip(have, adjusted, strict=True)}
+    return [(c, by_key.get(c.key)) for c, _ in done]
+
+
+def _ours(claim: Any, r: Any, holm: bool = True) -> str:
+    """``a - b = +1.00 [-2.00, +4.00], n = 10 (paired by seed; Holm p = 0.5): **inconclusive**``."""
+    t = f"; {r.t_text(2)}" if r.verdict_from == "t" else ""
+    pairing = f"paired by {claim.pairing}" if claim.pairing else "unpaired"
+    from mkalpha_mj.analysis.stats import fmt_p
+
+    held = fmt_p(r.p_holm) if holm and r.p_holm is not None else ""
+    p = f"; Holm p {held if held.startswith('<') else '= ' + held}" if held else ""
+    return f"{claim.a} - {claim.b} = {r.ci_text(2)}{t}, n = {r.n_a} ({pairing}{p}): **{r.verdict}**"
+
+
+def _claim_cell(claim: Any, budget: str) -> str:
+    sign = ">" if claim.direction == "greater" else "<"
+    return f"`{claim.key}` (`{claim.study}`, {budget}): {claim.text}; claim: {claim.a} {sign} {claim.b}"
+
+
+def _variant_cell(
+    claim: Any, cond: tuple[str, str], variants: dict[Path, Any], logs: Path, files: CommittedFiles
+) -> str:
+    """The claim under ``cond`` (rule, fidelity) in a committed variant of its study, or ``not run``."""
+    from studies.claims import MIN_VALUES, evaluate_claim
+
+    rule, fidelity = cond
+    head = f"`{rule}`, {fidelity}"
+    match = [v for v, c in variants.items() if (c.rule, c.fidelity) == cond]
+    if not match:
+        return f"{head}: not run"
+    cells = []
+    for folder in match:
+        where = f"`{folder.relative_to(logs).as_posix()}/`"
+        r = evaluate_claim(claim, folder) if files.has(folder / claim.source) else None
+        if r is None or min(r.n_a, r.n_b) < MIN_VALUES:
+            cells.append(f"{head} ({where}): not run (fewer than {MIN_VALUES} values per arm)")
+            continue
+        cells.append(f"{head} ({where}): {_ours(claim, r, holm=False)}; {_behaviour(claim, folder, files)}")
+    return "<br>".join(cells)
+
+
+def claims_table(
+    logs: Path,
+    found: dict[str, tuple[str | None, str]],
+    files: CommittedFiles | None = None,
+    results: list[ClaimResult] | None = None,
+) -> list[str]:
+    """The table of claims at a glance (every claim not superseded by a larger study): the paper's
+    statement, ours (a - b, CI, n, verdict) with the rule and fidelity it was measured under (read
+    from the committed ``config.json`` files, :mod:`studies.report_conditions`), the same claim
+    under the other rule and in the other fidelity where committed results allow, and the bests'
+    behaviour; then the conclusive claims in each physics model (:func:`models_table`)."""
+    from mkalpha_mj.analysis import stats
+    from studies.registry import SPECS
+    from studies.report_conditions import conditions, other_conditions, study_variants
+
+    files = files or CommittedFiles(logs)
+    results = results if results is not None else computed_claims(logs, files)
+    n_done = sum(r is not None for _, r in results)
+    current = [(c, r) for c, r in results if not c.superseded_by]
+    superseded = [c for c, _ in results if c.superseded_by]
     lines = [
         "## Claims at a glance",
         "",
-        "Each claim is judged on one primary metric, named here and in its study's `config.json`. "
-        "Ours: the two arms' means and the difference a - b with its bootstrap 95% interval "
-        f"({stats.RESAMPLES:,} resamples, seed 0; paired when the values pair). Verdict, symmetric "
-        "and computed (`studies.claims`): **agrees** when the interval excludes 0 in the claimed "
-        "direction, **disagrees** when it excludes 0 in the other, **inconclusive** otherwise; the "
-        f"paired t-test's p-value is Holm-adjusted across the {len(have)} claims computed here and "
-        "shown beside it (the verdict does not require it). Below 6 pairs the percentile interval is "
-        "narrower than a t interval (at 3 it excludes 0 whenever the three differences share a sign, "
-        "1 time in 4 with no effect), so there the verdict is taken from the wider of the two, shown "
-        'as `t [...] (verdict)` (docs/collision-rule.md, "Small-n verdicts").',
+        "One row per claim of the paper (and of ours), judged on one primary metric (named in Appendix "
+        "B and in the study's `config.json`). Ours: the difference a - b of the two arms' means with "
+        f"its bootstrap 95% interval ({stats.RESAMPLES:,} resamples, seed 0; paired when the values "
+        "pair), n, and the verdict, symmetric and computed (`studies.claims`): **agrees** when the "
+        "interval excludes 0 in the claimed direction, **disagrees** when it excludes 0 in the other, "
+        "**inconclusive** otherwise. Below 6 pairs the verdict is taken from the wider of that interval "
+        'and the t interval, shown as `t [...] (verdict)` (docs/collision-rule.md, "Small-n verdicts"). '
+        f"The paired t-test's p-value is Holm-adjusted across the {n_done} claims computed here; the "
+        "verdict does not require it. Tests and effect sizes: Appendix B.",
         "",
-        "The last column gives each arm's bests' behaviour where the study records it (the labels of "
-        'docs/collision-rule.md, "Behaviour descriptors", on the same test episodes, and the mean share '
-        "of decisions in bumper contact; the study's `behaviour.csv`).",
+        "*Measured under* gives the collision rule (docs/collision-rule.md) and physics fidelity of the "
+        "numbers, read from the committed `config.json` files; the next two columns give the same "
+        "claim under the other rule and in the other fidelity where a committed run of the study has "
+        "them (else *not run*). The last column gives each arm's bests' behaviour where the study "
+        'records it (docs/collision-rule.md, "Behaviour descriptors": labels on the test episodes, '
+        "and the mean share of decisions in bumper contact; `behaviour.csv`).",
         "",
-        "| claim | study (budget) | the paper | primary metric | ours: a vs b; a - b [95% CI] | test "
-        "(Holm p) | effect size | verdict | bests' behaviour (a; b) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for c, _ in done:
-        r = by_key.get(c.key)
+    if superseded:
+        lines += [
+            f"{len(superseded)} claim{'s' * (len(superseded) != 1)} tested again by a larger study "
+            f"({', '.join(f'`{c.key}` by `{c.superseded_by}`' for c in superseded)}): Appendix A.",
+            "",
+        ]
+    lines += [
+        "| claim | the paper | ours: a - b [95% CI], n: verdict | measured under | the other collision "
+        "rule | the other fidelity | bests' behaviour (a; b) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    cache: dict[str, tuple[Any, dict[Path, Any]]] = {}
+    for c, r in current:
+        if c.study not in cache:
+            spec = SPECS.get(c.study)
+            runs = logs / spec.runs_from if spec is not None and spec.runs_from else None
+            primary = conditions(logs / c.study, files, logs, runs)
+            variants = {
+                v: conditions(v, files, logs)
+                for v in study_variants(logs, spec.study if spec else c.study, files)
+                if v != logs / c.study
+            }
+            cache[c.study] = (primary, variants)
+        primary, variants = cache[c.study]
         budget = c.budget or found.get(c.study, (None, ""))[0] or "unknown"
-        head = f"| `{c.key}`: {c.text} | `{c.study}` ({budget}) | {c.paper} | {c.metric} |"
+        head = f"| {_claim_cell(c, budget)} | {c.paper} |"
+        if r is None:
+            lines.append(
+                f"{head} not computed: `{c.study}/{c.source}` missing, or fewer than 2 values per arm | "
+                f"{primary.text()} | | | - |"
+            )
+            continue
+        rules, fids = other_conditions(primary)
+        other_rule = "<br>".join(_variant_cell(c, x, variants, logs, files) for x in rules)
+        other_fid = "<br>".join(_variant_cell(c, x, variants, logs, files) for x in fids)
+        lines.append(
+            f"{head} {_ours(c, r)} | {primary.text()} | {other_rule} | {other_fid} | "
+            f"{_behaviour(c, logs / c.study, files)} |"
+        )
+    return [*lines, "", *models_table(logs, files)]
+
+
+def claims_full_table(
+    logs: Path,
+    found: dict[str, tuple[str | None, str]],
+    files: CommittedFiles | None = None,
+    results: list[ClaimResult] | None = None,
+) -> list[str]:
+    """Every claim in full: its primary metric, both arms' means, the difference with its CI, the
+    tests (Holm across all claims), the effect size and the verdict (Appendix B of the report)."""
+    from mkalpha_mj.analysis import stats
+    from studies.claims import MIN_VALUES
+
+    files = files or CommittedFiles(logs)
+    results = results if results is not None else computed_claims(logs, files)
+    by_key = {c.key: r for c, r in results if r is not None}
+    lines = [
+        "| claim | study (budget) | primary metric | ours: a vs b; a - b [95% CI] | test (Holm p) | "
+        "effect size | verdict | bests' behaviour (a; b) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for c, r in results:
+        budget = c.budget or found.get(c.study, (None, ""))[0] or "unknown"
+        head = f"| `{c.key}` | `{c.study}` ({budget}) | {c.metric} |"
         if r is None:
             lines.append(
                 f"{head} not computed: `{c.study}/{c.source}` missing, or fewer than "
@@ -128,24 +261,50 @@ def claims_table(
             continue
         sign = ">" if c.direction == "greater" else "<"
         pairing = f"paired by {c.pairing}" if c.pairing else "unpaired"
+        t = f"; {r.t_text(2)}" if r.verdict_from == "t" else ""
         lines.append(
             f"{head} {c.a} {stats.fmt(r.mean_a, 2)} vs {c.b} {stats.fmt(r.mean_b, 2)} (n = {r.n_a}, "
-            f"{pairing}); {r.ci_text(2)} | {r.test_text()} | {r.effect_text()} | "
+            f"{pairing}); {r.ci_text(2)}{t} | {r.test_text()} | {r.effect_text()} | "
             f"**{r.verdict}** (claim: {c.a} {sign} {c.b})"
             + _superseded(c, by_key)
-            + f" | {_behaviour(c, logs, files)} |"
+            + f" | {_behaviour(c, logs / c.study, files)} |"
         )
-    return [*lines, "", *models_table(logs, files)]
+    return [*lines, ""]
 
 
-def _behaviour(claim: Any, logs: Path, files: CommittedFiles) -> str:
-    """Both arms' bests' behaviour (:func:`studies.claims.behaviour_text`) from the study's committed
-    ``behaviour.csv`` (its ``training_maze`` rows at the claim's budget), or ``-`` without one."""
+def superseded_table(
+    logs: Path,
+    found: dict[str, tuple[str | None, str]],
+    files: CommittedFiles | None = None,
+    results: list[ClaimResult] | None = None,
+) -> list[str]:
+    """The claims a larger study tests again (:attr:`studies.claims.Claim.superseded_by`): each one's
+    result at its own budget beside the verdict of the claim that supersedes it."""
+    files = files or CommittedFiles(logs)
+    results = results if results is not None else computed_claims(logs, files)
+    by_key = {c.key: r for c, r in results if r is not None}
+    rows = [(c, r) for c, r in results if c.superseded_by]
+    if not rows:
+        return ["No claim is superseded.", ""]
+    lines = [
+        "| claim | the paper | ours: a - b [95% CI], n: verdict | the larger study |",
+        "| --- | --- | --- | --- |",
+    ]
+    for c, r in rows:
+        budget = c.budget or found.get(c.study, (None, ""))[0] or "unknown"
+        ours = _ours(c, r) if r is not None else f"not computed: `{c.study}/{c.source}` missing"
+        lines.append(f"| {_claim_cell(c, budget)} | {c.paper} | {ours} | {_superseded(c, by_key)[2:]} |")
+    return [*lines, ""]
+
+
+def _behaviour(claim: Any, folder: Path, files: CommittedFiles) -> str:
+    """Both arms' bests' behaviour (:func:`studies.claims.behaviour_text`) from the study folder's
+    committed ``behaviour.csv`` (its ``training_maze`` rows at the claim's budget), or ``-``."""
     import pandas as pd
 
     from studies.claims import behaviour_text
 
-    path = logs / claim.study / "behaviour.csv"
+    path = folder / "behaviour.csv"
     if not files.has(path):
         return "-"
     f = pd.read_csv(path, dtype={"budget": str})

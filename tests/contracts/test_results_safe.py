@@ -103,27 +103,41 @@ def test_report_states_budgets_and_refuses_a_required_one(tmp_path: Path) -> Non
     _results(logs / "gp_layout_vs_uniform", "smoke", seeds=1)
     text = report.render_report(logs, logs)
     assert report.study_budget(LOGS / "gp_vs_nn") == ("quick", "config.json")
-    assert "`gp_vs_nn` quick (from summary.md" in text and "`gp_layout_vs_uniform` smoke" in text
+    provenance = _section(text, "## Provenance")
+    assert "| quick (summary.md (no config.json)) |" in _row(provenance, "| [`gp_vs_nn`]")
+    assert "| smoke (config.json) |" in _row(provenance, "| [`gp_layout_vs_uniform`]")
     assert "different budgets" in text
     assert report.main(["--logs", str(logs), "--budget", "quick", "--out", str(tmp_path / "r.md")]) == 2
     assert not (tmp_path / "r.md").exists()
 
 
+def _section(text: str, heading: str) -> str:
+    """The part of the report from ``heading`` to the next heading of the same level."""
+    level = heading.split(" ")[0] + " "
+    part = text.split(f"\n{heading}", 1)[1]
+    return part.split(f"\n{level}", 1)[0]
+
+
+def _row(text: str, start: str) -> str:
+    return next(line for line in text.splitlines() if line.startswith(start))
+
+
 def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
-    """The table of claims is computed from the study's CSV: the gp_vs_nn row's means are the means of
-    test.csv's maze_fitness per arm, with a paired test, an effect size and a verdict."""
+    """The table of claims is computed from the study's CSV: the gp_vs_nn row's means (the claims in
+    full, Appendix B) are the means of test.csv's maze_fitness per arm, with a paired test, an effect
+    size and a verdict; a superseded claim is in Appendix A, the claim superseding it at a glance."""
     report = load_study("report")
     logs = tmp_path / "logs"
     shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn", ignore=shutil.ignore_patterns("runs"))
-    text = report.render_report(logs, logs)
+    full = _section(report.render_report(logs, logs), "## Appendix B")
     test = pd.read_csv(logs / "gp_vs_nn" / "test.csv")
-    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
+    row = _row(full, "| `gp_vs_nn`")
     gp = test.loc[test["arm"] == "gp", "maze_fitness"].mean()
     nn = test.loc[test["arm"] == "nn", "maze_fitness"].mean()
     assert f"gp {gp:.2f} vs nn {nn:.2f}" in row and "paired t" in row and "dz = " in row
     assert any(f"**{v}**" in row for v in ("agrees", "disagrees", "inconclusive"))
     assert "nan" not in row.replace("n/a", "")
-    missing = next(line for line in text.splitlines() if line.startswith("| `layout`"))
+    missing = _row(full, "| `layout`")
     assert "not computed" in missing
     # the 20-GE claim points to the conclusive study's claim of the same statement, not yet computed here
     assert "superseded by `gp_vs_nn_scale` (more seeds, 10x the budget) (not computed yet)" in row
@@ -131,13 +145,18 @@ def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
         LOGS / "conclusive", logs / "conclusive", ignore=shutil.ignore_patterns("runs*", "wheeled*")
     )
     text = report.render_report(logs, logs)
-    row = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn`"))
-    later = next(line for line in text.splitlines() if line.startswith("| `gp_vs_nn_scale`"))
+    full = _section(text, "## Appendix B")
+    row = _row(full, "| `gp_vs_nn`")
+    later = _row(full, "| `gp_vs_nn_scale`")
     verdict = re.search(r"\*\*(agrees|disagrees|inconclusive)\*\* \(claim", later)
     assert (
         verdict
         and f"superseded by `gp_vs_nn_scale` (more seeds, 10x the budget): **{verdict[1]}** there" in row
     )
+    glance = _section(text, "## Claims at a glance")
+    assert "| `gp_vs_nn` (" not in glance and f": **{verdict[1]}** |" in _row(glance, "| `gp_vs_nn_scale`")
+    old = _row(_section(text, "## Appendix A"), "| `gp_vs_nn` (`gp_vs_nn`, quick)")
+    assert f"superseded by `gp_vs_nn_scale` (more seeds, 10x the budget): **{verdict[1]}** there" in old
     # each arm's bests' behaviour beside the fitness, from the committed behaviour.csv
     behaviour = pd.read_csv(logs / "conclusive" / "behaviour.csv", dtype={"budget": str})
     nn = behaviour[
@@ -146,10 +165,64 @@ def test_report_claims_table_from_the_committed_csv(tmp_path: Path) -> None:
         & (behaviour["test_set"] == "training_maze")
     ]
     top = nn["label"].value_counts()
-    cell = later.split(" | ")[-1]
-    assert f"nn_paper_ga: {top.index[0]} {top.iloc[0]}/{len(nn)}" in cell
-    assert f"contact {nn['contact_share'].mean():.2f}" in cell
+    for line in (later, _row(glance, "| `gp_vs_nn_scale`")):
+        cell = line.split(" | ")[-1]
+        assert f"nn_paper_ga: {top.index[0]} {top.iloc[0]}/{len(nn)}" in cell
+        assert f"contact {nn['contact_share'].mean():.2f}" in cell
     assert "| - |" in row  # gp_vs_nn's study records no behaviour
+
+
+def test_report_claims_say_their_rule_and_fidelity(tmp_path: Path) -> None:
+    """Each claim's row at a glance says the collision rule and fidelity its numbers were measured
+    under, read from the committed config.json (never fixed in the code): the conclusive study's,
+    and the code default for runs whose config.json lacks the field (docs/collision-rule.md). A
+    committed run of the same study under the other rule fills that column with the same claim
+    computed from its own CSV; a combination with no committed run says "not run"."""
+    from mkalpha_mj.world.config import COLLISION_RULES
+
+    report = load_study("report")
+    logs = tmp_path / "logs"
+    skip = shutil.ignore_patterns("runs*", "wheeled_evolved", "work")
+    shutil.copytree(LOGS / "conclusive", logs / "conclusive", ignore=skip)
+    shutil.copytree(LOGS / "gp_vs_nn", logs / "gp_vs_nn")
+
+    def glance(key: str) -> list[str]:
+        text = report.render_report(logs, logs)
+        return _row(_section(text, "## Claims at a glance"), f"| `{key}` (").split(" | ")
+
+    cfg = json.loads((LOGS / "conclusive" / "config.json").read_text())
+    rule, fidelity = cfg["collision_rule"], cfg["fidelity"]
+    other = next(r for r in COLLISION_RULES if r != rule)
+    cells = glance("layout_scale")
+    assert cells[3] == f"rule `{rule}`, {fidelity} (`conclusive/config.json`)"
+    assert cells[4] == f"`{other}`, {fidelity}: not run"
+    assert cells[5].startswith(f"`{rule}`, ") and cells[5].endswith(": not run")
+    primary = cells[2]
+
+    # the same study under the other rule, committed beside it: its own config.json says so
+    shutil.copytree(logs / "conclusive", logs / "conclusive_other")
+    moved = {**cfg, "collision_rule": other}
+    (logs / "conclusive_other" / "config.json").write_text(json.dumps(moved))
+    cells = glance("layout_scale")
+    assert cells[4].startswith(f"`{other}`, {fidelity} (`conclusive_other/`): ")
+    assert primary.split(" (paired")[0] in cells[4]  # the same CSV: the same difference and interval
+    assert "**agrees**" in cells[4] and "gp_paper_ga: wall-pusher" in cells[4]
+
+    # the primary folder's config.json names the rule: flipping it flips the row
+    (logs / "conclusive" / "config.json").write_text(json.dumps(moved))
+    (logs / "conclusive_other" / "config.json").write_text(json.dumps(cfg))
+    cells = glance("layout_scale")
+    assert cells[3] == f"rule `{other}`, {fidelity} (`conclusive/config.json`)"
+    assert cells[4].startswith(f"`{rule}`, {fidelity} (`conclusive_other/`): ")
+
+    # runs without the field: the code default, said so, from the runs' own config.json files
+    runs = [p for p in (logs / "gp_vs_nn").rglob("config.json") if p.parent != logs / "gp_vs_nn"]
+    cells = report.render_report(logs, logs)
+    row = _row(_section(cells, "## Appendix A"), "| `gp_vs_nn` (")
+    assert row.startswith("| `gp_vs_nn` (`gp_vs_nn`, quick)")
+    title = next(st.title for st in report.STUDIES if st.key == "gp_vs_nn")
+    section = cells.split(f". {title}\n", 1)[1].split("\n### ", 1)[0]
+    assert f"code default; {len(runs)} run `config.json` without the field" in section
 
 
 def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> None:

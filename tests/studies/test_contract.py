@@ -152,7 +152,7 @@ def test_demo_and_report_leave_a_clone_unchanged(tmp_path: Path, monkeypatch: py
     demo = load_study("demo")
     assert demo.main(["--budget", "smoke", "--backend", "serial"]) == 0
     out = clone / "logs" / "demo" / "budget_smoke"
-    assert "## 12. The demo" in (out / "REPORT.md").read_text()
+    assert "## The demo (`make demo`)" in (out / "REPORT.md").read_text()
     assert "not run yet: `make demo`" not in (out / "REPORT.md").read_text()
     for _ in range(2):
         assert report.main([]) == 0

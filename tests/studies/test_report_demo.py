@@ -123,10 +123,10 @@ def test_demo_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
 
 # ---------------------------------------------------------------------- report
 def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
-    """On a copy of the sensor-GA logs, REPORT.md has a section for every study with the
-    paper's claim; the GA section quotes the study's own tables verbatim and embeds its
-    figures by paths that resolve; every study, the benchmark and the demo without outputs
-    say "not run yet" with the command that produces them."""
+    """On a copy of the sensor-GA logs, REPORT.md has a short section for every study with the
+    paper's claim; the GA section quotes its summary's first paragraph and its headline finding,
+    links its full summary.md and embeds its figures by paths that resolve; every study, the
+    benchmark and the demo without outputs say "not run yet" with the command that produces them."""
     logs = _ga_logs(tmp_path)
     path = report.write_report(logs)
     assert path == logs / "REPORT.md"
@@ -134,9 +134,13 @@ def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
     for study in report.STUDIES:
         assert f". {study.title}\n" in text
         assert study.claim in text
-    ga_summary = (logs / "ga_sensor_layout" / "summary.md").read_text()
-    tables = [ln for ln in ga_summary.splitlines() if ln.startswith("| ")]
-    assert tables and all(ln in text for ln in tables)
+    ga_summary = (logs / "ga_sensor_layout" / "summary.md").read_text().splitlines()
+    assert f"> {ga_summary[2]}" in text  # the lead paragraph, quoted
+    finding = next(ln for ln in ga_summary if ln.startswith("40 of 40 runs"))  # its headline's finding
+    assert f"> {finding}" in text
+    assert "[`ga_sensor_layout/summary.md`](ga_sensor_layout/summary.md)" in text
+    tables = [ln for ln in ga_summary if ln.startswith("| ")]
+    assert tables and tables[0] not in text  # linked, never pasted
     links = _image_links(text)
     assert "ga_sensor_layout/default_weights/convergence.png" in links
     assert all((logs / link).is_file() for link in links)
@@ -147,19 +151,23 @@ def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
 
 
 def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
-    """A study's summary is quoted with its headings demoted and its relative figure links
-    rebased onto REPORT.md's directory (each figure shown once); bench.json becomes a table;
-    each evolution run is one row (a pipe in its expression escaped, an unfinished run said
-    so); the settings the paper leaves open are read from the runs' config.json files, and a
-    setting on which runs differ shows each value with its count."""
+    """A study's summary is quoted (its first paragraph) with its relative links rebased onto
+    REPORT.md's directory, and each of its figures is shown or linked once; rebase_markdown demotes
+    a summary's headings (the demo's summary); bench.json becomes a table; each evolution run is
+    one row (a pipe in its expression escaped, an unfinished run said so); the settings the paper
+    leaves open are read from the runs' config.json files, and a setting on which runs differ shows
+    each value with its count."""
     logs = _ga_logs(tmp_path)
     study = logs / "gp_exploration"
     study.mkdir()
     shutil.copy(LOGS / "ga_sensor_layout/default_weights/convergence.png", study / "area.png")
     (study / "summary.md").write_text(
-        "# Study: exploration\n\n## Area\n\n| ours | paper |\n| --- | --- |\n| 301 | 254 |\n\n"
-        "![area](area.png)\n"
+        "# Study: exploration\n\nRan 5 seeds; see [the table](table.csv).\n\n## Area\n\n"
+        "| ours | paper |\n| --- | --- |\n| 301 | 254 |\n\n![area](area.png)\n"
     )
+    lines, linked = report.rebase_markdown((study / "summary.md").read_text(), study, tmp_path / "out")
+    assert "#### Area" in lines and "![area](../logs/gp_exploration/area.png)" in lines
+    assert linked == {(study / "table.csv").resolve(), (study / "area.png").resolve()}
     for name, penalty in (("a", 10.0), ("b", 5.0)):
         cfg = EvolutionConfig.preset("gp", "smoke")
         data = cfg.to_json()
@@ -172,8 +180,9 @@ def test_report_rebases_links_and_reads_settings(tmp_path: Path) -> None:
     (logs / "a" / "history.csv").write_text("evaluations,best_fitness\n150,12.25\n")
 
     text = report.write_report(logs, tmp_path / "out" / "REPORT.md").read_text()
-    assert "#### Area\n" in text and "| 301 | 254 |" in text
-    assert _image_links(text).count("../logs/gp_exploration/area.png") == 1
+    assert "> Ran 5 seeds; see [the table](../logs/gp_exploration/table.csv)." in text
+    assert "| 301 | 254 |" not in text  # the summary is linked, not pasted
+    assert text.count("../logs/gp_exploration/area.png") == 1
     assert "| `raw_steps_per_s` | 71,235 |" in text and "| `workers` | 2 |" in text
     assert "| fitness lost per collision | 10 (1 run); 5 (1 run) |" in text
     run_rows = [ln for ln in text.splitlines() if ln.startswith("| `../logs/")]
@@ -210,3 +219,44 @@ def test_report_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert report.main(["--logs", str(tmp_path / "nowhere")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no logs directory" in err[0]
+
+
+def test_report_layout_on_the_committed_logs(tmp_path: Path) -> None:
+    """The committed logs' report puts the answer first (docs/studies.md, "The report's layout"): the
+    table of claims is its first section and first table; the body before the first appendix is
+    under 600 lines; the provenance is one table naming every study with committed results (no
+    study's provenance pasted elsewhere); the settings the paper leaves open are listed once, in an
+    appendix; and a second run writes the same bytes."""
+    from studies.common.committed import CommittedFiles
+
+    text = report.render_report(LOGS, LOGS)
+    headings = re.findall(r"^## .+$", text, re.M)
+    assert headings[0] == "## Claims at a glance"
+    first_table = next(ln for ln in text.splitlines() if ln.startswith("|"))
+    assert first_table.startswith("| claim | the paper | ours: a - b [95% CI], n: verdict | measured under |")
+    order = ["## Claims at a glance", "## Figures: one per claim", "## The studies, one short section each"]
+    order += ["## Provenance"]
+    assert [h for h in headings if h in order] == order
+    lines = text.splitlines()
+    first_appendix = next(i for i, ln in enumerate(lines) if ln.startswith(report.APPENDIX))
+    assert all(not h.startswith(report.APPENDIX) for h in headings[: headings.index("## Provenance") + 1])
+    assert first_appendix < 600, first_appendix
+
+    assert re.findall(r"^#+ .*Provenance.*$", text, re.M) == ["## Provenance"]
+    assert "This invocation took" not in text  # no summary's provenance block pasted
+    provenance = text.split("\n## Provenance\n", 1)[1].split("\n## ", 1)[0]
+    assert len(re.findall(r"^\| study \| budget \| reproduce \|", provenance, re.M)) == 1
+    rows = [ln for ln in provenance.splitlines() if ln.startswith("| [`")]
+    files = CommittedFiles(LOGS)
+    present = [s for s in report.STUDIES if files.has(LOGS / s.key / "summary.md")]
+    assert present
+    for study in present:
+        assert any(ln.startswith(f"| [`{study.key}`]") and study.command.split()[1] in ln for ln in rows)
+
+    settings = re.findall(rf"^#+ .*{report.SETTINGS_TITLE}.*$", text, re.M)
+    assert settings == [f"{report.APPENDIX} E. {report.SETTINGS_TITLE}"], settings
+    assert text.count("| decision period (s) |") == 1
+
+    out = tmp_path / "out" / "REPORT.md"
+    first = report.write_report(LOGS, out).read_bytes()
+    assert report.write_report(LOGS, out).read_bytes() == first
