@@ -37,8 +37,9 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -63,21 +64,20 @@ from studies.conclusive_held_out import (
 from studies.conclusive_plan import (
     CLIMB_BUDGET,
     COLLISION_WEIGHTS,
+    CONCLUSIVE,
     FIDELITY,
     N_TEST,
-    OUT,
-    PLAN,
     REGION_STARTS,
     RESCORE,
-    RUN_ARMS,
-    SMOKE_PLAN,
-    plan,
+    Seeds,
+    Variant,
     progress_lines,
     protocol_of,
     run_jobs,
     search_of,
+    seed_list,
 )
-from studies.conclusive_summary import figure, summary
+from studies.conclusive_summary import TITLE, figure, rules_part, summary
 from studies.conclusive_tables import (
     ceiling_climbs,
     ceiling_methods,
@@ -90,6 +90,7 @@ from studies.conclusive_tables import (
     finished_seeds,
     ga_alignment,
     pairs,
+    rule_frame,
     study_claims,
     test_frame,
     weight_sweep,
@@ -110,8 +111,10 @@ def HOURS(text: str) -> float:  # noqa: N802  (an argparse type, named as the bo
     return value
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = study_arguments("conclusive.py", __doc__)
+def parser(variant: Variant, prog: str, doc: str | None) -> argparse.ArgumentParser:
+    """The command line of ``variant`` (:data:`CONCLUSIVE` or a re-run of it, ``studies/rerun.py``):
+    the same options, each study's defaults (evolution fidelity, arms, folders)."""
+    ap = study_arguments(prog, doc)
     ap.add_argument(
         "--phase",
         choices=["runs", "all", "status"],
@@ -120,7 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--budget", choices=["smoke", "full"], default="full", help="smoke: 2 seeds, smoke size")
     ap.add_argument("--runs", type=Path, default=None, help="where the runs live (default <out>/runs)")
-    add_out(ap, OUT, "full")
+    add_out(ap, variant.out, "full")
     ap.add_argument(
         "--test-episodes",
         type=bounded_int(2, 10_000),
@@ -128,12 +131,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help=f"unseen episodes per best ({N_TEST})",
     )
     ap.add_argument("--eval-seed", type=SEED, default=0, help="root seed of the unseen episodes")
-    ap.add_argument(
-        "--ceiling-seeds",
-        type=bounded_int(0, 1000),
-        default=None,
-        help="seeds whose GP bests get a hill climb (default 3 for planar runs, 0 for wheeled ones)",
-    )
+    if variant.extras:
+        ap.add_argument(
+            "--ceiling-seeds",
+            type=bounded_int(0, 1000),
+            default=None,
+            help="seeds whose GP bests get a hill climb (default 3 for planar runs, 0 for wheeled ones)",
+        )
     ap.add_argument(
         "--held-out-mazes",
         type=bounded_int(0, 1000),
@@ -151,7 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--arms",
         nargs="+",
-        choices=list(RUN_ARMS),
+        choices=list(variant.arms),
         default=None,
         help="run only these arms' jobs (runners on disjoint arms can share the machine)",
     )
@@ -162,91 +166,116 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="run only these seeds' jobs (runners on disjoint seeds of one arm can share the machine)",
     )
+    other = RESCORE[variant.fidelity]
     ap.add_argument(
         "--fidelity",
         choices=["planar", "wheeled"],
-        default=FIDELITY,
-        help="the fidelity the runs evolve in (the primary metric's); wheeled runs live in "
-        f"<out>/runs_wheeled and their analysis in {OUT / 'wheeled_evolved'}",
+        default=variant.fidelity,
+        help="the fidelity the runs evolve in (the primary metric's); "
+        f"{other} runs live in <out>/runs_{other} and their analysis in {variant.out / f'{other}_evolved'}",
     )
     add_figure_format(ap)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run(CONCLUSIVE, parser(CONCLUSIVE, "conclusive.py", __doc__).parse_args(argv), argv)
+
+
+def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    """The study ``variant`` with the parsed ``args`` (:func:`parser`): its runs (``--phase runs``),
+    its status (``--phase status``) or its runs and analysis."""
+    name = variant.study
     if args.seed_list is not None and args.phase == "all":
         raise ValueError("--seed-list selects runs only; give it with --phase runs")
     if args.out is not None:
-        check_owner(args.out, "conclusive")
+        check_owner(args.out, name)
     evolved = args.fidelity
-    if args.ceiling_seeds is None:
-        args.ceiling_seeds = 3 if evolved == FIDELITY else 0
+    ceiling_seeds = getattr(args, "ceiling_seeds", None)
+    if ceiling_seeds is None:
+        ceiling_seeds = 3 if evolved == FIDELITY and variant.extras else 0
     t0 = time.perf_counter()
     smoke = args.budget == "smoke"
-    plan_seeds = SMOKE_PLAN if smoke else PLAN
+    plan_seeds = variant.smoke if smoke else variant.seeds
     budget = next(iter(plan_seeds))
     n_test = args.test_episodes or (4 if smoke else N_TEST)
     n_mazes = (2 if smoke else HELD_OUT_MAZES) if args.held_out_mazes is None else args.held_out_mazes
     n_maze_episodes = args.held_out_episodes or (2 if smoke else HELD_OUT_EPISODES)
     deadline = None if args.hours is None else time.time() + 3600 * args.hours
     workers = args.workers or os.cpu_count() or 1
-    runs_name = "runs" if evolved == FIDELITY else f"runs_{evolved}"
-    home = OUT if evolved == FIDELITY else OUT / f"{evolved}_evolved"
-    default_runs = (args.out or (OUT / "budget_smoke" if smoke else OUT)) / runs_name
+    runs_name = "runs" if evolved == variant.fidelity else f"runs_{evolved}"
+    home = variant.out if evolved == variant.fidelity else variant.out / f"{evolved}_evolved"
+    default_runs = (args.out or (variant.out / "budget_smoke" if smoke else variant.out)) / runs_name
     runs = args.runs or default_runs
     jobs = [
         j
-        for j in plan(plan_seeds)
+        for j in variant.plan(smoke)
         if (args.arms is None or j.arm in args.arms) and (args.seed_list is None or j.seed in args.seed_list)
     ]
     if args.phase == "status":
-        print(f"conclusive: {runs}", *progress_lines(jobs, runs, args.fidelity), sep="\n")
+        print(f"{name}: {runs}", *progress_lines(jobs, runs, args.fidelity), sep="\n")
         return 0
     records = run_jobs(
-        jobs, runs, fidelity=args.fidelity, backend=args.backend, workers=args.workers, deadline=deadline
+        jobs,
+        runs,
+        fidelity=args.fidelity,
+        backend=args.backend,
+        workers=args.workers,
+        deadline=deadline,
+        rule=variant.rule,
+        name=name,
     )
     if args.phase == "runs":
         return 0
-    seeds = {b: finished_seeds(records, b) for b in plan_seeds}
+    seeds = {b: finished_seeds(records, b, variant.budget_arm_list(b)) for b in plan_seeds}
     primary = pairs(seeds[budget], "gp_paper_ga", "gp_uniform")
     if len(primary) < 2:
         raise SystemExit(
-            f"conclusive: error: fewer than 2 seeds with both layout arms finished at {budget}; run more"
+            f"{name}: error: fewer than 2 seeds with both layout arms finished at {budget}; run more"
         )
-    out = study_out(home, SPECS["conclusive"].committed_budget, budget, args.out, len(primary))
-    claim_folder(out, "conclusive")
+    out = study_out(home, SPECS[name].committed_budget, budget, args.out, len(primary))
+    claim_folder(out, name)
     used = list(records)
-    write_study_config(
-        out,
-        "conclusive",
-        budget,
-        len(primary),
-        finished_seeds=seeds,
-        planned_seeds=plan_seeds,
-        fidelity=evolved,
-        rescored_in=RESCORE[evolved],
-        protocol="paper",
-        search="paper",
-        arm_settings={
+    rule = used[0].config.scene.task.collision_rule  # docs/collision-rule.md
+    settings: dict[str, Any] = {
+        "finished_seeds": seeds,
+        "planned_seeds": dict(plan_seeds) if name == "conclusive" else _seed_lists(plan_seeds),
+        "fidelity": evolved,
+        "rescored_in": RESCORE[evolved],
+        "protocol": "paper",
+        "search": "paper",
+        "arm_settings": {
             arm: {"search": search_of(arm), "protocol": protocol_of(arm)}
-            for arm in RUN_ARMS
+            for arm in variant.arms
             if (search_of(arm), protocol_of(arm)) != ("paper", "paper")
         },
-        test_episodes=n_test,
-        eval_seed=args.eval_seed,
-        collision_rule=used[0].config.scene.task.collision_rule,  # docs/collision-rule.md
-        claims=[claim_json(c, evolved) for c in study_claims()],
-        collision_weights=list(COLLISION_WEIGHTS),
-        region_starts_deg=list(REGION_STARTS),
-        held_out_mazes=n_mazes,
-        held_out_episodes=n_maze_episodes,
-        held_out_arena_seeds=list(held_out_arena_seeds(args.eval_seed, n_mazes)),
-    )
+        "test_episodes": n_test,
+        "eval_seed": args.eval_seed,
+        "collision_rule": rule,
+    }
+    if variant.rescore_rules:
+        settings["rescored_rules"] = list(variant.rescore_rules)
+    settings["claims"] = [claim_json(c, evolved) for c in study_claims(None, name)]
+    settings["collision_weights"] = list(COLLISION_WEIGHTS)
+    if variant.extras:
+        settings["region_starts_deg"] = list(REGION_STARTS)
+    settings["held_out_mazes"] = n_mazes
+    settings["held_out_episodes"] = n_maze_episodes
+    settings["held_out_arena_seeds"] = list(held_out_arena_seeds(args.eval_seed, n_mazes))
+    write_study_config(out, name, budget, len(primary), **settings)
     climb_budget = "smoke" if smoke else CLIMB_BUDGET
     climbs = ceiling_climbs(
-        used, primary[: args.ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers
+        used, primary[:ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers
     )
     test = test_frame(used, climbs, out, n_test, args.eval_seed, workers)
-    final = final_frame(used, test, evolved)
+    by_rule = {
+        r: rule_frame(used, r, out, n_test, args.eval_seed, workers, evolved) for r in variant.rescore_rules
+    }
+    final = final_frame(used, test, evolved, by_rule)
     final.to_csv(out / "final.csv", index=False, float_format="%.6g")
-    comps = {b: comparisons(final, b, evolved) for b in plan_seeds}  # a claim short of pairs is skipped
+    comps = {  # a claim short of pairs is skipped
+        b: comparisons(final, b, evolved, name, variant.rescore_rules) for b in plan_seeds
+    }
     pd.DataFrame(
         [
             {"budget": b, "claim": k, "metric": m, "role": role, **comparison_row(c)}
@@ -260,7 +289,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         else None
     )
     behaviour = behaviour_frame(used, held, out, n_test, args.eval_seed, args.backend, args.workers, final)
-    held_comps = comparisons_held_out(behaviour, list(plan_seeds))
+    held_comps = comparisons_held_out(behaviour, list(plan_seeds), name)
     comparisons_held_out_frame(held_comps).to_csv(
         out / "comparisons_held_out.csv", index=False
     )  # full precision
@@ -269,17 +298,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         if held is not None
         else []
     )
-    sweep = weight_sweep(test, budget, used[0].config.scene.task, evolved)
+    sweep = weight_sweep(test, budget, used[0].config.scene.task, evolved, name)
     sweep.to_csv(out / "collision_weight.csv", index=False, float_format="%.6g")
     cells = cell_sizes(final, budget)
     cells.to_csv(out / "cell_size.csv", index=False, float_format="%.6g")
     ceiling = ceiling_table(climbs, test, final, budget, evolved)
-    ceiling.to_csv(out / "ceiling.csv", index=False, float_format="%.6g")
     methods = ceiling_methods(climbs, test, budget, evolved)
-    methods.to_csv(out / "ceiling_methods.csv", index=False, float_format="%.6g")
-    ga = ga_alignment(0, "smoke" if smoke else "paper")
-    ga.to_csv(out / "ga_alignment.csv", index=False)
-    figure(final, sweep, budget, out, args.format, evolved)
+    ga = None
+    if variant.extras:
+        ceiling.to_csv(out / "ceiling.csv", index=False, float_format="%.6g")
+        methods.to_csv(out / "ceiling_methods.csv", index=False, float_format="%.6g")
+        ga = ga_alignment(0, "smoke" if smoke else "paper")
+        ga.to_csv(out / "ga_alignment.csv", index=False)
+    figure(final, sweep, budget, out, args.format, evolved, name)
     text = summary(
         out,
         final=final,
@@ -299,10 +330,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         evolved=evolved,
         behaviour=behaviour,
         held_out=held_lines,
+        study=name,
+        title=variant.title or TITLE,
+        arms=variant.arms,
+        rule=variant.rule,
+        notes=variant.notes,
+        rule_part=[
+            line
+            for other in variant.rescore_rules
+            for line in rules_part(comps, final, list(plan_seeds), rule, other, evolved)
+        ],
     )
     (out / "summary.md").write_text(text + "\n", encoding="utf-8")
-    say(f"conclusive: wrote {out / 'summary.md'}")
+    say(f"{name}: wrote {out / 'summary.md'}")
     return 0
+
+
+def _seed_lists(plan_seeds: Mapping[str, Seeds]) -> dict[str, list[int]]:
+    """Per budget the seeds planned, each named (a budget may have seeds of its own)."""
+    return {b: seed_list(s) for b, s in plan_seeds.items()}
 
 
 if __name__ == "__main__":

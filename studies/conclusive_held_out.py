@@ -215,13 +215,16 @@ Row = tuple[str, str, str, str, str, Comparison]
 """A held-out comparison: (budget, claim, test set, metric, role, comparison)."""
 
 
-def comparisons_held_out(behaviour: pd.DataFrame, budgets: Sequence[str]) -> list[Row]:
-    """Each claim's paired comparison on each test set of ``behaviour``: (budget, claim, test set,
-    metric, role, comparison) for :data:`HELD_OUT_METRICS`; a claim short of pairs is skipped."""
+def comparisons_held_out(
+    behaviour: pd.DataFrame, budgets: Sequence[str], study: str = "conclusive"
+) -> list[Row]:
+    """Each claim of ``study``'s paired comparison on each test set of ``behaviour``: (budget, claim,
+    test set, metric, role, comparison) for :data:`HELD_OUT_METRICS`; a claim short of pairs is
+    skipped."""
     rows: list[Row] = []
     for b in budgets:
         sub = behaviour[behaviour["budget"] == b]
-        for c in study_claims(b):
+        for c in study_claims(b, study):
             a, bb = paired_by(sub[sub["test_set"] == "training_maze"], "fitness", "arm", c.a, c.b)
             if int(np.sum(np.isfinite(a) & np.isfinite(bb))) < MIN_PAIRS:
                 continue

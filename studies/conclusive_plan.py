@@ -7,8 +7,8 @@ import json
 import statistics
 import sys
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
@@ -61,11 +61,12 @@ class Job:
     budget: str
     seed: int
 
-    def config(self, fidelity: str = FIDELITY) -> EvolutionConfig:
+    def config(self, fidelity: str = FIDELITY, rule: str | None = None) -> EvolutionConfig:
         """The run's config: the budget preset, the arm's search (:data:`SEARCH`), its training
-        protocol (:data:`PROTOCOL`), its layout."""
+        protocol (:data:`PROTOCOL`), its layout, and the collision rule ``rule``
+        (docs/collision-rule.md; ``None``: the code default, as every committed conclusive run)."""
         kind, layout = RUN_ARMS[self.arm]
-        return EvolutionConfig.preset(
+        config = EvolutionConfig.preset(
             kind,
             self.budget,
             search_of(self.arm),
@@ -73,6 +74,10 @@ class Job:
             fidelity=fidelity,
             protocol=protocol_of(self.arm),
         )
+        if rule is None:
+            return config
+        task = replace(config.scene.task, collision_rule=rule)
+        return replace(config, scene=replace(config.scene, task=task))
 
 
 def search_of(arm: str) -> str:
@@ -98,17 +103,86 @@ then the paper layout under our resampled protocol; so a study stopped early has
 paper's claims."""
 
 
-def plan(budgets: dict[str, int]) -> list[Job]:
+Seeds = int | Sequence[int]
+"""A budget's seeds: a count ``n`` (seeds ``0..n-1``) or the seeds themselves."""
+
+
+def seed_list(seeds: Seeds) -> list[int]:
+    """The seeds of a plan entry: ``0..n-1`` for a count, else the seeds given."""
+    return list(range(seeds)) if isinstance(seeds, int) else [int(s) for s in seeds]
+
+
+def plan(
+    budgets: Mapping[str, Seeds],
+    arms: Sequence[str] | None = None,
+    budget_arms: Mapping[str, Sequence[str]] = PLAN_ARMS,
+) -> list[Job]:
     """Every job, budget by budget (smallest first), then by :data:`ORDER`, seed-major within a group;
-    a budget of :data:`PLAN_ARMS` runs only its arms."""
+    a budget of ``budget_arms`` (:data:`PLAN_ARMS`) runs only its arms, and only ``arms`` (default:
+    every arm of :data:`RUN_ARMS`) run at all."""
+    allowed = RUN_ARMS if arms is None else arms
     return [
         Job(arm, budget, seed)
         for budget, seeds in budgets.items()
         for group in ORDER
-        for seed in range(seeds)
+        for seed in seed_list(seeds)
         for arm in group
-        if arm in PLAN_ARMS.get(budget, RUN_ARMS)
+        if arm in budget_arms.get(budget, RUN_ARMS) and arm in allowed
     ]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One study over this plan's machinery (docs/decisions.md D12): the conclusive study
+    (:data:`CONCLUSIVE`) or a re-run of it under other settings (``studies/rerun.py``).
+
+    Attributes:
+        study: Its name (registry key, ``config.json`` and folder marker; its script
+            ``studies/<study>.py``; the prefix of its progress lines).
+        out: Its committed output folder.
+        arms: The arms it runs (keys of :data:`RUN_ARMS`), in :data:`ORDER`.
+        seeds: Per budget, its seeds (:data:`Seeds`: a count or the seeds themselves).
+        smoke: The same for ``--budget smoke``.
+        budget_arms: The arms a budget runs, where not all of ``arms``.
+        fidelity: The default evolution fidelity: its runs live in ``<out>/runs`` and its analysis
+            in ``out``; another fidelity's in ``<out>/runs_<f>`` and ``<out>/<f>_evolved``.
+        rule: The collision rule its runs count (docs/collision-rule.md); ``None``: the code
+            default, which the committed conclusive runs used.
+        rescore_rules: Other collision rules every best is re-scored under, on the same test
+            episodes in the evolution fidelity (``final.csv`` columns ``<rule>_*``).
+        extras: Whether it runs the ceiling climbs (docs/decisions.md D12.1) and the sensor GA's
+            region alignment (D12.6); the collision-weight and cell-size sweeps re-score the
+            test episodes and always run.
+        title: The first line of its ``summary.md`` (``""``: the conclusive study's).
+        notes: Lines of its ``summary.md`` after the opening paragraph (each ending in ``""``).
+    """
+
+    study: str
+    out: Path
+    arms: tuple[str, ...]
+    seeds: Mapping[str, Seeds]
+    smoke: Mapping[str, Seeds]
+    budget_arms: Mapping[str, Sequence[str]]
+    fidelity: str = FIDELITY
+    rule: str | None = None
+    rescore_rules: tuple[str, ...] = ()
+    extras: bool = True
+    title: str = ""
+    notes: tuple[str, ...] = ()
+
+    def plan(self, smoke: bool = False) -> list[Job]:
+        """Its jobs (:func:`plan`) at the smoke budget or at its own."""
+        return plan(self.smoke if smoke else self.seeds, self.arms, self.budget_arms)
+
+    def budget_arm_list(self, budget: str) -> tuple[str, ...]:
+        """The arms it runs at ``budget``: those ``budget_arms`` names for it, in that order, else
+        all of ``arms``."""
+        wanted = self.budget_arms.get(budget)
+        return self.arms if wanted is None else tuple(a for a in wanted if a in self.arms)
+
+
+CONCLUSIVE = Variant("conclusive", OUT, tuple(RUN_ARMS), PLAN, SMOKE_PLAN, PLAN_ARMS)
+"""The conclusive study itself (``studies/conclusive.py``)."""
 
 
 def run_jobs(
@@ -119,9 +193,12 @@ def run_jobs(
     backend: str = "process",
     workers: int | None = None,
     deadline: float | None = None,
+    rule: str | None = None,
+    name: str = "conclusive",
 ) -> list[RunRecord]:
-    """Run (or reuse, or resume) each job; after ``deadline`` (``time.time()``) start none, and keep
-    only the finished runs found on disk (so ``--hours 0`` analyses what is there)."""
+    """Run (or reuse, or resume) each job (under collision rule ``rule``, :meth:`Job.config`); after
+    ``deadline`` (``time.time()``) start none, and keep only the finished runs found on disk (so
+    ``--hours 0`` analyses what is there). Progress lines start with ``name``."""
     records = []
     for job in jobs:
         out = run_dir(runs, job.budget, job.arm, job.seed)
@@ -132,7 +209,7 @@ def run_jobs(
         t0 = time.perf_counter()
         rec = ensure_run(
             job.arm,
-            job.config(fidelity),
+            job.config(fidelity, rule),
             job.seed,
             out,
             backend=backend,
@@ -140,7 +217,7 @@ def run_jobs(
         )
         state = "reused" if rec.reused else f"{time.perf_counter() - t0:.0f} s"
         print(
-            f"conclusive: {job.arm} {job.budget} seed {job.seed}: "
+            f"{name}: {job.arm} {job.budget} seed {job.seed}: "
             f"fitness {float(rec.final['best_fitness']):.1f} ({state})",
             file=sys.stderr,
             flush=True,

@@ -4,7 +4,7 @@ metric, test, interval, effect size and verdict; every secondary table; how long
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,14 +22,21 @@ from studies.common.output import (
     provenance_md,
     save_figure,
 )
-from studies.conclusive_plan import FIDELITY, RESCORE, RUN_ARMS
+from studies.conclusive_plan import FIDELITY, PROTOCOL, RESCORE, RUN_ARMS, SEARCH, Seeds, seed_list
 from studies.conclusive_tables import MIN_PAIRS, START_METHODS, metric_text, study_claims
 
 
 def figure(
-    final: pd.DataFrame, sweep: pd.DataFrame, budget: str, out: Path, fmt: str, evolved: str = FIDELITY
+    final: pd.DataFrame,
+    sweep: pd.DataFrame,
+    budget: str,
+    out: Path,
+    fmt: str,
+    evolved: str = FIDELITY,
+    stem: str = "conclusive",
 ) -> Path:
-    """Test fitness of every seed's best per arm (seeds joined across arms), and the weight sweep."""
+    """Test fitness of every seed's best per arm (seeds joined across arms), and the weight sweep
+    (``<out>/<stem>.<fmt>``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,9 +73,13 @@ def figure(
     bx.legend(fontsize=8)
     bx.set_title("the claims re-scored by collision weight")
     fig.tight_layout()
-    path = save_figure(fig, out, "conclusive", fmt)
+    path = save_figure(fig, out, stem, fmt)
     plt.close(fig)
     return path
+
+
+TITLE = "# Study: the conclusive runs (docs/decisions.md D12; paper §5, §6, §7)"
+"""The first line of the conclusive study's ``summary.md``."""
 
 
 def _f(v: Any, d: int = 1) -> str:
@@ -96,8 +107,9 @@ def _behaviour_cell(behaviour: pd.DataFrame, budget: str, c: Comparison) -> str:
     return f"`{c.a}` {behaviour_text(sub, c.a)}; `{c.b}` {behaviour_text(sub, c.b)}"
 
 
-def _models_part(evolved: str) -> list[str]:
-    """What the re-score means, for runs evolved in ``evolved``."""
+def _models_part(evolved: str, study: str = "conclusive") -> list[str]:
+    """What the re-score means, for runs evolved in ``evolved`` (the conclusive study's wheeled
+    analysis also points to its planar one)."""
     if evolved == "planar":
         return [
             "Where the two models part is measured in `logs/planar_walls/` "
@@ -107,12 +119,78 @@ def _models_part(evolved: str) -> list[str]:
             "test fitness); where the wheeled re-score does not confirm one, that verdict is a property of "
             "the planar model, not evidence about the robot."
         ]
-    return [
+    text = (
         "These runs evolve in the wheeled reference model itself, so their primary verdicts need no "
         "re-score to stand; the planar column shows how the planar model would rank the same "
-        "wheeled-evolved bests. The planar-evolved runs of the same plan are analysed in "
-        "`logs/conclusive/summary.md`."
+        "wheeled-evolved bests."
+    )
+    if study == "conclusive":
+        text += " The planar-evolved runs of the same plan are analysed in `logs/conclusive/summary.md`."
+    return [text]
+
+
+def rules_part(
+    comps: Mapping[str, Sequence[tuple[str, str, str, Comparison]]],
+    final: pd.DataFrame,
+    budgets: Sequence[str],
+    rule: str,
+    other: str,
+    evolved: str,
+) -> list[str]:
+    """The section on the same bests with collisions counted by the ``other`` rule, on the same test
+    episodes (``final.csv``'s ``<other>_*`` columns; docs/collision-rule.md): per budget and arm the
+    mean fitness and collisions under both rules, and whether each claim's verdict under ``rule``
+    (the runs' own) holds under ``other``."""
+    col = f"{other}_fitness"
+    if col not in final or not final[col].notna().any():
+        return []
+    lines = [
+        f"## The `{rule}` rule against the `{other}` rule",
+        "",
+        f"The runs count collisions by the `{rule}` rule; every best is re-scored with the `{other}` rule "
+        f"on the same unseen episodes in the {evolved} fidelity (`test_{other}.csv`; `final.csv` columns "
+        f"`{other}_*`): the same moves, only the count differs (docs/collision-rule.md). Mean per arm:",
+        "",
     ]
+    lines += md_table(
+        [
+            "budget",
+            "arm",
+            f"fitness, `{rule}`",
+            f"fitness, `{other}`",
+            f"collisions, `{rule}`",
+            f"collisions, `{other}`",
+        ],
+        [
+            [
+                b,
+                a,
+                _f(g["test_fitness"].mean()),
+                _f(g[col].mean()),
+                _f(g["test_collisions"].mean()),
+                _f(g[f"{other}_collisions"].mean()),
+            ]
+            for (b, a), g in final.groupby(["budget", "arm"], sort=False)
+        ],
+    )
+    lines += [
+        "",
+        f"Does each claim's verdict hold when its collisions are counted by the `{other}` rule?",
+        "",
+    ]
+    for b in budgets:
+        rows = comps.get(b, [])
+        for key, metric, _, c in rows:
+            if metric != col:
+                continue
+            first = next(x for k, m, _, x in rows if k == key and m == "test_fitness")
+            same = "holds" if first.verdict == c.verdict else "does **not** hold"
+            lines.append(
+                f"- `{key}` (`{b}`): `{rule}` **{first.verdict}** ({_f(first.difference)}), `{other}` "
+                f"**{c.verdict}** ({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the `{rule}` "
+                f"verdict {same}."
+            )
+    return [*lines, ""]
 
 
 FEW_PAIRS = 5
@@ -196,9 +274,9 @@ def summary(
     cells: pd.DataFrame,
     ceiling: pd.DataFrame,
     methods: pd.DataFrame,
-    ga: pd.DataFrame,
+    ga: pd.DataFrame | None,
     seeds: dict[str, dict[str, list[int]]],
-    plan_seeds: dict[str, int],
+    plan_seeds: Mapping[str, Seeds],
     budget: str,
     config: EvolutionConfig,
     argv: Sequence[str] | None,
@@ -206,10 +284,22 @@ def summary(
     evolved: str = FIDELITY,
     behaviour: pd.DataFrame | None = None,
     held_out: Sequence[str] = (),
+    study: str = "conclusive",
+    title: str = TITLE,
+    arms: Sequence[str] = tuple(RUN_ARMS),
+    rule: str | None = None,
+    notes: Sequence[str] = (),
+    rule_part: Sequence[str] = (),
 ) -> str:
     """``summary.md``: the claims with their statistics, then every secondary table (runs evolved in
     ``evolved``, re-scored in the other fidelity); ``behaviour`` (``behaviour.csv``) adds each arm's
-    bests' labels to the claims' table, ``held_out`` is the held-out mazes' section."""
+    bests' labels to the claims' table, ``held_out`` is the held-out mazes' section.
+
+    A variant of the study (``studies/rerun.py``) names its ``study`` (claims and provenance),
+    ``title``, planned ``arms`` (the search and protocol clauses of the opening paragraph name only
+    arms it runs), collision ``rule`` (named in the opening paragraph when given), ``notes`` (lines
+    after it) and ``rule_part`` (its section on the re-score under another rule, :func:`rules_part`,
+    after the fidelity re-score); a ``ga`` of ``None`` leaves the sensor GA's alignment out."""
     other = RESCORE[evolved]
     model = {
         "planar": "the **planar** fidelity (validated in `logs/fidelity/`)",
@@ -217,30 +307,44 @@ def summary(
     }
     n_test = int(final["n_test"].max()) if len(final) else 0
     done = "; ".join(
-        f"budget `{b}`: " + ", ".join(f"`{a}` {len(s)}" for a, s in per_arm.items()) + f" of {plan_seeds[b]}"
+        f"budget `{b}`: "
+        + ", ".join(f"`{a}` {len(s)}" for a, s in per_arm.items())
+        + f" of {len(seed_list(plan_seeds[b]))}"
         for b, per_arm in seeds.items()
     )
+    strong = (
+        "; the `_strong` arms instead run our stronger search, clearly "
+        "not the paper's: population 100, reseeding after 200 evaluations without a new best, no two "
+        "members with the same table"
+        if any(a in SEARCH for a in arms)
+        else ""
+    )
+    resampled = (
+        "; the `_resampled` arm instead runs our protocol, also clearly not the "
+        "paper's: 10 fresh training episodes every generation equivalent, and the reported best is the "
+        "validation champion, chosen on held-out validation episodes, never on test ones"
+        if any(a in PROTOCOL for a in arms)
+        else ""
+    )
+    counted = f", collisions counted by the `{rule}` rule (docs/collision-rule.md)" if rule else ""
     lines = [
-        "# Study: the conclusive runs (docs/decisions.md D12; paper §5, §6, §7)",
+        title,
         "",
         f"Finished runs per arm: {done}. A claim pairs the seeds both its arms finished (its `n` below). "
         f"Every run evolves in {model[evolved]} with the paper's "
         "search (Table 3: population 50, tournaments, subtree crossover and mutation, reseeding after 1000 "
-        "evaluations without a new best; the `_strong` arms instead run our stronger search, clearly "
-        "not the paper's: population 100, reseeding after 200 evaluations without a new best, no two "
-        "members with the same table) and the paper's training protocol (10 fixed episodes of 600 "
-        "decisions per evaluation; the `_resampled` arm instead runs our protocol, also clearly not the "
-        "paper's: 10 fresh training episodes every generation equivalent, and the reported best is the "
-        "validation champion, chosen on held-out validation episodes, never on test ones); "
+        f"evaluations without a new best{strong}) and the paper's training protocol (10 fixed "
+        f"episodes of 600 decisions per evaluation{resampled}){counted}; "
         f"each seed's best is tested on **{n_test} unseen maze episodes** "
         f"(seed purpose `evaluate`, never trained on) in the {evolved} fidelity and **re-scored in the "
         f"{other}** fidelity on the same episodes. Seeds pair across arms: seed *s* gives every "
         "paper-protocol arm the same training episodes, and every arm the same test episodes.",
         "",
+        *notes,
         "## Primary metrics (stated in `config.json` before any number)",
         "",
     ]
-    for c in study_claims():
+    for c in study_claims(None, study):
         lines.append(
             f"- **{c.key}**: {c.text}. Primary metric: {metric_text(c, evolved)}; claim: `{c.a}` "
             f"{'above' if c.direction == 'greater' else 'below'} `{c.b}`; paired by {c.pairing}."
@@ -293,7 +397,7 @@ def summary(
                 head, [[key, col, *_comp_cells(c)] for key, col, kind, c in rows if kind == "secondary"]
             )
             lines.append("")
-        missing = [c for c in study_claims(b) if c.key not in {r[0] for r in prim}]
+        missing = [c for c in study_claims(b, study) if c.key not in {r[0] for r in prim}]
         if missing:
             lines += [
                 f"Not computed at budget `{b}` (fewer than {MIN_PAIRS} seeds with both arms finished): "
@@ -349,7 +453,8 @@ def summary(
                 f"- `{key}`: {evolved} **{first.verdict}** ({_f(first.difference)}), {other} **{c.verdict}** "
                 f"({_f(c.difference)} [{_f(c.ci.low)}, {_f(c.ci.high)}]): the {evolved} verdict {same}."
             )
-        lines += ["", *_models_part(evolved), ""]
+        lines += ["", *_models_part(evolved, study), ""]
+    lines += list(rule_part)
     lines += list(held_out)
     lines += _budgets_part(final)
     lines += [f"## How the bests move (test episodes, {evolved}; mean over seeds)", ""]
@@ -473,7 +578,15 @@ def summary(
         ["arm", "cell (cm)", "mean area of the bests", "sd", "largest", "paper"],
         [[r.arm, r.cell_cm, _f(r.mean), _f(r.sd), _f(r.max), r.paper] for r in cells.itertuples()],
     )
-    lines += [
+    if ga is not None:
+        lines += _ga_part(ga)
+    lines += _runs_part(final, study, argv, seconds)
+    return "\n".join(lines)
+
+
+def _ga_part(ga: pd.DataFrame) -> list[str]:
+    """The sensor GA's region alignment (docs/decisions.md D12.6): each variant's best and tied optima."""
+    lines = [
         "",
         "## The sensor GA's region alignment (docs/decisions.md D12.6)",
         "",
@@ -510,8 +623,13 @@ def summary(
             for r in g1.itertuples()
         ],
     )
+    return lines
+
+
+def _runs_part(final: pd.DataFrame, study: str, argv: Sequence[str] | None, seconds: float) -> list[str]:
+    """The runs' section: wall times, and per arm and budget training, validation and test fitness."""
     walls = final["wall_s"].dropna()
-    lines += [
+    lines = [
         "",
         "## Runs",
         "",
@@ -558,8 +676,8 @@ def summary(
             for (a, b), g in final.groupby(["arm", "budget"], sort=False)
         ],
     )
-    lines.append(provenance_md("conclusive", argv, seconds))
-    return "\n".join(lines)
+    lines.append(provenance_md(study, argv, seconds))
+    return lines
 
 
 def _methods_part(methods: pd.DataFrame, gp_evaluations: int) -> list[str]:

@@ -7,7 +7,8 @@ the other fidelity is the re-score."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ from mkalpha_mj.evolve.sensors.config import SensorGAConfig
 from mkalpha_mj.evolve.sensors.ga import run_ga
 from mkalpha_mj.world.config import Scene, TaskConfig
 from mkalpha_mj.world.layout import SensorLayout, parse_layout
-from studies.claims import CLAIMS, MIN_VALUES, paired_by
+from studies.claims import MIN_VALUES, claims_of, paired_by
 from studies.common.output import (
     PAPER_AREA,
     say,
@@ -45,10 +46,12 @@ from studies.conclusive_plan import (
 
 
 # ---------------------------------------------------------------- analysis
-def finished_seeds(records: Sequence[RunRecord], budget: str) -> dict[str, list[int]]:
-    """Per arm the budget plans (:data:`PLAN_ARMS`), the seeds whose run at ``budget`` is finished (a
-    claim pairs the seeds both its arms have)."""
-    arms = PLAN_ARMS.get(budget, tuple(RUN_ARMS))
+def finished_seeds(
+    records: Sequence[RunRecord], budget: str, arms: Sequence[str] | None = None
+) -> dict[str, list[int]]:
+    """Per arm the budget plans (``arms``, default :data:`PLAN_ARMS`), the seeds whose run at
+    ``budget`` is finished (a claim pairs the seeds both its arms have)."""
+    arms = PLAN_ARMS.get(budget, tuple(RUN_ARMS)) if arms is None else arms
     return {arm: sorted(r.seed for r in records if r.arm == arm and _budget(r) == budget) for arm in arms}
 
 
@@ -122,7 +125,19 @@ def test_frame(
     integer ``unseen_seeds(eval_seed, episodes)[run]`` (an earlier file held it as a rounded float).
     """
     labels, jobs = test_jobs(records, climbs)
-    path = out / "test.csv"
+    return scored_frame(labels, jobs, out / "test.csv", episodes, eval_seed, workers)
+
+
+def scored_frame(
+    labels: pd.DataFrame,
+    jobs: Sequence[tuple[Scene, tuple[int, ...]]],
+    path: Path,
+    episodes: int,
+    eval_seed: int,
+    workers: int,
+) -> pd.DataFrame:
+    """The (scene, table) ``jobs`` labelled by ``labels`` (columns :data:`KEY`) on ``episodes``
+    unseen episodes, one row per episode, cached in ``path`` as :func:`test_frame` describes."""
     old = pd.read_csv(path, dtype={"budget": str}) if path.is_file() else pd.DataFrame(columns=KEY)
     done = old.groupby(KEY).size() if len(old) else pd.Series(dtype=int)
     todo = [i for i, row in labels.iterrows() if int(done.get(tuple(row[k] for k in KEY), 0)) != episodes]
@@ -166,11 +181,59 @@ def _validation(r: RunRecord) -> float:
     return float(value) if pd.notna(value) else math.nan
 
 
-def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str = FIDELITY) -> pd.DataFrame:
+RULE_COLUMNS = ("fitness", "collisions", "collisions_per_100_cells", "collisions_per_m")
+"""The per-run means that depend on the collision rule (docs/collision-rule.md): those a re-score
+under another rule adds to ``final.csv`` as ``<rule>_<column>``."""
+
+
+def rule_jobs(
+    records: Sequence[RunRecord], rule: str, evolved: str = FIDELITY
+) -> tuple[pd.DataFrame, list[tuple[Scene, tuple[int, ...]]]]:
+    """Each run's best in the evolution fidelity ``evolved`` with collisions counted by ``rule``
+    (docs/collision-rule.md; the same episodes, only the count differs): labels as
+    :func:`test_jobs`'s and the (scene, table) jobs."""
+    labels, jobs = [], []
+    for r in records:
+        task = replace(r.config.scene.task, collision_rule=rule)
+        scene = replace(r.config.scene, fidelity=evolved, task=task)
+        labels.append(
+            {"arm": r.arm, "budget": _budget(r), "seed": r.seed, "name": "best", "fidelity": evolved}
+        )
+        jobs.append((scene, r.controller.table))
+    return pd.DataFrame(labels, columns=KEY), jobs
+
+
+def rule_frame(
+    records: Sequence[RunRecord],
+    rule: str,
+    out: Path,
+    episodes: int,
+    eval_seed: int,
+    workers: int,
+    evolved: str = FIDELITY,
+) -> pd.DataFrame:
+    """Every run's best re-scored under collision rule ``rule`` on the unseen episodes of
+    ``test.csv`` (its evolution fidelity), one row per episode (``test_<rule>.csv``, the same cache
+    as :func:`test_frame`)."""
+    labels, jobs = rule_jobs(records, rule, evolved)
+    return scored_frame(labels, jobs, out / f"test_{rule}.csv", episodes, eval_seed, workers)
+
+
+def final_frame(
+    records: Sequence[RunRecord],
+    test: pd.DataFrame,
+    evolved: str = FIDELITY,
+    rules: Mapping[str, pd.DataFrame] | None = None,
+) -> pd.DataFrame:
     """One row per run: training fitness, wall time, and the means of its best over the test episodes
     (``test_*`` in the evolution fidelity ``evolved``, ``<other>_*`` the re-score in the other one:
-    ``wheeled_*`` for planar-evolved runs)."""
+    ``wheeled_*`` for planar-evolved runs), and for each frame of ``rules`` (:func:`rule_frame`,
+    by rule) the means of :data:`RULE_COLUMNS` re-scored under that rule, ``<rule>_*``."""
     means = test[test["name"] == "best"].groupby(KEY)[list(PER_RUN)].mean().reset_index()
+    rule_means = {
+        rule: f.groupby(["arm", "budget", "seed"])[list(RULE_COLUMNS)].mean()
+        for rule, f in (rules or {}).items()
+    }
     rows = []
     for r in records:
         row: dict[str, Any] = {
@@ -192,6 +255,10 @@ def final_frame(records: Sequence[RunRecord], test: pd.DataFrame, evolved: str =
             m = m[m["fidelity"] == fid]
             for col in PER_RUN:
                 row[f"{prefix}_{col}"] = float(m[col].iloc[0]) if len(m) else math.nan
+        for rule, rm in rule_means.items():
+            key = (r.arm, _budget(r), r.seed)
+            for col in RULE_COLUMNS:
+                row[f"{rule}_{col}"] = float(rm.loc[key, col]) if key in rm.index else math.nan
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -218,22 +285,34 @@ SECONDARY: tuple[tuple[str, str, stats.Direction], ...] = (
 )
 
 
-def secondary(evolved: str = FIDELITY) -> tuple[tuple[str, str, stats.Direction], ...]:
-    """The secondary metrics of runs evolved in ``evolved``: the re-score in the other fidelity first."""
+def secondary(
+    evolved: str = FIDELITY, rules: Sequence[str] = ()
+) -> tuple[tuple[str, str, stats.Direction], ...]:
+    """The secondary metrics of runs evolved in ``evolved``: the re-score in the other fidelity first,
+    then the re-score under each collision rule of ``rules``."""
     other = RESCORE[evolved]
-    return ((f"{other}_fitness", f"fitness re-scored in the {other} fidelity", "greater"), *SECONDARY)
+    by_rule: tuple[tuple[str, str, stats.Direction], ...] = tuple(
+        (f"{r}_fitness", f"fitness with collisions counted by the `{r}` rule", "greater") for r in rules
+    )
+    return (
+        (f"{other}_fitness", f"fitness re-scored in the {other} fidelity", "greater"),
+        *by_rule,
+        *SECONDARY,
+    )
 
 
 MIN_PAIRS = MIN_VALUES
 """Seeds both arms of a claim need before it is compared (fewer: listed as not computed)."""
 
 
-def study_claims(budget: str | None = None) -> list[Any]:
-    """The study's claims (all of them), or those judged at ``budget``: the paper-budget claims at
-    ``paper``, the scale claims at any other budget (the smoke study stands in for ``scale``)."""
-    keys = CLAIM_KEYS if budget is None else PAPER_CLAIM_KEYS if budget == "paper" else SCALE_CLAIM_KEYS
-    by_key = {c.key: c for c in CLAIMS}
-    return [by_key[k] for k in keys]
+def study_claims(budget: str | None = None, study: str = "conclusive") -> list[Any]:
+    """The claims of ``study`` (:func:`studies.claims.claims_of`; all of them), or those judged at
+    ``budget``: the paper-budget claims at ``paper``, the scale claims at any other budget (the smoke
+    study stands in for ``scale``)."""
+    mine = claims_of(study)
+    if budget is None:
+        return mine
+    return [c for c in mine if (c.budget == "paper") == (budget == "paper")]
 
 
 def _pairs(a: np.ndarray, b: np.ndarray) -> int:
@@ -250,16 +329,21 @@ def claim_json(claim: Any, evolved: str = FIDELITY) -> dict[str, Any]:
 
 def metric_text(claim: Any, evolved: str = FIDELITY) -> str:
     """The claim's primary metric named in the fidelity the runs evolved (and are tested) in."""
-    return str(claim.metric).replace("planar fidelity", f"{evolved} fidelity")
+    return re.sub(r"\b(planar|wheeled) fidelity", f"{evolved} fidelity", str(claim.metric))
 
 
 def comparisons(
-    final: pd.DataFrame, budget: str, evolved: str = FIDELITY
+    final: pd.DataFrame,
+    budget: str,
+    evolved: str = FIDELITY,
+    study: str = "conclusive",
+    rules: Sequence[str] = (),
 ) -> list[tuple[str, str, str, Comparison]]:
-    """Every claim's comparison at ``budget`` on its primary metric, then on each secondary metric."""
+    """Every claim of ``study`` at ``budget`` compared on its primary metric, then on each secondary
+    metric (:func:`secondary`, with the re-scores under ``rules``)."""
     out = []
     sub = final[final["budget"] == budget]
-    for c in study_claims(budget):
+    for c in study_claims(budget, study):
         a, b = paired_by(sub, "test_fitness", "arm", c.a, c.b)
         if _pairs(a, b) < MIN_PAIRS:
             continue
@@ -271,7 +355,7 @@ def comparisons(
                 compare(a, b, paired=True, direction=c.direction, names=(c.a, c.b), metric="test_fitness"),
             )
         )
-        for col, _, direction in secondary(evolved):
+        for col, _, direction in secondary(evolved, rules):
             a, b = paired_by(sub, col, "arm", c.a, c.b)
             out.append(
                 (
@@ -284,7 +368,9 @@ def comparisons(
     return out
 
 
-def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str = FIDELITY) -> pd.DataFrame:
+def weight_sweep(
+    test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str = FIDELITY, study: str = "conclusive"
+) -> pd.DataFrame:
     """The layout claims re-scored with each collision weight (docs/decisions.md D12.6): the same controllers
     and test episodes (in the evolution fidelity), fitness ``area_weight * area - w * collisions``;
     evolution used the default."""
@@ -293,7 +379,7 @@ def weight_sweep(test: pd.DataFrame, budget: str, task: TaskConfig, evolved: str
     for w in COLLISION_WEIGHTS:
         best["fitness_w"] = task.area_weight * best["area_cells"] - w * best["collisions"]
         per_run = best.groupby(["arm", "seed"])["fitness_w"].mean().reset_index()
-        for c in study_claims(budget):
+        for c in study_claims(budget, study):
             a, b = paired_by(per_run, "fitness_w", "arm", c.a, c.b)
             if _pairs(a, b) < MIN_PAIRS:
                 continue
