@@ -22,8 +22,8 @@ given beside it, but the verdict does not require them (``require_p=False``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -424,7 +424,38 @@ CLAIMS: tuple[Claim, ...] = (
         _lives("collisions_per_100_cells", "online", "offline"),
     ),
 )
-"""Every claim the studies judge, in report order."""
+"""Every claim the studies judge, in report order (the re-run's, :func:`rerun_claims`, right after the
+conclusive study's)."""
+
+
+def rerun_claims(claims: Sequence[Claim]) -> tuple[Claim, ...]:
+    """The re-run's claims (``studies/rerun.py``, docs/rerun.md): each conclusive claim whose two arms
+    the re-run runs (:data:`studies.rerun_plan.ARMS`), as ``rerun_<key>`` of study ``rerun``, its
+    statement and primary metric naming the re-run's collision rule and evolution fidelity, read from
+    the same ``final.csv`` columns."""
+    from studies.rerun_plan import ARMS, EVOLVE_FIDELITY, RULE
+
+    counted = f"collisions counted by the `{RULE}` rule"
+    return tuple(
+        replace(
+            c,
+            key=f"rerun_{c.key}",
+            study="rerun",
+            text=f"{c.text}; re-run with {counted} (docs/collision-rule.md)",
+            metric=c.metric.replace("planar fidelity", f"{EVOLVE_FIDELITY} fidelity, {counted}"),
+            superseded_by="",
+        )
+        for c in claims
+        if c.study == "conclusive" and c.a in ARMS and c.b in ARMS
+    )
+
+
+def _with_rerun(claims: tuple[Claim, ...]) -> tuple[Claim, ...]:
+    last = max(i for i, c in enumerate(claims) if c.study == "conclusive")
+    return (*claims[: last + 1], *rerun_claims(claims), *claims[last + 1 :])
+
+
+CLAIMS = _with_rerun(CLAIMS)
 
 
 MIN_VALUES = 2

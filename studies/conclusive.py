@@ -213,7 +213,8 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
         if (args.arms is None or j.arm in args.arms) and (args.seed_list is None or j.seed in args.seed_list)
     ]
     if args.phase == "status":
-        print(f"{name}: {runs}", *progress_lines(jobs, runs, args.fidelity), sep="\n")
+        reference = None if smoke else (variant.rates_from or {}).get(evolved)
+        print(f"{name}: {runs}", *progress_lines(jobs, runs, evolved, reference), sep="\n")
         return 0
     records = run_jobs(
         jobs,

@@ -155,6 +155,8 @@ class Variant:
             test episodes and always run.
         title: The first line of its ``summary.md`` (``""``: the conclusive study's).
         notes: Lines of its ``summary.md`` after the opening paragraph (each ending in ``""``).
+        rates_from: Per evolution fidelity, another study's runs whose CPU times ``--phase status``
+            uses where none of its own is measured yet (:func:`progress_lines`).
     """
 
     study: str
@@ -169,6 +171,7 @@ class Variant:
     extras: bool = True
     title: str = ""
     notes: tuple[str, ...] = ()
+    rates_from: Mapping[str, Path] | None = None
 
     def plan(self, smoke: bool = False) -> list[Job]:
         """Its jobs (:func:`plan`) at the smoke budget or at its own."""
@@ -241,13 +244,36 @@ def run_state(out: Path) -> tuple[str, int | None, float | None]:
     return "missing", None, None
 
 
-def progress_lines(jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY) -> list[str]:
+def reference_rate(reference: Path, budget: str, arm: str, evaluations: int) -> float | None:
+    """CPU seconds per run of ``arm`` estimated from another study's runs (``<reference>/<budget>/<arm>/``,
+    finished in one go with their CPU time measured): their median at ``budget``, else the median
+    over its other budgets scaled to ``evaluations`` (too high when scaled up from shorter runs, too
+    low when scaled down from longer ones: the fitness cache serves more of a longer run); ``None``
+    when there is none."""
+    found: dict[str, list[float]] = {}
+    for info_path in sorted(Path(reference).glob(f"*/{arm}/seed_*/run_info.json")):
+        info = json.loads(info_path.read_text(encoding="utf-8"))
+        if info.get("cpu_s") is None or info.get("resumed_from") is not None or not info.get("evaluations"):
+            continue
+        scale = 1.0 if info_path.parts[-4] == budget else evaluations / float(info["evaluations"])
+        found.setdefault(info_path.parts[-4], []).append(float(info["cpu_s"]) * scale)
+    same = found.get(budget)
+    if same:
+        return statistics.median(same)
+    others = [v for b, vs in found.items() for v in vs]
+    return statistics.median(others) if others else None
+
+
+def progress_lines(
+    jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY, reference: Path | None = None
+) -> list[str]:
     """The plan's progress per budget and arm: runs finished, checkpoints and how far they got, the
     median CPU time of the finished runs measured in one go, and the CPU hours left at that rate
-    (``--phase status``; reads the run folders only)."""
+    (``--phase status``; reads the run folders only). A row with no run measured here takes the rate
+    of ``reference``'s runs (:func:`reference_rate`), marked ``~``."""
     rows = ["budget  arm                     finished  checkpoints (evaluations)  CPU min/run  CPU h left"]
     groups: dict[tuple[str, str], list[Job]] = {}
-    known, unknown = 0.0, 0
+    known, unknown, estimated = 0.0, 0, False
     for job in jobs:
         groups.setdefault((job.budget, job.arm), []).append(job)
     for (budget, arm), group in groups.items():
@@ -257,9 +283,13 @@ def progress_lines(jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY) ->
         cpus = [s[2] for s in done if s[2] is not None]
         per_run = statistics.median(cpus) if cpus else None
         total = group[0].config(fidelity).evaluations
+        guess = per_run is None and reference is not None
+        if guess and reference is not None:
+            per_run = reference_rate(reference, budget, arm, total)
+            estimated = estimated or per_run is not None
         left_runs = len(group) - len(done) - sum(int(e or 0) / total for _s, e in partial)
         ckpts = ", ".join(f"seed {s} at {e:,}" for s, e in partial) or "-"
-        rate = f"{per_run / 60:.0f}" if per_run is not None else "?"
+        rate = f"{'~' if guess else ''}{per_run / 60:.0f}" if per_run is not None else "?"
         left = f"{left_runs * per_run / 3600:.1f}" if per_run is not None else "?"
         if per_run is not None:
             known += left_runs * per_run / 3600
@@ -271,4 +301,10 @@ def progress_lines(jobs: Sequence[Job], runs: Path, fidelity: str = FIDELITY) ->
         f"CPU hours left: {known:.1f} at the measured rates"
         + (f", plus {unknown} row(s) with no run measured in one go ('?')" if unknown else "")
     )
+    if estimated:
+        rows.append(
+            f"~: no run here measured in one go; the median CPU time of the runs in {reference} "
+            "(at that budget, else scaled by evaluations from another budget: too high from shorter runs, "
+            "too low from longer ones), whose settings (the collision rule) may differ"
+        )
     return rows

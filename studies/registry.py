@@ -35,6 +35,9 @@ class Study:
             collision rule and fidelity from those runs' ``config.json``).
         headline: The heading of its ``summary.md`` whose first finding the report quotes in the
             study's short section (for a study without claims of the paper; ``""``: ``Verdict``).
+        once_committed: Whether the report leaves the study and its claims out until its
+            ``summary.md`` is committed (a planned study whose long runs are still to come, as the
+            re-run, docs/rerun.md), rather than listing it as not run yet.
     """
 
     key: str
@@ -46,6 +49,7 @@ class Study:
     name: str = ""
     runs_from: str = ""
     headline: str = ""
+    once_committed: bool = False
 
     @property
     def out(self) -> Path:
@@ -88,6 +92,18 @@ STUDIES: tuple[Study, ...] = (
         "controller (§7, Fig. 3b), both over 1000 generation equivalents.",
         ("conclusive.png",),
         committed_budget="scale",
+    ),
+    Study(
+        "rerun",
+        "The conclusive runs re-run under the `blocked` collision rule (docs/rerun.md, "
+        "docs/collision-rule.md)",
+        "With the same GP, the GA-evolved sensor arrangement gives a better average fitness than 4 "
+        "uniformly spaced sensors (§6), and GP a better control strategy than the evolved neural "
+        "controller (§7, Fig. 3b), both over 1000 generation equivalents; the paper's simulator counts "
+        "collisions at each step (§4), here each blocked move.",
+        ("rerun.png",),
+        committed_budget="scale",
+        once_committed=True,
     ),
     Study(
         "gp_layout_vs_uniform",

@@ -19,7 +19,9 @@ experiment. The layout (docs/studies.md, "The report's layout"), answer first:
    run, the benchmark (``bench.json``) and, once, the settings the paper leaves open with the
    values the runs used (from their ``config.json`` files).
 
-A study whose outputs are missing gets one line: ``not run yet: `python studies/<study>.py` ``.
+A study whose outputs are missing gets one line: ``not run yet: `python studies/<study>.py` ``; a
+planned study whose spec waits for committed results (``Study.once_committed``: the re-run,
+docs/rerun.md) is left out, with its claims, until its ``summary.md`` is committed.
 Budgets are never mixed silently: each study's budget is read from its ``config.json`` (else from
 its ``summary.md``'s command line) and shown beside its claims; when they differ, the report says
 so below the table, and ``--budget B`` makes any study at another budget an error.
@@ -68,6 +70,7 @@ from studies.report_claims import (  # noqa: E402
     claims_table,
     computed_claims,
     models_table,
+    reported,
     study_budget,
     superseded_table,
 )
@@ -316,8 +319,9 @@ def render_report(
     budget_lines = check_budgets(found, budget)
     results = computed_claims(logs, files)
     old = superseded_studies(results)
-    current = [s for s in STUDIES if s.key not in old]
-    later = [s for s in STUDIES if s.key in old]
+    shown = [s for s in STUDIES if reported(s.key, logs, files)]  # a planned study: once committed
+    current = [s for s in shown if s.key not in old]
+    later = [s for s in shown if s.key in old]
     if demo_dir is None:  # the committed logs only: the demo's folder is ignored
         demo, _ = demo_section(logs / "demo", report_dir, files)
     else:  # a demo's own report names its folder
@@ -352,7 +356,7 @@ def render_report(
     for i, study in enumerate(current, start=1):
         lines += short_study_section(str(i), study, logs, report_dir, files, results, REPO)[0]
     lines += demo
-    lines += ["## Provenance", "", *provenance_section(logs, report_dir, files, STUDIES)]
+    lines += ["## Provenance", "", *provenance_section(logs, report_dir, files, shown)]
     lines += [
         f"{APPENDIX} A. Superseded results",
         "",

@@ -21,6 +21,7 @@ __all__ = [
     "claims_table",
     "computed_claims",
     "models_table",
+    "reported",
     "study_budget",
     "superseded_table",
 ]
@@ -87,6 +88,16 @@ def check_budgets(found: dict[str, tuple[str | None, str]], required: str | None
     ]
 
 
+def reported(study: str, logs: Path, files: CommittedFiles) -> bool:
+    """Whether the report shows ``study`` and its claims: always, unless its spec waits for
+    committed results (:attr:`studies.registry.Study.once_committed`) and its ``summary.md`` is not
+    committed yet."""
+    from studies.registry import SPECS
+
+    spec = SPECS.get(study)
+    return spec is None or not spec.once_committed or files.has(logs / study / "summary.md")
+
+
 ClaimResult = tuple[Any, Any]
 """A claim (:class:`studies.claims.Claim`) and its comparison, ``None`` when it is not computed."""
 
@@ -94,7 +105,8 @@ ClaimResult = tuple[Any, Any]
 def computed_claims(logs: Path, files: CommittedFiles | None = None) -> list[ClaimResult]:
     """Every claim (:data:`studies.claims.CLAIMS`, in order) with its comparison from the study's
     committed CSV, Holm-adjusted across the claims computed; ``None`` where the CSV is missing or an
-    arm has fewer than :data:`studies.claims.MIN_VALUES` values."""
+    arm has fewer than :data:`studies.claims.MIN_VALUES` values. The claims of a study the report
+    does not show yet (:func:`reported`) are left out."""
     from mkalpha_mj.analysis import comparisons
     from studies.claims import CLAIMS, MIN_VALUES, evaluate_claim
 
@@ -102,6 +114,7 @@ def computed_claims(logs: Path, files: CommittedFiles | None = None) -> list[Cla
     done = [
         (c, evaluate_claim(c, logs / c.study) if files.has(logs / c.study / c.source) else None)
         for c in CLAIMS
+        if reported(c.study, logs, files)
     ]
     done = [(c, r if r is not None and min(r.n_a, r.n_b) >= MIN_VALUES else None) for c, r in done]
     have = [(c, r) for c, r in done if r is not None]
