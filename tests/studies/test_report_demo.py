@@ -131,7 +131,8 @@ def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
     path = report.write_report(logs)
     assert path == logs / "REPORT.md"
     text = path.read_text()
-    for study in report.STUDIES:
+    studies = [s for s in report.STUDIES if not s.once_committed]  # a planned study: once committed
+    for study in studies:
         assert f". {study.title}\n" in text
         assert study.claim in text
     ga_summary = (logs / "ga_sensor_layout" / "summary.md").read_text().splitlines()
@@ -144,7 +145,7 @@ def test_report_sections_and_missing_studies(tmp_path: Path) -> None:
     links = _image_links(text)
     assert "ga_sensor_layout/default_weights/convergence.png" in links
     assert all((logs / link).is_file() for link in links)
-    for study in report.STUDIES[1:]:
+    for study in studies[1:]:
         assert f"not run yet: `{study.command}`" in text
     assert "not run yet: `make bench`" in text
     assert "not run yet: `make demo`" in text
