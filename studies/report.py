@@ -44,7 +44,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # run as a script from anywhere: the library beside it
     sys.path.insert(0, str(REPO))
 
-from studies.common.committed import CommittedFiles  # noqa: E402  (after the path set-up above)
+from studies.common.committed import CommittedFiles, read_json_object  # noqa: E402  (after the path set-up above)
 from studies.report_body import (  # noqa: E402
     figures_section,
     not_run,
@@ -63,7 +63,6 @@ from studies.report_catalogue import (  # noqa: E402
 )
 from studies.report_claims import (  # noqa: E402
     MODEL_VIEWS,
-    _read_json,
     budgets,
     check_budgets,
     claims_full_table,
@@ -185,7 +184,8 @@ def runs_section(label: str, logs: Path, report_dir: Path, files: CommittedFiles
     rows = []
     for path, data in _configs(logs, _is_evolution, files):
         cfg, run = data["config"], path.parent
-        best = _read_json(run / "best_controller.json") if files.has(run / "best_controller.json") else None
+        best_path = run / "best_controller.json"
+        best = read_json_object(best_path) if files.has(best_path) else None
         hist = run / "history.csv"
         last = hist.read_text(encoding="utf-8").strip().splitlines()[-1].split(",") if files.has(hist) else []
         done = f"{int(last[0]):,}" if last and last[0].isdigit() else "unfinished"
@@ -244,14 +244,14 @@ def settings_section(
     online = [  # a life's own config.json (the study's beside them names no setting of the life)
         p
         for p in online
-        if isinstance((_read_json(p) or {}).get("config"), dict)
-        and not _is_evolution((_read_json(p) or {})["config"])
+        if isinstance((read_json_object(p) or {}).get("config"), dict)
+        and not _is_evolution((read_json_object(p) or {})["config"])
     ]
     lines += ["### On-line evolution (Nordin-Banzhaf)", ""]
     if not online:
         lines += ["no run under `logs/offline_vs_online/` yet.", ""]
     else:
-        data = _read_json(online[0]) or {}
+        data = read_json_object(online[0]) or {}
         lines += [
             f"Only partly confirmed from public sources, so every number is a setting; from "
             f"`{rel(online[0], report_dir)}`:",

@@ -10,14 +10,13 @@ its full ``summary.md``.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from studies.common.committed import CommittedFiles
+from studies.common.committed import CommittedFiles, read_json_object
 from studies.registry import SPECS, Study
 from studies.report_claims import ClaimResult, study_budget
 from studies.report_conditions import (
@@ -289,13 +288,6 @@ def _summary_verdict(text: str, key: str) -> str:
 
 
 # ---------------------------------------------------------------- provenance
-def _read(path: Path) -> dict[str, Any] | None:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None
-    return data if isinstance(data, dict) else None
-
 
 def _command(text: str) -> str:
     """The reproducing command of a summary's ``Provenance`` section (its first code block)."""
@@ -320,7 +312,7 @@ def _attributed(
         for path in owned_files(v, files):
             owner = v
             if v == top:
-                data = _read(path) or {}
+                data = read_json_object(path) or {}
                 got = file_conditions(data)
                 if got:
                     key = (
@@ -329,7 +321,8 @@ def _attributed(
                     )
                     owner = next((w for w in variants if (conds[w].rule, conds[w].fidelity) == key), v)
             n, walls = out[owner]
-            info = _read(path.parent / "run_info.json") if files.has(path.parent / "run_info.json") else None
+            info_path = path.parent / "run_info.json"
+            info = read_json_object(info_path) if files.has(info_path) else None
             wall = info.get("wall_s") if info else None
             out[owner] = (n + 1, [*walls, float(wall)] if isinstance(wall, (int, float)) else walls)
     return out
@@ -356,7 +349,7 @@ def provenance_section(
         for v in variants:
             summary = v / "summary.md"
             text = summary.read_text(encoding="utf-8") if files.has(summary) else ""
-            data = (_read(v / "config.json") if files.has(v / "config.json") else None) or {}
+            data = (read_json_object(v / "config.json") if files.has(v / "config.json") else None) or {}
             budget, where = study_budget(v, files)
             command = _command(text) or study.command
             wall = data.get("wall_s")

@@ -5,12 +5,11 @@ the conclusive claims in each physics model (docs/studies.md: committed files on
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 from typing import Any
 
-from studies.common.committed import CommittedFiles
+from studies.common.committed import CommittedFiles, read_json_object
 from studies.registry import STUDIES
 
 __all__ = [
@@ -27,13 +26,6 @@ __all__ = [
 ]
 
 
-def _read_json(path: Path) -> dict[str, Any] | None:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None
-    return data if isinstance(data, dict) else None
-
 
 _BUDGET_IN_SUMMARY = re.compile(r"--budget (smoke|quick|paper)\b|budget `(smoke|quick|paper)`")
 
@@ -42,7 +34,7 @@ def study_budget(src: Path, files: CommittedFiles | None = None) -> tuple[str | 
     """A study folder's budget and where it was read: its ``config.json``, else its summary's command
     (committed files only)."""
     files = files or CommittedFiles(src)
-    data = _read_json(src / "config.json") if files.has(src / "config.json") else None
+    data = read_json_object(src / "config.json") if files.has(src / "config.json") else None
     if data is not None and isinstance(data.get("budget"), str):
         label = data.get("run_label") or data["budget"]
         return str(label), "config.json"

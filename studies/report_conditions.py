@@ -12,14 +12,13 @@ puts each claim's result in the other rule and the other fidelity beside its pri
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from mkalpha_mj.world.config import COLLISION_RULES, FIDELITIES, Scene, TaskConfig
-from studies.common.committed import CommittedFiles
+from studies.common.committed import CommittedFiles, read_json_object
 from studies.common.contract import OWNER_FILE
 
 __all__ = [
@@ -42,13 +41,6 @@ DEFAULT_RULE = _default(TaskConfig, "collision_rule")
 DEFAULT_FIDELITY = _default(Scene, "fidelity")
 """The fidelity a scene without the field loads as."""
 
-
-def _read(path: Path) -> dict[str, Any] | None:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None
-    return data if isinstance(data, dict) else None
 
 
 def _run_scene(data: dict[str, Any]) -> dict[str, Any] | None:
@@ -152,14 +144,14 @@ def conditions(
     logs = logs or files.root
     runs = runs or folder
     in_runs = f" in `{runs.relative_to(logs).as_posix()}/`" if runs != folder else ""
-    own = _read(folder / "config.json") if files.has(folder / "config.json") else None
+    own = read_json_object(folder / "config.json") if files.has(folder / "config.json") else None
     own = own or {}
     top = {k: v for k, v in file_conditions(own).items() if v[1]} if _run_scene(own) is None else {}
     where = f"`{(folder / 'config.json').relative_to(logs).as_posix()}`"
     found: dict[str, Counter[tuple[str, bool]]] = {"rule": Counter(), "fidelity": Counter()}
     if len(top) < 2:
         for path in owned_files(runs, files):
-            data = _read(path)
+            data = read_json_object(path)
             if data is None or path == folder / "config.json":
                 continue
             for key, value in file_conditions(data).items():
@@ -183,7 +175,7 @@ def study_variants(logs: Path, study: str, files: CommittedFiles) -> list[Path]:
     for path in files.rglob(logs, "config.json"):
         if "checkpoint" in path.parts:
             continue
-        data = _read(path)
+        data = read_json_object(path)
         if data is not None and data.get("study") == study:
             out.append(path.parent)
     return sorted(out)

@@ -8,11 +8,23 @@ copied logs folder, as in the tests) every file is taken as committed.
 
 from __future__ import annotations
 
+import json
 import subprocess
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
-__all__ = ["CommittedFiles", "holds_committed", "is_tracked"]
+__all__ = ["CommittedFiles", "holds_committed", "is_tracked", "read_json_object"]
+
+
+def read_json_object(path: Path) -> dict[str, Any] | None:
+    """A JSON file's top-level object, or ``None`` when it is missing, unreadable or not an object
+    (a study's or run's ``config.json``, ``run_info.json``)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
 
 
 def _tracked(root: Path) -> frozenset[Path] | None:
