@@ -54,6 +54,16 @@ from studies.common.output import (
     say,
     write_study_config,
 )
+from studies.conclusive_ceiling import ceiling_climbs, ceiling_methods, ceiling_table
+from studies.conclusive_comparisons import (
+    cell_sizes,
+    claim_json,
+    comparison_row,
+    comparisons,
+    ga_alignment,
+    study_claims,
+    weight_sweep,
+)
 from studies.conclusive_held_out import (
     behaviour_frame,
     comparisons_held_out,
@@ -61,6 +71,7 @@ from studies.conclusive_held_out import (
     held_out_frame,
     held_out_part,
 )
+from studies.conclusive_parts import rules_part
 from studies.conclusive_plan import (
     CLIMB_BUDGET,
     COLLISION_WEIGHTS,
@@ -77,24 +88,8 @@ from studies.conclusive_plan import (
     search_of,
     seed_list,
 )
-from studies.conclusive_summary import TITLE, figure, rules_part, summary
-from studies.conclusive_tables import (
-    ceiling_climbs,
-    ceiling_methods,
-    ceiling_table,
-    cell_sizes,
-    claim_json,
-    comparison_row,
-    comparisons,
-    final_frame,
-    finished_seeds,
-    ga_alignment,
-    pairs,
-    rule_frame,
-    study_claims,
-    test_frame,
-    weight_sweep,
-)
+from studies.conclusive_summary import TITLE, figure, summary
+from studies.conclusive_tables import final_frame, finished_seeds, pairs, rule_frame, test_frame
 from studies.registry import SPECS
 
 

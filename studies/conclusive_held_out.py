@@ -42,7 +42,7 @@ from mkalpha_mj.world.config import Scene
 from studies.claims import behaviour_text, paired_by
 from studies.common.output import md_table, say
 from studies.common.runs import RunRecord
-from studies.conclusive_tables import MIN_PAIRS, comparison_row, study_claims
+from studies.conclusive_comparisons import MIN_PAIRS, comparison_row, study_claims
 
 __all__ = [
     "TEST_SETS",

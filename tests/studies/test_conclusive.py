@@ -15,8 +15,10 @@ from helpers.common import load_study
 
 from mkalpha_mj.evaluate.unseen import unseen_seeds
 from studies import claims
+from studies import conclusive_comparisons as paired
 from studies import conclusive_plan as plan
 from studies import conclusive_tables as tables
+from studies.conclusive_ceiling import START_METHODS
 
 
 def test_conclusive_study_smoke(tmp_path: Path) -> None:
@@ -26,7 +28,7 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert study.main(argv) == 0
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["budget"] == "smoke" and cfg["fidelity"] == "planar"
-    assert [c["key"] for c in cfg["claims"]] == list(tables.CLAIM_KEYS)
+    assert [c["key"] for c in cfg["claims"]] == list(paired.CLAIM_KEYS)
     assert all(c["primary_metric"] for c in cfg["claims"])
     final = pd.read_csv(out / "final.csv")
     assert len(final) == 2 * len(plan.RUN_ARMS)
@@ -60,7 +62,7 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert list(test["episode_seed"]) == [unseen_seeds(0, 4)[r] for r in test["run"]]
     comps = pd.read_csv(out / "comparisons.csv")
     prim = comps[comps["role"] == "primary"]
-    assert list(prim["claim"]) == list(tables.SCALE_CLAIM_KEYS)
+    assert list(prim["claim"]) == list(paired.SCALE_CLAIM_KEYS)
     assert set(comps["verdict"]) <= {"agrees", "disagrees", "inconclusive"}
     sweep = pd.read_csv(out / "collision_weight.csv")
     assert sorted(set(sweep["collision_weight"])) == [5, 10, 20, 40]
@@ -73,7 +75,7 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert set(ceiling["gp_arm"]) == {"gp_paper_ga", "gp_uniform", "gp_our_ga"}
     assert (ceiling["climb_train_fitness"] >= ceiling["gp_train_fitness"] - 1e-9).all()
     methods = pd.read_csv(out / "ceiling_methods.csv")  # each method's gap to the best table found
-    assert {"GP best", "NN best", "hand rule"} <= set(methods["method"]) <= set(tables.START_METHODS)
+    assert {"GP best", "NN best", "hand rule"} <= set(methods["method"]) <= set(START_METHODS)
     assert set(methods[methods["method"] == "NN best"]["gp_arm"]) == {"gp_paper_ga"}  # NN on its layout
     assert (methods["train_gap"] >= -1e-9).all() and (
         methods["climbed_train_fitness"] <= methods["best_train_fitness"] + 1e-9
@@ -137,7 +139,7 @@ def _check_held_out(
     assert list(comps.columns[:5]) == ["budget", "claim", "metric", "role", "test_set"]
     p = comps[comps["role"] == "primary"]
     assert set(p["test_set"]) == {"training_maze", "held_out_mazes"}
-    assert list(p[p["test_set"] == "held_out_mazes"]["claim"]) == list(tables.SCALE_CLAIM_KEYS)
+    assert list(p[p["test_set"] == "held_out_mazes"]["claim"]) == list(paired.SCALE_CLAIM_KEYS)
     same = p[p["test_set"] == "training_maze"].set_index("claim")["difference"]
     assert (same - prim.set_index("claim")["difference"]).abs().max() < 1e-6  # = comparisons.csv's
     assert "## Held-out mazes" in summary
@@ -246,9 +248,9 @@ def test_paper_budget_plan_and_claims() -> None:
     assert {j.arm for j in paper} == {"gp_paper_ga", "gp_uniform", "nn_paper_ga", "gp_our_ga"}
     assert len(paper) == 4 * plan.PLAN["paper"]
     assert {j.arm for j in jobs if j.budget == "scale"} == set(plan.RUN_ARMS)
-    assert [c.key for c in tables.study_claims("paper")] == list(tables.PAPER_CLAIM_KEYS)
-    assert [c.key for c in tables.study_claims("smoke")] == list(tables.SCALE_CLAIM_KEYS)
-    assert all(c.budget == "paper" for c in tables.study_claims("paper"))
+    assert [c.key for c in paired.study_claims("paper")] == list(paired.PAPER_CLAIM_KEYS)
+    assert [c.key for c in paired.study_claims("smoke")] == list(paired.SCALE_CLAIM_KEYS)
+    assert all(c.budget == "paper" for c in paired.study_claims("paper"))
     rng = np.random.default_rng(0)
     rows = [
         {"arm": arm, "budget": budget, "seed": seed}
@@ -257,27 +259,27 @@ def test_paper_budget_plan_and_claims() -> None:
         for seed in range(seeds)
     ]
     final = pd.DataFrame(rows)
-    for col in ["test_fitness", *(c for c, _, _ in tables.secondary())]:
+    for col in ["test_fitness", *(c for c, _, _ in paired.secondary())]:
         final[col] = rng.normal(100, 10, len(final))
     final.loc[final["budget"] == "paper", "test_fitness"] += 1000  # a scale row in a paper claim shows
-    paper_comps = tables.comparisons(final, "paper")
-    assert [k for k, _, role, _ in paper_comps if role == "primary"] == list(tables.PAPER_CLAIM_KEYS)
+    paper_comps = paired.comparisons(final, "paper")
+    assert [k for k, _, role, _ in paper_comps if role == "primary"] == list(paired.PAPER_CLAIM_KEYS)
     for key, _, role, comp in paper_comps:
         if role != "primary":
             continue
-        claim = next(c for c in tables.study_claims("paper") if c.key == key)
+        claim = next(c for c in paired.study_claims("paper") if c.key == key)
         want = final[(final["budget"] == "paper") & (final["arm"] == claim.a)].sort_values("seed")
         assert comp.n_a == 3 and comp.mean_a == pytest.approx(want["test_fitness"].mean())
         again = claims.evaluate_claim(claim, Path("."), final)  # the report's reading of final.csv
         assert again is not None and again.difference == pytest.approx(comp.difference)
-    scale = [k for k, _, role, _ in tables.comparisons(final, "scale") if role == "primary"]
-    assert scale == list(tables.SCALE_CLAIM_KEYS)
+    scale = [k for k, _, role, _ in paired.comparisons(final, "scale") if role == "primary"]
+    assert scale == list(paired.SCALE_CLAIM_KEYS)
 
 
 def test_budgets_part_pairs_each_paper_run_with_its_scale_run() -> None:
     """The summary's 200 GE against 1000 GE table: one row per paper-budget run that has its seed's
     scale run, with the change in test fitness and whether the best table is the same."""
-    from studies.conclusive_summary import _budgets_part
+    from studies.conclusive_parts import budgets_part
 
     final = pd.DataFrame(
         [
@@ -323,13 +325,13 @@ def test_budgets_part_pairs_each_paper_run_with_its_scale_run() -> None:
             },
         ]
     )
-    lines = _budgets_part(final)
+    lines = budgets_part(final)
     rows = [line for line in lines if line.startswith("| gp_")]
     assert rows == [
         "| gp_paper_ga | 0 | 175.8 | 175.8 | 148.6 | 148.6 | 0.0 | yes |",
         "| gp_uniform | 0 | 162.0 | 170.0 | 104.3 | 110.3 | 6.0 | no |",
     ]  # seed 1 of gp_uniform has no scale run: no row
-    assert _budgets_part(final[final["budget"] == "scale"]) == []
+    assert budgets_part(final[final["budget"] == "scale"]) == []
 
 
 def test_few_pairs_note_states_the_chance_of_a_verdict_with_no_effect() -> None:
