@@ -14,7 +14,7 @@ both fidelities on the same unseen episodes, and reports:
   paired by seed, :func:`mkalpha_mj.analysis.comparisons.compare`, small-n rule included) and the bests'
   behaviour labels (:mod:`mkalpha_mj.sim.behaviour`).
 
-Runs live in ``<runs>/<fidelity>/<preset>/<arm>/seed_<n>/`` (ordinary ``mkalpha evolve gp``
+Runs live in ``<out>/runs/<fidelity>/<preset>/<arm>/seed_<n>/`` (ordinary ``mkalpha evolve gp``
 folders, reused or resumed by :func:`studies.common.runs.ensure_run`). Writes ``scores.csv``,
 ``agreement.csv``, ``layout.csv``, ``config.json`` and ``summary.md`` under
 ``logs/fidelity/evolved/`` (``--budget scale``, 8 seeds per arm and fidelity, 200 GE each) or
@@ -57,11 +57,12 @@ from studies.common.contract import (
 from studies.common.options import study_out
 from studies.common.output import md_table, provenance_md, say, write_study_config
 from studies.common.runs import ARMS, RunRecord, ensure_run, run_dir
+from studies.registry import SPECS
 
-OUT = Path("logs/fidelity/evolved")
-COMMITTED = "scale"
-"""The budget whose results are committed under :data:`OUT` (a study outside the report's registry)."""
-RUNS = Path("logs/fidelity/evolved_runs")
+SPEC = SPECS["fidelity/evolved"]
+OUT = SPEC.out
+COMMITTED = SPEC.committed_budget
+"""The budget whose results are committed under :data:`OUT` (:data:`studies.registry.SPECS`)."""
 LAYOUT_ARMS = ("paper_ga", "uniform")
 """The layouts evolved (keys of :data:`studies.common.runs.ARMS`); the claim is paper_ga > uniform."""
 BUDGETS: dict[str, dict[str, Any]] = {
@@ -312,7 +313,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--runs",
         type=Path,
         default=None,
-        help=f"where the runs live (default {RUNS}/ at the committed output folder, else OUT/runs)",
+        help="where the runs live (default: <out>/runs)",
     )
     add_out(ap, OUT, COMMITTED)
     ap.add_argument(
@@ -332,8 +333,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     episodes = b["episodes"] if args.episodes is None else args.episodes
     out = study_out(OUT, COMMITTED, args.budget, args.out, seeds)
     check_owner(out, "fidelity_evolved")
-    at_committed = args.budget == COMMITTED and out.resolve() == OUT.resolve()
-    runs = args.runs or (RUNS if at_committed else out / "runs")
+    runs = args.runs or out / "runs"
     claim_folder(out, "fidelity_evolved")
     t0 = time.perf_counter()
     records = evolve_runs(runs, b["preset"], seeds, backend=args.backend, workers=args.workers)

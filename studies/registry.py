@@ -156,6 +156,19 @@ STUDIES: tuple[Study, ...] = (
         committed_budget="paper",
     ),
     Study(
+        "fidelity/evolved",
+        "The planar fidelity on evolved controllers, under the `blocked` rule (ours, docs/decisions.md "
+        "D25; not a claim of the paper)",
+        "(Not in the paper.) A study may evolve in the planar model only if the bests evolved in it score "
+        "alike in both models: fitness rank correlation >= 0.9 and mean relative gap <= 5% over the bests "
+        "evolved in each model, and the same layout verdict in every cell of {evolved in} x {scored in}.",
+        (),
+        "python studies/fidelity_evolved.py --budget scale --workers 2",
+        committed_budget="scale",
+        name="fidelity_evolved",
+        headline="The layout claim in each cell",
+    ),
+    Study(
         "planar_walls",
         "Planar against wheeled at walls: why planar-evolved bests lose when re-scored (ours, "
         "docs/decisions.md D12)",

@@ -19,6 +19,7 @@ __all__ = [
     "claims_full_table",
     "claims_table",
     "computed_claims",
+    "evolved_fidelity_lines",
     "models_table",
     "reported",
     "study_budget",
@@ -233,7 +234,7 @@ def claims_table(
             f"{head} {_ours(c, r)} | {primary.text()} | {other_rule} | {other_fid} | "
             f"{_behaviour(c, logs / c.study, files)} |"
         )
-    return [*lines, "", *models_table(logs, files)]
+    return [*lines, "", *models_table(logs, files), *evolved_fidelity_lines(logs, files)]
 
 
 def claims_full_table(
@@ -402,3 +403,61 @@ def models_table(logs: Path, files: CommittedFiles | None = None) -> list[str]:
             )
         lines.append(f"| `{claim}` | " + " | ".join(cells) + " |")
     return [*lines, ""]
+
+
+EVOLVED_FIDELITY = Path("fidelity/evolved")
+"""The fidelity validation on evolved bests (``studies/fidelity_evolved.py``; docs/collision-rule.md,
+"The fast model on evolved controllers")."""
+
+
+def evolved_fidelity_lines(logs: Path, files: CommittedFiles | None = None) -> list[str]:
+    """Whether the planar model may stand in for the wheeled one on the bests evolved in each, from the
+    committed ``agreement.csv`` and ``layout.csv`` of :data:`EVOLVED_FIDELITY` (``[]`` when not
+    committed): per evolution fidelity the rank correlation and gaps, per cell the layout verdict."""
+    import pandas as pd
+
+    files = files or CommittedFiles(logs)
+    folder = logs / EVOLVED_FIDELITY
+    agreement, layout = folder / "agreement.csv", folder / "layout.csv"
+    if not (files.has(agreement) and files.has(layout)):
+        return []
+    config = (read_json_object(folder / "config.json") if files.has(folder / "config.json") else None) or {}
+    a = pd.read_csv(agreement)
+    cells = pd.read_csv(layout)
+    lines = [
+        f"The planar model on evolved bests (`{EVOLVED_FIDELITY.as_posix()}/`, "
+        "`studies/fidelity_evolved.py`: "
+        f"GP runs of the paper's GA layout and of the uniform one, {config.get('seeds', '?')} seeds each, "
+        f"evolved in each model under the `{config.get('collision_rule', '?')}` rule at budget "
+        f"`{config.get('budget', '?')}`, every best scored in both models on the same "
+        f"{config.get('episodes', '?')} unseen episodes):",
+        "",
+        "| evolved in | bests | Spearman (planar, wheeled) | mean relative gap | targets met |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in a.itertuples():
+        lines.append(
+            f"| {r.evolved} | {int(r.n_bests)} | {r.spearman:.2f} | {r.mean_rel_gap:.0%} | "
+            f"{'yes' if bool(r.meets_targets) else 'no'} |"
+        )
+    verdicts = "; ".join(
+        f"evolved {r.evolved}, scored {r.scored}: {r.difference:+.1f} [{r.ci_low:+.1f}, {r.ci_high:+.1f}], "
+        f"n = {int(r.n)}: **{r.verdict}**"
+        for r in cells.itertuples()
+    )
+    targets = config.get("targets", {})
+    met = bool(a["meets_targets"].all()) and bool(cells["same_verdict"].all())
+    lines += [
+        "",
+        f"Targets: Spearman >= {targets.get('spearman', '?')} and mean relative gap <= "
+        f"{targets.get('relative_gap', 0):.0%} in both, and the same layout verdict (paper GA layout - "
+        f"uniform) in every cell: {verdicts}. "
+        + (
+            "The planar model meets them."
+            if met
+            else "The planar model does not meet them, so the studies under the `blocked` rule evolve "
+            "and test in the wheeled model (docs/decisions.md D25)."
+        ),
+        "",
+    ]
+    return lines

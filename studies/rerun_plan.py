@@ -26,14 +26,14 @@ __all__ = [
 
 OUT = Path("logs/rerun")
 EVOLVE_FIDELITY = "wheeled"
-"""The fidelity the re-run evolves in by default (``--fidelity`` chooses another). The choice is
-the fidelity validation's on evolved bests, ``logs/fidelity/evolved/`` (``studies/fidelity_evolved.py``,
-under the study's rule, docs/collision-rule.md): the planar model may stand in for the wheeled one
-only where it ranks the bests evolved in it as the wheeled model does (Spearman >= 0.9, mean relative
-gap <= 0.05, :data:`studies.fidelity_evolved.TARGETS`). That validation was not committed when
-this plan was written, so the re-run evolves in the wheeled reference model, on which the claims
-stand either way. Its runs live in ``logs/rerun/runs/``; runs evolving in the other fidelity in
-``logs/rerun/runs_<f>/``, with their analysis in ``logs/rerun/<f>_evolved/``."""
+"""The fidelity the re-run evolves in by default (``--fidelity`` chooses another): the fidelity
+validation's choice on evolved bests (docs/decisions.md D25). The planar model may stand in for the
+wheeled one only where it ranks the bests evolved in it as the wheeled model does (Spearman >= 0.9,
+mean relative gap <= 0.05, the same layout verdict, :data:`studies.fidelity_evolved.TARGETS`); under
+the study's rule it does not (``logs/fidelity/evolved/``: Spearman 0.64 and 0.77, gaps about 60%),
+so the re-run evolves in the wheeled reference model. Its runs live in ``logs/rerun/runs/``; runs
+evolving in the other fidelity in ``logs/rerun/runs_<f>/``, with their analysis in
+``logs/rerun/<f>_evolved/``."""
 RULE = STUDY_COLLISION_RULE
 """The collision rule every run of the re-run counts (docs/collision-rule.md, "Why `blocked` is the
 study's default")."""

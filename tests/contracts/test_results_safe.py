@@ -261,6 +261,32 @@ def test_report_shows_the_conclusive_claims_in_each_model(tmp_path: Path) -> Non
     assert report.models_table(tmp_path / "nothing") == []
 
 
+def test_report_shows_the_fast_model_on_evolved_bests(tmp_path: Path) -> None:
+    """Beside the models table, the fidelity validation on evolved bests from the committed
+    agreement.csv and layout.csv: each evolution fidelity's Spearman and gap, every cell's layout
+    verdict, and the conclusion computed from the targets (met or not), never written by hand."""
+    from studies.report_claims import EVOLVED_FIDELITY, evolved_fidelity_lines
+
+    src = LOGS / EVOLVED_FIDELITY
+    dst = tmp_path / "logs" / EVOLVED_FIDELITY
+    dst.mkdir(parents=True)
+    for name in ("agreement.csv", "layout.csv", "config.json"):
+        (dst / name).write_bytes((src / name).read_bytes())
+    agreement, layout = pd.read_csv(src / "agreement.csv"), pd.read_csv(src / "layout.csv")
+    text = "\n".join(evolved_fidelity_lines(tmp_path / "logs"))
+    for r in agreement.itertuples():
+        assert f"| {r.evolved} | {int(r.n_bests)} | {r.spearman:.2f} | {r.mean_rel_gap:.0%} |" in text
+    for r in layout.itertuples():
+        assert f"evolved {r.evolved}, scored {r.scored}: {r.difference:+.1f}" in text
+        assert f"**{r.verdict}**" in text
+    met = bool(agreement["meets_targets"].all()) and bool(layout["same_verdict"].all())
+    assert ("does not meet them" in text) is not met
+    agreement.assign(meets_targets=True).to_csv(dst / "agreement.csv", index=False)
+    layout.assign(same_verdict=True).to_csv(dst / "layout.csv", index=False)
+    assert "The planar model meets them." in "\n".join(evolved_fidelity_lines(tmp_path / "logs"))
+    assert evolved_fidelity_lines(tmp_path / "nothing") == []
+
+
 def test_figures_in_each_format(tmp_path: Path) -> None:
     """save_figure writes png, svg and pdf (the --format choices) and refuses others."""
     from matplotlib.figure import Figure
