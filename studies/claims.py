@@ -10,7 +10,9 @@ primary metric, the two arms, the claimed direction and how the values pair;
 returns a :class:`mkalpha_mj.analysis.comparisons.Comparison`. The studies' summaries and
 ``studies/report.py`` use the same definitions, so a claim's verdict is the
 same number wherever it is printed; the report adds Holm's correction across
-all of them (:func:`mkalpha_mj.analysis.comparisons.holm_family`).
+all of them (:func:`mkalpha_mj.analysis.comparisons.holm_family`). A claim's lines in a summary
+(:func:`studies.claims_text.claim_lines`) and the re-run's claims generated from the conclusive
+study's (:mod:`studies.claims_rerun`) are in the modules beside this one (docs/decisions.md D24).
 
 **Verdict rule** (:func:`mkalpha_mj.analysis.stats.verdict`): ``agrees`` when the
 bootstrap 95% interval of the mean difference (``a - b``, 10,000 resamples,
@@ -22,8 +24,8 @@ given beside it, but the verdict does not require them (``require_p=False``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +33,12 @@ import numpy as np
 import pandas as pd
 
 from mkalpha_mj.analysis import comparisons, stats
+from studies.claims_rerun import with_rerun
 
 __all__ = [
     "CLAIMS",
     "MIN_VALUES",
     "Claim",
-    "behaviour_text",
-    "claim_lines",
     "claims_of",
     "evaluate_claim",
     "paired_by",
@@ -114,23 +115,6 @@ def paired_by(
         if arm not in table.columns:
             table[arm] = np.nan
     return table[a].to_numpy(dtype=float), table[b].to_numpy(dtype=float)
-
-
-def behaviour_text(frame: pd.DataFrame, arm: str) -> str:
-    """An arm's bests' behaviour labels (docs/collision-rule.md, "Behaviour descriptors") and mean
-    bumper-contact share, e.g. ``avoider 8/10, wall-pusher 2/10; contact 0.15`` (``frame``: one row
-    per best, columns ``arm``, ``label``, ``contact_share``; ``-`` when the arm has none); the most
-    common label first, ties in :data:`mkalpha_mj.sim.behaviour.LABELS` order."""
-    from mkalpha_mj.sim.behaviour import LABELS
-
-    g = frame[frame["arm"] == arm]
-    if not len(g):
-        return "-"
-    counts = g["label"].value_counts()
-    order = [x for x in (*LABELS, "unknown") if x in counts.index]
-    order.sort(key=lambda x: -int(counts[x]))
-    labels = ", ".join(f"{x} {int(counts[x])}/{len(g)}" for x in order)
-    return f"{labels}; contact {float(g['contact_share'].mean()):.2f}"
 
 
 def _layout(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -424,38 +408,11 @@ CLAIMS: tuple[Claim, ...] = (
         _lives("collisions_per_100_cells", "online", "offline"),
     ),
 )
-"""Every claim the studies judge, in report order (the re-run's, :func:`rerun_claims`, right after the
-conclusive study's)."""
+"""Every claim the studies judge, in report order (the re-run's, :func:`studies.claims_rerun.rerun_claims`,
+right after the conclusive study's)."""
 
 
-def rerun_claims(claims: Sequence[Claim]) -> tuple[Claim, ...]:
-    """The re-run's claims (``studies/rerun.py``, docs/rerun.md): each conclusive claim whose two arms
-    the re-run runs (:data:`studies.rerun_plan.ARMS`), as ``rerun_<key>`` of study ``rerun``, its
-    statement and primary metric naming the re-run's collision rule and evolution fidelity, read from
-    the same ``final.csv`` columns."""
-    from studies.rerun_plan import ARMS, EVOLVE_FIDELITY, RULE
-
-    counted = f"collisions counted by the `{RULE}` rule"
-    return tuple(
-        replace(
-            c,
-            key=f"rerun_{c.key}",
-            study="rerun",
-            text=f"{c.text}; re-run with {counted} (docs/collision-rule.md)",
-            metric=c.metric.replace("planar fidelity", f"{EVOLVE_FIDELITY} fidelity, {counted}"),
-            superseded_by="",
-        )
-        for c in claims
-        if c.study == "conclusive" and c.a in ARMS and c.b in ARMS
-    )
-
-
-def _with_rerun(claims: tuple[Claim, ...]) -> tuple[Claim, ...]:
-    last = max(i for i, c in enumerate(claims) if c.study == "conclusive")
-    return (*claims[: last + 1], *rerun_claims(claims), *claims[last + 1 :])
-
-
-CLAIMS = _with_rerun(CLAIMS)
+CLAIMS = with_rerun(CLAIMS)
 
 
 MIN_VALUES = 2
@@ -489,27 +446,3 @@ def evaluate_claim(
         names=(claim.a, claim.b),
         metric=claim.metric,
     )
-
-
-def claim_lines(claim: Claim, comp: comparisons.Comparison | None) -> list[str]:
-    """Markdown: the claim, its primary metric, ours with the interval, the tests, effect size and verdict."""
-    head = f"**Claim `{claim.key}`** ({claim.text}). Primary metric: {claim.metric}."
-    if comp is None:
-        return [head, "", f"Not computed: `{claim.source}` lacks the values.", ""]
-    pairing = f"paired by {claim.pairing}" if claim.pairing else "unpaired"
-    means = (
-        f"{claim.a} {stats.fmt(comp.mean_a)} vs {claim.b} {stats.fmt(comp.mean_b)} "
-        f"(n = {comp.n_a}, {pairing})"
-    )
-    return [
-        head,
-        "",
-        f"- ours: {means}; difference {claim.a} - {claim.b} = {comp.ci_text()} "
-        f"({comp.ci.level:.0%} {comp.ci.method}, {comp.ci.resamples:,} resamples)",
-        f"- tests: {comp.test_text()}",
-        f"- effect size: {comp.effect_text()}",
-        f"- claimed direction: {claim.a} {'>' if claim.direction == 'greater' else '<'} {claim.b}; "
-        f"verdict (interval rule, `studies.claims`): **{comp.verdict}**"
-        + (f" ({comp.note})" if comp.note else ""),
-        "",
-    ]

@@ -39,7 +39,7 @@ from mkalpha_mj.evaluate.rollout import evaluate
 from mkalpha_mj.evaluate.unseen import UNSEEN_PURPOSE, held_out_scenes
 from mkalpha_mj.sim.behaviour import DESCRIPTOR_COLUMNS, controller_descriptors, label
 from mkalpha_mj.world.config import Scene
-from studies.claims import behaviour_text, paired_by
+from studies.claims import paired_by
 from studies.common.output import md_table, say
 from studies.common.runs import RunRecord
 from studies.conclusive_comparisons import MIN_PAIRS, comparison_row, study_claims
@@ -47,7 +47,6 @@ from studies.conclusive_comparisons import MIN_PAIRS, comparison_row, study_clai
 __all__ = [
     "TEST_SETS",
     "behaviour_frame",
-    "behaviour_text",
     "comparisons_held_out",
     "comparisons_held_out_frame",
     "held_out_frame",

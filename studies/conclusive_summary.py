@@ -15,7 +15,7 @@ import pandas as pd
 from mkalpha_mj.analysis import stats
 from mkalpha_mj.analysis.comparisons import Comparison, holm
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
-from studies.claims import behaviour_text
+from studies.claims_text import behaviour_text
 from studies.common.output import md_table, open_settings, save_figure
 from studies.conclusive_check_parts import ceiling_part, cells_part, ga_part, methods_part, sweep_part
 from studies.conclusive_comparisons import MIN_PAIRS, metric_text, study_claims

@@ -34,7 +34,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/
 from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evaluate.unseen import unseen_episodes, unseen_seeds
 from mkalpha_mj.evolve.controllers.config import BUDGETS, EvolutionConfig
-from studies.claims import claim_lines, claims_of, evaluate_claim
+from studies.claims import claims_of, evaluate_claim
+from studies.claims_text import claim_lines
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies.claims import claim_lines, claims_of, evaluate_claim
+from studies.claims import claims_of, evaluate_claim
+from studies.claims_text import claim_lines
 from studies.common.output import (
     md_table,
     open_settings,

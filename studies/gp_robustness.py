@@ -43,7 +43,8 @@ from mkalpha_mj.evaluate import rollout
 from mkalpha_mj.evolve.controllers.config import BUDGETS, EvolutionConfig
 from mkalpha_mj.evolve.controllers.run import load_config
 from mkalpha_mj.world.config import ArenaConfig
-from studies.claims import claim_lines, claims_of, evaluate_claim, paired_by
+from studies.claims import claims_of, evaluate_claim, paired_by
+from studies.claims_text import claim_lines
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (

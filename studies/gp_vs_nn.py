@@ -46,7 +46,8 @@ from mkalpha_mj.analysis.compare import generations_to_reach
 from mkalpha_mj.evaluate.rollout import evaluate
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
 from mkalpha_mj.world.config import Scene
-from studies.claims import claim_lines, claims_of, evaluate_claim
+from studies.claims import claims_of, evaluate_claim
+from studies.claims_text import claim_lines
 from studies.common.contract import (
     EPISODES,
     add_backend,

@@ -56,7 +56,8 @@ from mkalpha_mj.evolve.online.config import OnlineConfig
 from mkalpha_mj.evolve.online.evolution import run_online
 from mkalpha_mj.evolve.online.life import LifeResult, fixed_life
 from mkalpha_mj.util.safe_io import bounded_int
-from studies.claims import claim_lines, claims_of, evaluate_claim
+from studies.claims import claims_of, evaluate_claim
+from studies.claims_text import claim_lines
 from studies.common.contract import (
     BACKENDS,
     add_out,

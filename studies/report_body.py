@@ -280,7 +280,8 @@ def short_study_section(
 
 
 def _summary_verdict(text: str, key: str) -> str:
-    """The verdict a summary printed for claim ``key`` (:func:`studies.claims.claim_lines`), or ``""``."""
+    """The verdict a summary printed for claim ``key`` (:func:`studies.claims_text.claim_lines`), or
+    ``""``."""
     m = re.search(
         rf"\*\*Claim `{re.escape(key)}`\*\*.*?verdict \(interval rule[^)]*\): \*\*(\w+)\*\*", text, re.S
     )

@@ -304,11 +304,11 @@ def superseded_table(
 
 
 def _behaviour(claim: Any, folder: Path, files: CommittedFiles) -> str:
-    """Both arms' bests' behaviour (:func:`studies.claims.behaviour_text`) from the study folder's
+    """Both arms' bests' behaviour (:func:`studies.claims_text.behaviour_text`) from the study folder's
     committed ``behaviour.csv`` (its ``training_maze`` rows at the claim's budget), or ``-``."""
     import pandas as pd
 
-    from studies.claims import behaviour_text
+    from studies.claims_text import behaviour_text
 
     path = folder / "behaviour.csv"
     if not files.has(path):
