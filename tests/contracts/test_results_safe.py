@@ -23,6 +23,7 @@ from helpers.common import load_study
 from mkalpha_mj.world.config import ArenaConfig
 from studies.common.options import study_out
 from studies.common.output import save_figure, write_study_config
+from studies.gp_robustness_summary import figure
 
 LOGS = Path(__file__).resolve().parents[2] / "logs"
 
@@ -306,7 +307,7 @@ def test_robustness_collision_bars_stay_at_or_above_zero(tmp_path: Path) -> None
     agg = pd.read_csv(LOGS / "gp_robustness" / "robustness.csv")
     assert ((agg["collisions_mean"] - agg["collisions_std"]) < 0).any()  # the case that needs clipping
     cases = rob.scenarios(ArenaConfig())
-    fig = rob._figure(agg, "paper_ga", cases, tmp_path, "svg")
+    fig = figure(agg, "paper_ga", cases, tmp_path, "svg")
     assert (tmp_path / "robustness.svg").is_file()
     ax2 = fig.axes[1]
     lows, highs = [], []
