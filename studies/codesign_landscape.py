@@ -40,9 +40,10 @@ with the best layouts re-scored in the wheeled one:
    (the best refined layout's table, found with the whole landscape's
    evaluations), every best scored on the refinement held-out set.
 
-The episode sets and the work are in :mod:`studies.codesign.work`, the
-figures and the summary in :mod:`studies.codesign.summary`, the future-work
-variants' tables and sections in :mod:`studies.codesign.variants`.
+The episode sets and the work are in :mod:`studies.codesign.work`, the refinement sets and
+``layouts.csv`` in :mod:`studies.codesign.layouts`, the equal-budget comparison in
+:mod:`studies.codesign.comparison`, the figures and the summary in :mod:`studies.codesign.summary`,
+the future-work variants' tables and sections in :mod:`studies.codesign.variants`.
 
 Future-work variants of the paper (§8), as options:
 
@@ -97,27 +98,21 @@ again after an interruption).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/X.py`: the repo beside it
 
-from mkalpha_mj.evolve.codesign.config import CodesignConfig
-from mkalpha_mj.evolve.codesign.run import run_codesign
-from mkalpha_mj.evolve.controllers.config import EvolutionConfig
-from mkalpha_mj.evolve.controllers.run import run_evolution
 from mkalpha_mj.evolve.sensors.config import SensorGAConfig
 from mkalpha_mj.evolve.sensors.ga import run_ga
 from mkalpha_mj.util.safe_io import bounded_int
 from mkalpha_mj.world.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
-from studies.codesign.summary import angles_text, figures, summary
+from studies.codesign.comparison import COMPARE_ARMS, comparison
+from studies.codesign.layouts import landscape_frame, refine_sets
+from studies.codesign.summary import figures, summary
 from studies.codesign.variants import (
     analog_frame,
     analog_md,
@@ -139,7 +134,6 @@ from studies.codesign.work import (
     Journal,
     Landscape,
     chosen_layouts,
-    formula_scores,
 )
 from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
@@ -234,12 +228,6 @@ variant's search;
 RESULTS_BUDGET = {"smoke": "smoke", "quick": "quick", "full": "paper"}
 """The study budget as :func:`~studies.common.options.study_out` orders budgets
 (``full`` is the committed one, ``logs/codesign/``)."""
-COMPARE_ARMS: dict[str, str] = {
-    "sequential": "our sensor GA's fixed_count layout, then `mkalpha evolve gp` on it",
-    "codesign": "`mkalpha evolve codesign --controller gp` (layout + GP tree)",
-    "codesign_table": "`mkalpha evolve codesign --controller table` (layout + command table)",
-}
-"""The arms of the equal-budget comparison, each run at ``compare_seeds`` seeds (paired by seed)."""
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -400,104 +388,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_summary(out, STUDY, text, argv, seconds)
     say(f"{STUDY}: wrote {out / 'summary.md'}")
     return 0
-
-
-def refine_sets(
-    args: argparse.Namespace, size: dict[str, Any], genomes: Sequence[str], journal: Journal
-) -> tuple[list[str], list[str]]:
-    """The screened top ``top_k`` by training fitness, and a seeded random sample of the rest."""
-    screen = {g: journal.done[("screen", g)] for g in genomes}
-    order = sorted(genomes, key=lambda g: (-screen[g]["train"], g))
-    top = order[: size["top_k"]]
-    rng = np.random.default_rng(np.random.SeedSequence(args.seed, spawn_key=(14, 1)))
-    rest = [g for g in order if g not in top]
-    picked = rng.choice(len(rest), size=min(size["sample"], len(rest)), replace=False)
-    return top, sorted(rest[int(i)] for i in picked)
-
-
-def landscape_frame(
-    genomes: Sequence[str], journal: Journal, top: Sequence[str], sample: Sequence[str]
-) -> pd.DataFrame:
-    """``layouts.csv``: one row per layout; ``rank`` on the screened held-out fitness (every layout at
-    the same budget), ``refined_rank`` among the refined ones."""
-    rows = []
-    formula = formula_scores(genomes)
-    nan = math.nan
-    for g in genomes:
-        s = journal.done[("screen", g)]
-        r = journal.get("refine", g)
-        w = journal.get("wheeled", g)
-        rows.append(
-            {
-                "genome": g,
-                "angles": angles_text(g),
-                **formula.loc[g].to_dict(),
-                "screened_train": s["train"],
-                "screened_heldout": s["heldout"],
-                "screened_table": s["table"],
-                "area": s["area"],
-                "collisions": s["collisions"],
-                "selected": g in top,
-                "sampled": g in sample,
-                "refined_train": r["train"] if r else nan,
-                "refined_heldout": r["heldout"] if r else nan,
-                "refined_table": r["table"] if r else "",
-                "refined_area": r["area"] if r else nan,
-                "refined_collisions": r["collisions"] if r else nan,
-                "wheeled_heldout": w["heldout"] if w else nan,
-                "screen_wall_s": s["wall_s"],
-            }
-        )
-    frame = pd.DataFrame(rows)
-    frame["rank"] = frame["screened_heldout"].rank(ascending=False, method="min").astype(int)
-    frame["refined_rank"] = frame["refined_heldout"].rank(ascending=False, method="min").astype("Int64")
-    return frame
-
-
-def comparison(
-    args: argparse.Namespace, size: dict[str, Any], land: Landscape, ga_layout: str, runs: Path
-) -> pd.DataFrame:
-    """The arms of :data:`COMPARE_ARMS` at equal budgets, per seed (each run resumes from its own
-    checkpoint; each best scored on the refinement held-out set)."""
-    rows = []
-    preset = size["compare_budget"]
-    common = {"evaluations": size["compare_evals"], "steps": size["steps"], "fidelity": "planar"}
-    if preset == "smoke":
-        common["runs"] = size["runs"]
-    for seed in range(size["compare_seeds"]):
-        for arm in COMPARE_ARMS:
-            run_dir = runs / arm / f"seed_{seed}"
-            if not (run_dir / "best_controller.json").is_file():
-                t0 = time.perf_counter()
-                if arm == "sequential":
-                    config = EvolutionConfig.preset("gp", preset, layout=ga_layout, **common)
-                    resume = (run_dir / "checkpoint" / "checkpoint.json").is_file()
-                    run_evolution(
-                        config, seed, run_dir, resume=resume, backend=args.backend, workers=args.workers
-                    )
-                else:
-                    controller = "gp" if arm == "codesign" else "table"
-                    cconfig = CodesignConfig.preset(preset, controller=controller, **common)
-                    resume = (run_dir / "config.json").is_file()
-                    run_codesign(
-                        cconfig, seed, run_dir, resume=resume, backend=args.backend, workers=args.workers
-                    )
-                wall = time.perf_counter() - t0
-                land.journal.add({"phase": "compare_run", "layout": f"{arm}/seed_{seed}", "wall_s": wall})
-            e = land.score_file(f"{arm}/seed_{seed}", run_dir / "best_controller.json")
-            rows.append(
-                {
-                    "arm": arm,
-                    "seed": seed,
-                    "layout": e["design"],
-                    "train": e["train"],
-                    "heldout": e["fitness"],
-                    "area": e["area"],
-                    "collisions": e["collisions"],
-                    "evaluations": size["compare_evals"],
-                }
-            )
-    return pd.DataFrame(rows)
 
 
 if __name__ == "__main__":
