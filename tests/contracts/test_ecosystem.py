@@ -251,6 +251,7 @@ def test_joining_a_ray_cluster_gives_the_serial_results(tmp_path: Path) -> None:
     import importlib.util
     import json
     import os
+    import secrets
     import shutil
     import subprocess
 
@@ -274,7 +275,19 @@ def test_joining_a_ray_cluster_gives_the_serial_results(tmp_path: Path) -> None:
     )
     port = _free_port()
     temp = Path("/tmp") / f"mkray{port}"  # ray's socket paths must stay short
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", "RAY_USAGE_STATS_ENABLED": "0"}
+    # A recent Ray (2.61 here) starts a head only with a token (token authentication is its
+    # default); head and client read the same one from RAY_AUTH_TOKEN_PATH, as every machine of a cluster would
+    # (older Rays ignore it). docs/cli.md, "Running a study across machines".
+    token = tmp_path / "ray_auth_token"
+    token.write_text(secrets.token_hex(32), encoding="utf-8")
+    token.chmod(0o600)
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(ROOT),
+        "MUJOCO_GL": "egl",
+        "RAY_USAGE_STATS_ENABLED": "0",
+        "RAY_AUTH_TOKEN_PATH": str(token),
+    }
     head = [
         ray_cli, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
         "--num-cpus", "1", "--include-dashboard", "false", "--temp-dir", str(temp),
