@@ -276,8 +276,8 @@ def test_joining_a_ray_cluster_gives_the_serial_results(tmp_path: Path) -> None:
     port = _free_port()
     temp = Path("/tmp") / f"mkray{port}"  # ray's socket paths must stay short
     # A recent Ray (2.61 here) starts a head only with a token (token authentication is its
-    # default); head and client read the same one from RAY_AUTH_TOKEN_PATH, as every machine of a cluster would
-    # (older Rays ignore it). docs/cli.md, "Running a study across machines".
+    # default); head and client read the same one from RAY_AUTH_TOKEN_PATH, as every machine of
+    # a cluster would (older Rays ignore it). docs/cli.md, "Running a study across machines".
     token = tmp_path / "ray_auth_token"
     token.write_text(secrets.token_hex(32), encoding="utf-8")
     token.chmod(0o600)
