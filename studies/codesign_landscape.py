@@ -110,7 +110,7 @@ from mkalpha_mj.evolve.sensors.config import SensorGAConfig
 from mkalpha_mj.evolve.sensors.ga import run_ga
 from mkalpha_mj.util.safe_io import bounded_int
 from mkalpha_mj.world.layout import PAPER_GENOME, SIMULATED_MAX_SENSORS
-from studies.codesign.comparison import COMPARE_ARMS, comparison
+from studies.codesign.comparison import COMPARE_ARMS, compare_config, comparison
 from studies.codesign.layouts import landscape_frame, refine_sets
 from studies.codesign.summary import figures, summary
 from studies.codesign.variants import (
@@ -137,7 +137,7 @@ from studies.codesign.work import (
 )
 from studies.common.contract import SEED, add_backend, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import say, write_study_config, write_summary
+from studies.common.output import collision_rule_of, say, write_study_config, write_summary
 from studies.registry import SPECS
 
 STUDY = "codesign_landscape"
@@ -350,6 +350,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         STUDY,
         RESULTS_BUDGET[args.budget],
         size["compare_seeds"],
+        # the landscape's episodes (every scene of land) and the comparison's runs
+        collision_rule=collision_rule_of(
+            land.task, *(compare_config(arm, size, ga_best["fixed_count"]) for arm in COMPARE_ARMS)
+        ),
         study_budget=args.budget,
         sizes=size,
         seed=args.seed,

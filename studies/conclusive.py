@@ -51,6 +51,7 @@ from mkalpha_mj.world.seeding import held_out_arena_seeds
 from studies.common.contract import SEED, add_backend, add_out, check_owner, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
+    collision_rule_of,
     say,
     write_study_config,
 )
@@ -232,7 +233,7 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
     out = study_out(home, SPECS[name].committed_budget, budget, args.out, len(primary))
     claim_folder(out, name)
     used = list(records)
-    rule = used[0].config.scene.task.collision_rule  # docs/collision-rule.md
+    rule = collision_rule_of(*used)  # the rule every run evolved under (docs/collision-rule.md)
     settings: dict[str, Any] = {
         "finished_seeds": seeds,
         "planned_seeds": dict(plan_seeds) if name == "conclusive" else _seed_lists(plan_seeds),
@@ -247,7 +248,6 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
         },
         "test_episodes": n_test,
         "eval_seed": args.eval_seed,
-        "collision_rule": rule,
     }
     if variant.rescore_rules:
         settings["rescored_rules"] = list(variant.rescore_rules)
@@ -258,7 +258,7 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
     settings["held_out_mazes"] = n_mazes
     settings["held_out_episodes"] = n_maze_episodes
     settings["held_out_arena_seeds"] = list(held_out_arena_seeds(args.eval_seed, n_mazes))
-    write_study_config(out, name, budget, len(primary), **settings)
+    write_study_config(out, name, budget, len(primary), collision_rule=rule, **settings)
     climb_budget = "smoke" if smoke else CLIMB_BUDGET
     climbs = ceiling_climbs(
         used, primary[:ceiling_seeds], runs, budget, climb_budget, args.backend, args.workers

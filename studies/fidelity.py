@@ -101,6 +101,11 @@ def controllers(budget: str, logs: Path = LOGS) -> pd.DataFrame:
     return frame.drop_duplicates(subset=["arm", "table"]).reset_index(drop=True)
 
 
+def _task(cfg: dict[str, Any]) -> TaskConfig:
+    """The task of every episode the study scores: the library's default, at the budget's decisions."""
+    return TaskConfig(decisions=cfg["decisions"])
+
+
 def _part(
     ctl: pd.DataFrame,
     arena: str,
@@ -111,7 +116,7 @@ def _part(
     planar: PlanarConfig | None = None,
 ) -> pd.DataFrame:
     """Mean metrics of every controller in one arena, fidelity and seed set (plus its wall time)."""
-    task = TaskConfig(decisions=cfg["decisions"])
+    task = _task(cfg)
     planar = planar or PlanarConfig()
     seeds = episode_seeds(args.seed, "fidelity", SETS[seed_set], cfg["episodes"])
     frames = []
@@ -284,6 +289,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         wall,
         args.budget,
         1,
+        collision_rule=_task(cfg).collision_rule,
         episodes=cfg["episodes"],
         decisions=cfg["decisions"],
         controllers=len(ctl),

@@ -55,7 +55,7 @@ from studies.common.contract import (
     study_arguments,
 )
 from studies.common.options import study_out
-from studies.common.output import md_table, provenance_md, say, write_study_config
+from studies.common.output import collision_rule_of, md_table, provenance_md, say, write_study_config
 from studies.common.runs import ARMS, RunRecord, ensure_run, run_dir
 from studies.registry import SPECS
 
@@ -348,10 +348,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "fidelity_evolved",
         args.budget,
         seeds,
+        collision_rule=collision_rule_of(*(r for recs in records.values() for r in recs)),
         preset=b["preset"],
         episodes=episodes,
         eval_seed=args.eval_seed,
-        collision_rule=STUDY_COLLISION_RULE,
         layouts={arm: ARMS[arm] for arm in LAYOUT_ARMS},
         runs=str(runs),
         targets=TARGETS,

@@ -198,6 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         time.perf_counter() - t0,
         args.budget,
         args.seeds,
+        collision_rule=None,  # no episode: the GA's fitness is formula (1), the MuJoCo check compiles only
         seed=args.seed,
         draws=args.draws,
         primary_metric="the GA best's fitness (1) against the exact optimum found by enumeration",

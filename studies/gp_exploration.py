@@ -40,6 +40,7 @@ from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
     PAPER_AREA,
+    collision_rule_of,
     finish_study,
     md_table,
     open_settings,
@@ -210,6 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         time.perf_counter() - t0,
         args.budget,
         args.seeds,
+        collision_rule=collision_rule_of(*records, *([paper_cfg] if paper_cfg is not None else [])),
         eval_runs=eval_runs,
         eval_seed=args.eval_seed,
         claims=[c.to_json() for c in claims_of("gp_exploration")],

@@ -30,6 +30,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -47,6 +48,7 @@ from studies.claims import claims_of
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
 from studies.common.output import (
+    collision_rule_of,
     finish_study,
     plot_band,
     save_figure,
@@ -271,6 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if status is not None and status["finished"]:
         probe.append(load_run(args.paper_run, "paper_run"))
     neighbours = _neighbours(probe, args.backend, args.workers)
+    used: list[Any] = [*probe]  # every run whose scene gave episodes (and the paper run's, below)
     neighbours.to_csv(out / "neighbours.csv", index=False)
     _fitness_figure(hist, args.arms, out, args.format, records[0].config.runs, records[0].config.steps)
     _unseen_figure(final, unseen, args.arms, out, args.format)
@@ -280,6 +283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from mkalpha_mj.evolve.controllers.run import load_config
 
         pcfg, pseed = load_config(args.paper_run)
+        used.append(pcfg)
         again = rollout.evaluate(
             [status["controller"]],
             pcfg.scene,
@@ -299,6 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         time.perf_counter() - t0,
         args.budget,
         args.seeds,
+        collision_rule=collision_rule_of(*used),
         arms=list(args.arms),
         eval_runs=eval_runs,
         eval_seed=args.eval_seed,

@@ -43,7 +43,7 @@ from mkalpha_mj.world.config import ArenaConfig
 from studies.claims import claims_of
 from studies.common.contract import EPISODES
 from studies.common.options import parse_study_args, study_parser
-from studies.common.output import finish_study, say
+from studies.common.output import collision_rule_of, finish_study, say
 from studies.common.runs import ARMS, RunRecord, paper_run_status, study_runs
 from studies.gp_robustness_summary import figure, summary
 
@@ -251,6 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         time.perf_counter() - t0,
         args.budget,
         args.seeds,
+        collision_rule=collision_rule_of(config, *records),  # config: the scenarios' scenes
         episodes=runs,
         eval_seed=args.eval_seed,
         scenarios=[c.name for c in cases],

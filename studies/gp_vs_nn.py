@@ -43,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # `python studies/
 
 from mkalpha_mj.analysis import comparisons, stats
 from mkalpha_mj.analysis.compare import generations_to_reach
+from mkalpha_mj.controllers.files import Controller
 from mkalpha_mj.evaluate.rollout import evaluate
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
 from mkalpha_mj.world.config import Scene
@@ -60,6 +61,7 @@ from studies.common.contract import (
 from studies.common.options import add_figure_format, study_out
 from studies.common.output import (
     FIGURE_DPI,
+    collision_rule_of,
     finish_study,
     open_settings,
     save_figure,
@@ -129,6 +131,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         time.perf_counter() - t0,
         args.budget,
         len(args.seeds),
+        collision_rule=collision_rule_of(
+            *records, *(_test_scene(r.controller, a) for r in records for a in TEST_ARENAS)
+        ),
         seed_list=list(args.seeds),
         test_runs=args.test_runs,
         level_fractions=list(LEVEL_FRACTIONS),
@@ -136,6 +141,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     print(args.out)
     return 0
+
+
+def _test_scene(ctl: Controller, arena: str) -> Scene:
+    """The scene of a best's unseen episodes in one test arena (the library's default task, 600 decisions)."""
+    return Scene(ctl.layout.spec, arena).with_decisions(600)
 
 
 def _test_table(records: list[RunRecord], n: int, backend: str, workers: int | None) -> pd.DataFrame:
@@ -149,7 +159,7 @@ def _test_table(records: list[RunRecord], n: int, backend: str, workers: int | N
             "train_fitness": float(rec.final["best_fitness"]),
         }
         for arena in TEST_ARENAS:
-            scene = Scene(ctl.layout.spec, arena).with_decisions(600)
+            scene = _test_scene(ctl, arena)
             frame = evaluate([ctl], scene, n, backend, seed=rec.seed, workers=workers, epoch=TEST_EPOCH)
             row[f"{arena}_fitness"] = float(frame["fitness"].mean())
             row[f"{arena}_area_cells"] = float(frame["area_cells"].mean())

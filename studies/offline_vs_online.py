@@ -68,7 +68,7 @@ from studies.common.contract import (
     study_arguments,
 )
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import FIGURE_DPI, finish_study, save_figure, say
+from studies.common.output import FIGURE_DPI, collision_rule_of, finish_study, save_figure, say
 from studies.common.runs import ensure_run, run_dir
 from studies.registry import SPECS
 
@@ -149,6 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     lives: list[dict[str, Any]] = []
     frames: list[pd.DataFrame] = []
+    used: list[Any] = [base]  # what every episode ran with: the lives' configs, the offline runs
 
     def keep(method: str, seed: int, life: LifeResult, extra: dict[str, Any]) -> None:
         d = args.out / method / f"seed_{seed}"
@@ -166,6 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = run_dir(args.runs, args.budget, args.arm, seed)
         config = EvolutionConfig.preset("gp", args.budget, fidelity=args.fidelity)
         rec = ensure_run("gp", config, seed, out, backend=args.backend)
+        used.append(rec)
         ctl = rec.controller
         h = rec.history
         per_minute = base.decisions_per_minute
@@ -190,6 +192,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             keep(name, seed, fixed_life(table, base, seed), {"controller": "".join(map(str, table))})
         for method, overrides in VARIANTS.items():
             cfg = replace(base, **overrides)
+            used.append(cfg)
             res = run_online(cfg, seed, args.out / method / f"seed_{seed}")
             keep(
                 method,
@@ -226,6 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.budget,
         len(args.seeds),
         run_label=args.label,
+        collision_rule=collision_rule_of(*used),
         seed_list=list(args.seeds),
         minutes=args.minutes,
         offline_fidelity=args.fidelity,

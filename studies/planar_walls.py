@@ -54,7 +54,7 @@ from mkalpha_mj.sim.episode import COMMANDS
 from mkalpha_mj.world.config import PlanarConfig, Scene
 from studies.common.contract import SEED, add_out, claim_folder, study_arguments
 from studies.common.options import add_figure_format, study_out
-from studies.common.output import finish_study, md_table, save_figure, say
+from studies.common.output import collision_rule_of, finish_study, md_table, save_figure, say
 from studies.registry import SPECS
 
 OUT = Path("logs/planar_walls")
@@ -427,6 +427,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     _figure(slides, chosen, out, args.format)
     wall = time.perf_counter() - t0
     text = summary(slides, err, chosen, evolved, motion, models, size)
+    scored = [_scene(c, fid, p) for _, c in bests for _, fid, p in models]  # evolved_table, contact_motion
     finish_study(
         out,
         "planar_walls",
@@ -435,6 +436,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         wall,
         args.budget,
         1,
+        collision_rule=collision_rule_of(*scored),
         episodes=size["episodes"],
         motion_episodes=size["motion_episodes"],
         angles_deg=list(size["angles"]),

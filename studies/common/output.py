@@ -1,6 +1,7 @@
 """What a study writes: its ``config.json``, markdown, figures and progress lines.
 
-* :func:`write_study_config`: a study's own ``config.json`` (budget, seeds, machine);
+* :func:`write_study_config`: a study's own ``config.json`` (budget, seeds, collision rule, machine);
+* :func:`collision_rule_of`: the one collision rule of the objects a study simulated with;
 * :func:`open_settings`: the settings the paper leaves open, with the values
   a run used, for each study's ``summary.md``;
 * :func:`provenance_md`, :func:`md_table`, :func:`pm`: the summary's markdown;
@@ -20,11 +21,13 @@ from typing import Any
 import pandas as pd
 
 from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.world.config import COLLISION_RULES, Scene, TaskConfig
 
 __all__ = [
     "FIGURE_DPI",
     "FIGURE_FORMATS",
     "PAPER_AREA",
+    "collision_rule_of",
     "finish_study",
     "md_table",
     "open_settings",
@@ -76,20 +79,67 @@ def open_settings(config: EvolutionConfig) -> list[str]:
     ]
 
 
+def collision_rule_of(*used: Any) -> str:
+    """The collision rule (docs/collision-rule.md) of the objects a study simulated with, for its
+    ``config.json``: each a :class:`TaskConfig`, a :class:`Scene`, a config holding a ``scene``
+    (``EvolutionConfig``, ``OnlineConfig``, ``CodesignConfig``) or a run record holding a ``config``.
+
+    Raises:
+        ValueError: (one line) when there is none, or when they name more than one rule: a
+            ``config.json`` names the one rule its episodes counted collisions by.
+    """
+    rules = {_rule_of(u) for u in used}
+    if len(rules) != 1:
+        raise ValueError(
+            f"a study's episodes must count collisions by one rule, got {', '.join(sorted(rules)) or 'none'}"
+        )
+    return rules.pop()
+
+
+def _rule_of(used: Any) -> str:
+    obj = used
+    for _ in range(3):  # a run record's config's scene's task, at most
+        if isinstance(obj, Scene):
+            obj = obj.task
+        if isinstance(obj, TaskConfig):
+            return obj.collision_rule
+        obj = getattr(obj, "config", None) or getattr(obj, "scene", None)
+    raise ValueError(f"no collision rule in a {type(used).__name__}")
+
+
 def write_study_config(
-    out: Path, study: str, budget: str, seeds: int, run_label: str | None = None, **extra: Any
+    out: Path,
+    study: str,
+    budget: str,
+    seeds: int,
+    run_label: str | None = None,
+    *,
+    collision_rule: str | None,
+    **extra: Any,
 ) -> Path:
-    """A study's own ``config.json``: its budget, seeds and whatever else it states (primary metrics),
-    and the machine it ran on (CPU count, platform, Python).
+    """A study's own ``config.json``: its budget, seeds, the collision rule its episodes counted
+    collisions by (``TaskConfig.collision_rule``, docs/collision-rule.md; ``None``, JSON null, only
+    for a study that simulates no episode), whatever else it states (primary metrics), and the
+    machine it ran on (CPU count, platform, Python).
 
     :func:`study_out` and ``studies/report.py`` read ``budget`` and ``seeds`` from it.
+
+    Raises:
+        ValueError: (one line) for a ``collision_rule`` that is neither ``None`` nor one of
+            :data:`~mkalpha_mj.world.config.COLLISION_RULES`, before anything is written.
     """
+    if collision_rule is not None and collision_rule not in COLLISION_RULES:
+        raise ValueError(
+            f"unknown collision_rule {collision_rule!r}; choose one of {', '.join(COLLISION_RULES)} "
+            "(or None for a study that simulates no episode)"
+        )
     machine = _machine()
     data = {
         "study": study,
         "budget": budget,
         "run_label": run_label or budget,
         "seeds": int(seeds),
+        "collision_rule": collision_rule,
         **extra,
         "machine": machine,
     }
@@ -149,15 +199,20 @@ def finish_study(
     budget: str,
     seeds: int,
     run_label: str | None = None,
+    *,
+    collision_rule: str | None,
     **extra: Any,
 ) -> Path:
-    """The epilogue of every study, once: ``config.json`` (:func:`write_study_config`, with
-    ``wall_s`` last) and ``summary.md`` with its provenance (:func:`write_summary`).
+    """The epilogue of every study, once: ``config.json`` (:func:`write_study_config`, with the
+    ``collision_rule`` its episodes used, and ``wall_s`` last) and ``summary.md`` with its provenance
+    (:func:`write_summary`).
 
     Returns:
         The ``summary.md`` written.
     """
-    write_study_config(out, study, budget, seeds, run_label, **extra, wall_s=round(seconds, 1))
+    write_study_config(
+        out, study, budget, seeds, run_label, collision_rule=collision_rule, **extra, wall_s=round(seconds, 1)
+    )
     return write_summary(out, study, text, argv, seconds)
 
 

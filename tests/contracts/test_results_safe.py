@@ -20,9 +20,10 @@ import pandas as pd
 import pytest
 from helpers.common import load_study
 
-from mkalpha_mj.world.config import ArenaConfig
+from mkalpha_mj.evolve.controllers.config import EvolutionConfig
+from mkalpha_mj.world.config import COLLISION_RULES, ArenaConfig, Scene, TaskConfig
 from studies.common.options import study_out
-from studies.common.output import save_figure, write_study_config
+from studies.common.output import collision_rule_of, finish_study, save_figure, write_study_config
 from studies.gp_robustness_summary import figure
 
 LOGS = Path(__file__).resolve().parents[2] / "logs"
@@ -32,7 +33,7 @@ def _results(folder: Path, budget: str | None, seeds: int = 5) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "summary.md").write_text("# results\n")
     if budget is not None:
-        write_study_config(folder, "x", budget, seeds)
+        write_study_config(folder, "x", budget, seeds, collision_rule="onset")
     return folder
 
 
@@ -327,10 +328,51 @@ def test_study_config_names_the_primary_metric(tmp_path: Path) -> None:
     """write_study_config records budget, seeds and the claims' primary metrics, as JSON."""
     from studies.claims import claims_of
 
-    write_study_config(tmp_path, "gp_vs_nn", "smoke", 1, claims=[c.to_json() for c in claims_of("gp_vs_nn")])
+    claims = [c.to_json() for c in claims_of("gp_vs_nn")]
+    write_study_config(tmp_path, "gp_vs_nn", "smoke", 1, collision_rule="onset", claims=claims)
     data = json.loads((tmp_path / "config.json").read_text())
     assert (data["budget"], data["seeds"], data["run_label"]) == ("smoke", 1, "smoke")
     assert data["claims"][0]["primary_metric"].startswith("fitness of each seed's best")
+
+
+def test_study_config_names_the_collision_rule(tmp_path: Path) -> None:
+    """write_study_config (and finish_study) write ``collision_rule`` right after ``seeds``: a rule,
+    or JSON null for a study without episodes; a bad rule is refused in one line, nothing written;
+    the keyword is required (docs/studies.md, docs/collision-rule.md)."""
+    for rule in (*COLLISION_RULES, None):
+        write_study_config(tmp_path, "x", "smoke", 2, collision_rule=rule, eval_seed=0)
+        text = (tmp_path / "config.json").read_text()
+        data = json.loads(text)
+        assert data["collision_rule"] == rule
+        keys = ["study", "budget", "run_label", "seeds", "collision_rule", "eval_seed", "machine"]
+        assert list(data) == keys
+    assert '"collision_rule": null' in text
+    finish_study(tmp_path, "x", "# x\n", [], 1.0, "smoke", 2, collision_rule="blocked", eval_seed=0)
+    data = json.loads((tmp_path / "config.json").read_text())
+    assert list(data)[3:6] == ["seeds", "collision_rule", "eval_seed"] and data["collision_rule"] == "blocked"
+    assert list(data)[-2:] == ["wall_s", "machine"]
+    (tmp_path / "config.json").unlink()
+    with pytest.raises(ValueError, match="unknown collision_rule 'bumped'") as err:
+        write_study_config(tmp_path, "x", "smoke", 2, collision_rule="bumped")
+    assert "\n" not in str(err.value) and "onset, blocked" in str(err.value)
+    assert not (tmp_path / "config.json").exists()
+    with pytest.raises(TypeError):
+        write_study_config(tmp_path, "x", "smoke", 2)
+
+
+def test_collision_rule_of_reads_the_one_rule_simulated_with() -> None:
+    """collision_rule_of reads the rule of a TaskConfig, a Scene, a config with a scene; a study
+    whose episodes mix rules, or that names nothing, is refused in one line."""
+    blocked = TaskConfig(collision_rule="blocked")
+    config = EvolutionConfig.preset("gp", "smoke")
+    assert collision_rule_of(TaskConfig(), Scene(), config) == config.scene.task.collision_rule == "onset"
+    assert collision_rule_of(blocked, Scene(task=blocked)) == "blocked"
+    for bad in ((TaskConfig(), blocked), ()):
+        with pytest.raises(ValueError, match="one rule") as err:
+            collision_rule_of(*bad)
+        assert "\n" not in str(err.value)
+    with pytest.raises(ValueError, match="no collision rule in a str"):
+        collision_rule_of("onset")
 
 
 def test_runs_are_labelled_by_their_real_size() -> None:

@@ -7,6 +7,7 @@ against the library recomputing it.
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -16,8 +17,10 @@ import pytest
 from helpers.common import load_study as _study
 
 from mkalpha_mj.controllers.files import load_controller
+from mkalpha_mj.evolve.controllers.run import load_config
 from mkalpha_mj.evolve.online.config import OnlineConfig
 from mkalpha_mj.evolve.online.life import fixed_life
+from mkalpha_mj.world.config import TaskConfig
 from studies.common.runs import run_dir
 
 
@@ -50,6 +53,10 @@ def test_gp_vs_nn_writes_curves_levels_and_a_verdict(gp_vs_nn: Path) -> None:
     summary = (out / "summary.md").read_text()
     assert "better control strategy" in summary and "Here:" in summary
     assert (out / "fitness.png").stat().st_size > 0 and (out / "test.csv").is_file()
+    # the study's config.json names the rule its runs' config.json load as (docs/studies.md)
+    runs = [load_config(run_dir(out / "runs", "smoke", k, 0))[0] for k in ("gp", "nn")]
+    rules = {c.scene.task.collision_rule for c in runs}
+    assert [json.loads((out / "config.json").read_text())["collision_rule"]] == list(rules) == ["onset"]
 
 
 def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
@@ -76,3 +83,10 @@ def test_offline_vs_online_lives_add_up(gp_vs_nn: Path, tmp_path: Path) -> None:
     summary = (out / "summary.md").read_text()
     assert summary.count("- *") == 3 and "40 to 60 minutes" in summary
     assert "n/a (1 seed)" in summary and re.search(r"\bnan\b", summary) is None
+    # its config.json names the rule of the offline run and of the lives (a file without the field
+    # loads as the code default, docs/collision-rule.md)
+    offline_rule = load_config(run_dir(gp_vs_nn / "runs", "smoke", "gp", 0))[0].scene.task.collision_rule
+    life = json.loads((out / "online" / "seed_0" / "config.json").read_text())["config"]["scene"]["task"]
+    life_rule = life.get("collision_rule", TaskConfig().collision_rule)
+    study_rule = json.loads((out / "config.json").read_text())["collision_rule"]
+    assert study_rule == offline_rule == life_rule == "onset"

@@ -10,6 +10,8 @@ from pathlib import Path
 import pandas as pd
 from helpers.common import load_study
 
+from mkalpha_mj.evolve.controllers.run import load_config
+
 
 def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     """--budget smoke: layouts.csv has one row per layout with formula (1) under every variant,
@@ -57,6 +59,8 @@ def test_codesign_landscape_smoke_and_resume(tmp_path: Path) -> None:
     assert "confirmation" in summary and "verdict" in summary and "## Cost" in summary
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["study_budget"] == "smoke" and cfg["fidelity"] == "planar"
+    sequential, _ = load_config(out / "work" / "runs" / "sequential" / "seed_0")  # the rule of its runs
+    assert cfg["collision_rule"] == sequential.scene.task.collision_rule == "onset"
 
     journal = out / "work" / "journal.jsonl"
     lines = journal.read_text().splitlines(keepends=True)

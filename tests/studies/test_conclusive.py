@@ -14,6 +14,7 @@ import pytest
 from helpers.common import load_study
 
 from mkalpha_mj.evaluate.unseen import unseen_seeds
+from mkalpha_mj.evolve.controllers.run import load_config
 from studies import claims
 from studies import conclusive_comparisons as paired
 from studies import conclusive_plan as plan
@@ -30,6 +31,8 @@ def test_conclusive_study_smoke(tmp_path: Path) -> None:
     assert cfg["budget"] == "smoke" and cfg["fidelity"] == "planar"
     assert [c["key"] for c in cfg["claims"]] == list(paired.CLAIM_KEYS)
     assert all(c["primary_metric"] for c in cfg["claims"])
+    run_rule = load_config(out / "runs" / "smoke" / "gp_paper_ga" / "seed_0")[0].scene.task.collision_rule
+    assert cfg["collision_rule"] == run_rule and list(cfg)[3:5] == ["seeds", "collision_rule"]
     final = pd.read_csv(out / "final.csv")
     assert len(final) == 2 * len(plan.RUN_ARMS)
     # the `_strong` arms run our search (docs/decisions.md D12.4), the rest Table 3's

@@ -10,6 +10,8 @@ from pathlib import Path
 import pandas as pd
 from helpers.common import load_study
 
+from mkalpha_mj.world.config import TaskConfig
+
 
 def test_fidelity_study_smoke(tmp_path: Path) -> None:
     """--budget smoke in two arenas: controllers.csv holds every controller in both fidelities
@@ -35,6 +37,7 @@ def test_fidelity_study_smoke(tmp_path: Path) -> None:
     assert (out / "fidelity.png").read_bytes().startswith(b"\x89PNG")
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["budget"] == "smoke" and cfg["fidelities"]["reference"] == "wheeled"
+    assert cfg["collision_rule"] == TaskConfig().collision_rule  # its episodes' task: the library's
     before = {p.name: p.stat().st_mtime_ns for p in (out / "parts").iterdir()}
     assert study.main(argv) == 0  # resumes: every part is reused, none rewritten
     assert {p.name: p.stat().st_mtime_ns for p in (out / "parts").iterdir()} == before

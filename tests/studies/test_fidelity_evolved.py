@@ -68,6 +68,9 @@ def test_fidelity_evolved_smoke(tmp_path: Path) -> None:
     run = json.loads((out / "runs" / "planar" / "smoke" / "uniform" / "seed_1" / "config.json").read_text())
     assert run["config"]["scene"]["task"]["collision_rule"] == "blocked"
     assert run["config"]["scene"]["fidelity"] == "planar"
+    cfg = json.loads((out / "config.json").read_text())  # the rule its runs' config.json name
+    assert list(cfg)[3:5] == ["seeds", "collision_rule"] and list(cfg).count("collision_rule") == 1
+    assert cfg["collision_rule"] == run["config"]["scene"]["task"]["collision_rule"] == "blocked"
     agree = pd.read_csv(out / "agreement.csv")
     pd.testing.assert_frame_equal(agree, study.agreement(scores), check_dtype=False, atol=1e-4)
     cells = pd.read_csv(out / "layout.csv")

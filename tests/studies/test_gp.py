@@ -99,6 +99,8 @@ def test_layout_study_writes_its_files_and_the_numbers_reproduce(layout_study: t
     assert "verdict (interval rule" in text and "**inconclusive**" in text
     cfg = json.loads((out / "config.json").read_text())
     assert (cfg["budget"], cfg["seeds"]) == ("smoke", 1)
+    rules = {load_config(run_dir(runs, "smoke", arm, 0))[0].scene.task.collision_rule for arm in ARMS}
+    assert [cfg["collision_rule"]] == list(rules) == ["onset"]  # its runs' rule (docs/studies.md)
     assert cfg["claims"][0]["primary_metric"] in text
     assert f"{final['train_fitness'].iloc[0]:.1f}" in text
 
@@ -204,6 +206,7 @@ def test_exploration_study(layout_study: tuple[Path, Path], tmp_path: Path) -> N
     seed = episode_seeds(0, "evaluate", 0, 4)[2]
     assert sim.run(best.table, seed).area_cells == u[u["source"] == "seed_0"]["area_cells"].iloc[2]
     assert "254" in (out / "summary.md").read_text()
+    assert json.loads((out / "config.json").read_text())["collision_rule"] == config.scene.task.collision_rule
 
 
 def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> None:
@@ -254,6 +257,7 @@ def test_robustness_study(layout_study: tuple[Path, Path], tmp_path: Path) -> No
     direct = [sim.run((0,) * 16, s).fitness for s in episode_seeds(0, "evaluate", 0, 2)]
     assert list(box["fitness"]) == direct
     assert "## Verdict" in (out / "summary.md").read_text()
+    assert json.loads((out / "config.json").read_text())["collision_rule"] == config.scene.task.collision_rule
 
 
 def test_spread() -> None:

@@ -11,6 +11,8 @@ from pathlib import Path
 import pandas as pd
 from helpers.common import STUDIES, load_study
 
+from mkalpha_mj.world.config import TaskConfig
+
 
 def test_planar_walls_study_smoke(tmp_path: Path) -> None:
     study = load_study("planar_walls")
@@ -37,6 +39,7 @@ def test_planar_walls_study_smoke(tmp_path: Path) -> None:
     assert set(evolved["budget"]) == {"scale"}
     cfg = json.loads((out / "config.json").read_text())
     chosen = cfg["chosen_lateral_damping"]
+    assert cfg["collision_rule"] == TaskConfig().collision_rule  # the scored scenes' default task
     assert chosen in (0.0, 150.0)
     motion = pd.read_csv(out / "contact_motion.csv")
     assert set(motion["command"]) <= {"forward", "turn_right", "turn_left", "backward"}
