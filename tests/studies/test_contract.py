@@ -101,9 +101,11 @@ def test_runs_go_under_out_when_out_is_elsewhere(tmp_path: Path, monkeypatch: py
 
 
 def test_sigint_is_one_line_without_traceback(tmp_path: Path) -> None:
-    """Ctrl-C during a study's runs prints one line, no traceback, and exits 130."""
+    """Ctrl-C during a study's runs prints one line, no traceback, and exits 130. The study is one
+    of minutes (budget quick), so on a loaded machine the signal cannot come after its end (a smoke
+    study, a few seconds, once finished before this process sent it: exit 0)."""
     env = {**os.environ, "PYTHONPATH": str(REPO), "MUJOCO_GL": "egl"}
-    argv = [sys.executable, str(REPO / "studies" / "gp_vs_nn.py"), "--budget", "smoke", "--seeds", "1"]
+    argv = [sys.executable, str(REPO / "studies" / "gp_vs_nn.py"), "--budget", "quick", "--seeds", "1"]
     proc = subprocess.Popen(
         [*argv, "--backend", "serial", "--out", str(tmp_path / "o")],
         cwd=tmp_path,
@@ -115,6 +117,7 @@ def test_sigint_is_one_line_without_traceback(tmp_path: Path) -> None:
     assert proc.stderr is not None
     first = proc.stderr.readline()  # the first run's progress line: the study is working
     assert "gp_vs_nn: gp seed 0" in first, first
+    assert proc.poll() is None  # still running: the signal reaches it
     proc.send_signal(signal.SIGINT)
     rest = proc.stderr.read()
     assert proc.wait(timeout=60) == 130, rest
