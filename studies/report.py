@@ -9,7 +9,8 @@ experiment. The layout (docs/studies.md, "The report's layout"), answer first:
    verdict), the collision rule and physics fidelity it was measured under (read from the
    committed ``config.json`` files, :mod:`studies.report_conditions`), the same claim under the
    other rule and in the other fidelity where a committed run has them (else ``not run``), and the
-   bests' behaviour; beside it the conclusive claims in each physics model;
+   bests' behaviour; beside it the conclusive claims in each physics model
+   (:mod:`studies.report_models`);
 2. one figure per claim, then one short section per study (what it ran and its verdicts, quoted
    or computed from its files, with a link to its full ``summary.md``), the demo (``--demo DIR``'s
    ``demo_summary.md``; ``logs/demo/`` is never committed), and every study's provenance in one
@@ -62,17 +63,16 @@ from studies.report_catalogue import (  # noqa: E402
     STUDIES,
 )
 from studies.report_claims import (  # noqa: E402
-    MODEL_VIEWS,
     budgets,
     check_budgets,
     claims_full_table,
     claims_table,
     computed_claims,
-    models_table,
     reported,
     study_budget,
     superseded_table,
 )
+from studies.report_models import MODEL_VIEWS, models_table  # noqa: E402
 
 __all__ = [
     "MODEL_VIEWS",

@@ -267,7 +267,7 @@ def test_report_shows_the_fast_model_on_evolved_bests(tmp_path: Path) -> None:
     """Beside the models table, the fidelity validation on evolved bests from the committed
     agreement.csv and layout.csv: each evolution fidelity's Spearman and gap, every cell's layout
     verdict, and the conclusion computed from the targets (met or not), never written by hand."""
-    from studies.report_claims import EVOLVED_FIDELITY, evolved_fidelity_lines
+    from studies.report_models import EVOLVED_FIDELITY, evolved_fidelity_lines
 
     src = LOGS / EVOLVED_FIDELITY
     dst = tmp_path / "logs" / EVOLVED_FIDELITY
