@@ -100,6 +100,14 @@ def test_runs_go_under_out_when_out_is_elsewhere(tmp_path: Path, monkeypatch: py
     assert not shared.exists()
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: Ctrl-C deliverable and at its default, as a shell's foreground
+    command gets it; a test worker's process may have inherited SIGINT blocked or ignored (a
+    full parallel run once left the study unaware of the signal: exit 0)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_is_one_line_without_traceback(tmp_path: Path) -> None:
     """Ctrl-C during a study's runs prints one line, no traceback, and exits 130. The study is one
     of minutes (budget quick), so on a loaded machine the signal cannot come after its end (a smoke
@@ -113,14 +121,17 @@ def test_sigint_is_one_line_without_traceback(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
         text=True,
+        preexec_fn=_as_from_a_terminal,
     )
     assert proc.stderr is not None
     first = proc.stderr.readline()  # the first run's progress line: the study is working
     assert "gp_vs_nn: gp seed 0" in first, first
     assert proc.poll() is None  # still running: the signal reaches it
+    status = Path(f"/proc/{proc.pid}/status")
+    masks = [ln for ln in status.read_text().splitlines() if ln.startswith(("SigBlk", "SigIgn", "SigCgt"))]
     proc.send_signal(signal.SIGINT)
     rest = proc.stderr.read()
-    assert proc.wait(timeout=60) == 130, rest
+    assert proc.wait(timeout=60) == 130, (rest, masks)
     assert "Traceback" not in rest and rest.strip().splitlines() == ["gp_vs_nn: interrupted"], rest
 
 
