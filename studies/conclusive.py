@@ -95,15 +95,16 @@ from studies.registry import SPECS
 
 
 def HOURS(text: str) -> float:  # noqa: N802  (an argparse type, named as the bounded ones)
-    """An ``argparse`` type: hours, a finite number above 0 and at most a year."""
+    """An ``argparse`` type: hours, a finite number from 0 (start no run: analyse the finished
+    ones) to a year."""
     import math
 
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not (math.isfinite(value) and 0 < value <= 24 * 366):
-        raise argparse.ArgumentTypeError(f"{text[:40]} is not a number of hours in (0, 8784]")
+    if not (math.isfinite(value) and 0 <= value <= 24 * 366):
+        raise argparse.ArgumentTypeError(f"{text[:40]} is not a number of hours in [0, 8784]")
     return value
 
 
@@ -147,7 +148,12 @@ def parser(variant: Variant, prog: str, doc: str | None) -> argparse.ArgumentPar
         help=f"test episodes per held-out maze ({HELD_OUT_EPISODES}; 2 at smoke)",
     )
     add_backend(ap)
-    ap.add_argument("--hours", type=HOURS, default=None, help="start no run after this many hours")
+    ap.add_argument(
+        "--hours",
+        type=HOURS,
+        default=None,
+        help="start no run after this many hours (0: none, analyse the finished runs)",
+    )
     ap.add_argument(
         "--arms",
         nargs="+",

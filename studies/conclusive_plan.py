@@ -205,7 +205,7 @@ def run_jobs(
     records = []
     for job in jobs:
         out = run_dir(runs, job.budget, job.arm, job.seed)
-        if deadline is not None and time.time() > deadline:
+        if deadline is not None and time.time() >= deadline:
             if run_finished(out):
                 records.append(load_run(out, job.arm))  # past the deadline: finished runs only
             continue

@@ -160,7 +160,8 @@ def test_onset_column_is_an_independent_onset_evaluation(smoke: Path) -> None:
 
 def test_rerun_status_and_runs_phase(smoke: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """``--phase status`` prints each budget and arm's runs finished, checkpoints and the CPU hours
-    left, running nothing; ``--phase runs`` reuses finished runs; ``--seed-list`` needs ``--phase runs``."""
+    left, running nothing; ``--phase runs`` reuses finished runs and with ``--hours 0`` starts none;
+    ``--seed-list`` needs ``--phase runs``."""
     study = load_study("rerun")
     argv = [*SMOKE, "--out", str(smoke)]
     before = {p: p.stat().st_mtime_ns for p in smoke.rglob("history.csv")}
@@ -173,6 +174,9 @@ def test_rerun_status_and_runs_phase(smoke: Path, capsys: pytest.CaptureFixture[
     assert lines[-1].startswith("CPU hours left: 0.0")
     assert study.main([*argv, "--phase", "runs", "--arms", "gp_uniform", "--seed-list", "1"]) == 0
     assert {p: p.stat().st_mtime_ns for p in smoke.rglob("history.csv")} == before  # reused, not rerun
+    empty = smoke.parent / "no_runs"
+    assert study.main([*argv, "--phase", "runs", "--hours", "0", "--runs", str(empty)]) == 0
+    assert not list(empty.rglob("history.csv"))  # --hours 0 starts no run
     with pytest.raises(ValueError, match="--seed-list selects runs only"):
         study.main([*argv, "--seed-list", "1"])
 
