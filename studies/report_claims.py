@@ -131,17 +131,59 @@ def _claim_cell(claim: Any, budget: str) -> str:
     return f"`{claim.key}` (`{claim.study}`, {budget}): {claim.text}; claim: {claim.a} {sign} {claim.b}"
 
 
-def _variant_cell(
-    claim: Any, cond: tuple[str, str], variants: dict[Path, Any], logs: Path, files: CommittedFiles
+def _rescored_cell(
+    claim: Any, cond: tuple[str, str], primary: tuple[str, str], logs: Path, files: CommittedFiles
 ) -> str:
-    """The claim under ``cond`` (rule, fidelity) in a committed variant of its study, or ``not run``."""
+    """The claim's own bests re-scored under ``cond`` (the other rule at the primary fidelity, or
+    the other fidelity under the primary rule) on the same test episodes, from the secondary row
+    ``<rule>_fitness`` or ``<fidelity>_fitness`` of its study's committed ``comparisons.csv``;
+    ``""`` when the study has no such row (docs/rerun.md, "The analysis")."""
+    import pandas as pd
+
+    rule, fidelity = cond
+    if rule != primary[0] and fidelity == primary[1]:
+        metric = f"{rule}_fitness"
+    elif fidelity != primary[1] and rule == primary[0]:
+        metric = f"{fidelity}_fitness"
+    else:
+        return ""
+    path = logs / claim.study / "comparisons.csv"
+    if not files.has(path):
+        return ""
+    f = pd.read_csv(path, dtype={"budget": str})
+    rows = f[(f["claim"] == claim.key) & (f["metric"] == metric)]
+    if claim.budget and "budget" in rows:
+        rows = rows[rows["budget"] == claim.budget]
+    if rows.empty or int(rows.iloc[0]["n"]) < 2:
+        return ""
+    r = rows.iloc[0]
+    return (
+        f"`{rule}`, {fidelity}, the same bests re-scored on the same episodes "
+        f"(`{claim.study}/comparisons.csv` `{metric}`): {claim.a} - {claim.b} = "
+        f"{r['difference']:+.2f} [{r['ci_low']:+.2f}, {r['ci_high']:+.2f}], n = {int(r['n'])}: "
+        f"**{r['verdict']}**"
+    )
+
+
+def _variant_cell(
+    claim: Any,
+    cond: tuple[str, str],
+    variants: dict[Path, Any],
+    logs: Path,
+    files: CommittedFiles,
+    primary: tuple[str, str] | None = None,
+) -> str:
+    """The claim under ``cond`` (rule, fidelity) in a committed variant of its study; else its own
+    bests re-scored under ``cond`` where its study records that (:func:`_rescored_cell`, given the
+    ``primary`` rule and fidelity); else ``not run``."""
     from studies.claims import MIN_VALUES, evaluate_claim
 
     rule, fidelity = cond
     head = f"`{rule}`, {fidelity}"
     match = [v for v, c in variants.items() if (c.rule, c.fidelity) == cond]
     if not match:
-        return f"{head}: not run"
+        rescored = _rescored_cell(claim, cond, primary, logs, files) if primary else ""
+        return rescored or f"{head}: not run"
     cells = []
     for folder in match:
         where = f"`{folder.relative_to(logs).as_posix()}/`"
@@ -190,9 +232,11 @@ def claims_table(
         "*Measured under* gives the collision rule (docs/collision-rule.md) and physics fidelity of the "
         "numbers, read from the committed `config.json` files; the next two columns give the same "
         "claim under the other rule and in the other fidelity where a committed run of the study has "
-        "them (else *not run*). The last column gives each arm's bests' behaviour where the study "
-        'records it (docs/collision-rule.md, "Behaviour descriptors": labels on the test episodes, '
-        "and the mean share of decisions in bumper contact; `behaviour.csv`).",
+        "them, else the same bests re-scored under it on the same test episodes where the study "
+        "records that (said so in the cell), else *not run*. The last column gives each arm's bests' "
+        'behaviour where the study records it (docs/collision-rule.md, "Behaviour descriptors": '
+        "labels on the test episodes, and the mean share of decisions in bumper contact; "
+        "`behaviour.csv`).",
         "",
     ]
     if superseded:
@@ -228,8 +272,9 @@ def claims_table(
             )
             continue
         rules, fids = other_conditions(primary)
-        other_rule = "<br>".join(_variant_cell(c, x, variants, logs, files) for x in rules)
-        other_fid = "<br>".join(_variant_cell(c, x, variants, logs, files) for x in fids)
+        own = (primary.rule, primary.fidelity)
+        other_rule = "<br>".join(_variant_cell(c, x, variants, logs, files, own) for x in rules)
+        other_fid = "<br>".join(_variant_cell(c, x, variants, logs, files, own) for x in fids)
         lines.append(
             f"{head} {_ours(c, r)} | {primary.text()} | {other_rule} | {other_fid} | "
             f"{_behaviour(c, logs / c.study, files)} |"

@@ -198,7 +198,12 @@ def test_report_claims_say_their_rule_and_fidelity(tmp_path: Path) -> None:
     cells = glance("layout_scale")
     assert cells[3] == f"rule `{rule}`, {fidelity} (`conclusive/config.json`)"
     assert cells[4] == f"`{other}`, {fidelity}: not run"
-    assert cells[5].startswith(f"`{rule}`, ") and cells[5].endswith(": not run")
+    # no wheeled-evolved variant here: the other fidelity is the same bests re-scored in it
+    assert cells[5].startswith(f"`{rule}`, ") and "the same bests re-scored" in cells[5]
+    comps = pd.read_csv(LOGS / "conclusive" / "comparisons.csv", dtype={"budget": str})
+    rescore = comps[(comps["claim"] == "layout_scale") & comps["metric"].str.endswith("_fitness")]
+    rescore = rescore[rescore["metric"] != "test_fitness"].iloc[0]
+    assert f"`{rescore['metric']}`" in cells[5] and f"**{rescore['verdict']}**" in cells[5]
     primary = cells[2]
 
     # the same study under the other rule, committed beside it: its own config.json says so
@@ -287,6 +292,34 @@ def test_report_shows_the_fast_model_on_evolved_bests(tmp_path: Path) -> None:
     layout.assign(same_verdict=True).to_csv(dst / "layout.csv", index=False)
     assert "The planar model meets them." in "\n".join(evolved_fidelity_lines(tmp_path / "logs"))
     assert evolved_fidelity_lines(tmp_path / "nothing") == []
+
+
+def test_report_shows_a_claims_own_rescores_as_the_other_rule_and_fidelity(tmp_path: Path) -> None:
+    """Where no committed variant of a study ran under the other rule or fidelity, the table of claims
+    shows the claim's own bests re-scored under it (the secondary ``onset_fitness`` and
+    ``planar_fitness`` rows of its comparisons.csv), labelled as a re-score; else "not run"."""
+    from studies.claims import claims_of
+    from studies.common.committed import CommittedFiles
+    from studies.report_claims import _variant_cell
+
+    logs = tmp_path / "logs"
+    (logs / "rerun").mkdir(parents=True)
+    comps = pd.read_csv(LOGS / "rerun" / "comparisons.csv", dtype={"budget": str})
+    comps.to_csv(logs / "rerun" / "comparisons.csv", index=False)
+    claim = next(c for c in claims_of("rerun") if c.key == "rerun_layout_scale")
+    files = CommittedFiles(logs)
+    for cond, metric in ((("onset", "wheeled"), "onset_fitness"), (("blocked", "planar"), "planar_fitness")):
+        row = comps[(comps["claim"] == claim.key) & (comps["metric"] == metric)].iloc[0]
+        cell = _variant_cell(claim, cond, {}, logs, files, ("blocked", "wheeled"))
+        assert "the same bests re-scored" in cell and f"`{metric}`" in cell
+        assert f"{row['difference']:+.2f} [{row['ci_low']:+.2f}, {row['ci_high']:+.2f}]" in cell
+        assert f"**{row['verdict']}**" in cell
+    diagonal = _variant_cell(claim, ("onset", "planar"), {}, logs, files, ("blocked", "wheeled"))
+    assert diagonal.endswith("not run")
+    comps[comps["metric"] != "onset_fitness"].to_csv(logs / "rerun" / "comparisons.csv", index=False)
+    assert _variant_cell(claim, ("onset", "wheeled"), {}, logs, files, ("blocked", "wheeled")) == (
+        "`onset`, wheeled: not run"
+    )
 
 
 def test_figures_in_each_format(tmp_path: Path) -> None:
