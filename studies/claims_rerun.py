@@ -1,7 +1,7 @@
 """The re-run's claims, generated from the conclusive study's (docs/rerun.md, "Claims"; docs/decisions.md
 D12.10, D24).
 
-:mod:`studies.claims` defines each claim once; the re-run (``studies/rerun.py``) tests again each
+:mod:`studies.claims` defines each claim once; the re-run (``studies/rerun_blocked.py``) tests again each
 conclusive claim whose two arms it runs. :func:`rerun_claims` derives those claims and
 :func:`with_rerun` places them in the registry, right after the conclusive study's, so the report
 lists them beside the claims they repeat.
@@ -20,7 +20,7 @@ __all__ = ["rerun_claims", "with_rerun"]
 
 
 def rerun_claims(claims: Sequence[Claim]) -> tuple[Claim, ...]:
-    """The re-run's claims (``studies/rerun.py``, docs/rerun.md): each conclusive claim whose two arms
+    """The re-run's claims (``studies/rerun_blocked.py``, docs/rerun.md): each conclusive claim whose two arms
     the re-run runs (:data:`studies.rerun_plan.ARMS`), as ``rerun_<key>`` of study ``rerun``, its
     statement and primary metric naming the re-run's collision rule and evolution fidelity, read from
     the same ``final.csv`` columns."""

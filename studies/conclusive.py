@@ -109,7 +109,7 @@ def HOURS(text: str) -> float:  # noqa: N802  (an argparse type, named as the bo
 
 
 def parser(variant: Variant, prog: str, doc: str | None) -> argparse.ArgumentParser:
-    """The command line of ``variant`` (:data:`CONCLUSIVE` or a re-run of it, ``studies/rerun.py``):
+    """The command line of ``variant`` (:data:`CONCLUSIVE` or a re-run of it, ``studies/rerun_blocked.py``):
     the same options, each study's defaults (evolution fidelity, arms, folders)."""
     ap = study_arguments(prog, doc)
     ap.add_argument(

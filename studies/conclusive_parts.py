@@ -316,5 +316,9 @@ def runs_part(final: pd.DataFrame, study: str, argv: Sequence[str] | None, secon
             for (a, b), g in final.groupby(["arm", "budget"], sort=False)
         ],
     )
-    lines.append(provenance_md(study, argv, seconds))
+    from studies.registry import SPECS
+
+    spec = SPECS.get(study)
+    script = spec.command.split()[1] if spec is not None else ""  # its command file (rerun_blocked.py)
+    lines.append(provenance_md(study, argv, seconds, script))
     return lines

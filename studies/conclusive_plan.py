@@ -134,7 +134,7 @@ def plan(
 @dataclass(frozen=True)
 class Variant:
     """One study over this plan's machinery (docs/decisions.md D12): the conclusive study
-    (:data:`CONCLUSIVE`) or a re-run of it under other settings (``studies/rerun.py``).
+    (:data:`CONCLUSIVE`) or a re-run of it under other settings (``studies/rerun_blocked.py``).
 
     Attributes:
         study: Its name (registry key, ``config.json`` and folder marker; its script

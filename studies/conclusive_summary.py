@@ -298,7 +298,7 @@ def summary(
     ``evolved``, re-scored in the other fidelity); ``behaviour`` (``behaviour.csv``) adds each arm's
     bests' labels to the claims' table, ``held_out`` is the held-out mazes' section.
 
-    A variant of the study (``studies/rerun.py``) names its ``study`` (claims and provenance),
+    A variant of the study (``studies/rerun_blocked.py``) names its ``study`` (claims and provenance),
     ``title``, planned ``arms`` (the search and protocol clauses of the opening paragraph name only
     arms it runs), collision ``rule`` (named in the opening paragraph when given), ``notes`` (lines
     after it) and ``rule_part`` (its section on the re-score under another rule,

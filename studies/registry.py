@@ -102,6 +102,7 @@ STUDIES: tuple[Study, ...] = (
         "controller (§7, Fig. 3b), both over 1000 generation equivalents; the paper's simulator counts "
         "collisions at each step (§4), here each blocked move.",
         ("rerun.png",),
+        "python studies/rerun_blocked.py",
         committed_budget="scale",
         once_committed=True,
     ),

@@ -159,8 +159,9 @@ def _machine() -> dict[str, Any]:
     }
 
 
-def provenance_md(study: str, argv: Sequence[str] | None, seconds: float) -> str:
-    """The closing lines of a study's ``summary.md``: how long it took, on what, and how to reproduce."""
+def provenance_md(study: str, argv: Sequence[str] | None, seconds: float, script: str = "") -> str:
+    """The closing lines of a study's ``summary.md``: how long it took, on what, and how to reproduce
+    (with ``script``, the study's command file, default ``studies/<study>.py``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     m = _machine()
     return "\n".join(
@@ -173,7 +174,7 @@ def provenance_md(study: str, argv: Sequence[str] | None, seconds: float) -> str
             "re-timed. Reproduce:",
             "",
             "```",
-            " ".join(["python", f"studies/{study}.py", *args]),
+            " ".join(["python", script or f"studies/{study}.py", *args]),
             "```",
             "",
         ]

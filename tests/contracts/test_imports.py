@@ -82,3 +82,24 @@ def test_no_library_module_imports_the_studies() -> None:
                 assert not node.module.startswith("studies"), path
             if isinstance(node, ast.Import):
                 assert not any(a.name.startswith("studies") for a in node.names), path
+
+
+def test_no_study_script_shadows_an_installed_package() -> None:
+    """``python studies/X.py`` puts ``studies/`` first on ``sys.path``, so a study script named like a
+    top-level package (``studies/rerun.py`` and the rerun SDK) is imported in its place by every
+    study run as a script (``make demo`` failed with "'rerun' is not a package"). No file or folder
+    in ``studies/`` takes the name of a module importable without it."""
+    import importlib.util
+    import sys
+
+    studies = ROOT / "studies"
+    names = {p.stem for p in studies.glob("*.py")} | {p.name for p in studies.iterdir() if p.is_dir()}
+    names -= {"__init__", "__pycache__"}
+    saved = sys.path[:]
+    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != studies]
+    try:
+        shadowing = sorted(n for n in names if n not in sys.modules and importlib.util.find_spec(n))
+        shadowing += sorted(n for n in names if n in sys.modules and n != "studies")
+    finally:
+        sys.path[:] = saved
+    assert not shadowing, f"studies/ shadows installed modules: {shadowing}"

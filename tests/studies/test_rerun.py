@@ -1,4 +1,4 @@
-"""studies/rerun.py (docs/rerun.md): the conclusive study re-run under the blocked collision rule. Its
+"""studies/rerun_blocked.py (docs/rerun.md): the conclusive study re-run under the blocked collision rule. Its
 plan (arms, budgets, independent paper seeds, pairing, order), a smoke run end to end, the onset
 re-score against an independent evaluation, its status and its claims in the report."""
 
@@ -97,7 +97,7 @@ def test_rerun_claims_generated_from_conclusive() -> None:
 def smoke(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One smoke run of the re-run (:data:`SMOKE`), shared by the tests below."""
     out = tmp_path_factory.mktemp("rerun") / "r"
-    assert load_study("rerun").main([*SMOKE, "--out", str(out)]) == 0
+    assert load_study("rerun_blocked").main([*SMOKE, "--out", str(out)]) == 0
     return out
 
 
@@ -140,7 +140,7 @@ def test_rerun_smoke_end_to_end(smoke: Path) -> None:
     assert "- `rerun_layout_scale` (`smoke`): `blocked` **" in text
     assert "Left out of this re-run" in text and "region alignment (docs" not in text
     assert "`_strong`" not in text and "`_resampled`" not in text
-    assert "python studies/rerun.py --budget smoke" in text and not re.search(r"\bnan\b", text)
+    assert "python studies/rerun_blocked.py --budget smoke" in text and not re.search(r"\bnan\b", text)
 
 
 def test_onset_column_is_an_independent_onset_evaluation(smoke: Path) -> None:
@@ -162,7 +162,7 @@ def test_rerun_status_and_runs_phase(smoke: Path, capsys: pytest.CaptureFixture[
     """``--phase status`` prints each budget and arm's runs finished, checkpoints and the CPU hours
     left, running nothing; ``--phase runs`` reuses finished runs and with ``--hours 0`` starts none;
     ``--seed-list`` needs ``--phase runs``."""
-    study = load_study("rerun")
+    study = load_study("rerun_blocked")
     argv = [*SMOKE, "--out", str(smoke)]
     before = {p: p.stat().st_mtime_ns for p in smoke.rglob("history.csv")}
     capsys.readouterr()

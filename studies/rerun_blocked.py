@@ -20,9 +20,9 @@ summary by parameters):
   (:func:`mkalpha_mj.analysis.comparisons.compare`); the claims are those of the conclusive study
   whose arms it runs, as ``rerun_<key>`` (:mod:`studies.claims`).
 
-Run: ``python studies/rerun.py --phase status`` (what is finished, the CPU hours left),
-``python studies/rerun.py --phase runs [--hours H] [--arms A ...] [--seed-list S ...]`` (the runs only,
-resumable), then ``python studies/rerun.py`` (the analysis; runs what is missing).
+Run: ``python studies/rerun_blocked.py --phase status`` (what is finished, the CPU hours left),
+``python studies/rerun_blocked.py --phase runs [--hours H] [--arms A ...] [--seed-list S ...]``
+(the runs only, resumable), then ``python studies/rerun_blocked.py`` (the analysis; runs what is missing).
 ``--budget smoke`` runs the whole of it in seconds into ``logs/rerun/budget_smoke/`` (ignored).
 """
 
@@ -42,7 +42,7 @@ __all__ = ["EVOLVE_FIDELITY", "RERUN", "main"]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The re-run (:data:`studies.rerun_plan.RERUN`) with ``argv`` (:func:`studies.conclusive.parser`)."""
-    return run(RERUN, parser(RERUN, "rerun.py", __doc__).parse_args(argv), argv)
+    return run(RERUN, parser(RERUN, "rerun_blocked.py", __doc__).parse_args(argv), argv)
 
 
 if __name__ == "__main__":
