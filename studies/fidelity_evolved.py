@@ -57,6 +57,7 @@ from studies.common.contract import (
 from studies.common.options import study_out
 from studies.common.output import collision_rule_of, md_table, provenance_md, say, write_study_config
 from studies.common.runs import ARMS, RunRecord, ensure_run, run_dir
+from studies.conclusive_comparisons import comparison_row
 from studies.registry import SPECS
 
 SPEC = SPECS["fidelity/evolved"]
@@ -182,6 +183,11 @@ def agreement(scores: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+_CELL_COLUMNS = ("n", "difference", "ci_low", "ci_high", "t_low", "t_high", "verdict", "verdict_from")
+"""The columns of a comparison row (:func:`studies.conclusive_comparisons.comparison_row`) a
+``layout.csv`` cell keeps."""
+
+
 def layout_cells(scores: pd.DataFrame) -> pd.DataFrame:
     """The layout claim (paper's GA layout above uniform, paired by seed) in each {evolved in} x
     {scored in} cell, with the bests' labels; ``same_verdict`` says whether a cell's verdict is its
@@ -195,18 +201,12 @@ def layout_cells(scores: pd.DataFrame) -> pd.DataFrame:
             wide["paper_ga"], wide["uniform"], paired=True, names=LAYOUT_ARMS, metric=f"{scored}_fitness"
         )
         labels = g["label"].value_counts()
+        row = comparison_row(c)
         rows.append(
             {
                 "evolved": evolved,
                 "scored": scored,
-                "n": c.n_a,
-                "difference": c.difference,
-                "ci_low": c.ci.low,
-                "ci_high": c.ci.high,
-                "t_low": c.t_ci.low if c.t_ci is not None else None,
-                "t_high": c.t_ci.high if c.t_ci is not None else None,
-                "verdict": c.verdict,
-                "verdict_from": c.verdict_from,
+                **{k: row[k] for k in _CELL_COLUMNS},
                 "labels": ", ".join(f"{k} {v}" for k, v in labels.items()),
             }
         )
