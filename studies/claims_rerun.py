@@ -16,7 +16,21 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from studies.claims import Claim
 
-__all__ = ["rerun_claims", "with_rerun"]
+__all__ = ["OTHER_PARTS", "rerun_claims", "rerun_other_claims", "with_rerun"]
+
+OTHER_PARTS = {
+    "collisions_fall": "exploration",
+    "area_rises": "exploration",
+    "robust_complex": "robustness",
+    "offline_faster": "offline_vs_online",
+    "online_small_advantage": "offline_vs_online",
+    "online_advantage_per_cell": "offline_vs_online",
+}
+"""The paper's other claims the re-run tests again (``studies/rerun_other_claims.py``), each with the
+folder of its part under the re-run's output."""
+OTHER_BUDGETS = ("scale", "paper")
+"""The budgets each of them is judged at: the re-run's 10 seeds at 200 GE and its 3 seeds of their own
+at the paper's 1000 GE."""
 
 
 def rerun_claims(claims: Sequence[Claim]) -> tuple[Claim, ...]:
@@ -41,7 +55,44 @@ def rerun_claims(claims: Sequence[Claim]) -> tuple[Claim, ...]:
     )
 
 
+def rerun_other_claims(claims: Sequence[Claim], budgets: Sequence[str] = OTHER_BUDGETS) -> tuple[Claim, ...]:
+    """The re-run's other claims (docs/rerun.md, "The other claims"): each claim of :data:`OTHER_PARTS`
+    as ``rerun_<key>_<budget>`` of study ``rerun`` at each of ``budgets`` (:data:`OTHER_BUDGETS`; the
+    smoke study passes its own), read from the same
+    CSV in ``<part>/<budget>/``, made from the re-run's bests at that budget under its rule and
+    fidelity."""
+    from studies.rerun_plan import EVOLVE_FIDELITY, RULE
+
+    counted = f"collisions counted by the `{RULE}` rule"
+    ge = {"scale": "200 GE, 10 seeds", "paper": "the paper's 1000 GE, 3 seeds of their own"}
+    originals = [c for c in claims if c.key in OTHER_PARTS]
+    return tuple(
+        replace(
+            c,
+            key=f"rerun_{c.key}_{budget}",
+            study="rerun",
+            text=f"{c.text}; re-run with {counted} (docs/collision-rule.md), the bests at "
+            f"{ge.get(budget, f'budget {budget}')}",
+            metric=f"{c.metric}; the re-run's bests, {EVOLVE_FIDELITY} fidelity, {counted}",
+            source=f"{OTHER_PARTS[c.key]}/{budget}/{c.source}",
+            budget=budget,
+            superseded_by="",
+            figure=f"{OTHER_PARTS[c.key]}/{budget}/{c.figure or _FIGURES[OTHER_PARTS[c.key]]}",
+        )
+        for budget in budgets
+        for c in originals
+    )
+
+
+_FIGURES = {
+    "exploration": "exploration.png",
+    "robustness": "robustness.png",
+    "offline_vs_online": "collisions_per_minute.png",
+}
+
+
 def with_rerun(claims: tuple[Claim, ...]) -> tuple[Claim, ...]:
-    """``claims`` with the re-run's (:func:`rerun_claims`) inserted right after the last conclusive one."""
+    """``claims`` with the re-run's (:func:`rerun_claims`, then :func:`rerun_other_claims`) inserted right
+    after the last conclusive one."""
     last = max(i for i, c in enumerate(claims) if c.study == "conclusive")
-    return (*claims[: last + 1], *rerun_claims(claims), *claims[last + 1 :])
+    return (*claims[: last + 1], *rerun_claims(claims), *rerun_other_claims(claims), *claims[last + 1 :])

@@ -313,6 +313,23 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
         ga = ga_alignment(0, "smoke" if smoke else "paper")
         ga.to_csv(out / "ga_alignment.csv", index=False)
     figure(final, sweep, budget, out, args.format, evolved, name)
+    more = (
+        variant.more(
+            variant,
+            runs,
+            out,
+            list(plan_seeds),
+            fidelity=evolved,
+            smoke=smoke,
+            eval_seed=args.eval_seed,
+            backend=args.backend,
+            workers=args.workers,
+            fmt=args.format,
+            argv=argv,
+        )
+        if variant.more is not None
+        else []
+    )
     text = summary(
         out,
         final=final,
@@ -342,6 +359,7 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
             for other in variant.rescore_rules
             for line in rules_part(comps, final, list(plan_seeds), rule, other, evolved)
         ],
+        more=more,
     )
     (out / "summary.md").write_text(text + "\n", encoding="utf-8")
     say(f"{name}: wrote {out / 'summary.md'}")

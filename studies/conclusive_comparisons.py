@@ -68,11 +68,12 @@ MIN_PAIRS = MIN_VALUES
 def study_claims(budget: str | None = None, study: str = "conclusive") -> list[Any]:
     """The claims of ``study`` (:func:`studies.claims.claims_of`; all of them), or those judged at
     ``budget``: the paper-budget claims at ``paper``, the scale claims at any other budget (the smoke
-    study stands in for ``scale``)."""
+    study stands in for ``scale``), of those read from ``final.csv`` (the re-run's other claims have
+    tables of their own, :mod:`studies.rerun_other_claims`)."""
     mine = claims_of(study)
     if budget is None:
         return mine
-    return [c for c in mine if (c.budget == "paper") == (budget == "paper")]
+    return [c for c in mine if (c.budget == "paper") == (budget == "paper") and c.source == "final.csv"]
 
 
 def _pairs(a: np.ndarray, b: np.ndarray) -> int:

@@ -7,7 +7,7 @@ import json
 import statistics
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -157,6 +157,9 @@ class Variant:
         notes: Lines of its ``summary.md`` after the opening paragraph (each ending in ``""``).
         rates_from: Per evolution fidelity, another study's runs whose CPU times ``--phase status``
             uses where none of its own is measured yet (:func:`progress_lines`).
+        more: Claims of its own beyond those read from ``final.csv``, made after the tables from its
+            finished runs (the re-run's, :func:`studies.rerun_other_claims.other_claims`, called with
+            the runs, the output folder, the budgets and the options); returns its summary section.
     """
 
     study: str
@@ -172,6 +175,7 @@ class Variant:
     title: str = ""
     notes: tuple[str, ...] = ()
     rates_from: Mapping[str, Path] | None = None
+    more: Callable[..., list[str]] | None = None
 
     def plan(self, smoke: bool = False) -> list[Job]:
         """Its jobs (:func:`plan`) at the smoke budget or at its own."""

@@ -293,6 +293,7 @@ def summary(
     rule: str | None = None,
     notes: Sequence[str] = (),
     rule_part: Sequence[str] = (),
+    more: Sequence[str] = (),
 ) -> str:
     """``summary.md``: the claims with their statistics, then every secondary table (runs evolved in
     ``evolved``, re-scored in the other fidelity); ``behaviour`` (``behaviour.csv``) adds each arm's
@@ -302,13 +303,15 @@ def summary(
     ``title``, planned ``arms`` (the search and protocol clauses of the opening paragraph name only
     arms it runs), collision ``rule`` (named in the opening paragraph when given), ``notes`` (lines
     after it) and ``rule_part`` (its section on the re-score under another rule,
-    :func:`studies.conclusive_parts.rules_part`, after the fidelity re-score); a ``ga`` of ``None``
-    leaves the sensor GA's alignment out."""
+    :func:`studies.conclusive_parts.rules_part`, after the fidelity re-score) and ``more`` (its other
+    claims' section, :func:`studies.rerun_other_claims.section_lines`, after the held-out mazes); a
+    ``ga`` of ``None`` leaves the sensor GA's alignment out."""
     lines = _opening_part(final, seeds, plan_seeds, config, evolved, study, title, arms, rule, notes)
     lines += claims_part(comps, plan_seeds, behaviour, study)
     lines += rescore_part(final, comps, budget, evolved, study)
     lines += list(rule_part)
     lines += list(held_out)
+    lines += list(more)
     lines += budgets_part(final)
     lines += moves_part(final, test, budget, evolved)
     lines += ceiling_part(ceiling)

@@ -86,7 +86,7 @@ def best_on_unseen(
     return rows
 
 
-def _figure(agg: pd.DataFrame, path: Path, title: str, fmt: str = "png") -> None:
+def exploration_figure(agg: pd.DataFrame, path: Path, title: str, fmt: str = "png") -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 4.6), layout="constrained")
@@ -122,7 +122,7 @@ def _rho(x: pd.Series, y: pd.Series) -> float:
     return float(stats.spearmanr(x, y).statistic)
 
 
-def _trend(hist: pd.DataFrame) -> pd.DataFrame:
+def trend_table(hist: pd.DataFrame) -> pd.DataFrame:
     """Per seed: the best's area and collisions at the first and last row, and their rank correlation."""
     rows = []
     for seed, h in hist.groupby("seed"):
@@ -167,13 +167,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     hist = long_history(records)
     agg = spread(hist, ["best_area_covered", "best_collisions"], ["generation_equivalent"])
     agg.to_csv(out / "exploration.csv", index=False)
-    _figure(
+    exploration_figure(
         agg,
         out / "exploration.png",
         f"GP best on the paper's layout: mean of {args.seeds} seeds, band = min..max ({args.budget})",
         fmt=args.format,
     )
-    trend = _trend(hist)
+    trend = trend_table(hist)
     trend.to_csv(out / "trend.csv", index=False)
     eval_runs = args.eval_runs or 2 * BUDGETS[args.budget]["runs"]
     unseen = []
@@ -187,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ph["n"] = 1
         for c in ("best_area_covered", "best_collisions"):
             ph[f"{c}_mean"] = ph[c]
-        _figure(
+        exploration_figure(
             ph,
             out / "exploration_paper_run.png",
             f"GP best, paper budget, seed 0: {status['evaluations']:,} evaluations"

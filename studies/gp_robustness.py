@@ -122,7 +122,7 @@ def scenarios(base: ArenaConfig) -> list[Scenario]:
     ]
 
 
-def _controllers(
+def controllers_to_test(
     records: Sequence[RunRecord], paper: Controller | None, arms: Sequence[str], seed: int
 ) -> dict[str, list[tuple[str, str, tuple[int, ...]]]]:
     """Per layout arm: (group, name, table) of every controller to test."""
@@ -137,7 +137,7 @@ def _controllers(
     return out
 
 
-def _evaluate(
+def evaluate_scenarios(
     tests: dict[str, list[tuple[str, str, tuple[int, ...]]]],
     cases: Sequence[Scenario],
     config: EvolutionConfig,
@@ -176,7 +176,7 @@ def _evaluate(
     return pd.concat(frames, ignore_index=True)
 
 
-def _aggregate(episodes: pd.DataFrame) -> pd.DataFrame:
+def aggregate(episodes: pd.DataFrame) -> pd.DataFrame:
     g = episodes.groupby(["scenario", "arm", "group"], sort=False)
     agg = g.agg(
         episodes=("fitness", "size"),
@@ -231,12 +231,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     cases = scenarios(config.scene.arena_config)
     budget = BUDGETS[args.budget]
     runs = args.episodes or budget["runs"]
-    tests = _controllers(records, paper, args.arms, args.eval_seed)
-    episodes = _evaluate(
+    tests = controllers_to_test(records, paper, args.arms, args.eval_seed)
+    episodes = evaluate_scenarios(
         tests, cases, config, runs, budget["steps"], args.eval_seed, args.backend, args.workers, say
     )
     episodes.to_csv(out / "episodes.csv", index=False)
-    agg = _aggregate(episodes)
+    agg = aggregate(episodes)
     agg.to_csv(out / "robustness.csv", index=False)
     fig_arm = "paper_ga" if "paper_ga" in args.arms else args.arms[0]
     figure(agg, fig_arm, cases, out, args.format)

@@ -7,6 +7,7 @@ point; :mod:`studies.claims` reads the claims' conditions from here.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from mkalpha_mj.world.config import STUDY_COLLISION_RULE
 from studies.conclusive_plan import Variant
@@ -54,6 +55,15 @@ SEEDS = {"scale": SCALE_SEEDS, "paper": PAPER_SEEDS}
 SMOKE_SEEDS = {"smoke": (0, 1)}
 """``--budget smoke``: two seeds of every arm at the smoke preset (seconds)."""
 
+
+def _other_claims(*args: Any, **kwargs: Any) -> list[str]:
+    """:func:`studies.rerun_other_claims.other_claims`, imported when called (it reads the claims'
+    registry, which reads this plan)."""
+    from studies.rerun_other_claims import other_claims
+
+    return other_claims(*args, **kwargs)
+
+
 RERUN = Variant(
     "rerun",
     OUT,
@@ -66,6 +76,7 @@ RERUN = Variant(
     rescore_rules=(RESCORE_RULE,),
     extras=False,
     rates_from={"wheeled": Path("logs/conclusive/runs_wheeled"), "planar": Path("logs/conclusive/runs")},
+    more=_other_claims,
     title=f"# Study: the conclusive runs re-run under the `{RULE}` collision rule (docs/rerun.md; "
     "paper §5, §6, §7)",
     notes=(

@@ -66,7 +66,7 @@ def test_rerun_claims_generated_from_conclusive() -> None:
     """Each conclusive claim over two re-run arms appears once more as ``rerun_<key>``: the same arms,
     direction, CSV and budget, its statement and metric naming the blocked rule and the wheeled
     fidelity; the strong-search and protocol claims (arms not re-run) have none."""
-    mine = claims.claims_of("rerun")
+    mine = [c for c in claims.claims_of("rerun") if c.source == "final.csv"]
     base = {c.key: c for c in claims.claims_of("conclusive")}
     assert [c.key for c in mine] == [
         "rerun_layout_scale",
@@ -91,6 +91,27 @@ def test_rerun_claims_generated_from_conclusive() -> None:
     keys = [c.key for c in claims.CLAIMS]
     assert keys.index("rerun_layout_scale") == keys.index("gp_vs_nn_paper") + 1  # beside conclusive's
     assert len(set(keys)) == len(keys)
+
+
+def test_rerun_other_claims_generated_at_both_budgets() -> None:
+    """The paper's other claims (Fig. 3a, §8, §7 offline against on-line) appear once more per budget as
+    ``rerun_<key>_<budget>`` of the re-run, reading the same columns from their part's folder; the
+    conclusive machinery reads none of them from ``final.csv``."""
+    from studies.claims_rerun import OTHER_PARTS, rerun_other_claims
+    from studies.conclusive_comparisons import study_claims
+
+    others = [c for c in claims.claims_of("rerun") if c.source != "final.csv"]
+    base = {c.key: c for c in claims.CLAIMS if c.key in OTHER_PARTS}
+    assert set(base) == set(OTHER_PARTS) and len(others) == 2 * len(OTHER_PARTS)
+    for c in others:
+        key, budget = c.key.removeprefix("rerun_").rsplit("_", 1)
+        b = base[key]
+        assert c.budget == budget and c.source == f"{OTHER_PARTS[key]}/{budget}/{b.source}"
+        assert (c.a, c.b, c.direction, c.pairing, c.values) == (b.a, b.b, b.direction, b.pairing, b.values)
+        assert "`blocked` rule" in c.text and "`blocked` rule" in c.metric
+    assert all(c.source == "final.csv" for b in ("scale", "paper") for c in study_claims(b, "rerun"))
+    smoke = rerun_other_claims(claims.CLAIMS, ["smoke"])
+    assert [c.budget for c in smoke] == ["smoke"] * len(OTHER_PARTS)
 
 
 @pytest.fixture(scope="module")
@@ -226,3 +247,57 @@ def test_report_shows_the_rerun_only_once_committed(tmp_path: Path, smoke: Path)
     ]
     text = report.render_report(logs, logs)
     assert SPECS["rerun"].title in text and "`rerun_layout_scale` (`rerun`" in text
+
+
+def test_rerun_other_claims_parts(smoke: Path) -> None:
+    """The smoke run writes the trend, robustness and lives parts from its own bests under the blocked
+    rule, each ``config.json`` naming the study it repeats with the rule and fidelity; every other claim
+    is computed from them; and the summary has their section."""
+    from studies.claims_rerun import rerun_other_claims
+    from studies.rerun_other_claims import PARTS
+
+    for part, study in PARTS.items():
+        cfg = json.loads((smoke / part / "smoke" / "config.json").read_text())
+        assert cfg["study"] == study and cfg["collision_rule"] == "blocked" and cfg["variant_of"] == "rerun"
+        assert cfg["seed_list"] == [0, 1] and (smoke / part / "smoke" / ".study").read_text() == study + "\n"
+        assert cfg["fidelity"] == ("wheeled" if part == "offline_vs_online" else "planar")
+    for c in rerun_other_claims(claims.CLAIMS, ["smoke"]):
+        r = claims.evaluate_claim(c, smoke)
+        assert r is not None and r.n_a == r.n_b == 2, c.key
+    trend = pd.read_csv(smoke / "exploration" / "smoke" / "trend.csv")
+    hist = pd.read_csv(smoke / "runs_planar" / "smoke" / "gp_paper_ga" / "seed_1" / "history.csv")
+    row = trend.set_index("seed").loc[1]
+    assert row["area_last"] == hist["best_area_covered"].iloc[-1]
+    assert row["collisions_first"] == hist["best_collisions"].iloc[0]
+    episodes = pd.read_csv(smoke / "robustness" / "smoke" / "episodes.csv")
+    complex_ = episodes[(episodes["scenario"] == "complex") & (episodes["arm"] == "paper_ga")]
+    assert {"gp_paper_ga", "hand_reactive"} <= set(complex_["group"])
+    assert set(episodes["arm"]) == {"paper_ga", "uniform", "our_ga"}
+    lives = pd.read_csv(smoke / "offline_vs_online" / "smoke" / "lives.csv")
+    assert sorted(lives["method"].unique()) == ["hand_reactive", "offline", "online", "online_best"]
+    text = (smoke / "summary.md").read_text()
+    assert "## The paper's other claims" in text and "`rerun_robust_complex_smoke`" in text
+
+
+def test_rerun_lives_count_the_blocked_rule(smoke: Path) -> None:
+    """The offline life of one best in ``lives.csv`` is the library's own fixed life of that best under
+    the blocked rule (a life under the onset rule counts another number), and a second analysis reuses
+    the lives (their files untouched)."""
+    from mkalpha_mj.evolve.online.config import OnlineConfig
+    from mkalpha_mj.evolve.online.life import fixed_life
+    from studies.rerun_other_claims import SMOKE_MINUTES
+
+    table = load_controller(
+        smoke / "runs_planar" / "smoke" / "gp_paper_ga" / "seed_0" / "best_controller.json"
+    ).table
+    base = OnlineConfig(minutes=SMOKE_MINUTES)
+    counts = {}
+    for rule in ("blocked", "onset"):
+        cfg = replace(base, scene=replace(base.scene, task=replace(base.scene.task, collision_rule=rule)))
+        counts[rule] = int(fixed_life(table, cfg, 0).minutes["collisions"].sum())
+    lives = pd.read_csv(smoke / "offline_vs_online" / "smoke" / "lives.csv").set_index(["method", "seed"])
+    assert lives.loc[("offline", 0), "collisions"] == counts["blocked"] != counts["onset"]
+    path = smoke / "offline_vs_online" / "smoke" / "lives.csv"
+    before = path.stat().st_mtime_ns
+    assert load_study("rerun_blocked").main([*SMOKE, "--out", str(smoke), "--hours", "0"]) == 0
+    assert path.stat().st_mtime_ns == before

@@ -1,0 +1,379 @@
+"""The re-run's other claims (docs/rerun.md, "The other claims"): the paper's Fig. 3a trend (§7), its
+robustness claim (§8) and offline against on-line evolution (§7), from the re-run's own runs, under
+its collision rule, in its evolution fidelity.
+
+The conclusive claims are tested again by :mod:`studies.conclusive` with the variant
+:data:`studies.rerun_plan.RERUN`; this module adds the paper's three other claim groups, each judged at
+every budget the re-run has (``scale``: 10 seeds at 200 GE; ``paper``: 3 seeds of their own at the
+paper's 1000 GE), on the finished runs of the paper layout's GP (``gp_paper_ga``) and, for robustness,
+of every layout arm:
+
+* ``exploration/<budget>/``: the best's area and collisions per generation equivalent over the seeds
+  (``exploration.csv``, ``exploration.png``) and each seed's first and last value (``trend.csv``), from
+  the runs' ``history.csv`` (no simulation; :mod:`studies.gp_exploration`'s tables);
+* ``robustness/<budget>/``: every best and the reference tables of its layout in the training maze
+  with new episodes and changed obstacles, two other mazes, the box and the complex arena
+  (:func:`studies.gp_robustness.scenarios`), ``episodes.csv`` and ``robustness.csv`` and
+  ``robustness.png``;
+* ``offline_vs_online/<budget>/``: 60-minute lives in the complex arena (docs/decisions.md D10), per
+  seed from the same start and noise: the run's best (``offline``), the hand-written rule
+  (``hand_reactive``), on-line evolution (``online``) and its final best (``online_best``),
+  ``lives.csv``, ``minutes.csv`` and ``collisions_per_minute.png``.
+
+Every episode and life counts collisions by the re-run's rule (the runs' scene,
+:data:`studies.rerun_plan.RULE`). Each folder's ``config.json`` names the study whose claims it repeats
+(``gp_exploration``, ``gp_robustness``, ``offline_vs_online``), so the report finds it as that study's
+variant under this rule; the claims themselves are ``rerun_<key>_<budget>`` of the re-run
+(:func:`studies.claims_rerun.rerun_other_claims`). A folder whose ``config.json`` records the same plan
+(seeds, sizes, rule) is reused, not simulated again; delete it to recompute.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from mkalpha_mj.controllers.reference import reference_tables
+from mkalpha_mj.evolve.controllers.config import BUDGETS
+from mkalpha_mj.evolve.online.config import OnlineConfig
+from mkalpha_mj.evolve.online.evolution import run_online
+from mkalpha_mj.evolve.online.life import LifeResult, fixed_life
+from mkalpha_mj.util.lifecycle import die_with_parent
+from mkalpha_mj.util.safe_io import atomic_write_text
+from studies.claims import CLAIMS, claims_of, evaluate_claim
+from studies.claims_rerun import rerun_other_claims
+from studies.common.contract import claim_folder
+from studies.common.output import collision_rule_of, md_table, provenance_md, say, write_study_config
+from studies.common.runs import RunRecord, long_history, spread
+from studies.conclusive_plan import RUN_ARMS, Variant, run_jobs
+from studies.gp_exploration import exploration_figure, trend_table
+from studies.gp_robustness import aggregate, controllers_to_test, evaluate_scenarios, scenarios
+from studies.gp_robustness import figure as robustness_figure
+from studies.offline_vs_online_summary import figure as lives_figure
+from studies.offline_vs_online_summary import life_row
+
+__all__ = ["PARTS", "other_claims", "section_lines"]
+
+PARTS = {
+    "exploration": "gp_exploration",
+    "robustness": "gp_robustness",
+    "offline_vs_online": "offline_vs_online",
+}
+"""Each part's folder under the re-run's output and the study whose claims it repeats."""
+_FILES = {
+    "exploration": ["trend.csv"],
+    "robustness": ["episodes.csv", "robustness.csv"],
+    "offline_vs_online": ["lives.csv", "minutes.csv"],
+}
+GP_ARM = "gp_paper_ga"
+"""The arm whose bests the trend and the lives use: the paper's GP on the paper's GA layout (§7)."""
+LAYOUT_ARMS = ("gp_paper_ga", "gp_uniform", "gp_our_ga")
+"""The arms whose bests go into the robustness scenarios, as in ``studies/gp_robustness.py``."""
+LIFE_METHODS = ("offline", "hand_reactive", "online", "online_best")
+"""The lives per seed; the committed study's sensitivity variants of the on-line method
+(``online_slice25``, ``online_pop50``) and ``always_forward`` are left out here (docs/rerun.md)."""
+SMOKE_MINUTES = 2
+"""Minutes of a life at ``--budget smoke`` (60 otherwise, the paper's hour)."""
+
+
+def _finished(
+    variant: Variant, runs: Path, fidelity: str, budget: str, arms: Sequence[str], smoke: bool
+) -> list[RunRecord]:
+    """The finished runs of ``arms`` at ``budget`` (none is started: the deadline has passed)."""
+    jobs = [j for j in variant.plan(smoke) if j.budget == budget and j.arm in arms]
+    return run_jobs(jobs, runs, fidelity=fidelity, deadline=0.0, rule=variant.rule, name=variant.study)
+
+
+def _reusable(folder: Path, plan: dict[str, Any], files: Sequence[str]) -> bool:
+    """Whether ``folder`` holds this plan's results already (its ``config.json`` records ``plan``)."""
+    path = folder / "config.json"
+    if not path.is_file() or not all((folder / f).is_file() for f in files):
+        return False
+    return json.loads(path.read_text(encoding="utf-8")).get("plan") == plan
+
+
+def _finish(
+    folder: Path,
+    part: str,
+    budget: str,
+    seeds: Sequence[int],
+    rule: str | None,
+    plan: dict[str, Any],
+    lines: list[str],
+    argv: Sequence[str] | None,
+    seconds: float,
+) -> None:
+    """A part's ``config.json`` (naming the study it repeats, the rule and fidelity of its episodes, the
+    plan and the claims) and ``summary.md``."""
+    study = PARTS[part]
+    evolved = str(plan["fidelity"])
+    fidelity = {"fidelity": "wheeled", "offline_fidelity": evolved} if part == "offline_vs_online" else {}
+    write_study_config(
+        folder,
+        study,
+        budget,
+        len(seeds),
+        collision_rule=rule,
+        fidelity=fidelity.get("fidelity", evolved),
+        **{k: v for k, v in fidelity.items() if k != "fidelity"},
+        seed_list=list(seeds),
+        plan=plan,
+        variant_of="rerun",
+        claims=[c.to_json() for c in claims_of(study)],
+        wall_s=round(seconds, 1),
+    )
+    text = "\n".join(lines) + "\n" + provenance_md("rerun", argv, seconds, script="studies/rerun_blocked.py")
+    atomic_write_text(folder / "summary.md", text)
+
+
+def _exploration(records: list[RunRecord], folder: Path, budget: str, fmt: str) -> list[str]:
+    hist = long_history(records)
+    agg = spread(hist, ["best_area_covered", "best_collisions"], ["generation_equivalent"])
+    agg.to_csv(folder / "exploration.csv", index=False)
+    exploration_figure(
+        agg,
+        folder / "exploration.png",
+        f"GP best on the paper's layout, re-run ({records[0].config.scene.task.collision_rule} rule, "
+        f"{records[0].config.scene.fidelity}): mean of {len(records)} seeds, band = min..max ({budget})",
+        fmt=fmt,
+    )
+    trend = trend_table(hist)
+    trend.to_csv(folder / "trend.csv", index=False)
+    rows = [
+        [f"{col}", f"{trend[f'{col}_first'].mean():.2f}", f"{trend[f'{col}_last'].mean():.2f}"]
+        for col in ("area", "collisions", "collisions_per_100_cells")
+    ]
+    return [
+        f"The best's means over its training episodes at the first and the last generation equivalent, "
+        f"mean over {len(trend)} seeds (`trend.csv`; per generation equivalent in `exploration.csv`):",
+        "",
+        *md_table(["quantity", "first GE", "last GE"], rows),
+        "",
+    ]
+
+
+def _robustness(
+    records: list[RunRecord],
+    folder: Path,
+    smoke: bool,
+    eval_seed: int,
+    backend: str,
+    workers: int | None,
+    fmt: str,
+) -> list[str]:
+    layout = [replace(r, arm=RUN_ARMS[r.arm][1]) for r in records]  # the study's arm names: layouts
+    arms = [a for a in ("paper_ga", "uniform", "our_ga") if any(r.arm == a for r in layout)]
+    config = records[0].config
+    cases = scenarios(config.scene.arena_config)
+    preset = BUDGETS["smoke" if smoke else "scale"]
+    episodes = preset["runs"]  # 10 (2 at smoke), as studies/gp_robustness.py
+    tests = controllers_to_test(layout, None, arms, eval_seed)
+    frame = evaluate_scenarios(
+        tests, cases, config, episodes, preset["steps"], eval_seed, backend, workers, say
+    )
+    frame.to_csv(folder / "episodes.csv", index=False)
+    agg = aggregate(frame)
+    agg.to_csv(folder / "robustness.csv", index=False)
+    robustness_figure(agg, "paper_ga", cases, folder, fmt)
+    paper = agg[agg["arm"] == "paper_ga"].set_index(["scenario", "group"])
+    rows = [
+        [
+            c.name,
+            *(
+                f"{paper.loc[(c.name, g), 'fitness_mean']:.1f}" if (c.name, g) in paper.index else "-"
+                for g in ("gp_paper_ga", "hand_reactive", "always_forward")
+            ),
+        ]
+        for c in cases
+    ]
+    return [
+        f"Mean fitness per episode of the paper layout's {sum(r.arm == 'paper_ga' for r in layout)} bests, "
+        f"the hand-written rule and always-forward, {episodes} episodes of {preset['steps']} decisions per "
+        "scenario (`robustness.csv`, all layouts and groups; `episodes.csv`):",
+        "",
+        *md_table(["scenario", "GP bests", "hand_reactive", "always_forward"], rows),
+        "",
+    ]
+
+
+def _map_lives(
+    tasks: list[tuple[str, int, tuple[int, ...] | None, OnlineConfig, Path]], workers: int | None
+) -> list[tuple[str, int, LifeResult]]:
+    """Every life of ``tasks``, in their order, on ``workers`` spawned processes (here when one)."""
+    n = max(1, min(workers or 1, len(tasks)))
+    if n == 1:
+        return [_life(t) for t in tasks]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(n, mp_context=ctx, initializer=die_with_parent) as pool:
+        return list(pool.map(_life, tasks))
+
+
+def _life(task: tuple[str, int, tuple[int, ...] | None, OnlineConfig, Path]) -> tuple[str, int, LifeResult]:
+    """One life (a process-pool task): a fixed table's, or on-line evolution's written to its folder."""
+    method, seed, table, config, folder = task
+    if method == "online":
+        return method, seed, run_online(config, seed, folder / method / f"seed_{seed}")
+    assert table is not None
+    return method, seed, fixed_life(table, config, seed)
+
+
+def _lives(records: list[RunRecord], folder: Path, smoke: bool, workers: int | None, fmt: str) -> list[str]:
+    base = OnlineConfig(minutes=SMOKE_MINUTES if smoke else 60)
+    rule = records[0].config.scene.task.collision_rule
+    base = replace(base, scene=replace(base.scene, task=replace(base.scene.task, collision_rule=rule)))
+    hand = reference_tables(base.scene.layout)["hand_reactive"][0]
+    tasks: list[tuple[str, int, tuple[int, ...] | None, OnlineConfig, Path]] = []
+    for r in records:
+        tasks.append(("offline", r.seed, r.controller.table, base, folder))
+        tasks.append(("hand_reactive", r.seed, hand, base, folder))
+        tasks.append(("online", r.seed, None, base, folder))
+    results = {(m, s): life for m, s, life in _map_lives(tasks, workers)}
+    best_tasks = []
+    for r in records:
+        online = results[("online", r.seed)]
+        ctl = getattr(online, "controller", None)
+        if ctl is not None:
+            best_tasks.append(("online_best", r.seed, ctl.table, base, folder))
+    results.update({(m, s): life for m, s, life in _map_lives(best_tasks, workers)})
+    rows, frames = [], []
+    for r in records:
+        for method in LIFE_METHODS:
+            life = results.get((method, r.seed))
+            if life is None:
+                continue
+            f = life.minutes.copy()
+            f.insert(0, "seed", r.seed)
+            f.insert(0, "method", method)
+            frames.append(f)
+            rows.append(life_row(method, r.seed, life, {"wall_s": round(life.wall_s, 1)}))
+    minutes = pd.concat(frames, ignore_index=True)
+    minutes.to_csv(folder / "minutes.csv", index=False, float_format="%.6g")
+    table = pd.DataFrame(rows)
+    table.to_csv(folder / "lives.csv", index=False, float_format="%.6g")
+    lives_figure(minutes, folder, fmt)
+    per_cell = 100 * table["collisions"] / table["area_cells"].where(table["area_cells"] > 0)
+    table = table.assign(per_cell=per_cell)
+    cols = ["first10_rate", "converged_rate", "per_cell", "area_cells"]
+    means = table.groupby("method", sort=False)[cols].mean()
+    out = [
+        [
+            m,
+            f"{means.loc[m, 'first10_rate']:.2f}",
+            f"{means.loc[m, 'converged_rate']:.2f}",
+            f"{means.loc[m, 'per_cell']:.1f}",
+            f"{means.loc[m, 'area_cells']:.0f}",
+        ]
+        for m in LIFE_METHODS
+        if m in means.index
+    ]
+    return [
+        f"{base.minutes}-minute lives in the complex arena, collisions counted by the `{rule}` rule, "
+        f"mean over {len(records)} seeds (`lives.csv`; per minute in `minutes.csv`):",
+        "",
+        *md_table(
+            [
+                "life",
+                "collisions/min, first 10 min",
+                "collisions/min, last 10 min",
+                "collisions per 100 cells",
+                "area (cells)",
+            ],
+            out,
+        ),
+        "",
+    ]
+
+
+def other_claims(
+    variant: Variant,
+    runs: Path,
+    out: Path,
+    budgets: Sequence[str],
+    *,
+    fidelity: str,
+    smoke: bool,
+    eval_seed: int,
+    backend: str,
+    workers: int | None,
+    fmt: str,
+    argv: Sequence[str] | None,
+) -> list[str]:
+    """Every part at every budget with at least 2 finished seeds of :data:`GP_ARM`: written under
+    ``out/<part>/<budget>/`` (reused where its plan is recorded already); returns the re-run summary's
+    section on them (:func:`section_lines`)."""
+    written: dict[str, dict[str, list[str]]] = {p: {} for p in PARTS}
+    for budget in budgets:
+        gp = _finished(variant, runs, fidelity, budget, [GP_ARM], smoke)
+        if len(gp) < 2:
+            continue
+        seeds = [r.seed for r in gp]
+        layouts = _finished(variant, runs, fidelity, budget, LAYOUT_ARMS, smoke)
+        rule = collision_rule_of(*gp)
+        for part in PARTS:
+            records = layouts if part == "robustness" else gp
+            bests = [f"{r.arm}:{r.seed}" for r in layouts] if part == "robustness" else []
+            folder = claim_folder(out / part / budget, PARTS[part])
+            plan = {
+                "seeds": seeds,
+                "bests": bests,
+                "rule": rule,
+                "fidelity": fidelity,
+                "smoke": smoke,
+                "eval_seed": eval_seed,
+            }
+            summary = folder / "summary.md"
+            if part != "exploration" and _reusable(folder, plan, _FILES[part]) and summary.is_file():
+                say(f"{variant.study}: {part} at {budget} reused ({folder})")
+                body = summary.read_text(encoding="utf-8").split("\n## Provenance")[0].splitlines()
+                written[part][budget] = body[2:]
+                continue
+            t0 = time.perf_counter()
+            say(f"{variant.study}: {part} at {budget}, {len(records)} bests")
+            if part == "exploration":
+                lines = _exploration(records, folder, budget, fmt)
+            elif part == "robustness":
+                lines = _robustness(records, folder, smoke, eval_seed, backend, workers, fmt)
+            else:
+                lines = _lives(records, folder, smoke, workers, fmt)
+            title = f"# The re-run's {part.replace('_', ' ')} at budget `{budget}` (docs/rerun.md)"
+            seconds = time.perf_counter() - t0
+            _finish(folder, part, budget, seeds, rule, plan, [title, "", *lines], argv, seconds)
+            written[part][budget] = lines
+    return section_lines(out, written)
+
+
+def section_lines(out: Path, written: dict[str, dict[str, list[str]]]) -> list[str]:
+    """The re-run summary's section on its other claims (:func:`studies.claims_rerun.rerun_other_claims`
+    at the budgets ``written`` has): each claim's verdict, then each part's table."""
+    budgets = list(dict.fromkeys(b for by_budget in written.values() for b in by_budget))
+    claims = rerun_other_claims(CLAIMS, budgets)
+    lines = [
+        "## The paper's other claims: Fig. 3a, robustness (§8), offline against on-line (§7)",
+        "",
+        "The same runs' bests (the paper layout's GP; every layout arm for robustness), under the same rule "
+        'and fidelity (docs/rerun.md, "The other claims"; `studies/rerun_other_claims.py`). Each folder\'s '
+        "`summary.md` has the details.",
+        "",
+    ]
+    rows = []
+    for c in claims:
+        comp = evaluate_claim(c, out) if (out / c.source).is_file() else None
+        if comp is None or min(comp.n_a, comp.n_b) < 2:
+            rows.append([f"`{c.key}`", c.metric, "not computed (runs missing)", "-"])
+            continue
+        t = f"; {comp.t_text(1)} (verdict)" if comp.verdict_from == "t" else ""
+        rows.append([f"`{c.key}`", c.metric, f"{comp.ci_text()}{t}, n = {comp.n_a}", f"**{comp.verdict}**"])
+    lines += [*md_table(["claim", "primary metric", "a - b [95% CI]", "verdict"], rows), ""]
+    for part, by_budget in written.items():
+        for budget, part_lines in by_budget.items():
+            name = part.replace("_", " ").capitalize()
+            lines += [f"**{name}, `{budget}`** (`{part}/{budget}/`).", "", *part_lines]
+    return lines
