@@ -9,14 +9,17 @@ lists them beside the claims they repeat.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
 
 if TYPE_CHECKING:
     from studies.claims import Claim
 
-__all__ = ["OTHER_PARTS", "rerun_claims", "rerun_other_claims", "with_rerun"]
+__all__ = ["OTHER_PARTS", "ceiling_claims", "rerun_claims", "rerun_other_claims", "with_rerun"]
 
 OTHER_PARTS = {
     "collisions_fall": "exploration",
@@ -84,6 +87,58 @@ def rerun_other_claims(claims: Sequence[Claim], budgets: Sequence[str] = OTHER_B
     )
 
 
+def ceiling_claims() -> tuple[Claim, ...]:
+    """The layout claims judged at each layout's ceiling (docs/rerun.md, "The layouts at their
+    ceiling"): the ceiling tables' fitness per test episode (the mean of the independent ceiling
+    searches of ``ceiling/scale/episodes.csv``), paired by episode, so a layout effect is told apart
+    from the GP's search."""
+    from studies.claims import Claim, paired_by
+    from studies.rerun_plan import EVOLVE_FIDELITY, RULE
+
+    def read(a: str, b: str) -> Callable[[pd.DataFrame], tuple[np.ndarray, np.ndarray]]:
+        def values(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+            return paired_by(df[df["who"] == "ceiling"], "fitness", "layout_arm", a, b, on="run")
+
+        return values
+
+    metric = (
+        "fitness of the layout's ceiling tables (the mean of its independent ceiling searches) on each of "
+        f"the re-run's 100 unseen test episodes, {EVOLVE_FIDELITY} fidelity, collisions counted by the "
+        f"`{RULE}` rule (`ceiling/scale/episodes.csv`)"
+    )
+    made = []
+    for key, text, a in (
+        (
+            "rerun_layout_ceiling",
+            "the GA-evolved sensor layout gives a better average fitness than the uniform one (§6)",
+            "paper_ga",
+        ),
+        (
+            "rerun_our_layout_ceiling",
+            "our sensor GA's layout gives a better average fitness than the uniform one (ours)",
+            "our_ga",
+        ),
+    ):
+        made.append(
+            Claim(
+                key,
+                "rerun",
+                f"{text}, each layout judged at its ceiling (the best table a search of its own finds), "
+                f"not through the GP; collisions counted by the `{RULE}` rule",
+                "better, shown over 1000 GE (no number)" if a == "paper_ga" else "(not in the paper)",
+                metric,
+                "ceiling/scale/episodes.csv",
+                a,
+                "uniform",
+                "greater",
+                "episode",
+                read(a, "uniform"),
+                "scale",
+            )
+        )
+    return tuple(made)
+
+
 _FIGURES = {
     "exploration": "exploration.png",
     "robustness": "robustness.png",
@@ -95,4 +150,5 @@ def with_rerun(claims: tuple[Claim, ...]) -> tuple[Claim, ...]:
     """``claims`` with the re-run's (:func:`rerun_claims`, then :func:`rerun_other_claims`) inserted right
     after the last conclusive one."""
     last = max(i for i, c in enumerate(claims) if c.study == "conclusive")
-    return (*claims[: last + 1], *rerun_claims(claims), *rerun_other_claims(claims), *claims[last + 1 :])
+    mine = (*rerun_claims(claims), *ceiling_claims(), *rerun_other_claims(claims))
+    return (*claims[: last + 1], *mine, *claims[last + 1 :])

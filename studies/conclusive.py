@@ -326,6 +326,7 @@ def run(variant: Variant, args: argparse.Namespace, argv: Sequence[str] | None) 
             workers=args.workers,
             fmt=args.format,
             argv=argv,
+            n_test=n_test,
         )
         if variant.more is not None
         else []

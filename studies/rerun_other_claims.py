@@ -35,21 +35,26 @@ import multiprocessing
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from mkalpha_mj.controllers.reference import reference_tables
+from mkalpha_mj.controllers.table import reactive_table
+from mkalpha_mj.evaluate.evaluator import Evaluator
+from mkalpha_mj.evaluate.unseen import unseen_seeds
 from mkalpha_mj.evolve.controllers.config import BUDGETS
+from mkalpha_mj.evolve.design.ceiling import CeilingSettings, ceiling_search
 from mkalpha_mj.evolve.online.config import OnlineConfig
 from mkalpha_mj.evolve.online.evolution import run_online
 from mkalpha_mj.evolve.online.life import LifeResult, fixed_life
 from mkalpha_mj.util.lifecycle import die_with_parent
 from mkalpha_mj.util.safe_io import atomic_write_text
+from mkalpha_mj.world.seeding import child_rng
 from studies.claims import CLAIMS, claims_of, evaluate_claim
-from studies.claims_rerun import rerun_other_claims
+from studies.claims_rerun import ceiling_claims, rerun_other_claims
 from studies.common.contract import claim_folder
 from studies.common.output import collision_rule_of, md_table, provenance_md, say, write_study_config
 from studies.common.runs import RunRecord, long_history, spread
@@ -66,13 +71,26 @@ PARTS = {
     "exploration": "gp_exploration",
     "robustness": "gp_robustness",
     "offline_vs_online": "offline_vs_online",
+    "ceiling": "rerun",
 }
-"""Each part's folder under the re-run's output and the study whose claims it repeats."""
+"""Each part's folder under the re-run's output and the study whose claims it repeats (the ceiling is
+the re-run's own: docs/rerun.md, "The layouts at their ceiling")."""
 _FILES = {
     "exploration": ["trend.csv"],
     "robustness": ["episodes.csv", "robustness.csv"],
     "offline_vs_online": ["lives.csv", "minutes.csv"],
+    "ceiling": ["episodes.csv", "ceiling.csv"],
 }
+CEILING_BUDGETS = ("scale", "smoke")
+"""The budgets whose bests the ceiling is set beside: a layout's ceiling does not depend on the GP's
+budget, so it runs once, against the 10 seeds at 200 GE."""
+CEILING = CeilingSettings(evaluations=1000, runs=10, validation_runs=10)
+"""Each ceiling search (docs/ceiling-and-design.md, "The ceiling search"): 1000 training evaluations
+of 10 resampled episodes (a tenth of a 200-GE run's 10,000 counted evaluations, about twice the
+episodes it simulates at its 95% cache hits), the choice on 10 validation episodes."""
+CEILING_SMOKE = CeilingSettings(evaluations=20, runs=2, validation_runs=2)
+CEILING_SEEDS = (0, 1)
+"""Two independent ceiling searches per layout, so their agreement can be seen."""
 GP_ARM = "gp_paper_ga"
 """The arm whose bests the trend and the lives use: the paper's GP on the paper's GA layout (§7)."""
 LAYOUT_ARMS = ("gp_paper_ga", "gp_uniform", "gp_our_ga")
@@ -292,6 +310,159 @@ def _lives(records: list[RunRecord], folder: Path, smoke: bool, workers: int | N
     ]
 
 
+def _ceiling(
+    records: list[RunRecord], folder: Path, smoke: bool, eval_seed: int, n_test: int, workers: int | None
+) -> list[str]:
+    """Each layout arm's ceiling (:data:`CEILING`, :data:`CEILING_SEEDS`; from the hand rule and random
+    tables, never from a GP best) in the runs' own scene, then the ceilings, every GP best and the
+    hand rule on the study's test episodes (``unseen_seeds(eval_seed, n_test)``, those of ``test.csv``)."""
+    settings = CEILING_SMOKE if smoke else CEILING
+    episodes = list(unseen_seeds(eval_seed, n_test))
+    rows: list[dict[str, Any]] = []
+    searches: list[dict[str, Any]] = []
+    for arm in LAYOUT_ARMS:
+        mine = [r for r in records if r.arm == arm]
+        if not mine:
+            continue
+        scene = mine[0].config.scene
+        hand = reactive_table(scene.sensor_layout.angles_deg)
+        with Evaluator(scene, backend="process", workers=workers) as ev:
+            tables: list[tuple[str, int, tuple[int, ...]]] = [
+                ("gp", r.seed, tuple(r.controller.table)) for r in mine
+            ]
+            tables.append(("hand_reactive", 0, tuple(hand)))
+            for seed in CEILING_SEEDS:
+                t0 = time.perf_counter()
+                res = ceiling_search(ev, [("hand", hand)], settings, 1000 + seed, child_rng(seed, 29, 1))
+                searches.append(
+                    {
+                        "arm": arm,
+                        "layout": scene.layout,
+                        "ceiling_seed": seed,
+                        "table": "".join(map(str, res.table)),
+                        "validation_fitness": res.score,
+                        "train_fitness": res.train_fitness,
+                        "local_optimum": res.local_optimum,
+                        "evaluations": res.evaluations,
+                        "validation_evaluations": res.validation_evaluations,
+                        "climbs": len(res.climbs),
+                        "wall_s": round(time.perf_counter() - t0, 1),
+                    }
+                )
+                tables.append(("ceiling", seed, tuple(res.table)))
+                say(
+                    f"ceiling: {arm} seed {seed}: validation {res.score:.1f}, "
+                    f"{time.perf_counter() - t0:.0f} s"
+                )
+            scored = ev.fitness([t for _, _, t in tables], episodes)
+        for (who, seed, _), (_, eps) in zip(tables, scored, strict=True):
+            rows += [
+                {
+                    "arm": arm,
+                    "layout_arm": RUN_ARMS[arm][1],
+                    "who": who,
+                    "seed": seed,
+                    "run": i,
+                    "episode_seed": s,
+                    "fitness": e.fitness,
+                }
+                for i, (s, e) in enumerate(zip(episodes, eps, strict=True))
+            ]
+    frame = pd.DataFrame(rows)
+    frame.to_csv(folder / "episodes.csv", index=False, float_format="%.6g")
+    table = _ceiling_table(frame, pd.DataFrame(searches))
+    table.to_csv(folder / "ceiling.csv", index=False, float_format="%.6g")
+    return _ceiling_lines(table, settings, len(episodes))
+
+
+def _ceiling_table(frame: pd.DataFrame, searches: pd.DataFrame) -> pd.DataFrame:
+    """Per arm and ceiling seed: the ceiling's test mean against the arm's best GP best (the seed with
+    the highest test mean), paired over the test episodes (:func:`mkalpha_mj.analysis.comparisons.compare`),
+    with the GP bests' mean and the hand rule beside it."""
+    from mkalpha_mj.analysis.comparisons import compare
+
+    out = []
+    for row in searches.itertuples(index=False):
+        sub = frame[frame["arm"] == row.arm]
+        per = sub.groupby(["who", "seed"])["fitness"].mean()
+        gp = per.loc["gp"]
+        top = int(gp.idxmax())
+        ceil = sub[(sub["who"] == "ceiling") & (sub["seed"] == row.ceiling_seed)].sort_values("run")
+        best = sub[(sub["who"] == "gp") & (sub["seed"] == top)].sort_values("run")
+        c = compare(
+            ceil["fitness"].to_numpy(dtype=float),
+            best["fitness"].to_numpy(dtype=float),
+            paired=True,
+            names=("ceiling", "best GP best"),
+            metric="test fitness",
+        )
+        out.append(
+            {
+                **row._asdict(),
+                "ceiling_test_fitness": float(ceil["fitness"].mean()),
+                "best_gp_seed": top,
+                "best_gp_test_fitness": float(gp.max()),
+                "mean_gp_test_fitness": float(gp.mean()),
+                "gp_bests_at_or_below": int((gp <= ceil["fitness"].mean()).sum()),
+                "gp_bests": int(gp.size),
+                "hand_test_fitness": float(per.loc[("hand_reactive", 0)]),
+                "difference": c.difference,
+                "ci_low": c.ci.low,
+                "ci_high": c.ci.high,
+                "verdict": c.verdict,
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def _ceiling_lines(table: pd.DataFrame, settings: CeilingSettings, n_test: int) -> list[str]:
+    rows = [
+        [
+            r.arm,
+            r.ceiling_seed,
+            f"`{r.table}`",
+            f"{r.ceiling_test_fitness:.1f}",
+            f"{r.best_gp_test_fitness:.1f} (seed {r.best_gp_seed})",
+            f"{r.mean_gp_test_fitness:.1f}",
+            f"{r.hand_test_fitness:.1f}",
+            f"{r.difference:+.1f} [{r.ci_low:+.1f}, {r.ci_high:+.1f}] **{r.verdict}**",
+            f"{r.gp_bests_at_or_below}/{r.gp_bests}",
+        ]
+        for r in table.itertuples(index=False)
+    ]
+    pairs = []
+    for arm, sub in table.groupby("arm", sort=False):
+        if len(sub) == 2:
+            a, b = sub["ceiling_test_fitness"].to_numpy(dtype=float)
+            pairs.append(f"`{arm}` {a:.1f} and {b:.1f} (gap {abs(a - b):.1f})")
+    return [
+        f"Each layout's ceiling search ({settings.evaluations} training evaluations of {settings.runs} "
+        f"resampled episodes, {settings.method}, the choice on {settings.validation_runs} validation "
+        f"episodes; from the hand rule and random tables, never from a GP best), then the ceilings, the "
+        f"GP bests and the hand rule on the same {n_test} test episodes (`episodes.csv`; `ceiling.csv`). "
+        "The interval is the ceiling minus the arm's best GP best, paired by episode; **agrees**: the "
+        "ceiling is above it.",
+        "",
+        *md_table(
+            [
+                "arm",
+                "ceiling seed",
+                "table",
+                "ceiling",
+                "best GP best",
+                "GP bests' mean",
+                "hand rule",
+                "ceiling - best GP best [95% CI]",
+                "GP bests at or below",
+            ],
+            rows,
+        ),
+        "",
+        "Two independent ceiling searches per layout, on test: " + "; ".join(pairs) + ".",
+        "",
+    ]
+
+
 def other_claims(
     variant: Variant,
     runs: Path,
@@ -305,6 +476,7 @@ def other_claims(
     workers: int | None,
     fmt: str,
     argv: Sequence[str] | None,
+    n_test: int = 100,
 ) -> list[str]:
     """Every part at every budget with at least 2 finished seeds of :data:`GP_ARM`: written under
     ``out/<part>/<budget>/`` (reused where its plan is recorded already); returns the re-run summary's
@@ -318,8 +490,10 @@ def other_claims(
         layouts = _finished(variant, runs, fidelity, budget, LAYOUT_ARMS, smoke)
         rule = collision_rule_of(*gp)
         for part in PARTS:
-            records = layouts if part == "robustness" else gp
-            bests = [f"{r.arm}:{r.seed}" for r in layouts] if part == "robustness" else []
+            if part == "ceiling" and budget not in CEILING_BUDGETS:
+                continue
+            records = layouts if part in ("robustness", "ceiling") else gp
+            bests = [f"{r.arm}:{r.seed}" for r in records] if part in ("robustness", "ceiling") else []
             folder = claim_folder(out / part / budget, PARTS[part])
             plan = {
                 "seeds": seeds,
@@ -329,6 +503,8 @@ def other_claims(
                 "smoke": smoke,
                 "eval_seed": eval_seed,
             }
+            if part == "ceiling":
+                plan.update(n_test=n_test, settings=asdict(CEILING_SMOKE if smoke else CEILING))
             summary = folder / "summary.md"
             if part != "exploration" and _reusable(folder, plan, _FILES[part]) and summary.is_file():
                 say(f"{variant.study}: {part} at {budget} reused ({folder})")
@@ -341,6 +517,8 @@ def other_claims(
                 lines = _exploration(records, folder, budget, fmt)
             elif part == "robustness":
                 lines = _robustness(records, folder, smoke, eval_seed, backend, workers, fmt)
+            elif part == "ceiling":
+                lines = _ceiling(records, folder, smoke, eval_seed, n_test, workers)
             else:
                 lines = _lives(records, folder, smoke, workers, fmt)
             title = f"# The re-run's {part.replace('_', ' ')} at budget `{budget}` (docs/rerun.md)"
@@ -354,7 +532,14 @@ def section_lines(out: Path, written: dict[str, dict[str, list[str]]]) -> list[s
     """The re-run summary's section on its other claims (:func:`studies.claims_rerun.rerun_other_claims`
     at the budgets ``written`` has): each claim's verdict, then each part's table."""
     budgets = list(dict.fromkeys(b for by_budget in written.values() for b in by_budget))
-    claims = rerun_other_claims(CLAIMS, budgets)
+    ceiling = [
+        replace(
+            c, key=f"{c.key}_{b}" if b != "scale" else c.key, source=c.source.replace("/scale/", f"/{b}/")
+        )
+        for b in written.get("ceiling", {})
+        for c in ceiling_claims()
+    ]
+    claims = [*ceiling, *rerun_other_claims(CLAIMS, budgets)]
     lines = [
         "## The paper's other claims: Fig. 3a, robustness (§8), offline against on-line (§7)",
         "",
@@ -369,7 +554,7 @@ def section_lines(out: Path, written: dict[str, dict[str, list[str]]]) -> list[s
         if comp is None or min(comp.n_a, comp.n_b) < 2:
             rows.append([f"`{c.key}`", c.metric, "not computed (runs missing)", "-"])
             continue
-        t = f"; {comp.t_text(1)} (verdict)" if comp.verdict_from == "t" else ""
+        t = f"; {comp.t_text(1)}" if comp.verdict_from == "t" else ""
         rows.append([f"`{c.key}`", c.metric, f"{comp.ci_text()}{t}, n = {comp.n_a}", f"**{comp.verdict}**"])
     lines += [*md_table(["claim", "primary metric", "a - b [95% CI]", "verdict"], rows), ""]
     for part, by_budget in written.items():

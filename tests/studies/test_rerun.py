@@ -100,7 +100,9 @@ def test_rerun_other_claims_generated_at_both_budgets() -> None:
     from studies.claims_rerun import OTHER_PARTS, rerun_other_claims
     from studies.conclusive_comparisons import study_claims
 
-    others = [c for c in claims.claims_of("rerun") if c.source != "final.csv"]
+    others = [c for c in claims.claims_of("rerun") if c.source.split("/")[0] in set(OTHER_PARTS.values())]
+    ceiling = [c.key for c in claims.claims_of("rerun") if c.source.startswith("ceiling/")]
+    assert ceiling == ["rerun_layout_ceiling", "rerun_our_layout_ceiling"]
     base = {c.key: c for c in claims.CLAIMS if c.key in OTHER_PARTS}
     assert set(base) == set(OTHER_PARTS) and len(others) == 2 * len(OTHER_PARTS)
     for c in others:
@@ -253,7 +255,7 @@ def test_rerun_other_claims_parts(smoke: Path) -> None:
     """The smoke run writes the trend, robustness and lives parts from its own bests under the blocked
     rule, each ``config.json`` naming the study it repeats with the rule and fidelity; every other claim
     is computed from them; and the summary has their section."""
-    from studies.claims_rerun import rerun_other_claims
+    from studies.claims_rerun import ceiling_claims, rerun_other_claims
     from studies.rerun_other_claims import PARTS
 
     for part, study in PARTS.items():
@@ -261,7 +263,8 @@ def test_rerun_other_claims_parts(smoke: Path) -> None:
         assert cfg["study"] == study and cfg["collision_rule"] == "blocked" and cfg["variant_of"] == "rerun"
         assert cfg["seed_list"] == [0, 1] and (smoke / part / "smoke" / ".study").read_text() == study + "\n"
         assert cfg["fidelity"] == ("wheeled" if part == "offline_vs_online" else "planar")
-    for c in rerun_other_claims(claims.CLAIMS, ["smoke"]):
+    ceiling = [replace(c, source=c.source.replace("/scale/", "/smoke/")) for c in ceiling_claims()]
+    for c in [*ceiling, *rerun_other_claims(claims.CLAIMS, ["smoke"])]:
         r = claims.evaluate_claim(c, smoke)
         assert r is not None and r.n_a == r.n_b == 2, c.key
     trend = pd.read_csv(smoke / "exploration" / "smoke" / "trend.csv")
@@ -277,6 +280,29 @@ def test_rerun_other_claims_parts(smoke: Path) -> None:
     assert sorted(lives["method"].unique()) == ["hand_reactive", "offline", "online", "online_best"]
     text = (smoke / "summary.md").read_text()
     assert "## The paper's other claims" in text and "`rerun_robust_complex_smoke`" in text
+    assert "`rerun_layout_ceiling_smoke`" in text
+
+
+def test_rerun_ceiling_scores_the_study_test_episodes(smoke: Path) -> None:
+    """The ceiling part scores every GP best on the study's own test episodes (its fitness per episode
+    equals ``test.csv``'s), runs two independent searches per layout arm, and ``ceiling.csv`` sets each
+    against the arm's best GP best and the hand rule."""
+    episodes = pd.read_csv(smoke / "ceiling" / "smoke" / "episodes.csv")
+    test = pd.read_csv(smoke / "test.csv")
+    test = test[(test["name"] == "best") & (test["fidelity"] == "planar")]
+    gp = episodes[episodes["who"] == "gp"].merge(test, on=["arm", "seed", "run"], suffixes=("", "_test"))
+    assert len(gp) == 2 * 2 * len(plan.ARMS[:3])  # 2 bests x 2 episodes x 3 layout arms
+    assert (gp["episode_seed"] == gp["episode_seed_test"]).all()
+    assert gp["fitness"].to_numpy() == pytest.approx(gp["fitness_test"].to_numpy(), abs=1e-6)
+    table = pd.read_csv(smoke / "ceiling" / "smoke" / "ceiling.csv", dtype={"table": str})
+    assert sorted(table["arm"].unique()) == sorted(["gp_paper_ga", "gp_uniform", "gp_our_ga"])
+    assert (table.groupby("arm")["ceiling_seed"].nunique() == 2).all()
+    assert (table["evaluations"] == 20).all() and table["table"].str.fullmatch(r"[0-3]{16}").all()
+    row = table.iloc[0]
+    mine = episodes[(episodes["arm"] == row["arm"]) & (episodes["who"] == "ceiling")]
+    assert row["ceiling_test_fitness"] == pytest.approx(
+        mine[mine["seed"] == row["ceiling_seed"]]["fitness"].mean()
+    )
 
 
 def test_rerun_lives_count_the_blocked_rule(smoke: Path) -> None:
