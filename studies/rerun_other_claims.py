@@ -561,4 +561,103 @@ def section_lines(out: Path, written: dict[str, dict[str, list[str]]]) -> list[s
         for budget, part_lines in by_budget.items():
             name = part.replace("_", " ").capitalize()
             lines += [f"**{name}, `{budget}`** (`{part}/{budget}/`).", "", *part_lines]
+            if part == "ceiling":
+                lines += dominance_lines(out, budget)
     return lines
+
+
+def dominance_frame(out: Path, budget: str) -> pd.DataFrame:
+    """Per layout and ceiling search: the ceiling against every GP and NN best of that layout at any
+    budget and the hand rule, all on the same test episodes (``ceiling/<budget>/episodes.csv`` and
+    the study's ``test.csv``, in the ceiling's fidelity), each paired by episode: ceiling minus the
+    top best, ceiling minus the hand rule, and the two searches against each other."""
+    from mkalpha_mj.analysis.comparisons import compare
+
+    folder = out / "ceiling" / budget
+    fidelity = json.loads((folder / "config.json").read_text(encoding="utf-8"))["fidelity"]
+    eps = pd.read_csv(folder / "episodes.csv")
+    test = pd.read_csv(out / "test.csv")
+    test = test[(test["name"] == "best") & (test["fidelity"] == fidelity)]
+    test = test.assign(layout_arm=[RUN_ARMS[a][1] for a in test["arm"]])
+    rows = []
+    for layout, sub in eps.groupby("layout_arm", sort=False):
+        bests = test[test["layout_arm"] == layout]
+        means = bests.groupby(["arm", "budget", "seed"])["fitness"].mean()
+        top = means.idxmax()
+        top_eps = bests.set_index(["arm", "budget", "seed"]).loc[top].sort_values("run")["fitness"]
+        hand = sub[sub["who"] == "hand_reactive"].sort_values("run")["fitness"]
+        ceil = {s: g.sort_values("run")["fitness"] for s, g in sub[sub["who"] == "ceiling"].groupby("seed")}
+        for seed, c in ceil.items():
+            vs_top = compare(c.to_numpy(float), top_eps.to_numpy(float), paired=True)
+            vs_hand = compare(c.to_numpy(float), hand.to_numpy(float), paired=True)
+            rows.append(
+                {
+                    "layout_arm": layout,
+                    "ceiling_seed": seed,
+                    "ceiling": float(c.mean()),
+                    "bests": int(means.size),
+                    "bests_above": int((means > c.mean()).sum()),
+                    "top_best": f"{top[0]} {top[1]} seed {top[2]}",
+                    "top_best_fitness": float(means.max()),
+                    "minus_top": vs_top.ci_text(),
+                    "minus_top_verdict": vs_top.verdict,
+                    "hand": float(hand.mean()),
+                    "minus_hand": vs_hand.ci_text(),
+                    "minus_hand_verdict": vs_hand.verdict,
+                }
+            )
+        if len(ceil) == 2:
+            a, b = (ceil[k].to_numpy(float) for k in sorted(ceil))
+            pair = compare(a, b, paired=True)
+            for r in rows[-2:]:
+                r["searches_differ"] = f"{pair.ci_text()} {pair.verdict}"
+    return pd.DataFrame(rows)
+
+
+def dominance_lines(out: Path, budget: str) -> list[str]:
+    """The ceiling's dominance table (:func:`dominance_frame`) for the re-run's summary."""
+    if not (out / "test.csv").is_file() or not (out / "ceiling" / budget / "episodes.csv").is_file():
+        return []
+    frame = dominance_frame(out, budget)
+    rows = [
+        [
+            r.layout_arm,
+            r.ceiling_seed,
+            f"{r.ceiling:.1f}",
+            f"{r.bests_above} of {r.bests}",
+            f"{r.top_best}: {r.top_best_fitness:.1f}",
+            f"{r.minus_top} **{r.minus_top_verdict}**",
+            f"{r.hand:.1f}",
+            f"{r.minus_hand} **{r.minus_hand_verdict}**",
+            getattr(r, "searches_differ", "-"),
+        ]
+        for r in frame.itertuples(index=False)
+    ]
+    met = bool(len(frame)) and bool(
+        (frame["bests_above"] == 0).all() and (frame["ceiling"] >= frame["hand"]).all()
+    )
+    return [
+        "Does the ceiling dominate? Each search against every GP and NN best of its layout at either "
+        "budget (`test.csv`, the same test episodes) and the hand rule; `ceiling - top best` pairs the "
+        "episodes with the best of those bests; the last column pairs the two searches (a - b, ceiling "
+        "seed 0 minus 1; **inconclusive**: they agree within the interval):",
+        "",
+        *md_table(
+            [
+                "layout",
+                "search",
+                "ceiling",
+                "bests above it",
+                "top best",
+                "ceiling - top best [95% CI]",
+                "hand rule",
+                "ceiling - hand [95% CI]",
+                "search 0 - search 1",
+            ],
+            rows,
+        ),
+        "",
+        'Target (docs/rerun.md, "The layouts at their ceiling"): every search at or above every best '
+        f"and the hand rule on test: **{'met' if met else 'not met'}**.",
+        "",
+    ]

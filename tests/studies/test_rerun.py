@@ -298,6 +298,11 @@ def test_rerun_ceiling_scores_the_study_test_episodes(smoke: Path) -> None:
     assert sorted(table["arm"].unique()) == sorted(["gp_paper_ga", "gp_uniform", "gp_our_ga"])
     assert (table.groupby("arm")["ceiling_seed"].nunique() == 2).all()
     assert (table["evaluations"] == 20).all() and table["table"].str.fullmatch(r"[0-3]{16}").all()
+    from studies.rerun_other_claims import dominance_frame
+
+    dom = dominance_frame(smoke, "smoke")
+    assert len(dom) == 6 and (dom["bests"] == 2 * dom["layout_arm"].map({"paper_ga": 2}).fillna(1)).all()
+    assert "Does the ceiling dominate?" in (smoke / "summary.md").read_text()  # GP and NN bests of paper_ga
     row = table.iloc[0]
     mine = episodes[(episodes["arm"] == row["arm"]) & (episodes["who"] == "ceiling")]
     assert row["ceiling_test_fitness"] == pytest.approx(
