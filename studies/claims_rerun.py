@@ -134,6 +134,7 @@ def ceiling_claims() -> tuple[Claim, ...]:
                 "episode",
                 read(a, "uniform"),
                 "scale",
+                figure="ceiling/scale/ceiling.png",
             )
         )
     return tuple(made)

@@ -56,7 +56,14 @@ from mkalpha_mj.world.seeding import child_rng
 from studies.claims import CLAIMS, claims_of, evaluate_claim
 from studies.claims_rerun import ceiling_claims, rerun_other_claims
 from studies.common.contract import claim_folder
-from studies.common.output import collision_rule_of, md_table, provenance_md, say, write_study_config
+from studies.common.output import (
+    collision_rule_of,
+    md_table,
+    provenance_md,
+    save_figure,
+    say,
+    write_study_config,
+)
 from studies.common.runs import RunRecord, long_history, spread
 from studies.conclusive_plan import RUN_ARMS, Variant, run_jobs
 from studies.gp_exploration import exploration_figure, trend_table
@@ -375,6 +382,55 @@ def _ceiling(
     return _ceiling_lines(table, settings, len(episodes))
 
 
+def ceiling_figure(folder: Path, fmt: str = "png") -> Path:
+    """``ceiling.<fmt>``: per layout arm, each GP best's, each ceiling search's and the hand rule's mean
+    fitness on the test episodes (``episodes.csv``)."""
+    from matplotlib.figure import Figure
+
+    eps = pd.read_csv(folder / "episodes.csv")
+    means = eps.groupby(["layout_arm", "who", "seed"], sort=False)["fitness"].mean().reset_index()
+    arms = list(dict.fromkeys(means["layout_arm"]))
+    fig = Figure(figsize=(6.4, 3.8), layout="constrained")
+    ax = fig.subplots()
+    styles = {
+        "gp": ("o", "0.55", "GP bests (one per seed)"),
+        "ceiling": ("D", "C3", "ceiling searches"),
+        "hand_reactive": ("_", "k", "hand-written rule"),
+    }
+    for who, (marker, color, label) in styles.items():
+        for i, arm in enumerate(arms):
+            y = means[(means["layout_arm"] == arm) & (means["who"] == who)]["fitness"].to_numpy(dtype=float)
+            shift = {"gp": -0.15, "ceiling": 0.15, "hand_reactive": 0.0}[who]
+            ax.scatter(
+                [i + shift] * len(y),
+                y,
+                marker=marker,
+                color=color,
+                s=60 if who != "gp" else 22,
+                label=label if i == 0 else None,
+                zorder=3,
+            )
+    shown = means[means["who"] != "hand_reactive"]["fitness"]
+    low = float(shown.min()) - 0.15 * max(float(shown.max() - shown.min()), 1.0)
+    for i, arm in enumerate(arms):  # a hand rule far below the rest: marked at the bottom, its value written
+        hand = means[(means["layout_arm"] == arm) & (means["who"] == "hand_reactive")]["fitness"]
+        if len(hand) and float(hand.iloc[0]) < low:
+            ax.annotate(
+                f"hand rule {float(hand.iloc[0]):.0f}",
+                (i, low),
+                xytext=(i, low),
+                fontsize=7,
+                ha="center",
+                va="bottom",
+            )
+    ax.set_ylim(bottom=low)
+    ax.set_xticks(range(len(arms)), arms)
+    ax.set_ylabel(f"mean fitness on {eps['run'].nunique()} test episodes")
+    ax.set_title("Each layout's ceiling searches beside its GP bests and the hand rule", fontsize=9)
+    ax.legend(fontsize=7)
+    return save_figure(fig, folder, "ceiling", fmt)
+
+
 def _ceiling_table(frame: pd.DataFrame, searches: pd.DataFrame) -> pd.DataFrame:
     """Per arm and ceiling seed: the ceiling's test mean against the arm's best GP best (the seed with
     the highest test mean), paired over the test episodes (:func:`mkalpha_mj.analysis.comparisons.compare`),
@@ -510,6 +566,8 @@ def other_claims(
                 say(f"{variant.study}: {part} at {budget} reused ({folder})")
                 body = summary.read_text(encoding="utf-8").split("\n## Provenance")[0].splitlines()
                 written[part][budget] = body[2:]
+                if part == "ceiling":
+                    ceiling_figure(folder, fmt)  # drawn from the CSVs, so a reused part has it too
                 continue
             t0 = time.perf_counter()
             say(f"{variant.study}: {part} at {budget}, {len(records)} bests")
@@ -519,6 +577,7 @@ def other_claims(
                 lines = _robustness(records, folder, smoke, eval_seed, backend, workers, fmt)
             elif part == "ceiling":
                 lines = _ceiling(records, folder, smoke, eval_seed, n_test, workers)
+                ceiling_figure(folder, fmt)
             else:
                 lines = _lives(records, folder, smoke, workers, fmt)
             title = f"# The re-run's {part.replace('_', ' ')} at budget `{budget}` (docs/rerun.md)"

@@ -294,6 +294,7 @@ def test_rerun_ceiling_scores_the_study_test_episodes(smoke: Path) -> None:
     assert len(gp) == 2 * 2 * len(plan.ARMS[:3])  # 2 bests x 2 episodes x 3 layout arms
     assert (gp["episode_seed"] == gp["episode_seed_test"]).all()
     assert gp["fitness"].to_numpy() == pytest.approx(gp["fitness_test"].to_numpy(), abs=1e-6)
+    assert (smoke / "ceiling" / "smoke" / "ceiling.png").read_bytes().startswith(b"\x89PNG")
     table = pd.read_csv(smoke / "ceiling" / "smoke" / "ceiling.csv", dtype={"table": str})
     assert sorted(table["arm"].unique()) == sorted(["gp_paper_ga", "gp_uniform", "gp_our_ga"])
     assert (table.groupby("arm")["ceiling_seed"].nunique() == 2).all()
