@@ -123,8 +123,9 @@ def ceiling_claims() -> tuple[Claim, ...]:
             Claim(
                 key,
                 "rerun",
-                f"{text}, each layout judged at its ceiling (the best table a search of its own finds), "
-                f"not through the GP; collisions counted by the `{RULE}` rule",
+                f"{text}, each layout judged by the best table a ceiling search of its own finds, not "
+                f"through the GP (whether that search dominates the GP's bests is reported beside it, "
+                f"docs/rerun.md); collisions counted by the `{RULE}` rule",
                 "better, shown over 1000 GE (no number)" if a == "paper_ga" else "(not in the paper)",
                 metric,
                 "ceiling/scale/episodes.csv",
