@@ -145,6 +145,21 @@ def trend_table(hist: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def write_trend(
+    records: Sequence[RunRecord], out: Path, title: str, fmt: str = "png"
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The runs' best area and collisions per generation equivalent over the seeds (``exploration.csv``,
+    ``exploration.<fmt>`` titled ``title``) and each seed's first and last value (``trend.csv``);
+    returns the long history and the trend."""
+    hist = long_history(records)
+    agg = spread(hist, ["best_area_covered", "best_collisions"], ["generation_equivalent"])
+    agg.to_csv(out / "exploration.csv", index=False)
+    exploration_figure(agg, out / "exploration.png", title, fmt=fmt)
+    trend = trend_table(hist)
+    trend.to_csv(out / "trend.csv", index=False)
+    return hist, trend
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns 0."""
     ap = study_parser(__doc__, OUT, RUNS, PAPER_RUN, "seeds 0..N-1", "run directories (shared with study a)")
@@ -164,17 +179,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         workers=args.workers,
         progress=say,
     )
-    hist = long_history(records)
-    agg = spread(hist, ["best_area_covered", "best_collisions"], ["generation_equivalent"])
-    agg.to_csv(out / "exploration.csv", index=False)
-    exploration_figure(
-        agg,
-        out / "exploration.png",
+    hist, trend = write_trend(
+        records,
+        out,
         f"GP best on the paper's layout: mean of {args.seeds} seeds, band = min..max ({args.budget})",
-        fmt=args.format,
+        args.format,
     )
-    trend = trend_table(hist)
-    trend.to_csv(out / "trend.csv", index=False)
     eval_runs = args.eval_runs or 2 * BUDGETS[args.budget]["runs"]
     unseen = []
     for r in records:

@@ -64,9 +64,9 @@ from studies.common.output import (
     say,
     write_study_config,
 )
-from studies.common.runs import RunRecord, long_history, spread
+from studies.common.runs import RunRecord
 from studies.conclusive_plan import RUN_ARMS, Variant, run_jobs
-from studies.gp_exploration import exploration_figure, trend_table
+from studies.gp_exploration import write_trend
 from studies.gp_robustness import aggregate, controllers_to_test, evaluate_scenarios, scenarios
 from studies.gp_robustness import figure as robustness_figure
 from studies.offline_vs_online_summary import figure as lives_figure
@@ -160,18 +160,14 @@ def _finish(
 
 
 def _exploration(records: list[RunRecord], folder: Path, budget: str, fmt: str) -> list[str]:
-    hist = long_history(records)
-    agg = spread(hist, ["best_area_covered", "best_collisions"], ["generation_equivalent"])
-    agg.to_csv(folder / "exploration.csv", index=False)
-    exploration_figure(
-        agg,
-        folder / "exploration.png",
-        f"GP best on the paper's layout, re-run ({records[0].config.scene.task.collision_rule} rule, "
-        f"{records[0].config.scene.fidelity}): mean of {len(records)} seeds, band = min..max ({budget})",
-        fmt=fmt,
+    scene = records[0].config.scene
+    _, trend = write_trend(
+        records,
+        folder,
+        f"GP best on the paper's layout, re-run ({scene.task.collision_rule} rule, {scene.fidelity}): "
+        f"mean of {len(records)} seeds, band = min..max ({budget})",
+        fmt,
     )
-    trend = trend_table(hist)
-    trend.to_csv(folder / "trend.csv", index=False)
     rows = [
         [f"{col}", f"{trend[f'{col}_first'].mean():.2f}", f"{trend[f'{col}_last'].mean():.2f}"]
         for col in ("area", "collisions", "collisions_per_100_cells")
