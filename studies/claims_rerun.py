@@ -149,8 +149,8 @@ _FIGURES = {
 
 
 def with_rerun(claims: tuple[Claim, ...]) -> tuple[Claim, ...]:
-    """``claims`` with the re-run's (:func:`rerun_claims`, then :func:`rerun_other_claims`) inserted right
-    after the last conclusive one."""
+    """``claims`` with the re-run's (:func:`rerun_claims`, :func:`ceiling_claims`, then
+    :func:`rerun_other_claims`) inserted right after the last conclusive one."""
     last = max(i for i, c in enumerate(claims) if c.study == "conclusive")
     mine = (*rerun_claims(claims), *ceiling_claims(), *rerun_other_claims(claims))
     return (*claims[: last + 1], *mine, *claims[last + 1 :])

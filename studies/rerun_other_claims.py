@@ -140,15 +140,15 @@ def _finish(
     plan and the claims) and ``summary.md``."""
     study = PARTS[part]
     evolved = str(plan["fidelity"])
-    fidelity = {"fidelity": "wheeled", "offline_fidelity": evolved} if part == "offline_vs_online" else {}
+    lives = part == "offline_vs_online"  # the lives are wheeled whatever the runs evolved in
     write_study_config(
         folder,
         study,
         budget,
         len(seeds),
         collision_rule=rule,
-        fidelity=fidelity.get("fidelity", evolved),
-        **{k: v for k, v in fidelity.items() if k != "fidelity"},
+        fidelity="wheeled" if lives else evolved,
+        **({"offline_fidelity": evolved} if lives else {}),
         seed_list=list(seeds),
         plan=plan,
         variant_of="rerun",
@@ -535,11 +535,11 @@ def other_claims(
     section on them (:func:`section_lines`)."""
     written: dict[str, dict[str, list[str]]] = {p: {} for p in PARTS}
     for budget in budgets:
-        gp = _finished(variant, runs, fidelity, budget, [GP_ARM], smoke)
+        layouts = _finished(variant, runs, fidelity, budget, LAYOUT_ARMS, smoke)
+        gp = [r for r in layouts if r.arm == GP_ARM]
         if len(gp) < 2:
             continue
         seeds = [r.seed for r in gp]
-        layouts = _finished(variant, runs, fidelity, budget, LAYOUT_ARMS, smoke)
         rule = collision_rule_of(*gp)
         for part in PARTS:
             if part == "ceiling" and budget not in CEILING_BUDGETS:
